@@ -1,0 +1,1 @@
+"""The paper's sensorimotor map model, numpy and scipy only."""

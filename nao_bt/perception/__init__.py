@@ -1,0 +1,1 @@
+"""Perception: camera images to estimates (ceiling-camera tracking, head-camera appearance features)."""

@@ -1,0 +1,1 @@
+"""Viewer: meshcat live view and self-contained HTML replay."""
