@@ -59,8 +59,11 @@ def plot_map(
         lc.set_clim(0.0, 1.0)
         ax.add_collection(lc)
         fig.colorbar(lc, ax=ax, fraction=0.035, label="connection weight c")
-    colour = "k" if reward is None else np.asarray(reward, dtype=float)
-    ax.scatter(pos[:, 0], pos[:, 1], s=9, c=colour, cmap="gray", zorder=3, edgecolors="none")
+    if reward is None:
+        ax.scatter(pos[:, 0], pos[:, 1], s=9, c="k", zorder=3, edgecolors="none")
+    else:
+        r = np.asarray(reward, dtype=float)
+        ax.scatter(pos[:, 0], pos[:, 1], s=9, c=r, cmap="gray", zorder=3, edgecolors="none")
     ax.set_title(f"{title}: {len(pos)} neurons, {len(e)} edges")
     ax.set_xlabel("x [px]")
     ax.set_ylabel("y [px]")
