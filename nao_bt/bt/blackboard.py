@@ -1,0 +1,140 @@
+"""Blackboard keys under /nao and the run loop's side of them (inputs in, command out)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import py_trees
+
+from nao_bt.types import STOP, Command
+
+NAMESPACE = "/nao"
+
+OBSERVATION = "observation"  # nao_bt.types.Observation of this tick (run loop writes)
+ESTIMATE = "estimate"  # perception TrackEstimate of this tick (run loop writes)
+FEATURES = "features"  # FeatureSet of the newest head image, or None (run loop writes)
+MAP = "map"  # SensorimotorMap (run loop or ObservePerson writes; leaves adapt it in place)
+TARGET = "target"  # Target being approached, or None (target leaves write)
+COMMAND = "command"  # Command for the walk engine (leaves write, run loop reads)
+ACTIVE_LEAF = "active_leaf"  # name of the leaf that acted this tick (leaves write)
+EVENTS = "events"  # list of event dicts for the metrics (leaves append)
+
+ALL_KEYS: tuple[str, ...] = (OBSERVATION, ESTIMATE, FEATURES, MAP, TARGET, COMMAND, ACTIVE_LEAF, EVENTS)
+
+
+def key(name: str) -> str:
+    """Absolute blackboard key of a /nao key, e.g. "/nao/command"."""
+    return name if name.startswith("/") else f"{NAMESPACE}/{name}"
+
+
+@dataclass(frozen=True)
+class Target:
+    """A navigation goal marked in the map (what the target leaves leave on the blackboard).
+
+    Attributes:
+        kind: "person", "object" or "pixel".
+        label: what it is (e.g. the query image's file name), for logs.
+        reward: initial reward r^p(0) of every map neuron (Eq. 30), shape (n,), [1];
+            n is the map's neuron count when the target was set.
+        position: where the goal is, shape (2,), ceiling-image pixels: the person's weighted
+            mean position, the pixel, or the target node's position for an object.
+        node: index of the target node (the neuron with the highest initial reward).
+        t: simulated time the target was set, [s].
+    """
+
+    kind: str
+    label: str
+    reward: np.ndarray
+    position: np.ndarray
+    node: int
+    t: float = 0.0
+
+    def __repr__(self) -> str:
+        x, y = (float(v) for v in self.position)
+        return f"Target({self.kind} {self.label!r} at ({x:.1f}, {y:.1f}) px, node {self.node}, t={self.t:.2f} s)"
+
+
+@dataclass
+class RunLoopIO:
+    """The run loop's handle on the blackboard: post this tick's inputs, read the command.
+
+    Usage per control tick::
+
+        io.begin_tick(observation, estimate, features)
+        tree.tick()
+        command = io.command
+
+    Attributes:
+        client: the py_trees blackboard client (namespace /nao, write access to every key).
+    """
+
+    client: py_trees.blackboard.Client = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.client = py_trees.blackboard.Client(name="run_loop", namespace=NAMESPACE)
+        for k in ALL_KEYS:
+            self.client.register_key(key=k, access=py_trees.common.Access.WRITE)
+
+    def reset(self, sensorimotor_map: Any = None) -> None:
+        """Set every key to its start value (no observation, no target, STOP, no events).
+
+        Args:
+            sensorimotor_map: the map to start from, or None (ObservePerson then makes one).
+        """
+        self.client.set(OBSERVATION, None)
+        self.client.set(ESTIMATE, None)
+        self.client.set(FEATURES, None)
+        self.client.set(MAP, sensorimotor_map)
+        self.client.set(TARGET, None)
+        self.client.set(COMMAND, STOP)
+        self.client.set(ACTIVE_LEAF, "")
+        self.client.set(EVENTS, [])
+
+    def begin_tick(self, observation: Any, estimate: Any, features: Any = None) -> None:
+        """Post this tick's inputs and reset the outputs (command STOP, no active leaf).
+
+        Args:
+            observation: the tick's nao_bt.types.Observation.
+            estimate: the tracker's TrackEstimate for this tick.
+            features: FeatureSet of the head image taken this tick, or None if none is new.
+        """
+        if not self.client.exists(EVENTS):
+            self.reset()
+        self.client.set(OBSERVATION, observation)
+        self.client.set(ESTIMATE, estimate)
+        self.client.set(FEATURES, features)
+        self.client.set(COMMAND, STOP)
+        self.client.set(ACTIVE_LEAF, "")
+
+    @property
+    def command(self) -> Command:
+        """The command the tree left this tick (STOP if none)."""
+        cmd = self.client.get(COMMAND)
+        return cmd if isinstance(cmd, Command) else STOP
+
+    @property
+    def active_leaf(self) -> str:
+        """Name of the leaf that acted this tick ("" if none)."""
+        return str(self.client.get(ACTIVE_LEAF) or "")
+
+    @property
+    def map(self) -> Any:
+        """The sensorimotor map on the blackboard (None if none yet)."""
+        return self.client.get(MAP) if self.client.exists(MAP) else None
+
+    @map.setter
+    def map(self, value: Any) -> None:
+        self.client.set(MAP, value)
+
+    @property
+    def target(self) -> Target | None:
+        """The current target (None if none)."""
+        return self.client.get(TARGET) if self.client.exists(TARGET) else None
+
+    def drain_events(self) -> list[dict[str, Any]]:
+        """Events appended since the last call (and forget them)."""
+        events = list(self.client.get(EVENTS) or [])
+        self.client.set(EVENTS, [])
+        return events

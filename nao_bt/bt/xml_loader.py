@@ -1,0 +1,455 @@
+"""Load BehaviorTree.CPP v4 XML into a py_trees tree, checking every node, port and SubTree first."""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import re
+import xml.parsers.expat
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import py_trees
+from py_trees.behaviour import Behaviour
+
+from nao_bt.bt import registry
+from nao_bt.bt.context import TreeContext
+from nao_bt.bt.registry import BlackboardRef, NodeSpec
+from nao_bt.errors import NaoBtError, TreeError
+
+#: Tags of BTCPP's explicit form, ``<Action ID="X"/>``, and the kind each requires.
+EXPLICIT_TAGS: dict[str, str] = {
+    "Action": "action",
+    "Condition": "condition",
+    "Control": "control",
+    "Decorator": "decorator",
+}
+#: Root-level elements that Groot2 writes and the loader skips.
+IGNORED_ROOT_TAGS: tuple[str, ...] = ("TreeNodesModel",)
+#: Largest tree file accepted, [bytes].
+MAX_FILE_BYTES: int = 2_000_000
+#: Deepest nesting of SubTrees accepted (a guard beside the cycle check).
+MAX_SUBTREE_DEPTH: int = 32
+
+_DECLARATION = re.compile(rb"<!\s*(DOCTYPE|ENTITY|ELEMENT|ATTLIST|NOTATION)", re.IGNORECASE)
+_REF = re.compile(r"^\{@?([A-Za-z_][A-Za-z0-9_/]*)\}$")
+_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass
+class XmlElement:
+    """One parsed XML element with the line its start tag is on.
+
+    Attributes:
+        tag: element name.
+        attrs: attributes in document order.
+        line: 1-based line of the start tag.
+        children: child elements in order.
+    """
+
+    tag: str
+    attrs: dict[str, str]
+    line: int
+    children: list[XmlElement] = field(default_factory=list)
+
+    def __repr__(self) -> str:
+        return f"<{self.tag} line {self.line}: {len(self.children)} children>"
+
+
+class _Rejected(Exception):
+    """Raised from inside expat's handlers to stop on a forbidden declaration."""
+
+    def __init__(self, what: str, line: int) -> None:
+        super().__init__(what)
+        self.what = what
+        self.line = line
+
+
+def parse_xml(data: bytes, source: str) -> XmlElement:
+    """Parse XML safely: no DOCTYPE, no entity or other declarations, line numbers kept.
+
+    Args:
+        data: the file's bytes.
+        source: file name for messages.
+
+    Returns:
+        The root element.
+
+    Raises:
+        TreeError: on a forbidden declaration or an XML syntax error, naming file and line.
+    """
+    m = _DECLARATION.search(data)
+    if m:
+        line = data.count(b"\n", 0, m.start()) + 1
+        raise TreeError(
+            f"{source}:{line}: <!{m.group(1).decode().upper()} ...> declarations are not allowed in tree files "
+            "(they enable entity-expansion and external-entity attacks)"
+        )
+    parser = xml.parsers.expat.ParserCreate()
+    parser.SetParamEntityParsing(xml.parsers.expat.XML_PARAM_ENTITY_PARSING_NEVER)
+    stack: list[XmlElement] = []
+    roots: list[XmlElement] = []
+
+    def start(tag: str, attrs: dict[str, str]) -> None:
+        el = XmlElement(tag, dict(attrs), parser.CurrentLineNumber)
+        (stack[-1].children if stack else roots).append(el)
+        stack.append(el)
+
+    def end(tag: str) -> None:
+        stack.pop()
+
+    def reject(what: str) -> Any:
+        def handler(*args: Any) -> None:
+            raise _Rejected(what, parser.CurrentLineNumber)
+
+        return handler
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.StartDoctypeDeclHandler = reject("DOCTYPE")
+    parser.EntityDeclHandler = reject("ENTITY")
+    parser.UnparsedEntityDeclHandler = reject("ENTITY")
+    parser.NotationDeclHandler = reject("NOTATION")
+    parser.ExternalEntityRefHandler = reject("external entity")
+    try:
+        parser.Parse(data, True)
+    except _Rejected as exc:
+        raise TreeError(f"{source}:{exc.line}: {exc.what} declarations are not allowed in tree files") from None
+    except xml.parsers.expat.ExpatError as exc:
+        raise TreeError(
+            f"{source}:{exc.lineno}: XML syntax error: {xml.parsers.expat.ErrorString(exc.code)} "
+            f"(column {exc.offset + 1})"
+        ) from None
+    if not roots:
+        raise TreeError(f"{source}:1: no root element")
+    return roots[0]
+
+
+def read_tree_file(path: Path) -> XmlElement:
+    """Read and parse a tree file.
+
+    Args:
+        path: the XML file.
+
+    Returns:
+        The root element.
+
+    Raises:
+        TreeError: if the file is missing, unreadable, too large, or not safe, well-formed XML.
+    """
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise TreeError(f"{path}: tree file of {size} bytes is larger than the {MAX_FILE_BYTES} bytes accepted")
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise TreeError(f"{path}: tree file not found") from None
+    except IsADirectoryError:
+        raise TreeError(f"{path}: is a directory, expected a tree XML file") from None
+    except OSError as exc:
+        raise TreeError(f"{path}: cannot read tree file ({exc.strerror})") from None
+    return parse_xml(data, str(path))
+
+
+@dataclass
+class TreeDocument:
+    """A parsed, checked tree file: its BehaviorTrees by ID and the main one.
+
+    Attributes:
+        path: the file.
+        trees: the BehaviorTree elements by ID, in document order.
+        main: ID of the tree to execute.
+    """
+
+    path: Path
+    trees: dict[str, XmlElement]
+    main: str
+
+    def __repr__(self) -> str:
+        return f"TreeDocument({self.path.name}: main {self.main!r}, trees {list(self.trees)})"
+
+
+class _Checker:
+    """Validates a document and builds py_trees behaviours from it."""
+
+    def __init__(self, path: Path, context: TreeContext) -> None:
+        self.path = path
+        self.context = context
+
+    def error(self, el: XmlElement, node: str, message: str) -> TreeError:
+        return TreeError(f"{self.path}:{el.line}: node <{node}>: {message}")
+
+    # ---- structure -----------------------------------------------------------------------------
+
+    def document(self, root: XmlElement, main: str | None) -> TreeDocument:
+        if root.tag != "root":
+            raise self.error(root, root.tag, "the root element must be <root BTCPP_format=\"4\">")
+        fmt = root.attrs.get("BTCPP_format")
+        if fmt != "4":
+            got = "missing" if fmt is None else f"{fmt!r}"
+            raise self.error(root, "root", f"BTCPP_format must be \"4\" (BehaviorTree.CPP v4), got {got}")
+        for a in root.attrs:
+            if a not in ("BTCPP_format", "main_tree_to_execute"):
+                raise self.error(root, "root", f"unknown attribute {a!r} (expected BTCPP_format, main_tree_to_execute)")
+        trees: dict[str, XmlElement] = {}
+        for child in root.children:
+            if child.tag in IGNORED_ROOT_TAGS:
+                continue
+            if child.tag == "include":
+                raise self.error(child, "include", "<include> is not supported: put every tree in one file")
+            if child.tag != "BehaviorTree":
+                raise self.error(child, child.tag, "expected <BehaviorTree ID=\"...\"> under <root>")
+            tid = child.attrs.get("ID")
+            if not tid:
+                raise self.error(child, "BehaviorTree", "missing required attribute ID")
+            for a in child.attrs:
+                if a not in ("ID", "_description"):
+                    raise self.error(child, f"BehaviorTree ID={tid!r}", f"unknown attribute {a!r}")
+            if tid in trees:
+                raise self.error(child, f"BehaviorTree ID={tid!r}", f"ID defined twice (first on line {trees[tid].line})")
+            if len(child.children) != 1:
+                raise self.error(
+                    child, f"BehaviorTree ID={tid!r}", f"must have exactly one child node, has {len(child.children)}"
+                )
+            trees[tid] = child
+        if not trees:
+            raise self.error(root, "root", "no <BehaviorTree> in the file")
+        chosen = main or root.attrs.get("main_tree_to_execute")
+        if chosen is None:
+            if len(trees) > 1:
+                raise self.error(
+                    root, "root", f"main_tree_to_execute is missing and the file has {len(trees)} trees: {', '.join(trees)}"
+                )
+            chosen = next(iter(trees))
+        if chosen not in trees:
+            raise self.error(
+                root, "root", f"main tree {chosen!r} is not defined (trees in the file: {', '.join(trees)})"
+            )
+        doc = TreeDocument(self.path, trees, chosen)
+        for tid, tree in trees.items():
+            self.check_node(tree.children[0], doc)
+        self.check_cycles(doc)
+        return doc
+
+    def resolve(self, el: XmlElement) -> tuple[NodeSpec, str, dict[str, str]]:
+        """Node type, display tag and port attributes of a non-SubTree element."""
+        attrs = dict(el.attrs)
+        if el.tag in EXPLICIT_TAGS:
+            nid = attrs.pop("ID", None)
+            if not nid:
+                raise self.error(el, el.tag, "missing required attribute ID")
+            spec = registry.get(nid)
+            shown = f"{el.tag} ID={nid!r}"
+            if spec is None:
+                raise self.error(el, shown, f"unknown node type {nid!r}{self.suggest(nid)}")
+            if spec.kind != EXPLICIT_TAGS[el.tag]:
+                raise self.error(el, shown, f"{nid} is a {spec.kind}, not a {EXPLICIT_TAGS[el.tag]}")
+            return spec, shown, attrs
+        spec = registry.get(el.tag)
+        if spec is None:
+            raise self.error(el, el.tag, f"unknown node type{self.suggest(el.tag)}")
+        return spec, el.tag, attrs
+
+    def suggest(self, name: str) -> str:
+        names = [s.name for s in registry.all_specs()] + ["SubTree"]
+        close = difflib.get_close_matches(name, names, n=3)
+        return f" (did you mean {', '.join(close)}?)" if close else " (see python -m nao_bt.tree --list)"
+
+    def check_node(self, el: XmlElement, doc: TreeDocument) -> None:
+        if el.tag == "SubTree":
+            self.check_subtree(el, doc)
+            return
+        spec, shown, attrs = self.resolve(el)
+        n = len(el.children)
+        if spec.kind in ("action", "condition") and n:
+            raise self.error(el, shown, f"a {spec.kind} has no children, found {n}")
+        if spec.kind == "decorator" and n != 1:
+            raise self.error(el, shown, f"a decorator needs exactly one child, found {n}")
+        if spec.kind == "control" and n == 0:
+            raise self.error(el, shown, "a control node needs at least one child")
+        self.port_values(el, spec, shown, attrs, {})
+        for child in el.children:
+            self.check_node(child, doc)
+
+    def check_subtree(self, el: XmlElement, doc: TreeDocument) -> None:
+        sid = el.attrs.get("ID")
+        if not sid:
+            raise self.error(el, "SubTree", "missing required attribute ID")
+        shown = f"SubTree ID={sid!r}"
+        if sid not in doc.trees:
+            close = difflib.get_close_matches(sid, list(doc.trees), n=3)
+            hint = f" (did you mean {', '.join(close)}?)" if close else f" (trees in the file: {', '.join(doc.trees)})"
+            raise self.error(el, shown, f"unknown SubTree {sid!r}{hint}")
+        if el.children:
+            raise self.error(el, shown, f"a SubTree has no children, found {len(el.children)}")
+        used = self.references(doc.trees[sid])
+        for a, value in el.attrs.items():
+            if a in ("ID", "name"):
+                continue
+            if a == "_autoremap":
+                if value.strip().lower() not in ("true", "false", "1", "0"):
+                    raise self.error(el, shown, f"_autoremap: expected true or false, got {value!r}")
+                continue
+            if not _IDENT.match(a):
+                raise self.error(el, shown, f"port name {a!r} is not an identifier")
+            if a not in used:
+                raise self.error(
+                    el,
+                    shown,
+                    f"unknown port {a!r}: tree {sid!r} uses no {{{a}}}"
+                    + (f" (it uses {', '.join('{' + u + '}' for u in sorted(used))})" if used else ""),
+                )
+
+    def references(self, tree: XmlElement) -> set[str]:
+        """Names "{x}" used as attribute values anywhere inside a BehaviorTree element."""
+        out: set[str] = set()
+        todo = [tree]
+        while todo:
+            el = todo.pop()
+            for a, v in el.attrs.items():
+                m = _REF.match(v.strip())
+                if m and a != "ID":
+                    out.add(m.group(1))
+            todo.extend(el.children)
+        return out
+
+    def check_cycles(self, doc: TreeDocument) -> None:
+        calls: dict[str, list[XmlElement]] = {}
+        for tid, tree in doc.trees.items():
+            found: list[XmlElement] = []
+            todo = [tree.children[0]]
+            while todo:
+                el = todo.pop()
+                if el.tag == "SubTree":
+                    found.append(el)
+                todo.extend(reversed(el.children))
+            calls[tid] = sorted(found, key=lambda e: e.line)
+        state: dict[str, int] = {}  # 1: on the stack, 2: done
+
+        def visit(tid: str, chain: list[str]) -> None:
+            state[tid] = 1
+            for el in calls[tid]:
+                sid = el.attrs["ID"]
+                if state.get(sid) == 1:
+                    loop = " -> ".join(chain[chain.index(sid) :] + [sid])
+                    raise self.error(el, f"SubTree ID={sid!r}", f"SubTree cycle (recursion): {loop}")
+                if state.get(sid) is None:
+                    visit(sid, chain + [sid])
+            state[tid] = 2
+
+        for tid in doc.trees:
+            if tid not in state:
+                visit(tid, [tid])
+
+    def port_values(
+        self, el: XmlElement, spec: NodeSpec, shown: str, attrs: dict[str, str], subst: dict[str, str]
+    ) -> dict[str, Any]:
+        values: dict[str, Any] = {}
+        for a, text in attrs.items():
+            if a == "name":
+                continue
+            if a.startswith("_"):
+                raise self.error(el, shown, f"attribute {a!r}: BTCPP scripting attributes are not supported")
+            port = spec.port(a)
+            if port is None:
+                known = ", ".join(p.name for p in spec.ports) or "none"
+                raise self.error(el, shown, f"unknown port {a!r} (ports of {spec.name}: {known})")
+            via = ""
+            m = _REF.match(text.strip())
+            if m and m.group(1) in subst:
+                via = f" (value {subst[m.group(1)]!r} passed as {{{m.group(1)}}})"
+                text = subst[m.group(1)]
+            try:
+                value = registry.convert_port(port, text)
+            except ValueError as exc:
+                raise self.error(el, shown, f"port {a!r}: {exc}{via}") from None
+            if isinstance(value, BlackboardRef) and spec.kind in ("control", "decorator"):
+                raise self.error(el, shown, f"port {a!r}: {spec.kind} ports take a literal value, not {text!r}")
+            values[a] = value
+        for port in spec.ports:
+            if port.name not in values:
+                if port.required:
+                    raise self.error(el, shown, f"missing required port {port.name!r} ({port.description})")
+                values[port.name] = port.default
+        return values
+
+    # ---- building ------------------------------------------------------------------------------
+
+    def build(self, el: XmlElement, doc: TreeDocument, subst: dict[str, str], depth: int) -> Behaviour:
+        if el.tag == "SubTree":
+            sid = el.attrs["ID"]
+            if depth >= MAX_SUBTREE_DEPTH:
+                raise self.error(el, f"SubTree ID={sid!r}", f"SubTrees nested deeper than {MAX_SUBTREE_DEPTH}")
+            inner: dict[str, str] = {}
+            for a, v in el.attrs.items():
+                if a in ("ID", "name", "_autoremap"):
+                    continue
+                m = _REF.match(v.strip())
+                inner[a] = subst.get(m.group(1), v) if m else v
+            child = self.build(doc.trees[sid].children[0], doc, inner, depth + 1)
+            name = el.attrs.get("name") or sid
+            return py_trees.decorators.PassThrough(name=f"SubTree {name}", child=child)
+        spec, shown, attrs = self.resolve(el)
+        values = self.port_values(el, spec, shown, attrs, subst)
+        name = attrs.get("name") or spec.name
+        try:
+            if spec.kind in ("action", "condition"):
+                return spec.factory(name=name, ports=values, context=self.context)
+            kids = [self.build(c, doc, subst, depth) for c in el.children]
+            if spec.kind == "decorator":
+                return spec.factory(name, kids[0], values, self.context)
+            return spec.factory(name, kids, values, self.context)
+        except NaoBtError as exc:
+            if isinstance(exc, TreeError) and str(exc).startswith(str(self.path)):
+                raise
+            raise type(exc)(f"{self.path}:{el.line}: node <{shown}>: {exc}") from None
+        except ValueError as exc:
+            raise self.error(el, shown, str(exc)) from None
+
+
+def load_document(path: str | Path, main_tree: str | None = None, context: TreeContext | None = None) -> TreeDocument:
+    """Parse and validate a tree file without building it.
+
+    Args:
+        path: the XML file.
+        main_tree: ID of the tree to execute (None: main_tree_to_execute, or the only tree).
+        context: used only for its base_dir (ignored here).
+
+    Returns:
+        The checked document.
+
+    Raises:
+        TreeError: naming the file, line and node of the first problem found.
+    """
+    p = Path(path)
+    root = read_tree_file(p)
+    return _Checker(p, context or TreeContext(base_dir=p.parent)).document(root, main_tree)
+
+
+def load_tree(
+    path: str | Path, context: TreeContext | None = None, main_tree: str | None = None
+) -> py_trees.trees.BehaviourTree:
+    """Load a BehaviorTree.CPP v4 XML file as a py_trees tree.
+
+    Args:
+        path: the XML file.
+        context: what leaves may use (extractor, clock, ...); its base_dir defaults to the
+            file's directory. None: an empty context.
+        main_tree: ID of the tree to execute (None: main_tree_to_execute, or the only tree).
+
+    Returns:
+        The py_trees BehaviourTree (not yet set up or ticked).
+
+    Raises:
+        TreeError: naming the file, line and node of the first problem found.
+        NaoBtError: a leaf's own bad input (e.g. ImageError for an unreadable query image).
+    """
+    p = Path(path)
+    ctx = context or TreeContext()
+    if ctx.base_dir is None:
+        ctx = dataclasses.replace(ctx, base_dir=p.parent)
+    checker = _Checker(p, ctx)
+    doc = checker.document(read_tree_file(p), main_tree)
+    root = checker.build(doc.trees[doc.main].children[0], doc, {}, 0)
+    return py_trees.trees.BehaviourTree(root=root)
