@@ -1,0 +1,251 @@
+"""Obstacle interaction (Eqs. 35-39): sonar signal G, reflex command, connection-weight adaptation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from nao_bt.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ObstacleConfig:
+    """Parameters of the obstacle interaction model (Section 5.1, Table A3).
+
+    Attributes:
+        a: amplitude of G (Eq. 35), [1].
+        b: slope of G (Eq. 35), [1 per unit of normalized reading].
+        c: offset of G on s1 + s2 (Eq. 35), [1].
+        gamma: G under which the reflex fires and the blocked connection is lowered, [1].
+        c_o: reflex turn rate (Eq. 36), normalized moveToward theta, [1].
+        e: robot activity s^r above which a connection's weight recovers (Eq. 39), [1].
+        tau_1: learning rate of the blocked connection (Eq. 38; not in the paper's Table A3), [1].
+        tau_2: recovery learning rate, smaller than tau_1 (Eq. 39; not in Table A3), [1].
+        backward_fraction: G / gamma under which the robot also walks backwards (paper: 0.8), [1].
+        backward_speed: forward speed fraction while backing off (negative = backwards; not in the
+            paper, "slowly"), normalized moveToward x, [1].
+    """
+
+    a: float = 1.0  # [1] Table A3
+    b: float = 10.0  # [1] Table A3
+    c: float = 0.5  # [1] Table A3
+    gamma: float = 0.45  # [1] Table A3
+    c_o: float = 0.25  # [1] Table A3, normalized turn rate
+    e: float = 0.3  # [1] Table A3, threshold on s^r
+    tau_1: float = 0.3  # [1] our choice
+    tau_2: float = 0.05  # [1] our choice, < tau_1
+    backward_fraction: float = 0.8  # [1] paper, Section 5.1
+    backward_speed: float = -0.2  # [1] our choice
+
+    def __post_init__(self) -> None:
+        checks = [
+            ("a", 0.0 < self.a <= 1.0, "in (0, 1] (G is compared with weights in [0, 1])"),
+            ("b", self.b > 0.0, "> 0"),
+            ("gamma", 0.0 < self.gamma < self.a, "in (0, a)"),
+            ("c_o", 0.0 <= self.c_o <= 1.0, "in [0, 1]"),
+            ("e", 0.0 <= self.e < 1.0, "in [0, 1)"),
+            ("tau_1", 0.0 < self.tau_1 <= 1.0, "in (0, 1]"),
+            ("tau_2", 0.0 < self.tau_2 <= 1.0, "in (0, 1]"),
+            ("backward_fraction", 0.0 <= self.backward_fraction <= 1.0, "in [0, 1]"),
+            ("backward_speed", -1.0 <= self.backward_speed <= 0.0, "in [-1, 0]"),
+        ]
+        for name, ok, want in checks:
+            if not ok:
+                raise ConfigError(f"ObstacleConfig.{name}: expected {want}, got {getattr(self, name)!r}")
+        if not np.isfinite(self.c):
+            raise ConfigError(f"ObstacleConfig.c: expected a finite number, got {self.c!r}")
+
+
+def _reading(name: str, s: float) -> float:
+    v = float(s)
+    if not (0.0 <= v <= 1.0):
+        raise ConfigError(f"{name}: expected a normalized sonar reading in [0, 1], got {s!r}")
+    return v
+
+
+def obstacle_signal(s1: float, s2: float, config: ObstacleConfig | None = None) -> float:
+    """The sonar signal G (Eq. 35): G = a / (1 + exp(-b (s1 + s2 - c))).
+
+    Args:
+        s1: left normalized sonar reading (``nao_bt.conventions.sonar_normalize``), [1] in [0, 1].
+        s2: right normalized sonar reading, [1] in [0, 1].
+        config: parameters (Table A3 defaults if None).
+
+    Returns:
+        G in (0, a): small when an obstacle is close, near a when the way is clear.
+    """
+    cfg = config or ObstacleConfig()
+    x = _reading("s1", s1) + _reading("s2", s2) - cfg.c
+    return float(cfg.a / (1.0 + np.exp(-cfg.b * x)))
+
+
+def reflex_active(G: float, config: ObstacleConfig | None = None) -> bool:
+    """Whether the reflex fires and the blocked connection adapts: G < gamma (Eqs. 36-38)."""
+    cfg = config or ObstacleConfig()
+    return bool(G < cfg.gamma)
+
+
+def reflex_command(
+    s1: float, s2: float, G: float, config: ObstacleConfig | None = None
+) -> tuple[float, float]:
+    """The reflex's walking command (Eq. 36, and backing off when G < 0.8 gamma).
+
+    The paper writes Delta O = -c_o if s1 > s2 else +c_o with its Eq. 26 sign, in which a negative
+    Delta O turns towards larger orientation angles; in this project theta > 0 is counter-clockwise
+    (towards larger image angles), so theta = -Delta O: the robot turns left (theta = +c_o) when the
+    left reading s1 is larger (freer), and right otherwise (also on a tie, the paper's "else").
+
+    Args:
+        s1: left normalized sonar reading, [1] in [0, 1].
+        s2: right normalized sonar reading, [1] in [0, 1].
+        G: the sonar signal of Eq. 35, [1].
+        config: parameters (Table A3 defaults if None).
+
+    Returns:
+        (forward, turn): moveToward x and theta fractions, [1]; (0, 0) when G >= gamma (no reflex),
+        forward = backward_speed when G < backward_fraction * gamma, else 0 (turn on the spot).
+    """
+    cfg = config or ObstacleConfig()
+    left, right = _reading("s1", s1), _reading("s2", s2)
+    if not G < cfg.gamma:
+        return 0.0, 0.0
+    turn = cfg.c_o if left > right else -cfg.c_o
+    forward = cfg.backward_speed if G < cfg.backward_fraction * cfg.gamma else 0.0
+    return float(forward), float(turn)
+
+
+def _edges(edges: np.ndarray, n: int | None = None) -> np.ndarray:
+    e = np.asarray(edges)
+    if e.ndim != 2 or e.shape[1] != 2 or (e.size and not np.issubdtype(e.dtype, np.integer)):
+        raise ConfigError(f"edges: expected integer shape (E, 2), got {e.dtype} {e.shape}")
+    if n is not None and e.size and (e.min() < 0 or e.max() >= n):
+        raise ConfigError(f"edges: expected node indices in [0, {n}), got [{e.min()}, {e.max()}]")
+    return e.reshape(-1, 2)
+
+
+def _activity(name: str, x: np.ndarray) -> np.ndarray:
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim != 1 or not np.all(np.isfinite(a)):
+        raise ConfigError(f"{name}: expected a finite vector of shape (m,), got shape {a.shape}")
+    return a
+
+
+def _weights(c: np.ndarray, n_edges: int | None = None) -> np.ndarray:
+    w = np.array(c, dtype=np.float64)  # a copy: callers' arrays are never changed
+    if w.ndim != 1 or (n_edges is not None and w.shape[0] != n_edges):
+        raise ConfigError(f"c: expected shape ({n_edges if n_edges is not None else 'E'},), got {w.shape}")
+    if not np.all(np.isfinite(w)):
+        raise ConfigError("c: expected finite connection weights, got NaN or inf")
+    return w
+
+
+def blocked_connection(edges: np.ndarray, s_r: np.ndarray, q_d: np.ndarray) -> int:
+    """The connection along the current travelling direction (Eq. 37).
+
+    (i1, i2*) = argmax over directed connections of s^r_i1 q^d_i2, both directions of every
+    undirected connection considered.
+
+    Args:
+        edges: undirected connections, shape (E, 2), int node indices.
+        s_r: robot activity (Eq. 1), shape (m,).
+        q_d: desired next state (Eq. 34), shape (m,).
+
+    Returns:
+        The index of that connection in ``edges``, or -1 when every product is 0 (no travelling
+        direction: nothing to lower).
+    """
+    s = _activity("s_r", s_r)
+    q = _activity("q_d", q_d)
+    if q.shape != s.shape:
+        raise ConfigError(f"q_d: expected shape {s.shape} like s_r, got {q.shape}")
+    e = _edges(edges, s.shape[0])
+    if e.shape[0] == 0:
+        return -1
+    fwd = s[e[:, 0]] * q[e[:, 1]]
+    bwd = s[e[:, 1]] * q[e[:, 0]]
+    score = np.maximum(fwd, bwd)
+    k = int(np.argmax(score))
+    return k if score[k] > 0.0 else -1
+
+
+def adapt_blocked(c: np.ndarray, edge: int, G: float, tau_1: float = 0.3) -> np.ndarray:
+    """Lower the blocked connection towards G (Eq. 38): c += tau_1 (G - c) on that edge only.
+
+    Args:
+        c: connection weights, shape (E,), in [0, 1].
+        edge: index from ``blocked_connection``; -1 changes nothing.
+        G: the sonar signal of Eq. 35, [1].
+        tau_1: learning rate, [1].
+
+    Returns:
+        The new weights, shape (E,), clipped to [0, 1] (a new array).
+    """
+    w = _weights(c)
+    if edge == -1:
+        return np.clip(w, 0.0, 1.0)
+    if not 0 <= edge < w.shape[0]:
+        raise ConfigError(f"edge: expected an index in [0, {w.shape[0]}) or -1, got {edge}")
+    w[edge] += tau_1 * (float(G) - w[edge])
+    return np.clip(w, 0.0, 1.0)
+
+
+def recover(
+    c: np.ndarray,
+    edges: np.ndarray,
+    s_r: np.ndarray,
+    G: float,
+    e: float = 0.3,
+    tau_2: float = 0.05,
+) -> np.ndarray:
+    """Move the connections around the robot towards G (Eq. 39): c += tau_2 (G - c).
+
+    Every connection with an end neuron whose robot activity s^r exceeds e adapts (the
+    connections are undirected, so either end may be the paper's i1).
+
+    Args:
+        c: connection weights, shape (E,), in [0, 1].
+        edges: undirected connections, shape (E, 2), int node indices.
+        s_r: robot activity (Eq. 1), shape (m,).
+        G: the sonar signal of Eq. 35, [1].
+        e: activity threshold, [1].
+        tau_2: learning rate, [1].
+
+    Returns:
+        The new weights, shape (E,), clipped to [0, 1] (a new array).
+    """
+    s = _activity("s_r", s_r)
+    ed = _edges(edges, s.shape[0])
+    w = _weights(c, ed.shape[0])
+    near = (s[ed[:, 0]] > e) | (s[ed[:, 1]] > e)
+    w[near] += tau_2 * (float(G) - w[near])
+    return np.clip(w, 0.0, 1.0)
+
+
+def adapt_connections(
+    c: np.ndarray,
+    edges: np.ndarray,
+    s_r: np.ndarray,
+    q_d: np.ndarray,
+    G: float,
+    config: ObstacleConfig | None = None,
+) -> np.ndarray:
+    """One tick of connection-weight adaptation: Eqs. 37-38 when G < gamma, Eq. 39 when G > gamma.
+
+    Args:
+        c: connection weights, shape (E,), in [0, 1].
+        edges: undirected connections, shape (E, 2), int node indices.
+        s_r: robot activity (Eq. 1), shape (m,).
+        q_d: desired next state (Eq. 34), shape (m,).
+        G: the sonar signal of Eq. 35, [1].
+        config: parameters (Table A3 defaults if None).
+
+    Returns:
+        The new weights, shape (E,), in [0, 1] (a new array; unchanged copy when G == gamma).
+    """
+    cfg = config or ObstacleConfig()
+    if G < cfg.gamma:
+        return adapt_blocked(c, blocked_connection(edges, s_r, q_d), G, cfg.tau_1)
+    if G > cfg.gamma:
+        return recover(c, edges, s_r, G, cfg.e, cfg.tau_2)
+    return np.clip(_weights(c), 0.0, 1.0)

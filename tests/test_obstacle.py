@@ -1,0 +1,186 @@
+"""Tests of obstacle interaction (Eqs. 35-39), nao_bt/model/obstacle.py."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from nao_bt.conventions import sonar_normalize
+from nao_bt.errors import ConfigError
+from nao_bt.model.obstacle import (
+    ObstacleConfig,
+    adapt_blocked,
+    adapt_connections,
+    blocked_connection,
+    obstacle_signal,
+    recover,
+    reflex_active,
+    reflex_command,
+)
+
+CFG = ObstacleConfig()
+
+# A star: neuron 0 (robot) joined to 1, 2, 3; and 3 - 4 far from the robot.
+EDGES = np.array([[0, 1], [0, 2], [0, 3], [3, 4]])
+S_R = np.array([1.0, 0.2, 0.2, 0.2, 0.0])
+
+
+def test_signal_is_half_amplitude_at_offset():
+    """Eq. 35: G = a / 2 when s1 + s2 = c."""
+    assert obstacle_signal(0.25, 0.25) == pytest.approx(0.5)
+
+
+def test_signal_of_clear_readings_is_near_one():
+    """Eq. 35: both sonars at their far limit give G close to a = 1."""
+    assert obstacle_signal(1.0, 1.0) > 0.999
+
+
+def test_signal_grows_with_distance():
+    """Eq. 35: G increases as either reading increases."""
+    g = [obstacle_signal(s, 0.1) for s in np.linspace(0.0, 1.0, 11)]
+    assert all(a < b for a, b in zip(g, g[1:]))
+
+
+def test_reflex_fires_under_about_042_m():
+    """Eq. 35 with sonar_normalize: the reflex fires at 0.40 m on both sides, not at 0.45 m."""
+    near = float(sonar_normalize(0.40))
+    far = float(sonar_normalize(0.45))
+    assert reflex_active(obstacle_signal(near, near))
+    assert not reflex_active(obstacle_signal(far, far))
+
+
+def test_signal_rejects_raw_metres():
+    """Eq. 35 input: a reading outside [0, 1] (e.g. metres) raises ConfigError naming s1."""
+    with pytest.raises(ConfigError, match="s1"):
+        obstacle_signal(2.0, 0.5)
+
+
+def test_reflex_turns_left_when_left_is_freer():
+    """Eq. 36: s1 (left) > s2 gives theta = +c_o, a counter-clockwise turn to the left."""
+    _, turn = reflex_command(0.3, 0.0, 0.3)
+    assert turn == pytest.approx(CFG.c_o)
+
+
+def test_reflex_turns_right_when_right_is_freer():
+    """Eq. 36: s2 (right) > s1 gives theta = -c_o, a clockwise turn."""
+    _, turn = reflex_command(0.0, 0.3, 0.3)
+    assert turn == pytest.approx(-CFG.c_o)
+
+
+def test_reflex_backs_off_only_when_very_close():
+    """Section 5.1: walk backwards under 0.8 gamma, turn on the spot between 0.8 gamma and gamma."""
+    fwd_close, _ = reflex_command(0.0, 0.1, 0.7 * CFG.gamma)
+    fwd_mid, _ = reflex_command(0.0, 0.1, 0.9 * CFG.gamma)
+    assert fwd_close < 0.0
+    assert fwd_mid == 0.0
+
+
+def test_reflex_silent_when_clear():
+    """Eq. 36: with G >= gamma the reflex commands nothing."""
+    assert reflex_command(0.5, 0.5, CFG.gamma) == (0.0, 0.0)
+
+
+def test_blocked_connection_is_the_travelling_direction():
+    """Eq. 37: the connection from the robot's neuron to the most desired neighbour is chosen."""
+    q_d = np.array([0.0, 0.3, 1.0, 0.5, 0.9])
+    assert blocked_connection(EDGES, S_R, q_d) == 1
+
+
+def test_blocked_connection_considers_reverse_direction():
+    """Eq. 37: a connection stored as (i2, i1) is found when the robot sits at its second end."""
+    edges = np.array([[1, 2], [2, 0]])
+    s_r = np.array([1.0, 0.0, 0.0])
+    q_d = np.array([0.0, 0.0, 1.0])
+    assert blocked_connection(edges, s_r, q_d) == 1
+
+
+def test_no_desire_means_no_blocked_connection():
+    """Eq. 37: with q^d all zero there is no travelling direction (-1), and Eq. 38 changes nothing."""
+    c = np.ones(4)
+    k = blocked_connection(EDGES, S_R, np.zeros(5))
+    assert k == -1
+    assert np.array_equal(adapt_blocked(c, k, 0.1), c)
+
+
+def test_adapt_blocked_moves_one_weight_towards_g():
+    """Eq. 38: only the chosen weight changes, by tau_1 (G - c)."""
+    c = np.array([1.0, 0.8, 1.0, 1.0])
+    new = adapt_blocked(c, 1, 0.2, tau_1=0.3)
+    assert new[1] == pytest.approx(0.8 + 0.3 * (0.2 - 0.8))
+    assert np.array_equal(np.delete(new, 1), np.delete(c, 1))
+
+
+def test_adapt_blocked_does_not_change_its_input():
+    """Eq. 38 is pure: the caller's weight array is left as it was."""
+    c = np.ones(4)
+    adapt_blocked(c, 0, 0.0)
+    assert np.array_equal(c, np.ones(4))
+
+
+def test_repeated_obstacle_drives_blocked_weight_to_zero():
+    """Eqs. 37-38: a wall in the way for 30 ticks lowers that connection's weight under 0.01."""
+    c = np.ones(4)
+    q_d = np.array([0.0, 0.3, 1.0, 0.5, 0.0])
+    G = obstacle_signal(0.0, 0.0)
+    for _ in range(30):
+        c = adapt_connections(c, EDGES, S_R, q_d, G)
+    assert c[1] < 0.01
+    assert c[0] == 1.0 and c[2] == 1.0
+
+
+def test_recover_moves_only_connections_near_the_robot():
+    """Eq. 39: connections with an end above e move towards G, the others keep their weight."""
+    c = np.array([0.0, 0.0, 0.0, 0.0])
+    new = recover(c, EDGES, S_R, 1.0, e=0.3, tau_2=0.05)
+    assert np.allclose(new[:3], 0.05)
+    assert new[3] == 0.0
+
+
+def test_recovery_is_slower_than_the_fall():
+    """Eqs. 38-39: with tau_2 < tau_1, recovering to 0.9 takes more clear ticks than falling to 0.1."""
+    q_d = np.array([0.0, 0.0, 1.0, 0.0, 0.0])
+    blocked, clear = obstacle_signal(0.0, 0.0), obstacle_signal(1.0, 1.0)
+    c = np.ones(4)
+    fall = 0
+    while c[1] > 0.1:
+        c = adapt_connections(c, EDGES, S_R, q_d, blocked)
+        fall += 1
+    rise = 0
+    while c[1] < 0.9:
+        c = adapt_connections(c, EDGES, S_R, q_d, clear)
+        rise += 1
+    assert rise > 3 * fall
+
+
+def test_clear_readings_bring_a_blocked_weight_back():
+    """Eq. 39: 200 clear ticks around the robot bring a zero weight back above 0.99."""
+    c = np.array([1.0, 0.0, 1.0, 1.0])
+    for _ in range(200):
+        c = adapt_connections(c, EDGES, S_R, np.zeros(5), obstacle_signal(1.0, 1.0))
+    assert c[1] > 0.99
+
+
+def test_config_rejects_tau_out_of_range():
+    """ObstacleConfig: a learning rate above 1 is refused with ConfigError naming the field."""
+    with pytest.raises(ConfigError, match="tau_1"):
+        ObstacleConfig(tau_1=1.5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    readings=st.lists(
+        st.tuples(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.integers(0, 4)), min_size=1, max_size=40
+    ),
+    c0=st.lists(st.floats(0.0, 1.0), min_size=4, max_size=4),
+)
+def test_weights_stay_in_unit_interval(readings, c0):
+    """Eqs. 37-39: any sequence of sonar readings and robot positions keeps every weight in [0, 1]."""
+    c = np.array(c0)
+    for s1, s2, node in readings:
+        s_r = np.exp(-((np.arange(5) - node) ** 2) / 2.0)
+        q_d = np.roll(s_r, 1)
+        c = adapt_connections(c, EDGES, s_r, q_d, obstacle_signal(s1, s2))
+        assert np.all(np.isfinite(c))
+        assert np.all((c >= 0.0) & (c <= 1.0))
