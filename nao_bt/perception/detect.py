@@ -1,0 +1,320 @@
+"""Colour blobs against an empty-room background: candidate detections of the person and the robot's head marker."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from nao_bt.conventions import image_angle
+from nao_bt.errors import ImageError
+
+
+@dataclass(frozen=True)
+class HueBand:
+    """A colour class as a band in OpenCV's HSV space (hue 0..179, saturation and value 0..255).
+
+    Attributes:
+        hue_lo: lowest hue of the band, [OpenCV hue units, 2 deg each].
+        hue_hi: highest hue of the band, [OpenCV hue units].
+        sat_min: saturation under which a pixel is not this colour, [0..255].
+        sat_full: saturation from which a pixel counts fully (soft weight 1), [0..255].
+        val_min: value (brightness) under which a pixel is not this colour, [0..255].
+    """
+
+    hue_lo: int  # [OpenCV hue, 2 deg]
+    hue_hi: int  # [OpenCV hue, 2 deg]
+    sat_min: int = 110  # [0..255]
+    sat_full: int = 200  # [0..255]
+    val_min: int = 40  # [0..255]
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """What the detector looks for: colours of the person's shirt and the two marker halves, sizes, background cue.
+
+    Orange RGB (1, 0.45, 0) has OpenCV hue 13, magenta (1, 0, 1) 150, cyan (0, 1, 1) 90; shading by the
+    renderer's lighting changes value and a little saturation, not hue.
+
+    Attributes:
+        orange: colour band of the person's shirt.
+        magenta: colour band of the front half of the robot's head marker.
+        cyan: colour band of the back half of the robot's head marker.
+        diff_threshold: smallest per-channel difference to the background that counts as foreground, [0..255].
+        person_area: smallest and largest plausible shirt blob, [px^2].
+        marker_half_area: smallest and largest plausible area of one marker half, [px^2].
+        marker_pair_distance: largest distance between a magenta and a cyan centroid of one marker, [px].
+        max_blobs: at most this many blobs per colour are reported (largest first), [1].
+    """
+
+    orange: HueBand = field(default_factory=lambda: HueBand(5, 22))
+    magenta: HueBand = field(default_factory=lambda: HueBand(138, 162))
+    cyan: HueBand = field(default_factory=lambda: HueBand(80, 100))
+    diff_threshold: int = 25  # [0..255]
+    person_area: tuple[float, float] = (25.0, 6000.0)  # [px^2]
+    marker_half_area: tuple[float, float] = (1.5, 400.0)  # [px^2]
+    marker_pair_distance: float = 14.0  # [px]
+    max_blobs: int = 8  # [1]
+
+
+@dataclass(frozen=True)
+class Blobs:
+    """Connected regions of one colour class, largest first.
+
+    Attributes:
+        centroids: subpixel centroids weighted by colour membership, shape (n, 2), [px] (x right, y down).
+        areas: summed soft membership of each blob (about its pixel count), shape (n,), [px^2].
+        scores: how much each blob looks like the colour and size expected, shape (n,), in [0, 1].
+    """
+
+    centroids: np.ndarray
+    areas: np.ndarray
+    scores: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.centroids.shape[0])
+
+    def __repr__(self) -> str:
+        return f"Blobs(n={len(self)}, areas={np.round(self.areas, 1).tolist()})"
+
+
+@dataclass(frozen=True)
+class Markers:
+    """Robot head-marker candidates built from magenta/cyan blobs (pairs, or one half alone).
+
+    Attributes:
+        centres: marker centres (midpoint of the two halves, or the lone half's centroid), shape (n, 2), [px].
+        orientations: image angle from the cyan to the magenta centroid, shape (n,), [rad]; nan for a lone half.
+        separations: distance between the two half centroids, shape (n,), [px]; 0 for a lone half.
+        scores: plausibility of each candidate, shape (n,), in [0, 1] (pairs score higher than lone halves).
+    """
+
+    centres: np.ndarray
+    orientations: np.ndarray
+    separations: np.ndarray
+    scores: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.centres.shape[0])
+
+    def __repr__(self) -> str:
+        return f"Markers(n={len(self)}, scores={np.round(self.scores, 2).tolist()})"
+
+
+@dataclass(frozen=True)
+class Detections:
+    """Everything found in one ceiling image.
+
+    Attributes:
+        person: orange (shirt) blobs.
+        magenta: magenta blobs (front of the robot's marker).
+        cyan: cyan blobs (back of the robot's marker).
+        markers: robot-marker candidates assembled from the two colours.
+        foreground: boolean mask of pixels that differ from the background, shape (h, w).
+        agent_colour: boolean mask of pixels with any agent colour, background or not, shape (h, w)
+            (kept out of background learning).
+    """
+
+    person: Blobs
+    magenta: Blobs
+    cyan: Blobs
+    markers: Markers
+    foreground: np.ndarray
+    agent_colour: np.ndarray
+
+
+def check_image(image: np.ndarray, name: str = "image") -> np.ndarray:
+    """Check that an array is an RGB uint8 image.
+
+    Args:
+        image: the array to check, shape (h, w, 3), uint8.
+        name: what to call it in the error message.
+
+    Returns:
+        The same array.
+
+    Raises:
+        ImageError: when it is not an (h, w, 3) uint8 array with h, w > 0.
+    """
+    if not isinstance(image, np.ndarray) or image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
+        got = getattr(image, "shape", type(image).__name__), getattr(image, "dtype", "")
+        raise ImageError(f"{name}: expected an RGB uint8 array of shape (h, w, 3), got {got}")
+    if image.shape[0] == 0 or image.shape[1] == 0:
+        raise ImageError(f"{name}: image is empty, shape {image.shape}")
+    return image
+
+
+class BackgroundModel:
+    """The empty room as the camera sees it, optionally adapted slowly where no agent is.
+
+    Attributes:
+        image: current background estimate, shape (h, w, 3), float32, [0..255].
+        rate: blending factor per update where the scene matches the background, [1].
+    """
+
+    def __init__(self, background: np.ndarray, rate: float = 0.0) -> None:
+        """Start from an image of the empty room.
+
+        Args:
+            background: the empty room, shape (h, w, 3), uint8 RGB.
+            rate: per-update blending factor in [0, 1) for pixels that look like background (0 = fixed).
+        """
+        check_image(background, "background")
+        if not 0.0 <= rate < 1.0:
+            raise ValueError(f"background rate: expected a value in [0, 1), got {rate}")
+        self.image = background.astype(np.float32)
+        self._u8 = background.copy()
+        self.rate = float(rate)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Image shape (h, w, 3)."""
+        return self.image.shape
+
+    def foreground(self, image: np.ndarray, threshold: int) -> np.ndarray:
+        """Pixels that differ from the background by at least a threshold in some channel.
+
+        Args:
+            image: current frame, shape (h, w, 3), uint8 RGB.
+            threshold: smallest absolute channel difference that counts, [0..255].
+
+        Returns:
+            Foreground mask, shape (h, w), uint8 (255 = foreground, 0 = background).
+        """
+        d = cv2.absdiff(image, self._u8)
+        t = max(int(threshold) - 1, 0)
+        return cv2.bitwise_not(cv2.inRange(d, (0, 0, 0), (t, t, t)))
+
+    def update(self, image: np.ndarray, keep_out: np.ndarray) -> None:
+        """Blend the frame into the background outside a keep-out mask (agents, foreground).
+
+        Args:
+            image: current frame, shape (h, w, 3), uint8 RGB.
+            keep_out: True where the background must not learn, shape (h, w), bool.
+        """
+        if self.rate <= 0.0:
+            return
+        mask = (~keep_out).astype(np.uint8)
+        cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
+        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+
+    def __repr__(self) -> str:
+        return f"BackgroundModel(shape={self.image.shape}, rate={self.rate})"
+
+
+def _empty_blobs() -> Blobs:
+    return Blobs(np.zeros((0, 2)), np.zeros(0), np.zeros(0))
+
+
+def _colour_mask(hsv: np.ndarray, band: HueBand) -> np.ndarray:
+    """Pixels in a colour band, shape (h, w), uint8 (255 inside)."""
+    return cv2.inRange(hsv, (band.hue_lo, band.sat_min, band.val_min), (band.hue_hi, 255, 255))
+
+
+def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[float, float],
+           max_blobs: int) -> Blobs:
+    """Connected components of a colour mask with centroids weighted by soft colour membership.
+
+    A pixel's membership rises linearly with saturation from the band's ``sat_min`` to ``sat_full``, so pixels
+    only partly covered by the agent (blended with the floor at a blob's rim) count partly.
+    """
+    if cv2.countNonZero(mask) == 0:
+        return _empty_blobs()
+    n, labels = cv2.connectedComponents(mask, connectivity=8)
+    pts = cv2.findNonZero(mask).reshape(-1, 2)
+    xs, ys = pts[:, 0], pts[:, 1]
+    lab = labels[ys, xs]
+    span = float(max(band.sat_full - band.sat_min, 1))
+    w = np.minimum((sat[ys, xs].astype(np.float64) - band.sat_min + 1.0) / span, 1.0)
+    mass = np.bincount(lab, weights=w, minlength=n)[1:]
+    cx = np.bincount(lab, weights=w * xs, minlength=n)[1:]
+    cy = np.bincount(lab, weights=w * ys, minlength=n)[1:]
+    count = np.bincount(lab, minlength=n)[1:].astype(np.float64)
+    lo, hi = area_range
+    keep = (mass >= lo) & (mass <= hi * 1.5)
+    if not keep.any():
+        return _empty_blobs()
+    mass, cx, cy, count = mass[keep], cx[keep], cy[keep], count[keep]
+    purity = mass / np.maximum(count, 1.0)
+    size_ok = np.where(mass <= hi, 1.0, hi / mass)
+    scores = np.clip(purity * size_ok, 0.0, 1.0)
+    order = np.argsort(-mass)[:max_blobs]
+    cent = np.stack([cx / mass, cy / mass], axis=1)[order]
+    return Blobs(cent, mass[order], scores[order])
+
+
+def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
+    """Pair each magenta blob with its nearest cyan blob; unpaired halves become weak candidates."""
+    centres: list[np.ndarray] = []
+    angles: list[float] = []
+    seps: list[float] = []
+    scores: list[float] = []
+    used_c = np.zeros(len(cyan), bool)
+    used_m = np.zeros(len(magenta), bool)
+    if len(magenta) and len(cyan):
+        d = np.linalg.norm(magenta.centroids[:, None, :] - cyan.centroids[None, :, :], axis=2)
+        # Greedy: closest pairs first.
+        for flat in np.argsort(d, axis=None):
+            i, j = np.unravel_index(flat, d.shape)
+            if d[i, j] > max_pair:
+                break
+            if used_m[i] or used_c[j]:
+                continue
+            used_m[i] = used_c[j] = True
+            m, c = magenta.centroids[i], cyan.centroids[j]
+            # Area-weighted midpoint would drift when one half is partly hidden; the plain midpoint does not.
+            centres.append(0.5 * (m + c))
+            angles.append(float(image_angle(m[0] - c[0], m[1] - c[1])))
+            seps.append(float(d[i, j]))
+            balance = min(magenta.areas[i], cyan.areas[j]) / max(magenta.areas[i], cyan.areas[j])
+            scores.append(float(np.clip(0.5 + 0.5 * balance, 0, 1) * np.sqrt(magenta.scores[i] * cyan.scores[j])))
+    for blobs, used in ((magenta, used_m), (cyan, used_c)):
+        for i in np.flatnonzero(~used):
+            centres.append(blobs.centroids[i])
+            angles.append(float("nan"))
+            seps.append(0.0)
+            scores.append(0.4 * float(blobs.scores[i]))
+    if not centres:
+        return Markers(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
+    order = np.argsort(-np.asarray(scores))
+    return Markers(
+        np.asarray(centres, float)[order],
+        np.asarray(angles, float)[order],
+        np.asarray(seps, float)[order],
+        np.asarray(scores, float)[order],
+    )
+
+
+def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfig) -> Detections:
+    """Find shirt blobs and head-marker candidates in one ceiling image.
+
+    A pixel belongs to a colour class when its HSV value falls in the class's band and it differs from the
+    background by at least ``config.diff_threshold`` in some channel.
+
+    Args:
+        image: ceiling-camera frame, shape (h, w, 3), uint8 RGB, same shape as the background.
+        background: the empty-room model.
+        config: colours and sizes to look for.
+
+    Returns:
+        The detections of this frame.
+
+    Raises:
+        ImageError: when the image is not RGB uint8 or its shape differs from the background's.
+    """
+    check_image(image)
+    if image.shape != background.shape:
+        raise ImageError(f"image: expected shape {background.shape} like the background, got {image.shape}")
+    fg = background.foreground(image, config.diff_threshold)
+    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
+    sat = hsv[..., 1]
+    bands = (config.orange, config.magenta, config.cyan)
+    colour = [_colour_mask(hsv, band) for band in bands]
+    both = [cv2.bitwise_and(c, fg) for c in colour]
+    person = _blobs(both[0], sat, config.orange, config.person_area, config.max_blobs)
+    magenta = _blobs(both[1], sat, config.magenta, config.marker_half_area, config.max_blobs)
+    cyan = _blobs(both[2], sat, config.cyan, config.marker_half_area, config.max_blobs)
+    markers = _markers(magenta, cyan, config.marker_pair_distance)
+    any_colour = cv2.bitwise_or(cv2.bitwise_or(colour[0], colour[1]), colour[2])
+    return Detections(person, magenta, cyan, markers, fg > 0, any_colour > 0)
