@@ -354,3 +354,44 @@ def test_parse_keeps_line_numbers():
     """Parsed elements carry the line of their start tag."""
     root = parse_xml(b"<a>\n\n<b/>\n<c\n x='1'/></a>", "x.xml")
     assert [root.line] + [c.line for c in root.children] == [1, 3, 4]
+
+
+# ---- include ---------------------------------------------------------------------------------
+
+
+def test_include_merges_trees_of_another_file(tmp_path):
+    """<include path=.../> makes the other file's BehaviorTrees available as SubTrees."""
+    (tmp_path / "lib.xml").write_text(
+        '<root BTCPP_format="4">\n<BehaviorTree ID="Hold"><StandStill/></BehaviorTree>\n</root>\n'
+    )
+    p = write(tmp_path, '<include path="lib.xml"/>\n<BehaviorTree ID="Main"><SubTree ID="Hold"/></BehaviorTree>')
+    assert isinstance(load_tree(p).root.children[0], StandStill)
+
+
+def test_error_in_included_file_names_that_file(tmp_path):
+    """A bad node inside an included file is reported with the included file's name and line."""
+    (tmp_path / "lib.xml").write_text(
+        '<root BTCPP_format="4">\n<BehaviorTree ID="Hold">\n<Wait seconds="x"/>\n</BehaviorTree>\n</root>\n'
+    )
+    msg = error_of(tmp_path, '<include path="lib.xml"/>\n<BehaviorTree ID="Main"><SubTree ID="Hold"/></BehaviorTree>')
+    assert "lib.xml:3:" in msg and "seconds" in msg
+
+
+def test_include_cycle(tmp_path):
+    """Files that include each other are rejected as an include cycle."""
+    (tmp_path / "a.xml").write_text('<root BTCPP_format="4">\n<include path="t.xml"/>\n</root>\n')
+    msg = error_of(tmp_path, '<include path="a.xml"/>\n<BehaviorTree ID="Main"><StandStill/></BehaviorTree>')
+    assert "include cycle" in msg and "a.xml:2:" in msg
+
+
+def test_missing_include(tmp_path):
+    """An include of a missing file names the include line and the file."""
+    msg = error_of(tmp_path, '<include path="nope.xml"/>\n<BehaviorTree ID="Main"><StandStill/></BehaviorTree>')
+    assert "t.xml:2:" in msg and "nope.xml" in msg
+
+
+def test_tree_defined_twice_across_files(tmp_path):
+    """The same BehaviorTree ID in a file and in its include is rejected."""
+    (tmp_path / "lib.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="Main"><StandStill/></BehaviorTree></root>')
+    msg = error_of(tmp_path, '<include path="lib.xml"/>\n<BehaviorTree ID="Main"><StandStill/></BehaviorTree>')
+    assert "defined twice" in msg

@@ -31,6 +31,8 @@ IGNORED_ROOT_TAGS: tuple[str, ...] = ("TreeNodesModel",)
 MAX_FILE_BYTES: int = 2_000_000
 #: Deepest nesting of SubTrees accepted (a guard beside the cycle check).
 MAX_SUBTREE_DEPTH: int = 32
+#: Deepest nesting of <include> files accepted.
+MAX_INCLUDE_DEPTH: int = 8
 
 _DECLARATION = re.compile(rb"<!\s*(DOCTYPE|ENTITY|ELEMENT|ATTLIST|NOTATION)", re.IGNORECASE)
 _REF = re.compile(r"^\{@?([A-Za-z_][A-Za-z0-9_/]*)\}$")
@@ -46,12 +48,14 @@ class XmlElement:
         attrs: attributes in document order.
         line: 1-based line of the start tag.
         children: child elements in order.
+        source: the file it was read from (for messages).
     """
 
     tag: str
     attrs: dict[str, str]
     line: int
     children: list[XmlElement] = field(default_factory=list)
+    source: str = ""
 
     def __repr__(self) -> str:
         return f"<{self.tag} line {self.line}: {len(self.children)} children>"
@@ -92,7 +96,7 @@ def parse_xml(data: bytes, source: str) -> XmlElement:
     roots: list[XmlElement] = []
 
     def start(tag: str, attrs: dict[str, str]) -> None:
-        el = XmlElement(tag, dict(attrs), parser.CurrentLineNumber)
+        el = XmlElement(tag, dict(attrs), parser.CurrentLineNumber, source=source)
         (stack[-1].children if stack else roots).append(el)
         stack.append(el)
 
@@ -176,13 +180,14 @@ class _Checker:
     def __init__(self, path: Path, context: TreeContext) -> None:
         self.path = path
         self.context = context
+        self.included: set[Path] = set()
 
     def error(self, el: XmlElement, node: str, message: str) -> TreeError:
-        return TreeError(f"{self.path}:{el.line}: node <{node}>: {message}")
+        return TreeError(f"{el.source or self.path}:{el.line}: node <{node}>: {message}")
 
     # ---- structure -----------------------------------------------------------------------------
 
-    def document(self, root: XmlElement, main: str | None) -> TreeDocument:
+    def check_root(self, root: XmlElement) -> None:
         if root.tag != "root":
             raise self.error(root, root.tag, "the root element must be <root BTCPP_format=\"4\">")
         fmt = root.attrs.get("BTCPP_format")
@@ -192,14 +197,18 @@ class _Checker:
         for a in root.attrs:
             if a not in ("BTCPP_format", "main_tree_to_execute"):
                 raise self.error(root, "root", f"unknown attribute {a!r} (expected BTCPP_format, main_tree_to_execute)")
-        trees: dict[str, XmlElement] = {}
+
+    def collect(self, root: XmlElement, path: Path, trees: dict[str, XmlElement], chain: tuple[Path, ...]) -> int:
+        """Add the BehaviorTrees of a file and of the files it includes; return how many the file defines itself."""
+        own = 0
         for child in root.children:
             if child.tag in IGNORED_ROOT_TAGS:
                 continue
             if child.tag == "include":
-                raise self.error(child, "include", "<include> is not supported: put every tree in one file")
+                self.include(child, path, trees, chain)
+                continue
             if child.tag != "BehaviorTree":
-                raise self.error(child, child.tag, "expected <BehaviorTree ID=\"...\"> under <root>")
+                raise self.error(child, child.tag, "expected <BehaviorTree ID=\"...\"> or <include path=\"...\"> under <root>")
             tid = child.attrs.get("ID")
             if not tid:
                 raise self.error(child, "BehaviorTree", "missing required attribute ID")
@@ -207,17 +216,50 @@ class _Checker:
                 if a not in ("ID", "_description"):
                     raise self.error(child, f"BehaviorTree ID={tid!r}", f"unknown attribute {a!r}")
             if tid in trees:
-                raise self.error(child, f"BehaviorTree ID={tid!r}", f"ID defined twice (first on line {trees[tid].line})")
+                first = trees[tid]
+                raise self.error(
+                    child, f"BehaviorTree ID={tid!r}", f"ID defined twice (first at {first.source}:{first.line})"
+                )
             if len(child.children) != 1:
                 raise self.error(
                     child, f"BehaviorTree ID={tid!r}", f"must have exactly one child node, has {len(child.children)}"
                 )
             trees[tid] = child
+            own += 1
+        return own
+
+    def include(self, el: XmlElement, path: Path, trees: dict[str, XmlElement], chain: tuple[Path, ...]) -> None:
+        for a in el.attrs:
+            if a != "path":
+                raise self.error(el, "include", f"unknown attribute {a!r} (only path is supported)")
+        rel = el.attrs.get("path", "").strip()
+        if not rel:
+            raise self.error(el, "include", "missing required attribute path")
+        target = (path.parent / rel).resolve()
+        if target in chain:
+            loop = " -> ".join(p.name for p in chain[chain.index(target) :] + (target,))
+            raise self.error(el, "include", f"include cycle: {loop}")
+        if target in self.included:
+            return  # already merged through another include (a diamond, not a cycle)
+        if len(chain) > MAX_INCLUDE_DEPTH:
+            raise self.error(el, "include", f"includes nested deeper than {MAX_INCLUDE_DEPTH}")
+        try:
+            sub = read_tree_file(target)
+        except TreeError as exc:
+            raise self.error(el, "include", f"cannot include {rel!r}: {exc}") from None
+        self.check_root(sub)
+        self.included.add(target)
+        self.collect(sub, target, trees, chain + (target,))
+
+    def document(self, root: XmlElement, main: str | None) -> TreeDocument:
+        self.check_root(root)
+        trees: dict[str, XmlElement] = {}
+        own = self.collect(root, self.path, trees, (self.path.resolve(),))
         if not trees:
             raise self.error(root, "root", "no <BehaviorTree> in the file")
         chosen = main or root.attrs.get("main_tree_to_execute")
         if chosen is None:
-            if len(trees) > 1:
+            if own != 1:
                 raise self.error(
                     root, "root", f"main_tree_to_execute is missing and the file has {len(trees)} trees: {', '.join(trees)}"
                 )
@@ -401,9 +443,9 @@ class _Checker:
                 return spec.factory(name, kids[0], values, self.context)
             return spec.factory(name, kids, values, self.context)
         except NaoBtError as exc:
-            if isinstance(exc, TreeError) and str(exc).startswith(str(self.path)):
+            if isinstance(exc, TreeError) and str(exc).startswith(el.source or str(self.path)):
                 raise
-            raise type(exc)(f"{self.path}:{el.line}: node <{shown}>: {exc}") from None
+            raise type(exc)(f"{el.source or self.path}:{el.line}: node <{shown}>: {exc}") from None
         except ValueError as exc:
             raise self.error(el, shown, str(exc)) from None
 
