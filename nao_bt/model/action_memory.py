@@ -1,0 +1,182 @@
+"""Action memory: Sigma-Pi weights per directed edge, learned from observed transitions (Eqs. 14-20)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.special import i0e
+
+from nao_bt.conventions import image_angle
+from nao_bt.model.config import ActionConfig
+from nao_bt.model.graph import Graph
+
+
+def connection_orientation(dx: np.ndarray | float, dy: np.ndarray | float) -> np.ndarray | float:
+    """Orientation o_{i1 i2} of a connection (Eq. 15) in the image-angle convention.
+
+    Eq. 15 writes o = arcsin(dx / sqrt(dx^2 + dy^2)), replaced by pi - o when dy < 0; that is
+    the angle from +y towards +x, equal (mod 2 pi) to atan2(dx, dy) = image_angle(dx, dy).
+
+    Args:
+        dx: x_{i2} - x_{i1}, [px].
+        dy: y_{i2} - y_{i1}, [px].
+
+    Returns:
+        The orientation in (-pi, pi], [rad].
+    """
+    return image_angle(dx, dy)
+
+
+def connection_orientation_paper(dx: np.ndarray | float, dy: np.ndarray | float) -> np.ndarray:
+    """Eq. 15 exactly as printed (arcsin form), in [-pi/2, 3 pi/2), [rad]; for checking only."""
+    dx = np.asarray(dx, dtype=float)
+    dy = np.asarray(dy, dtype=float)
+    o = np.arcsin(dx / np.hypot(dx, dy))
+    return np.where(dy < 0, np.pi - o, o)
+
+
+def direction_angles(n: int) -> np.ndarray:
+    """Preferred directions theta_k = 2 pi k / n of the DNF neurons (10 k deg for n = 36), [rad]."""
+    return 2.0 * np.pi * np.arange(n) / n
+
+
+def von_mises_bump(o: np.ndarray | float, kappa: float, n: int = 36) -> np.ndarray:
+    """Circular normal bumps over the DNF directions (Eqs. 17-19).
+
+    p_k = exp(kappa cos(theta_k - o)) / (2 pi I_0(kappa)); Eq. 19's J_0 (the integral
+    (1/pi) int_0^pi exp(kappa cos t) dt) is the modified Bessel function I_0. Computed with the
+    scaled i0e for large kappa: p_k = exp(kappa (cos(theta_k - o) - 1)) / (2 pi i0e(kappa)).
+
+    Args:
+        o: bump centre(s), scalar or shape (b,), [rad].
+        kappa: concentration, [1].
+        n: number of directions, [1].
+
+    Returns:
+        Shape (n,) for a scalar o, else (b, n), [1 / rad] (a density over the circle).
+    """
+    theta = direction_angles(n)
+    o_arr = np.asarray(o, dtype=float)
+    cos = np.cos(theta - o_arr[..., None])
+    return np.exp(kappa * (cos - 1.0)) / (2.0 * np.pi * i0e(kappa))
+
+
+class ActionMemory:
+    """Sigma-Pi weights w_{k, i1, i2} stored per directed edge of a Graph (Eqs. 14-20).
+
+    For an edge row (i, j), i < j, ``graph.w_fwd[row]`` holds w_{., i, j} (moving i -> j) and
+    ``graph.w_bwd[row]`` holds w_{., j, i}. New edges start at zero weights.
+
+    Attributes:
+        config: kappa, eta, number of directions.
+        graph: the shared spatial memory.
+        theta: DNF directions, shape (n,), [rad].
+        n_learned: transitions learned so far.
+    """
+
+    def __init__(self, graph: Graph, config: ActionConfig | None = None) -> None:
+        """Attach an action memory to a graph.
+
+        Args:
+            graph: the spatial memory whose edges carry the weights (n_actions must match).
+            config: parameters (kappa = 8, eta = 0.2).
+        """
+        self.config = config if config is not None else ActionConfig()
+        if graph.n_actions != self.config.n_directions:
+            raise ValueError(f"ActionMemory: graph has {graph.n_actions} action weights per edge, "
+                             f"config wants {self.config.n_directions}")
+        self.graph = graph
+        self.theta = direction_angles(self.config.n_directions)
+        self._cos_t = np.cos(self.theta)
+        self._sin_t = np.sin(self.theta)
+        self._norm = 1.0 / (2.0 * math.pi * float(i0e(self.config.kappa)))
+        self.n_learned = 0
+
+    def __repr__(self) -> str:
+        return (f"ActionMemory(edges={self.graph.n_edges}, kappa={self.config.kappa}, "
+                f"eta={self.config.eta}, learned={self.n_learned})")
+
+    def learn_transition(self, i1: int, i2: int) -> bool:
+        """Learn an observed transition i1 -> i2 on both directed edges at once (Eqs. 15-20).
+
+        The connection's orientation o_{i1 i2} (Eq. 15) and the opposite o_{i2 i1} = o + pi
+        (Eq. 16) give target bumps p (Eqs. 17-18); both weight vectors move towards them with
+        Delta w = eta (p - w) (Eq. 20).
+
+        Args:
+            i1: the previous winner.
+            i2: the current winner.
+
+        Returns:
+            True when i1 != i2 are connected and the weights were updated.
+        """
+        g = self.graph
+        if i1 == i2:
+            return False
+        row = g.nbr[i1].get(i2)
+        if row is None:
+            return False
+        a, b = int(g.edge_ends[row, 0]), int(g.edge_ends[row, 1])
+        pos = g.pos
+        dx = float(pos[b, 0] - pos[a, 0])
+        dy = float(pos[b, 1] - pos[a, 1])
+        r = math.hypot(dx, dy)
+        if r == 0.0:
+            return False
+        # cos(theta_k - o_ab) with o_ab = atan2(dx, dy): cos theta cos o + sin theta sin o.
+        c = self._cos_t * (dy / r) + self._sin_t * (dx / r)
+        kappa = self.config.kappa
+        p_fwd = np.exp(kappa * (c - 1.0)) * self._norm  # bump at o_ab (Eq. 17)
+        p_bwd = np.exp(kappa * (-c - 1.0)) * self._norm  # bump at o_ab + pi (Eqs. 16, 18)
+        eta = self.config.eta
+        wf = g.w_fwd[row]
+        wb = g.w_bwd[row]
+        wf += eta * (p_fwd - wf)
+        wb += eta * (p_bwd - wb)
+        self.n_learned += 1
+        return True
+
+    def action_input(self, s_r: np.ndarray, q_d: np.ndarray) -> np.ndarray:
+        """Input to the action layer, Eq. 14, summed over directed edges only.
+
+        I_k = sum over edges (i, j) of w_{k,i,j} s_i q_j + w_{k,j,i} s_j q_i. Only the edges whose
+        products are non-zero enter the matrix product.
+
+        Args:
+            s_r: the robot's map activity s^r, shape (m,), [1].
+            q_d: the desired next state q^d, shape (m,), in [0, 1].
+
+        Returns:
+            I, shape (n_directions,), [1].
+        """
+        g = self.graph
+        m, e = g.n_neurons, g.n_edges
+        s_r = np.asarray(s_r, dtype=float)
+        q_d = np.asarray(q_d, dtype=float)
+        if s_r.shape != (m,) or q_d.shape != (m,):
+            raise ValueError(f"action_input: expected s_r and q_d of shape ({m},), got {s_r.shape}, {q_d.shape}")
+        ends = g.edge_ends[:e]
+        fwd = s_r[ends[:, 0]] * q_d[ends[:, 1]]
+        bwd = s_r[ends[:, 1]] * q_d[ends[:, 0]]
+        out = np.zeros(self.config.n_directions)
+        nf = np.flatnonzero(fwd)
+        if nf.size:
+            out += fwd[nf] @ g.w_fwd[nf]
+        nb = np.flatnonzero(bwd)
+        if nb.size:
+            out += bwd[nb] @ g.w_bwd[nb]
+        return out
+
+    def preferred_direction(self, i1: int, i2: int) -> float:
+        """Direction coded by w_{., i1, i2} (vector average over theta_k), [rad], nan if unlearned."""
+        g = self.graph
+        row = g.nbr[i1].get(i2)
+        if row is None:
+            return math.nan
+        w = g.w_fwd[row] if i1 < i2 else g.w_bwd[row]
+        vx = float(w @ self._sin_t)
+        vy = float(w @ self._cos_t)
+        if vx == 0.0 and vy == 0.0:
+            return math.nan
+        return math.atan2(vx, vy)

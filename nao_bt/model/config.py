@@ -1,0 +1,294 @@
+"""Frozen configuration of the sensorimotor map: the paper's Tables A1-A3 as defaults, with units."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+from nao_bt.errors import ConfigError
+
+
+def _check(cls_name: str, name: str, value: float, lo: float | None = None, hi: float | None = None,
+           lo_open: bool = False, hi_open: bool = False) -> None:
+    """Raise ConfigError unless ``value`` is a finite number in the given range."""
+    where = f"{cls_name}.{name}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+    if lo is not None and (value < lo or (lo_open and value == lo)):
+        raise ConfigError(f"{where}: expected {'>' if lo_open else '>='} {lo}, got {value!r}")
+    if hi is not None and (value > hi or (hi_open and value == hi)):
+        raise ConfigError(f"{where}: expected {'<' if hi_open else '<='} {hi}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class GWRConfig:
+    """Spatial memory, Growing When Required network (Eqs. 1-12); defaults are Table A1.
+
+    Attributes:
+        sigma: width of the Gaussian activity of Eq. 1, [px] (ceiling-image pixels).
+        eps_b: learning rate of the winner, epsilon_{i*} of Eq. 8, [1].
+        eps_n: learning rate of the winner's neighbours, epsilon_n of Eq. 9, [1].
+        tau_b: firing-counter rate of the winner, tau_b of Eq. 10, [1 per win].
+        tau_n: firing-counter rate of the neighbours, tau_n of Eq. 11, [1 per win of a neighbour].
+        mu: the counters decay towards mu * h0 (Eqs. 10-11), [1].
+        h0: firing counter of a new neuron, [1].
+        age_max: an edge older than this is removed (Eq. 12's age_m), [samples in which an end won].
+        a_t: activity threshold for insertion (Eq. 4 condition 1), [1].
+        h_t: firing-counter threshold for insertion (Eq. 4 condition 2), [1].
+        initial_capacity: preallocated neurons (arrays double when full; not in the paper), [neurons].
+    """
+
+    sigma: float = 20.0  # [px]
+    eps_b: float = 0.05  # [1]
+    eps_n: float = 0.02  # [1]
+    tau_b: float = 0.165  # [1]
+    tau_n: float = 0.066  # [1]
+    mu: float = 0.09  # [1]
+    h0: float = 1.0  # [1]
+    age_max: int = 50  # [steps]
+    a_t: float = 0.7  # [1]
+    h_t: float = 0.5  # [1]
+    initial_capacity: int = 64  # [neurons]
+
+    def __post_init__(self) -> None:
+        n = type(self).__name__
+        _check(n, "sigma", self.sigma, 0.0, lo_open=True)
+        for name in ("eps_b", "eps_n", "tau_b", "tau_n", "mu", "a_t"):
+            _check(n, name, getattr(self, name), 0.0, 1.0)
+        _check(n, "h0", self.h0, 0.0, lo_open=True)
+        _check(n, "h_t", self.h_t, 0.0)
+        _check(n, "age_max", self.age_max, 1)
+        _check(n, "initial_capacity", self.initial_capacity, 2)
+
+
+@dataclass(frozen=True)
+class ActionConfig:
+    """Action memory, Sigma-Pi weights (Eqs. 14-20); Table A2 except kappa.
+
+    Attributes:
+        n_directions: DNF neurons the weights project to, theta_k = 360 k / n degrees (Eq. 17), [1].
+        kappa: concentration of the von Mises bumps of Eqs. 17-18, [1]. Table A2 prints 0 (a flat
+            bump, which would teach no direction); 8 gives a half-width at half maximum of about 24 deg
+            (about 50 deg full width), a few DNF neurons wide.
+        eta: learning rate of Eq. 20, [1 per observed transition].
+    """
+
+    n_directions: int = 36  # [1]
+    kappa: float = 8.0  # [1]
+    eta: float = 0.2  # [1]
+
+    def __post_init__(self) -> None:
+        n = type(self).__name__
+        _check(n, "n_directions", self.n_directions, 3)
+        _check(n, "kappa", self.kappa, 0.0, 700.0)
+        _check(n, "eta", self.eta, 0.0, 1.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class DNFConfig:
+    """Action layer, ring dynamic neural field (Eqs. 21-26); sigma, g, d, c_o from Table A2.
+
+    beta, c (of Eq. 22), h and tau are not in the paper (Table A2's c = 0.3 repeats the rotation
+    constant c of Eq. 26); the defaults were measured to select one bump and to follow a moved
+    input (docs/model.md).
+
+    Attributes:
+        n: neurons on the ring, 360 / n degrees apart, [1].
+        sigma: width of the lateral excitation of Eq. 22, [neurons].
+        beta: amplitude of the lateral excitation of Eq. 22, [1].
+        c: global inhibition of Eq. 22 (a positive constant subtracted from every weight), [1].
+        g: offset of the sigmoid of Eq. 23, [1].
+        h: resting potential of Eq. 21, [1].
+        tau: time constant of Eq. 21 in field updates (one Euler step per update), [steps].
+        input_peak: the input I of Eq. 14 is scaled so that its maximum is this value before it
+            enters Eq. 21 (0 disables scaling), [1].
+        d: dead band of Eq. 26, [rad].
+        c_o: turn-rate command of Eq. 26 (normalized moveToward theta), [1].
+    """
+
+    n: int = 36  # [1]
+    sigma: float = 2.0  # [neurons]
+    beta: float = 6.0  # [1]
+    c: float = 4.0  # [1]
+    g: float = 3.0  # [1]
+    h: float = -2.0  # [1]
+    tau: float = 3.0  # [steps]
+    input_peak: float = 8.0  # [1]
+    d: float = 0.3  # [rad]
+    c_o: float = 0.3  # [1]
+
+    def __post_init__(self) -> None:
+        n = type(self).__name__
+        _check(n, "n", self.n, 3)
+        _check(n, "sigma", self.sigma, 0.0, lo_open=True)
+        _check(n, "beta", self.beta, 0.0)
+        _check(n, "c", self.c, 0.0)
+        _check(n, "g", self.g)
+        _check(n, "h", self.h)
+        _check(n, "tau", self.tau, 1.0)
+        _check(n, "input_peak", self.input_peak, 0.0)
+        _check(n, "d", self.d, 0.0, math.pi)
+        _check(n, "c_o", self.c_o, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class ObstacleConfig:
+    """Obstacle interaction (Eqs. 35-39); a, b, c, gamma, c_o, e from Table A3.
+
+    Attributes:
+        a: amplitude of G (Eq. 35), [1].
+        b: slope of G (Eq. 35), [1 per normalized sonar unit].
+        c: offset of G (Eq. 35), [normalized sonar units].
+        gamma: reflex threshold on G (Eq. 36; walking backwards below 0.8 gamma), [1].
+        c_o: turn-rate command of the reflex (Eq. 36, normalized moveToward theta), [1].
+        e: activity threshold s^r_i1 > e of the recovery rule (Eq. 39), [1].
+        backward_factor: walk backwards when G < backward_factor * gamma (Section 5.1), [1].
+        tau_1: learning rate of the blocked connection (Eq. 38), [1 per tick]. Not in the paper.
+        tau_2: recovery rate (Eq. 39), smaller than tau_1, [1 per tick]. Not in the paper.
+    """
+
+    a: float = 1.0  # [1]
+    b: float = 10.0  # [1]
+    c: float = 0.5  # [1]
+    gamma: float = 0.45  # [1]
+    c_o: float = 0.25  # [1]
+    e: float = 0.3  # [1]
+    backward_factor: float = 0.8  # [1]
+    tau_1: float = 0.3  # [1 per tick]
+    tau_2: float = 0.003  # [1 per tick]
+
+    def __post_init__(self) -> None:
+        n = type(self).__name__
+        _check(n, "a", self.a, 0.0, 1.0, lo_open=True)
+        _check(n, "b", self.b, 0.0, lo_open=True)
+        _check(n, "c", self.c)
+        _check(n, "gamma", self.gamma, 0.0, 1.0)
+        _check(n, "c_o", self.c_o, 0.0, 1.0)
+        _check(n, "e", self.e, 0.0, 1.0)
+        _check(n, "backward_factor", self.backward_factor, 0.0, 1.0)
+        _check(n, "tau_1", self.tau_1, 0.0, 1.0, lo_open=True)
+        _check(n, "tau_2", self.tau_2, 0.0, 1.0)
+        if self.tau_2 >= self.tau_1:
+            raise ConfigError(f"{n}.tau_2: expected < tau_1 = {self.tau_1} (Eq. 39), got {self.tau_2}")
+
+
+@dataclass(frozen=True)
+class PlanningConfig:
+    """Planning by reward spreading (Eqs. 27-34); nothing here is given by the paper.
+
+    Attributes:
+        discount: lambda of Eq. 31, reward kept per hop, [1].
+        softmax_gain: the goodness m is multiplied by this before the softmax of Eq. 29 (1 = as
+            printed), [1].
+        threshold_m: threshold of Eq. 30 on the softmax output, relative to its maximum, [1].
+    """
+
+    discount: float = 0.9  # [1]
+    softmax_gain: float = 1.0  # [1]
+    threshold_m: float = 0.5  # [1]
+
+    def __post_init__(self) -> None:
+        n = type(self).__name__
+        _check(n, "discount", self.discount, 0.0, 1.0, lo_open=True, hi_open=True)
+        _check(n, "softmax_gain", self.softmax_gain, 0.0, lo_open=True)
+        _check(n, "threshold_m", self.threshold_m, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class AppearanceConfig:
+    """Appearance memory (Eqs. 13, 28).
+
+    Attributes:
+        buffer_size: feature sets kept per neuron (Section 4.1.2: the last 64), [feature sets].
+        ratio: Lowe ratio of the nearest-neighbour descriptor match (not in the paper), [1].
+    """
+
+    buffer_size: int = 64  # [feature sets]
+    ratio: float = 0.75  # [1]
+
+    def __post_init__(self) -> None:
+        n = type(self).__name__
+        _check(n, "buffer_size", self.buffer_size, 1)
+        _check(n, "ratio", self.ratio, 0.0, 1.0, lo_open=True)
+
+
+_SECTIONS: dict[str, type] = {}
+
+
+@dataclass(frozen=True)
+class MapConfig:
+    """Everything the sensorimotor map needs, one frozen section per part.
+
+    Attributes:
+        gwr: spatial memory (Table A1).
+        action: action memory (Table A2, kappa changed).
+        dnf: action layer (Table A2 and measured values).
+        obstacle: obstacle interaction (Table A3).
+        planning: reward spreading.
+        appearance: appearance memory.
+    """
+
+    gwr: GWRConfig = field(default_factory=GWRConfig)
+    action: ActionConfig = field(default_factory=ActionConfig)
+    dnf: DNFConfig = field(default_factory=DNFConfig)
+    obstacle: ObstacleConfig = field(default_factory=ObstacleConfig)
+    planning: PlanningConfig = field(default_factory=PlanningConfig)
+    appearance: AppearanceConfig = field(default_factory=AppearanceConfig)
+
+    def __post_init__(self) -> None:
+        if self.action.n_directions != self.dnf.n:
+            raise ConfigError(f"MapConfig.action.n_directions ({self.action.n_directions}) must equal "
+                              f"MapConfig.dnf.n ({self.dnf.n})")
+
+    def to_json(self) -> str:
+        """The configuration as a JSON object string (sections of fields)."""
+        return json.dumps(asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "config") -> "MapConfig":
+        """Build a MapConfig from a dict of sections; unknown keys raise ConfigError naming them.
+
+        Args:
+            data: mapping section name -> mapping field -> value (missing ones take defaults).
+            where: prefix for error messages (for example a file name).
+
+        Returns:
+            The configuration.
+        """
+        if not isinstance(data, dict):
+            raise ConfigError(f"{where}: expected an object of sections, got {type(data).__name__}")
+        kwargs: dict[str, Any] = {}
+        for f in fields(cls):
+            section_cls = _SECTIONS[f.name]
+            sec = data.get(f.name, {})
+            if not isinstance(sec, dict):
+                raise ConfigError(f"{where}.{f.name}: expected an object, got {type(sec).__name__}")
+            known = {g.name for g in fields(section_cls)}
+            unknown = sorted(set(sec) - known)
+            if unknown:
+                raise ConfigError(f"{where}.{f.name}: unknown field(s) {', '.join(unknown)}")
+            try:
+                kwargs[f.name] = section_cls(**sec)
+            except ConfigError as exc:
+                raise ConfigError(f"{where}: {exc}") from None
+            except TypeError as exc:
+                raise ConfigError(f"{where}.{f.name}: {exc}") from None
+        unknown = sorted(set(data) - set(kwargs))
+        if unknown:
+            raise ConfigError(f"{where}: unknown section(s) {', '.join(unknown)}")
+        return cls(**kwargs)
+
+    @classmethod
+    def from_json(cls, text: str, where: str = "config") -> "MapConfig":
+        """Parse the output of to_json (ConfigError on bad JSON or values)."""
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ConfigError(f"{where}: not valid JSON ({exc})") from None
+        return cls.from_dict(data, where)
+
+
+_SECTIONS.update(gwr=GWRConfig, action=ActionConfig, dnf=DNFConfig, obstacle=ObstacleConfig,
+                 planning=PlanningConfig, appearance=AppearanceConfig)
