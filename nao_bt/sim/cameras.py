@@ -1,0 +1,398 @@
+"""Rendered cameras: the fish-eye (or pinhole) ceiling camera, the Nao's head camera, and one-off views."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import cv2
+import numpy as np
+import pybullet as p
+
+from nao_bt.conventions import IMAGE_HEIGHT, IMAGE_WIDTH
+from nao_bt.errors import ConfigError
+
+PoseProvider = Callable[[], tuple[np.ndarray, np.ndarray]]
+
+#: Direction towards the light in the world frame (from above, a little from the south-east), [unit-less].
+LIGHT_DIRECTION: tuple[float, float, float] = (0.4, -0.3, 1.0)
+
+#: The widest angle from the optical axis the intermediate pinhole render of the fish-eye covers, [rad].
+_MAX_PINHOLE_THETA: float = math.radians(75.0)
+
+
+def _check_size(size: tuple[int, int], where: str) -> tuple[int, int]:
+    w, h = (int(v) for v in size)
+    if w < 1 or h < 1:
+        raise ConfigError(f"{where}: image size must be two positive integers, got {size}")
+    return w, h
+
+
+def rotation_matrix(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a quaternion; its columns are the frame's x, y, z axes in the world.
+
+    Args:
+        quat: orientation (x, y, z, w), shape (4,).
+
+    Returns:
+        Shape (3, 3).
+    """
+    return np.asarray(p.getMatrixFromQuaternion([float(v) for v in quat]), dtype=float).reshape(3, 3)
+
+
+def _get_image(client: int, view: list[float], proj: list[float], width: int, height: int, shadows: bool) -> np.ndarray:
+    _, _, rgba, _, _ = p.getCameraImage(
+        width,
+        height,
+        viewMatrix=view,
+        projectionMatrix=proj,
+        shadow=int(bool(shadows)),
+        lightDirection=list(LIGHT_DIRECTION),
+        renderer=p.ER_TINY_RENDERER,
+        flags=p.ER_NO_SEGMENTATION_MASK,
+        physicsClientId=client,
+    )
+    return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
+
+
+def render_view(
+    client: int,
+    eye: np.ndarray,
+    target: np.ndarray,
+    up: np.ndarray,
+    fov_deg: float,
+    width: int = IMAGE_WIDTH,
+    height: int = IMAGE_HEIGHT,
+    near: float = 0.02,
+    far: float = 20.0,
+    aspect: float | None = None,
+    shadows: bool = False,
+) -> np.ndarray:
+    """Render a pinhole view from any pose with the TinyRenderer (no segmentation mask).
+
+    Args:
+        client: pybullet physics client id.
+        eye: camera position, shape (3,), [m].
+        target: a point on the optical axis, shape (3,), [m].
+        up: the world direction that appears up in the image, shape (3,).
+        fov_deg: vertical field of view, [deg].
+        width: image width, [px].
+        height: image height, [px].
+        near: near clipping distance, [m].
+        far: far clipping distance, [m].
+        aspect: horizontal/vertical extent ratio of the view; None means width / height (square pixels).
+        shadows: render shadows (about twice as slow).
+
+    Returns:
+        RGB image, shape (height, width, 3), uint8, row 0 at the top.
+    """
+    view = p.computeViewMatrix([float(v) for v in eye], [float(v) for v in target], [float(v) for v in up])
+    proj = p.computeProjectionMatrixFOV(float(fov_deg), float(aspect or width / height), float(near), float(far))
+    return _get_image(client, view, proj, int(width), int(height), shadows)
+
+
+# ---------------------------------------------------------------------------------------- ceiling camera
+@dataclass(frozen=True)
+class CeilingCameraConfig:
+    """The ceiling camera above the room centre, looking straight down, image up = north.
+
+    Attributes:
+        model: "fisheye" (equidistant, r = f * theta, like the paper's camera) or "pinhole".
+        height: camera height above the floor, [m].
+        fov_deg: horizontal field of view of the output image, [deg]; None chooses the widest
+            focal length that still shows the whole room floor (with `margin`).
+        margin: fraction of the image half-size left around the floor when fitting, [1].
+        rate_hz: frame rate, [Hz].
+        image_size: output (width, height), [px].
+        render_px_per_rad: fisheye only: focal length of the wide intermediate pinhole render, [px/rad]
+            (its resolution at the image centre; the render's pixel count, and cost, grow with its square).
+        near: near clipping distance, [m].
+        far: far clipping distance, [m].
+        shadows: render shadows (about twice as slow; off by default).
+    """
+
+    model: str = "fisheye"
+    height: float = 2.7  # [m]
+    fov_deg: float | None = None  # [deg]
+    margin: float = 0.02  # [1]
+    rate_hz: float = 10.0  # [Hz]
+    image_size: tuple[int, int] = (IMAGE_WIDTH, IMAGE_HEIGHT)  # [px]
+    render_px_per_rad: float = 100.0  # [px/rad]
+    near: float = 0.1  # [m]
+    far: float = 10.0  # [m]
+    shadows: bool = False
+
+    def __post_init__(self) -> None:
+        if self.model not in ("fisheye", "pinhole"):
+            raise ConfigError(f"ceiling_camera.model: expected 'fisheye' or 'pinhole', got {self.model!r}")
+        for name in ("height", "rate_hz", "render_px_per_rad", "near", "far"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"ceiling_camera.{name}: expected a number > 0, got {getattr(self, name)!r}")
+        if self.fov_deg is not None and not 0 < self.fov_deg < (360.0 if self.model == "fisheye" else 170.0):
+            raise ConfigError(f"ceiling_camera.fov_deg: expected a field of view in (0, 170) deg, got {self.fov_deg}")
+        if not 0 <= self.margin < 0.5:
+            raise ConfigError(f"ceiling_camera.margin: expected a fraction in [0, 0.5), got {self.margin}")
+        if not self.far > self.near:
+            raise ConfigError(f"ceiling_camera.far: expected > near {self.near}, got {self.far}")
+        _check_size(self.image_size, "ceiling_camera.image_size")
+
+
+class CeilingCamera:
+    """Camera at (0, 0, height) looking down: image +x = world +X, image +y = world -Y.
+
+    Pixel coordinates put the centre of pixel (column i, row j) at (i, j); the optical axis is at
+    ((w-1)/2, (h-1)/2). A point at camera-relative (a, b) = (x, -y) and depth h - z lies at angle
+    theta = atan2(hypot(a, b), h - z) from the axis and maps to the radius r = f * theta (fisheye)
+    or r = f * tan(theta) (pinhole) in the direction (a, b).
+
+    The fish-eye image is made by rendering a wide pinhole view once per frame and remapping it with
+    maps computed once (cv2.remap); rays more than 75 deg off axis (the image corners) stay black.
+
+    Attributes:
+        config: the configuration.
+        room_size: (W, D) of the room, [m].
+        position: camera position, shape (3,), [m].
+        focal: f of the output model, [px/rad] (fisheye) or [px] (pinhole).
+        fov_deg: horizontal field of view of the output image, [deg].
+        floor_visible: True when the whole room floor lies inside the image.
+        period: time between frames, [s].
+    """
+
+    def __init__(self, client: int, config: CeilingCameraConfig, room_size: tuple[float, float]) -> None:
+        """Fit the model to the room and precompute the fish-eye maps.
+
+        Args:
+            client: pybullet physics client id.
+            config: camera configuration.
+            room_size: room width W (x) and depth D (y), [m].
+        """
+        self.client = client
+        self.config = config
+        w, d = (float(v) for v in room_size)
+        if not (w > 0 and d > 0):
+            raise ConfigError(f"ceiling camera: room size must be positive, got {room_size}")
+        self.room_size = (w, d)
+        self.position = np.array([0.0, 0.0, float(config.height)])
+        self._w, self._h = _check_size(config.image_size, "ceiling_camera.image_size")
+        self._c = np.array([(self._w - 1) / 2.0, (self._h - 1) / 2.0])
+        self.period = 1.0 / config.rate_hz
+        fisheye = config.model == "fisheye"
+        if config.fov_deg is None:
+            self.focal = self._fit_focal()
+        else:
+            half = math.radians(config.fov_deg) / 2.0
+            self.focal = (self._w / 2.0) / (half if fisheye else math.tan(half))
+        half_w = (self._w / 2.0) / self.focal
+        self.fov_deg = math.degrees(2.0 * (half_w if fisheye else math.atan(half_w)))
+        uv = self.floor_to_pixel(self._floor_border())
+        self.floor_visible = bool(
+            np.all((uv[:, 0] >= -0.5) & (uv[:, 0] <= self._w - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] <= self._h - 0.5))
+        )
+        self._view = p.computeViewMatrix(self.position.tolist(), [0.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+        if fisheye:
+            self._setup_fisheye()
+        else:
+            vfov = math.degrees(2.0 * math.atan((self._h / 2.0) / self.focal))
+            self._proj = p.computeProjectionMatrixFOV(vfov, self._w / self._h, config.near, config.far)
+            self._render_size = (self._w, self._h)
+
+    def __repr__(self) -> str:
+        return (
+            f"CeilingCamera(model={self.config.model}, height={self.config.height} m, "
+            f"fov={self.fov_deg:.1f} deg, focal={self.focal:.1f}, floor_visible={self.floor_visible}, "
+            f"render={self._render_size[0]}x{self._render_size[1]})"
+        )
+
+    def _floor_border(self) -> np.ndarray:
+        """Points along the border of the room floor, shape (1604, 2), [m]."""
+        w, d = self.room_size
+        s = np.linspace(-0.5, 0.5, 401)
+        return np.concatenate(
+            [np.stack([s * w, np.full_like(s, -d / 2)], 1), np.stack([s * w, np.full_like(s, d / 2)], 1),
+             np.stack([np.full_like(s, -w / 2), s * d], 1), np.stack([np.full_like(s, w / 2), s * d], 1)]
+        )
+
+    def _fit_focal(self) -> float:
+        """Largest f that keeps every point of the floor's border inside the (margin-shrunk) image."""
+        unit = self._project_unit(self._floor_border(), 0.0)  # pixel offset per unit focal length
+        keep = 1.0 - self.config.margin
+        with np.errstate(divide="ignore"):
+            fx = (self._w / 2.0 - 0.5) * keep / np.abs(unit[:, 0])
+            fy = (self._h / 2.0 - 0.5) * keep / np.abs(unit[:, 1])
+        return float(min(fx.min(), fy.min()))
+
+    def _project_unit(self, xy: np.ndarray, z: float) -> np.ndarray:
+        """Image offsets from the axis for focal length 1, shape (n, 2)."""
+        pts = np.asarray(xy, dtype=float).reshape(-1, 2)
+        a, b = pts[:, 0] - self.position[0], -(pts[:, 1] - self.position[1])
+        depth = self.position[2] - float(z)
+        if depth <= 0:
+            raise ConfigError(f"ceiling camera: plane z={z} m is not below the camera at {self.position[2]} m")
+        rho = np.hypot(a, b)
+        if self.config.model == "fisheye":
+            scale = np.where(rho > 1e-12, np.arctan2(rho, depth) / np.maximum(rho, 1e-12), 1.0 / depth)
+        else:
+            scale = np.full_like(rho, 1.0 / depth)
+        return np.stack([a * scale, b * scale], 1)
+
+    def floor_to_pixel(self, xy: np.ndarray, z: float = 0.0) -> np.ndarray:
+        """Image position of world points on the horizontal plane at height z (scoring and drawing only).
+
+        Args:
+            xy: world positions, shape (n, 2), [m].
+            z: height of the plane, [m] (0 = floor; use ~1.3 for the person's shirt).
+
+        Returns:
+            Pixel positions (x right, y down), shape (n, 2), [px].
+        """
+        return self._c + self.focal * self._project_unit(xy, z)
+
+    def pixel_to_floor(self, uv: np.ndarray, z: float = 0.0) -> np.ndarray:
+        """World point on the plane at height z seen at the given pixels (exact inverse of floor_to_pixel).
+
+        Args:
+            uv: pixel positions, shape (n, 2), [px].
+            z: height of the plane, [m].
+
+        Returns:
+            World positions, shape (n, 2), [m]; nan for fish-eye pixels 90 deg or more off axis.
+        """
+        q = (np.asarray(uv, dtype=float).reshape(-1, 2) - self._c) / self.focal
+        depth = self.position[2] - float(z)
+        if depth <= 0:
+            raise ConfigError(f"ceiling camera: plane z={z} m is not below the camera at {self.position[2]} m")
+        r = np.hypot(q[:, 0], q[:, 1])
+        if self.config.model == "fisheye":
+            with np.errstate(invalid="ignore"):
+                rho = np.where(r < math.pi / 2, depth * np.tan(np.minimum(r, math.pi / 2 - 1e-9)), np.nan)
+            scale = np.where(r > 1e-12, rho / np.maximum(r, 1e-12), depth)
+        else:
+            scale = np.full_like(r, depth)
+        a, b = q[:, 0] * scale, q[:, 1] * scale
+        return np.stack([self.position[0] + a, self.position[1] - b], 1)
+
+    def _setup_fisheye(self) -> None:
+        fp = float(self.config.render_px_per_rad)
+        tx = min((self._w / 2.0) / self.focal, _MAX_PINHOLE_THETA)
+        ty = min((self._h / 2.0) / self.focal, _MAX_PINHOLE_THETA)
+        wr = 2 * int(math.ceil(fp * math.tan(tx)))
+        hr = 2 * int(math.ceil(fp * math.tan(ty)))
+        self._render_size = (wr, hr)
+        vfov = math.degrees(2.0 * math.atan((hr / 2.0) / fp))
+        self._proj = p.computeProjectionMatrixFOV(vfov, wr / hr, self.config.near, self.config.far)
+        u, v = np.meshgrid(np.arange(self._w, dtype=float), np.arange(self._h, dtype=float))
+        du, dv = u - self._c[0], v - self._c[1]
+        r = np.hypot(du, dv)
+        theta = r / self.focal
+        ok = theta < _MAX_PINHOLE_THETA
+        ratio = np.where(r > 1e-12, np.tan(np.minimum(theta, _MAX_PINHOLE_THETA)) / np.maximum(r, 1e-12), 1.0 / self.focal)
+        cxr, cyr = (wr - 1) / 2.0, (hr - 1) / 2.0
+        mx = np.where(ok, cxr + fp * ratio * du, -10.0).astype(np.float32)
+        my = np.where(ok, cyr + fp * ratio * dv, -10.0).astype(np.float32)
+        self._maps = cv2.convertMaps(mx, my, cv2.CV_16SC2)
+
+    def render_wide(self) -> np.ndarray:
+        """The intermediate pinhole render (fish-eye) or the image itself (pinhole).
+
+        Returns:
+            RGB image, shape (h, w, 3), uint8.
+        """
+        wr, hr = self._render_size
+        return _get_image(self.client, self._view, self._proj, wr, hr, self.config.shadows)
+
+    def remap(self, wide: np.ndarray) -> np.ndarray:
+        """Turn an intermediate pinhole render into the fish-eye image (identity for the pinhole model).
+
+        Args:
+            wide: image from render_wide.
+
+        Returns:
+            RGB image, shape (height, width, 3), uint8.
+        """
+        if self.config.model != "fisheye":
+            return wide
+        return cv2.remap(wide, self._maps[0], self._maps[1], cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0))
+
+    def render(self) -> np.ndarray:
+        """Render a frame.
+
+        Returns:
+            RGB image, shape (height, width, 3) = (240, 320, 3) by default, uint8.
+        """
+        return self.remap(self.render_wide())
+
+
+# ---------------------------------------------------------------------------------------- head camera
+@dataclass(frozen=True)
+class HeadCameraConfig:
+    """The Nao's top head camera (CameraTop frame: x is the optical axis, z is image up).
+
+    Attributes:
+        hfov_deg: horizontal field of view, [deg] (Nao V5 top camera).
+        vfov_deg: vertical field of view, [deg].
+        rate_hz: frame rate, [Hz].
+        image_size: (width, height), [px].
+        near: near clipping distance, [m].
+        far: far clipping distance, [m].
+        shadows: render shadows (about twice as slow; off by default).
+    """
+
+    hfov_deg: float = 60.9  # [deg]
+    vfov_deg: float = 47.6  # [deg]
+    rate_hz: float = 10.0  # [Hz]
+    image_size: tuple[int, int] = (IMAGE_WIDTH, IMAGE_HEIGHT)  # [px]
+    near: float = 0.03  # [m]
+    far: float = 10.0  # [m]
+    shadows: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("hfov_deg", "vfov_deg"):
+            if not 0 < getattr(self, name) < 170:
+                raise ConfigError(f"head_camera.{name}: expected a field of view in (0, 170) deg, got {getattr(self, name)!r}")
+        for name in ("rate_hz", "near", "far"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"head_camera.{name}: expected a number > 0, got {getattr(self, name)!r}")
+        if not self.far > self.near:
+            raise ConfigError(f"head_camera.far: expected > near {self.near}, got {self.far}")
+        _check_size(self.image_size, "head_camera.image_size")
+
+
+class HeadCamera:
+    """Pinhole camera carried by a moving frame (the Nao's CameraTop link).
+
+    Attributes:
+        config: the configuration.
+        period: time between frames, [s].
+    """
+
+    def __init__(self, client: int, pose_provider: PoseProvider, config: HeadCameraConfig) -> None:
+        """Args:
+        client: pybullet physics client id.
+        pose_provider: returns the camera frame's (position (3,) [m], quaternion xyzw (4,)) in the world.
+        config: camera configuration.
+        """
+        self.client = client
+        self.config = config
+        self._pose = pose_provider
+        self._w, self._h = _check_size(config.image_size, "head_camera.image_size")
+        self.period = 1.0 / config.rate_hz
+        aspect = math.tan(math.radians(config.hfov_deg) / 2) / math.tan(math.radians(config.vfov_deg) / 2)
+        self._proj = p.computeProjectionMatrixFOV(config.vfov_deg, aspect, config.near, config.far)
+
+    def __repr__(self) -> str:
+        c = self.config
+        return f"HeadCamera({self._w}x{self._h}, fov={c.hfov_deg}x{c.vfov_deg} deg, {c.rate_hz} Hz)"
+
+    def render(self) -> np.ndarray:
+        """Render a frame from the provider's current pose.
+
+        Returns:
+            RGB image, shape (height, width, 3), uint8.
+        """
+        pos, quat = self._pose()
+        eye = np.asarray(pos, dtype=float).reshape(3)
+        rot = rotation_matrix(quat)
+        view = p.computeViewMatrix(eye.tolist(), (eye + rot[:, 0]).tolist(), rot[:, 2].tolist())
+        return _get_image(self.client, view, self._proj, self._w, self._h, self.config.shadows)
