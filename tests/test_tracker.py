@@ -1,0 +1,162 @@
+"""Tests of nao_bt.perception.tracker on synthetic scenes (behaviours) and, when available, on World renders."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+import synthetic_ceiling as sc
+from nao_bt.conventions import wrap_angle
+from nao_bt.errors import ImageError
+from nao_bt.perception.tracker import CeilingTracker, Hypotheses, TrackerConfig
+
+DT = 0.1  # [s], the paper's 10 fps
+
+
+@pytest.fixture(scope="module")
+def bg() -> np.ndarray:
+    return sc.background(seed=1)
+
+
+Scene = Callable[[float], dict]
+
+
+def _run(bg: np.ndarray, scene: Scene, duration: float, seed: int = 0) -> list[tuple[float, dict, object]]:
+    """Render a synthetic scene at 10 Hz and track it; returns (t, truth, estimate) per frame."""
+    tracker = CeilingTracker(TrackerConfig(), bg, np.random.default_rng(seed))
+    out = []
+    for k in range(int(round(duration / DT))):
+        t = k * DT
+        truth = scene(t)
+        img = sc.render(bg, person=truth.get("person"), robot=truth.get("robot"),
+                        distractor=truth.get("distractor"))
+        out.append((t, truth, tracker.update(img, t)))
+    return out
+
+
+def _err(est: Hypotheses, xy: tuple) -> float:
+    return float(np.linalg.norm(est.best() - np.asarray(xy[:2])))
+
+
+def _walk(t: float) -> dict:
+    """Person walking +x at 30 px/s; robot walking +x at 10 px/s (image angle 90 deg)."""
+    return {"person": (40 + 30 * t, 120.0, 0.0), "robot": (100 + 10 * t, 60.0, np.pi / 2)}
+
+
+def test_hypotheses_best_is_the_heaviest() -> None:
+    """best() returns the position of the hypothesis with the largest weight, and None when empty."""
+    h = Hypotheses(np.array([[1.0, 2.0], [3.0, 4.0]]), np.array([0.3, 0.7]), 0.5)
+    np.testing.assert_array_equal(h.best(), [3.0, 4.0])
+    assert Hypotheses(np.zeros((0, 2)), np.zeros(0), 0.0).best() is None
+
+
+def test_tracks_both_agents_and_the_orientation(bg: np.ndarray) -> None:
+    """On a walking scene the errors are under 2 px and the robot's image angle is 90 deg within 5 deg."""
+    frames = _run(bg, _walk, 4.0)[5:]
+    assert max(_err(e.person, tr["person"]) for _, tr, e in frames) < 2.0
+    assert max(_err(e.robot, tr["robot"]) for _, tr, e in frames) < 2.0
+    assert max(abs(np.degrees(wrap_angle(e.robot_orientation - np.pi / 2))) for _, _, e in frames) < 5.0
+
+
+def test_weights_sum_to_one_and_at_most_five_hypotheses(bg: np.ndarray) -> None:
+    """Every estimate has 1..5 hypotheses per agent whose weights sum to 1, confidence in [0, 1]."""
+    for _, _, e in _run(bg, _walk, 2.0):
+        for h in (e.person, e.robot):
+            assert 1 <= len(h) <= 5
+            assert abs(h.weights.sum() - 1.0) < 1e-9
+            assert 0.0 <= h.confidence <= 1.0
+
+
+def test_occlusion_lowers_confidence_and_spreads_then_recovers(bg: np.ndarray) -> None:
+    """Through a 2 s occlusion the person's confidence falls and the cloud spreads; 1 s after, error < 4 px."""
+
+    def scene(t: float) -> dict:
+        s = _walk(t)
+        if 3.0 <= t < 5.0:
+            s["person"] = None
+        return s
+
+    frames = _run(bg, scene, 6.5)
+    by_t = {round(t, 1): (tr, e) for t, tr, e in frames}
+    seen, hidden = by_t[2.9][1].person, by_t[4.9][1].person
+    assert hidden.confidence < 0.5 * seen.confidence
+    assert len(hidden) > len(seen)
+    truth = (40 + 30 * 6.0, 120.0)
+    assert all(_err(by_t[round(t, 1)][1].person, (40 + 30 * t, 120.0)) < 4.0 for t in np.arange(6.0, 6.45, 0.1))
+    assert _err(by_t[6.0][1].person, truth) < 4.0
+
+
+def test_kidnapped_robot_is_reacquired_within_one_second(bg: np.ndarray) -> None:
+    """After the robot is moved 200 px at t = 3 s the estimate is within 4 px and the heading right by t = 4 s."""
+
+    def scene(t: float) -> dict:
+        s = _walk(t)
+        if t >= 3.0:
+            s["robot"] = (260.0, 200.0 - 5 * (t - 3.0), np.pi)  # now walking -y (image angle 180 deg)
+        return s
+
+    frames = _run(bg, scene, 4.5)
+    after = [(t, tr, e) for t, tr, e in frames if t >= 3.95]
+    assert all(_err(e.robot, tr["robot"]) < 4.0 for _, tr, e in after)
+    assert all(abs(np.degrees(wrap_angle(e.robot_orientation - np.pi))) < 10.0 for _, _, e in after)
+
+
+def test_static_distractor_does_not_capture_the_person(bg: np.ndarray) -> None:
+    """A second orange person standing on the path is passed; 1 s after the blobs separate the error is < 4 px."""
+
+    def scene(t: float) -> dict:
+        s = _walk(t)
+        s["distractor"] = (200.0, 125.0, 0.0)
+        return s
+
+    frames = _run(bg, scene, 8.0)
+    late = [(t, tr, e) for t, tr, e in frames if t >= 7.0]  # blobs separate at about t = 6.1 s
+    assert all(_err(e.person, tr["person"]) < 4.0 for _, tr, e in late)
+
+
+def test_crossing_distractor_does_not_capture_the_person(bg: np.ndarray) -> None:
+    """A second orange person walking the other way through the person leaves the track on the person."""
+
+    def scene(t: float) -> dict:
+        s = _walk(t)
+        s["distractor"] = (280.0 - 30 * t, 120.0 + (t - 4.0) * 8.0, 0.0)
+        return s
+
+    frames = _run(bg, scene, 6.5)
+    late = [(t, tr, e) for t, tr, e in frames if t >= 5.0]
+    assert all(_err(e.person, tr["person"]) < 4.0 for _, tr, e in late)
+
+
+def test_predict_only_frames_keep_the_estimate_moving(bg: np.ndarray) -> None:
+    """With image None the person's estimate moves on along its velocity."""
+    tracker = CeilingTracker(TrackerConfig(), bg, np.random.default_rng(0))
+    for k in range(30):
+        e = tracker.update(sc.render(bg, person=_walk(k * DT)["person"]), k * DT)
+    x0 = e.person.best()[0]
+    e = tracker.update(None, 3.3)
+    assert e.person.best()[0] - x0 > 5.0
+
+
+def test_same_seed_same_estimates(bg: np.ndarray) -> None:
+    """Two trackers with equally seeded generators give identical estimates."""
+    a = _run(bg, _walk, 1.0, seed=4)
+    b = _run(bg, _walk, 1.0, seed=4)
+    for (_, _, ea), (_, _, eb) in zip(a, b):
+        np.testing.assert_array_equal(ea.person.positions, eb.person.positions)
+
+
+def test_never_seen_agent_has_no_hypotheses(bg: np.ndarray) -> None:
+    """In an empty room both agents have no hypotheses, zero confidence and an unknown orientation."""
+    tracker = CeilingTracker(TrackerConfig(), bg, np.random.default_rng(0))
+    e = tracker.update(bg.copy(), 0.0)
+    assert len(e.person) == 0 and len(e.robot) == 0 and e.person.confidence == 0.0
+    assert np.isnan(e.robot_orientation)
+
+
+def test_bad_frame_raises_image_error(bg: np.ndarray) -> None:
+    """A grey frame is rejected with ImageError rather than crashing inside OpenCV."""
+    tracker = CeilingTracker(TrackerConfig(), bg, np.random.default_rng(0))
+    with pytest.raises(ImageError):
+        tracker.update(np.zeros((240, 320), np.uint8), 0.0)
