@@ -1,4 +1,9 @@
-"""Frozen configuration of the sensorimotor map: the paper's Tables A1-A3 as defaults, with units."""
+"""Frozen configuration of the sensorimotor map: the paper's Tables A1-A3 as defaults, with units.
+
+ObstacleConfig (Table A3) lives in obstacle.py, PlanningConfig in reward.py and AppearanceConfig in
+appearance.py, next to the equations they parametrize; they are re-exported here and composed
+into MapConfig.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +13,12 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from nao_bt.errors import ConfigError
+from nao_bt.model.appearance import AppearanceConfig
+from nao_bt.model.obstacle import ObstacleConfig
+from nao_bt.model.reward import PlanningConfig
+
+__all__ = ["ActionConfig", "AppearanceConfig", "DNFConfig", "GWRConfig", "MapConfig", "ObstacleConfig",
+           "PlanningConfig"]
 
 
 def _check(cls_name: str, name: str, value: float, lo: float | None = None, hi: float | None = None,
@@ -20,6 +31,14 @@ def _check(cls_name: str, name: str, value: float, lo: float | None = None, hi: 
         raise ConfigError(f"{where}: expected {'>' if lo_open else '>='} {lo}, got {value!r}")
     if hi is not None and (value > hi or (hi_open and value == hi)):
         raise ConfigError(f"{where}: expected {'<' if hi_open else '<='} {hi}, got {value!r}")
+
+
+def _check_int(cls_name: str, name: str, value: int, lo: int) -> None:
+    """Raise ConfigError unless ``value`` is an integer >= lo."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f"{cls_name}.{name}: expected an integer, got {value!r}")
+    if value < lo:
+        raise ConfigError(f"{cls_name}.{name}: expected >= {lo}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -59,8 +78,8 @@ class GWRConfig:
             _check(n, name, getattr(self, name), 0.0, 1.0)
         _check(n, "h0", self.h0, 0.0, lo_open=True)
         _check(n, "h_t", self.h_t, 0.0)
-        _check(n, "age_max", self.age_max, 1)
-        _check(n, "initial_capacity", self.initial_capacity, 2)
+        _check_int(n, "age_max", self.age_max, 1)
+        _check_int(n, "initial_capacity", self.initial_capacity, 2)
 
 
 @dataclass(frozen=True)
@@ -81,7 +100,7 @@ class ActionConfig:
 
     def __post_init__(self) -> None:
         n = type(self).__name__
-        _check(n, "n_directions", self.n_directions, 3)
+        _check_int(n, "n_directions", self.n_directions, 3)
         _check(n, "kappa", self.kappa, 0.0, 700.0)
         _check(n, "eta", self.eta, 0.0, 1.0, lo_open=True)
 
@@ -121,7 +140,7 @@ class DNFConfig:
 
     def __post_init__(self) -> None:
         n = type(self).__name__
-        _check(n, "n", self.n, 3)
+        _check_int(n, "n", self.n, 3)
         _check(n, "sigma", self.sigma, 0.0, lo_open=True)
         _check(n, "beta", self.beta, 0.0)
         _check(n, "c", self.c, 0.0)
@@ -131,87 +150,6 @@ class DNFConfig:
         _check(n, "input_peak", self.input_peak, 0.0)
         _check(n, "d", self.d, 0.0, math.pi)
         _check(n, "c_o", self.c_o, 0.0, 1.0)
-
-
-@dataclass(frozen=True)
-class ObstacleConfig:
-    """Obstacle interaction (Eqs. 35-39); a, b, c, gamma, c_o, e from Table A3.
-
-    Attributes:
-        a: amplitude of G (Eq. 35), [1].
-        b: slope of G (Eq. 35), [1 per normalized sonar unit].
-        c: offset of G (Eq. 35), [normalized sonar units].
-        gamma: reflex threshold on G (Eq. 36; walking backwards below 0.8 gamma), [1].
-        c_o: turn-rate command of the reflex (Eq. 36, normalized moveToward theta), [1].
-        e: activity threshold s^r_i1 > e of the recovery rule (Eq. 39), [1].
-        backward_factor: walk backwards when G < backward_factor * gamma (Section 5.1), [1].
-        tau_1: learning rate of the blocked connection (Eq. 38), [1 per tick]. Not in the paper.
-        tau_2: recovery rate (Eq. 39), smaller than tau_1, [1 per tick]. Not in the paper.
-    """
-
-    a: float = 1.0  # [1]
-    b: float = 10.0  # [1]
-    c: float = 0.5  # [1]
-    gamma: float = 0.45  # [1]
-    c_o: float = 0.25  # [1]
-    e: float = 0.3  # [1]
-    backward_factor: float = 0.8  # [1]
-    tau_1: float = 0.3  # [1 per tick]
-    tau_2: float = 0.003  # [1 per tick]
-
-    def __post_init__(self) -> None:
-        n = type(self).__name__
-        _check(n, "a", self.a, 0.0, 1.0, lo_open=True)
-        _check(n, "b", self.b, 0.0, lo_open=True)
-        _check(n, "c", self.c)
-        _check(n, "gamma", self.gamma, 0.0, 1.0)
-        _check(n, "c_o", self.c_o, 0.0, 1.0)
-        _check(n, "e", self.e, 0.0, 1.0)
-        _check(n, "backward_factor", self.backward_factor, 0.0, 1.0)
-        _check(n, "tau_1", self.tau_1, 0.0, 1.0, lo_open=True)
-        _check(n, "tau_2", self.tau_2, 0.0, 1.0)
-        if self.tau_2 >= self.tau_1:
-            raise ConfigError(f"{n}.tau_2: expected < tau_1 = {self.tau_1} (Eq. 39), got {self.tau_2}")
-
-
-@dataclass(frozen=True)
-class PlanningConfig:
-    """Planning by reward spreading (Eqs. 27-34); nothing here is given by the paper.
-
-    Attributes:
-        discount: lambda of Eq. 31, reward kept per hop, [1].
-        softmax_gain: the goodness m is multiplied by this before the softmax of Eq. 29 (1 = as
-            printed), [1].
-        threshold_m: threshold of Eq. 30 on the softmax output, relative to its maximum, [1].
-    """
-
-    discount: float = 0.9  # [1]
-    softmax_gain: float = 1.0  # [1]
-    threshold_m: float = 0.5  # [1]
-
-    def __post_init__(self) -> None:
-        n = type(self).__name__
-        _check(n, "discount", self.discount, 0.0, 1.0, lo_open=True, hi_open=True)
-        _check(n, "softmax_gain", self.softmax_gain, 0.0, lo_open=True)
-        _check(n, "threshold_m", self.threshold_m, 0.0, 1.0)
-
-
-@dataclass(frozen=True)
-class AppearanceConfig:
-    """Appearance memory (Eqs. 13, 28).
-
-    Attributes:
-        buffer_size: feature sets kept per neuron (Section 4.1.2: the last 64), [feature sets].
-        ratio: Lowe ratio of the nearest-neighbour descriptor match (not in the paper), [1].
-    """
-
-    buffer_size: int = 64  # [feature sets]
-    ratio: float = 0.75  # [1]
-
-    def __post_init__(self) -> None:
-        n = type(self).__name__
-        _check(n, "buffer_size", self.buffer_size, 1)
-        _check(n, "ratio", self.ratio, 0.0, 1.0, lo_open=True)
 
 
 _SECTIONS: dict[str, type] = {}
@@ -225,9 +163,9 @@ class MapConfig:
         gwr: spatial memory (Table A1).
         action: action memory (Table A2, kappa changed).
         dnf: action layer (Table A2 and measured values).
-        obstacle: obstacle interaction (Table A3).
-        planning: reward spreading.
-        appearance: appearance memory.
+        obstacle: obstacle interaction (Table A3; nao_bt.model.obstacle.ObstacleConfig).
+        planning: reward spreading (nao_bt.model.reward.PlanningConfig).
+        appearance: appearance memory (nao_bt.model.appearance.AppearanceConfig).
     """
 
     gwr: GWRConfig = field(default_factory=GWRConfig)

@@ -359,7 +359,7 @@ class Graph:
         while g.edge_age.shape[0] < e:
             g._grow_edges()
         g.pos[:m, :2] = positions
-        g.pos[:m, 2] = np.einsum("ij,ij->i", positions, positions)
+        g.pos[:m, 2] = positions[:, 0] * positions[:, 0] + positions[:, 1] * positions[:, 1]
         g.h[:m] = counters
         g.edge_ends[:e] = edges
         g.edge_age[:e] = ages

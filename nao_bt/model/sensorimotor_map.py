@@ -1,0 +1,335 @@
+"""The sensorimotor map: spatial memory, action memory, action layer, planning, obstacle and appearance hooks."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from nao_bt.model import obstacle as obs
+from nao_bt.model import reward
+from nao_bt.model.action_memory import ActionMemory
+from nao_bt.model.appearance import AppearanceMemory, FeatureSet, match_scores
+from nao_bt.model.config import MapConfig
+from nao_bt.model.dnf import DNF
+from nao_bt.model.graph import Graph
+from nao_bt.model.gwr import GWR, GWRStep
+
+
+@dataclass(frozen=True)
+class PersonTarget:
+    """Approach a person: weighted hypotheses of where they are (Eq. 27).
+
+    Attributes:
+        positions: hypothesis positions, shape (n, 2), [px].
+        weights: their probabilities, shape (n,).
+    """
+
+    positions: np.ndarray
+    weights: np.ndarray
+
+
+@dataclass(frozen=True)
+class ObjectTarget:
+    """Find an object: the features of a query image, matched against the appearance memory (Eq. 28).
+
+    Attributes:
+        features: the query's keypoints and descriptors.
+    """
+
+    features: FeatureSet
+
+
+Target = PersonTarget | ObjectTarget | np.ndarray
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """One planning tick (Eqs. 1, 14, 21-34).
+
+    Attributes:
+        s_r: robot activity s^r (Eq. 1 over the robot's hypotheses), shape (m,).
+        goodness: goodness of match m with the target (Eq. 27 or 28), shape (m,).
+        r0: initial reward (Eqs. 29-30), shape (m,).
+        r: spread reward (Eqs. 31-33), shape (m,).
+        q_d: desired next state (Eq. 34), shape (m,), in [0, 1].
+        action_input: I of Eq. 14, shape (36,).
+        u: DNF potentials after one step (Eq. 21), shape (36,).
+        o_d: desired orientation (Eqs. 24-25), image angle [rad]; nan when the field has no bump.
+        turn: heading command of Eq. 26 (normalized moveToward theta), [1]; 0 without an orientation.
+        at_target: True when the robot's most active neuron is one of the target's seeds (r0 > 0).
+    """
+
+    s_r: np.ndarray
+    goodness: np.ndarray
+    r0: np.ndarray
+    r: np.ndarray
+    q_d: np.ndarray
+    action_input: np.ndarray
+    u: np.ndarray
+    o_d: float
+    turn: float
+    at_target: bool
+
+
+@dataclass(frozen=True)
+class ObstacleStep:
+    """One tick of obstacle interaction (Eqs. 35-39).
+
+    Attributes:
+        G: sonar signal of Eq. 35, [1].
+        reflex: True when G < gamma: the reflex overrides navigation (Eq. 36).
+        forward: reflex forward command (negative = backing off below 0.8 gamma), [1].
+        turn: reflex turn command (theta > 0 counter-clockwise), [1].
+        blocked_edge: the edge row lowered by Eqs. 37-38, or -1.
+    """
+
+    G: float
+    reflex: bool
+    forward: float
+    turn: float
+    blocked_edge: int
+
+
+def _hyps(hyps: Any, weights: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (n, 2) and weights (n,) from (positions, weights) or an object with those attributes."""
+    if weights is None:
+        if hasattr(hyps, "positions") and hasattr(hyps, "weights"):
+            return np.asarray(hyps.positions, dtype=float).reshape(-1, 2), np.asarray(hyps.weights, dtype=float)
+        pos, w = hyps
+        return np.asarray(pos, dtype=float).reshape(-1, 2), np.asarray(w, dtype=float)
+    return np.asarray(hyps, dtype=float).reshape(-1, 2), np.asarray(weights, dtype=float)
+
+
+class SensorimotorMap:
+    """The paper's sensorimotor map (Sections 4-5) built from its parts.
+
+    Learning: observe_person() (GWR, Eqs. 1-12, plus action learning, Eqs. 15-20, on every observed
+    transition between connected winners) and observe_appearance() (Eq. 13). Navigation: plan()
+    (Eqs. 1, 27-34, 14, 21-26), interact() (Eqs. 35-39).
+
+    Attributes:
+        config: every parameter.
+        graph: neurons, edges, connection weights and action weights.
+        gwr: the spatial-memory learner.
+        actions: the action memory.
+        dnf: the action layer.
+        appearance: the appearance memory (per-neuron buffers of feature sets).
+        prev_winner: the winner of the previous person sample (-1 = none), for action learning.
+    """
+
+    def __init__(self, config: MapConfig | None = None, graph: Graph | None = None,
+                 appearance: AppearanceMemory | None = None) -> None:
+        """Create an empty map (or wrap a loaded graph and appearance memory).
+
+        Args:
+            config: parameters (paper defaults).
+            graph: an existing graph (load_map), or None.
+            appearance: an existing AppearanceMemory (load_map), or None for a new one.
+        """
+        self.config = config if config is not None else MapConfig()
+        cfg = self.config
+        self.gwr = GWR(cfg.gwr, graph, n_actions=cfg.action.n_directions)
+        self.graph = self.gwr.graph
+        self.actions = ActionMemory(self.graph, cfg.action)
+        self.dnf = DNF(cfg.dnf)
+        self.appearance = appearance if appearance is not None else AppearanceMemory(config=cfg.appearance)
+        self.prev_winner = -1
+
+    def __repr__(self) -> str:
+        return (f"SensorimotorMap(neurons={self.graph.n_neurons}, edges={self.graph.n_edges}, "
+                f"samples={self.gwr.n_samples}, transitions={self.actions.n_learned}, "
+                f"appearance_sets={self.appearance.n_sets})")
+
+    @property
+    def n_neurons(self) -> int:
+        """Neurons in the spatial memory."""
+        return self.graph.n_neurons
+
+    @property
+    def n_edges(self) -> int:
+        """Connections in the spatial memory."""
+        return self.graph.n_edges
+
+    # ------------------------------------------------------------ learning
+    def _follow(self, o2n: np.ndarray | None) -> None:
+        """Remap what refers to neuron indices after neurons were removed."""
+        if o2n is None:
+            return
+        if self.prev_winner >= 0:
+            self.prev_winner = int(o2n[self.prev_winner]) if self.prev_winner < o2n.shape[0] else -1
+        self.appearance.reindex(o2n, self.graph.n_neurons)
+
+    def observe_person(self, xi: np.ndarray) -> GWRStep:
+        """Learn one observed position of the person: GWR update, then action learning.
+
+        Args:
+            xi: position, shape (2,), [px].
+
+        Returns:
+            What the GWR step did.
+        """
+        step = self.gwr.update(xi)
+        self._follow(step.old_to_new)
+        if self.prev_winner >= 0 and self.prev_winner != step.winner:
+            self.actions.learn_transition(self.prev_winner, step.winner)
+        self.prev_winner = step.winner
+        return step
+
+    def forget_person(self) -> None:
+        """Forget the previous winner (the person was lost): the next sample starts a new track."""
+        self.prev_winner = -1
+
+    def learn_trajectory(self, trajectory: np.ndarray, callback: Callable[[int], None] | None = None,
+                         every: int = 1000) -> int:
+        """observe_person() for every row of a trajectory, fast.
+
+        Args:
+            trajectory: positions, shape (n, 2), [px]; finite.
+            callback: called with the number of samples done since its last call (tqdm's update).
+            every: samples between callback calls.
+
+        Returns:
+            The number of neurons at the end.
+        """
+        traj = np.asarray(trajectory, dtype=float)
+        if traj.ndim != 2 or traj.shape[1] != 2:
+            raise ValueError(f"learn_trajectory: expected positions of shape (n, 2), got {traj.shape}")
+        if not np.isfinite(traj).all():
+            raise ValueError("learn_trajectory: the trajectory contains NaN or infinite positions")
+        step = self.gwr.update_xy
+        learn = self.actions.learn_transition
+        prev = self.prev_winner
+        done = 0
+        for k, (px, py) in enumerate(traj.tolist()):
+            w, _, _, _, o2n = step(px, py)
+            if o2n is not None:
+                self.prev_winner = prev
+                self._follow(o2n)
+                prev = self.prev_winner
+            if prev >= 0 and prev != w:
+                learn(prev, w)
+            prev = w
+            if callback is not None and (k + 1) % every == 0:
+                callback(k + 1 - done)
+                done = k + 1
+        self.prev_winner = prev
+        if callback is not None and done < len(traj):
+            callback(len(traj) - done)
+        return self.graph.n_neurons
+
+    def observe_appearance(self, robot: Any, features: FeatureSet, weights: np.ndarray | None = None) -> int:
+        """Store the head camera's features at the robot's neuron (Eq. 13).
+
+        Args:
+            robot: the robot's hypotheses: an object with positions (n, 2) [px] and weights (n,),
+                or a (positions, weights) pair, or positions with ``weights`` given.
+            features: a FeatureSet.
+            weights: hypothesis weights when ``robot`` is an array of positions.
+
+        Returns:
+            The neuron that received the features, or -1 (no map, no hypothesis, or the set was not
+            stored: too few features or a repeated view).
+        """
+        if self.graph.n_neurons == 0:
+            return -1
+        s_r = self.robot_activity(robot, weights)
+        if not s_r.size or s_r.max() <= 0.0:
+            return -1
+        i = int(np.argmax(s_r))
+        return i if self.appearance.add(i, features) else -1
+
+    # ------------------------------------------------------------ planning
+    def robot_activity(self, robot: Any, weights: np.ndarray | None = None) -> np.ndarray:
+        """Robot activity s^r: Eq. 1 for each hypothesis, weighted and summed.
+
+        Args:
+            robot: hypotheses as in observe_appearance.
+            weights: hypothesis weights when ``robot`` is an array of positions.
+
+        Returns:
+            s^r, shape (m,), in [0, sum of weights].
+        """
+        pos, w = _hyps(robot, weights)
+        return reward.goodness_from_hypotheses(self.graph.positions(), pos, w, self.config.gwr.sigma)
+
+    def goodness(self, target: Target) -> np.ndarray:
+        """Goodness of match m of every neuron with a target (Eq. 27 for a person, Eq. 28 for an object).
+
+        Args:
+            target: PersonTarget, ObjectTarget, or a precomputed m of shape (m,).
+
+        Returns:
+            m, shape (m,).
+        """
+        if isinstance(target, PersonTarget):
+            return reward.goodness_from_hypotheses(self.graph.positions(), target.positions, target.weights,
+                                                   self.config.planning.sigma)
+        if isinstance(target, ObjectTarget):
+            scores = match_scores(self.appearance, target.features, self.graph.n_neurons,
+                                  self.config.appearance.ratio)
+            return reward.goodness_from_appearance(scores)
+        m = np.asarray(target, dtype=float)
+        if m.shape != (self.graph.n_neurons,):
+            raise ValueError(f"goodness: expected m of shape ({self.graph.n_neurons},), got {m.shape}")
+        return m
+
+    def plan(self, robot: Any, target: Target, robot_orientation: float = math.nan,
+             weights: np.ndarray | None = None) -> PlanResult:
+        """One planning tick: reward spreading, q^d, Sigma-Pi input, one DNF step, heading command.
+
+        Args:
+            robot: the robot's hypotheses (as in observe_appearance).
+            target: what to approach (PersonTarget, ObjectTarget or a goodness vector m).
+            robot_orientation: O^p, image angle, [rad]; nan gives turn = 0.
+            weights: hypothesis weights when ``robot`` is an array of positions.
+
+        Returns:
+            Everything the tick computed (PlanResult).
+        """
+        g = self.graph
+        pc = self.config.planning
+        s_r = self.robot_activity(robot, weights)
+        m = self.goodness(target)
+        edges = g.edge_ends[: g.n_edges]
+        c = g.edge_c[: g.n_edges]
+        r0 = reward.initial_reward(m, pc)
+        r = reward.spread_reward(g.n_neurons, edges, c, r0, pc.discount, pc.combine)
+        q_d = reward.desired_next_state(edges, c, s_r, r, pc.active_threshold)
+        inp = self.actions.action_input(s_r, q_d)
+        u = self.dnf.step(inp)
+        o_d = self.dnf.desired_orientation()
+        turn = self.dnf.heading_command(robot_orientation)
+        at = bool(s_r.size and s_r.max() > 0.0 and r0[int(np.argmax(s_r))] > 0.0)
+        return PlanResult(s_r, m, r0, r, q_d, inp, u, o_d, turn, at)
+
+    # ------------------------------------------------------------ obstacles
+    def interact(self, sonar: np.ndarray, s_r: np.ndarray, q_d: np.ndarray) -> ObstacleStep:
+        """One tick of obstacle interaction: G (Eq. 35), reflex (Eq. 36), weight adaptation (Eqs. 37-39).
+
+        Args:
+            sonar: normalized left and right readings (s1, s2), shape (2,), in [0, 1].
+            s_r: robot activity of this tick, shape (m,).
+            q_d: desired next state of this tick, shape (m,).
+
+        Returns:
+            The reflex command and what was adapted.
+        """
+        oc = self.config.obstacle
+        s1, s2 = (float(v) for v in np.asarray(sonar, dtype=float).reshape(2))
+        G = obs.obstacle_signal(s1, s2, oc)
+        forward, turn = obs.reflex_command(s1, s2, G, oc)
+        g = self.graph
+        e = g.n_edges
+        blocked = -1
+        if e:
+            edges = g.edge_ends[:e]
+            if G < oc.gamma:
+                blocked = obs.blocked_connection(edges, s_r, q_d)
+            new_c = obs.adapt_connections(g.edge_c[:e], edges, s_r, q_d, G, oc)
+            g.set_weights(np.arange(e), new_c)
+        return ObstacleStep(G, obs.reflex_active(G, oc), forward, turn, blocked)
+
