@@ -307,7 +307,7 @@ def load_trajectory(
 
 
 class TrajectoryReplay:
-    """Replays a recorded trajectory by linear interpolation in time; yaw follows the direction of motion.
+    """Replays a recorded trajectory by linear interpolation in time; yaw is the current segment's direction.
 
     Before the first time stamp the person stands at the first point; after the last it stays at the
     last point, or starts again when looping.
@@ -341,12 +341,26 @@ class TrajectoryReplay:
     def __repr__(self) -> str:
         return f"TrajectoryReplay({len(self.times)} points, t={self.t:.2f} s, loop={self.loop})"
 
+    def _clock(self, t: float) -> float:
+        """Trajectory time shown at replay time t (wrapped when looping)."""
+        if self.loop and len(self.times) > 1 and t > self.times[0]:
+            return float(self.times[0] + (t - self.times[0]) % (self.times[-1] - self.times[0]))
+        return t
+
     def _at(self, t: float) -> np.ndarray:
-        tt = t
-        if self.loop and len(self.times) > 1:
-            span = self.times[-1] - self.times[0]
-            tt = self.times[0] + (t - self.times[0]) % span if t > self.times[0] else t
+        tt = self._clock(t)
         return np.array([np.interp(tt, self.times, self.points[:, 0]), np.interp(tt, self.times, self.points[:, 1])])
+
+    def _segment_direction(self, t: float) -> float | None:
+        """Heading of the recorded segment being walked at time t, None when it does not move."""
+        if len(self.times) < 2:
+            return None
+        tt = self._clock(t)
+        if tt <= self.times[0] or tt >= self.times[-1]:
+            return None
+        k = int(np.clip(np.searchsorted(self.times, tt, side="right") - 1, 0, len(self.times) - 2))
+        d = self.points[k + 1] - self.points[k]
+        return math.atan2(d[1], d[0]) if float(np.hypot(*d)) > 1e-9 else None
 
     def pose(self) -> tuple[float, float, float]:
         """Pose at the replay clock (x [m], y [m], yaw [rad])."""
@@ -362,8 +376,9 @@ class TrajectoryReplay:
         new = self._at(self.t)
         d = new - self._xy
         dist = float(np.hypot(*d))
-        if dist > 1e-6:
-            self.yaw = math.atan2(d[1], d[0])
+        seg = self._segment_direction(self.t)
+        if seg is not None:
+            self.yaw = seg
         self.speed = dist / dt if dt > 0 else 0.0
         self.distance_walked += dist
         self._xy = new
