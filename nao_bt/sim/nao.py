@@ -1,0 +1,540 @@
+"""The simulated Nao: loads urdf/nao.urdf and walks it with NAOqi moveToward semantics."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+
+from nao_bt.errors import ConfigError
+from nao_bt.types import Command, Odometry
+
+#: Joints the gait animates (legs and shoulders), in the order Nao._gait computes them.
+GAIT_JOINTS: tuple[str, ...] = (
+    "LHipPitch", "LKneePitch", "LAnklePitch", "LHipRoll", "LAnkleRoll",
+    "RHipPitch", "RKneePitch", "RAnklePitch", "RHipRoll", "RAnkleRoll",
+    "LShoulderPitch", "RShoulderPitch",
+)
+
+#: Standing posture while walking, [rad] (bent knees as in NAOqi's walk; unlisted joints are 0).
+STANCE: dict[str, float] = {
+    "LHipPitch": -0.25, "LKneePitch": 0.50, "LAnklePitch": -0.25,
+    "RHipPitch": -0.25, "RKneePitch": 0.50, "RAnklePitch": -0.25,
+    "LShoulderPitch": 1.45, "LShoulderRoll": 0.04, "LElbowYaw": -1.40, "LElbowRoll": -0.60,
+    "RShoulderPitch": 1.45, "RShoulderRoll": -0.04, "RElbowYaw": 1.40, "RElbowRoll": 0.60,
+    "LHand": 0.3, "RHand": 0.3,
+}
+
+#: Arm posture while the hand holds an object, [rad] (forearm forward, object in front of the hip).
+CARRY: dict[str, dict[str, float]] = {
+    "r_gripper": {"RShoulderPitch": 0.95, "RShoulderRoll": -0.10, "RElbowYaw": 1.40, "RElbowRoll": 0.35,
+                  "RHand": 0.0},
+    "l_gripper": {"LShoulderPitch": 0.95, "LShoulderRoll": 0.10, "LElbowYaw": -1.40, "LElbowRoll": -0.35,
+                  "LHand": 0.0},
+}
+
+#: Links whose contacts with the floor are switched off (the feet would drag the constrained body).
+LEG_LINKS: tuple[str, ...] = tuple(
+    f"{s}{part}" for s in "LR" for part in ("Pelvis", "Hip", "Thigh", "Tibia", "Ankle", "Foot")
+) + ("l_sole", "r_sole")
+
+
+@dataclass(frozen=True)
+class WalkConfig:
+    """Walk engine settings: speeds, limits, noise, gait and the base constraint.
+
+    Attributes:
+        max_forward_speed: speed at x = +-1, [m/s].
+        max_lateral_speed: speed at y = +-1, [m/s].
+        max_turn_rate: turn rate at theta = +-1, [rad/s].
+        max_linear_accel: bound on the change of the walking velocity, [m/s^2].
+        max_angular_accel: bound on the change of the turn rate, [rad/s^2].
+        heading_drift: standard deviation of the yaw-rate disturbance while walking, [rad/s].
+        speed_noise: standard deviation of the fractional speed error while walking, [1].
+        noise_time_constant: correlation time of actuator and odometry noise, [s].
+        odom_scale_noise: standard deviation of the per-run scale error of odometry
+            distances and turns, [1].
+        odom_noise: standard deviation of the time-correlated fractional odometry error, [1].
+        odom_heading_drift: standard deviation of the per-run heading bias of odometry
+            while walking, [rad/s].
+        gait_frequency: full gait cycles (two steps) per second at any speed, [Hz].
+        step_height_knee: extra knee bend of the swing leg at full activity, [rad].
+        hip_swing: hip pitch amplitude at full forward speed, [rad].
+        hip_roll_swing: hip roll amplitude at full lateral speed, [rad].
+        arm_swing: shoulder pitch amplitude at full forward speed, [rad].
+        leash_distance: most the commanded base position may lead the actual one, [m].
+        leash_angle: most the commanded yaw may lead the actual one, [rad].
+        solver_erp: PyBullet's global error reduction parameter (setPhysicsEngineParameter(erp=...),
+            default 0.2); the base constraint closes this fraction of its error per step, so the
+            commanded pose leads the actual one by v dt / erp, [1].
+        max_force: bound on the base constraint's force along each axis, [N]; the robot's weight
+            is carried separately (an upward force of m g on the torso every step), so this is
+            all the robot can push with (15 N: a 10 kg box on friction 0.5 stays put).
+        grasp_link: hand frame that holds grasped objects ("r_gripper" or "l_gripper").
+    """
+
+    max_forward_speed: float = 0.1  # [m/s]
+    max_lateral_speed: float = 0.05  # [m/s]
+    max_turn_rate: float = 0.6  # [rad/s]
+    max_linear_accel: float = 0.3  # [m/s^2]
+    max_angular_accel: float = 2.0  # [rad/s^2]
+    heading_drift: float = 0.02  # [rad/s]
+    speed_noise: float = 0.03  # [1]
+    noise_time_constant: float = 2.0  # [s]
+    odom_scale_noise: float = 0.03  # [1]
+    odom_noise: float = 0.02  # [1]
+    odom_heading_drift: float = 0.01  # [rad/s]
+    gait_frequency: float = 1.0  # [Hz]
+    step_height_knee: float = 0.35  # [rad]
+    hip_swing: float = 0.22  # [rad]
+    hip_roll_swing: float = 0.08  # [rad]
+    arm_swing: float = 0.25  # [rad]
+    leash_distance: float = 0.015  # [m]
+    leash_angle: float = 0.09  # [rad]
+    solver_erp: float = 0.2  # [1]
+    max_force: float = 15.0  # [N]
+    grasp_link: str = "r_gripper"
+
+    def __post_init__(self) -> None:
+        positive = ("max_forward_speed", "max_lateral_speed", "max_turn_rate", "max_linear_accel",
+                    "max_angular_accel", "noise_time_constant", "gait_frequency", "leash_distance",
+                    "leash_angle", "solver_erp", "max_force")
+        for name in positive:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"WalkConfig.{name}: expected a positive finite number, got {v!r}")
+        non_negative = ("heading_drift", "speed_noise", "odom_scale_noise", "odom_noise",
+                        "odom_heading_drift", "step_height_knee", "hip_swing", "hip_roll_swing", "arm_swing")
+        for name in non_negative:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"WalkConfig.{name}: expected a non-negative finite number, got {v!r}")
+        if self.grasp_link not in CARRY:
+            raise ConfigError(f"WalkConfig.grasp_link: expected one of {sorted(CARRY)}, got {self.grasp_link!r}")
+
+
+def _wrap(a: float) -> float:
+    """Wrap an angle to [-pi, pi), [rad]."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _yaw_quat(yaw: float) -> tuple[float, float, float, float]:
+    """Quaternion xyzw of a rotation by yaw about +z."""
+    return (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+
+
+class Nao:
+    """A Nao H25 on the floor, walked by a bounded-force base constraint with a procedural gait.
+
+    The base (torso) is held by a fixed constraint to the world whose target is a commanded pose,
+    integrated from the moveToward velocity and kept on a short leash to the actual pose, so walls
+    and furniture stop the robot without being pushed and nothing lurches when the way clears.
+    The torso stays upright at a constant height. Joints are animated kinematically (their
+    motors are off and every step resets all 26 joint angles: legs and shoulders follow a sine
+    gait, the rest hold the posture), which costs far less than 26 position motors; all
+    collision shapes sit on the torso (urdf/README.md), so the robot collides as one rigid body.
+
+    Attributes:
+        body_id: PyBullet body id of the robot.
+        config: the walk settings.
+        holding: body id of the grasped object, or None.
+        height: height of the torso frame above the floor, [m].
+    """
+
+    def __init__(self, client: int, urdf_path: Path, x: float, y: float, yaw: float,
+                 config: WalkConfig, rng: np.random.Generator, floor_id: int | None = None) -> None:
+        """Load the robot standing at (x, y) facing yaw.
+
+        Args:
+            client: PyBullet physics client id.
+            urdf_path: path of urdf/nao.urdf.
+            x: start position of the torso on the floor, [m].
+            y: start position of the torso on the floor, [m].
+            yaw: start heading, counter-clockwise from +X, [rad].
+            config: walk settings.
+            rng: the source of every random draw (actuator and odometry noise).
+            floor_id: body id of the floor; leg/foot contacts with it are switched off.
+        """
+        urdf_path = Path(urdf_path)
+        if not urdf_path.is_file():
+            raise ConfigError(f"{urdf_path}: robot URDF not found")
+        if not all(math.isfinite(v) for v in (x, y, yaw)):
+            raise ConfigError(f"Nao start pose: expected finite x, y, yaw, got {(x, y, yaw)!r}")
+        self.config = config
+        self._c = client
+        self._rng = rng
+        self.body_id: int = p.loadURDF(str(urdf_path), [x, y, 0.5], _yaw_quat(yaw),
+                                       flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        self._joint_index: dict[str, int] = {}
+        self._link_index: dict[str, int] = {"torso": -1}
+        self._revolute: list[int] = []
+        for i in range(p.getNumJoints(self.body_id, physicsClientId=client)):
+            info = p.getJointInfo(self.body_id, i, physicsClientId=client)
+            self._link_index[info[12].decode()] = i
+            if info[2] == p.JOINT_REVOLUTE:
+                self._joint_index[info[1].decode()] = i
+                self._revolute.append(i)
+        self._revolute_names = list(self._joint_index)
+        dyn = p.getDynamicsInfo(self.body_id, -1, physicsClientId=client)
+        self._com = (float(dyn[3][0]), float(dyn[3][1]), float(dyn[3][2]))  # base COM in the torso frame
+        self._gait_slots = [self._revolute_names.index(n) for n in GAIT_JOINTS]
+        p.setJointMotorControlArray(self.body_id, self._revolute, p.VELOCITY_CONTROL,
+                                    targetVelocities=[0.0] * len(self._revolute),
+                                    forces=[0.0] * len(self._revolute), physicsClientId=client)
+        self._grasp_idx = self._link_index[config.grasp_link]
+        self.mass: float = sum(p.getDynamicsInfo(self.body_id, i, physicsClientId=client)[0]
+                               for i in range(-1, len(self._link_index) - 1))
+        self._weight = 0.0  # upward force that carries the robot, [N]; refreshed from the gravity setting
+        self._steps = 0
+
+        self._posture: dict[str, float] = {n: STANCE.get(n, 0.0) for n in self._joint_index}
+        self._apply_posture()
+        self.height: float = self._stance_height()
+
+        if floor_id is not None:
+            for name in LEG_LINKS:
+                p.setCollisionFilterPair(floor_id, self.body_id, -1, self._link_index[name], 0,
+                                         physicsClientId=client)
+
+        self._place(x, y, yaw)
+        self._cid = p.createConstraint(self.body_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0],
+                                       parentFramePosition=[-self._com[0], -self._com[1], -self._com[2]],
+                                       childFramePosition=[x, y, self.height],
+                                       childFrameOrientation=_yaw_quat(yaw), physicsClientId=client)
+        p.changeConstraint(self._cid, maxForce=config.max_force, physicsClientId=client)
+
+        self._cmd = Command()
+        self._v = [0.0, 0.0, 0.0]  # current walking velocity in the body frame: vx, vy [m/s], w [rad/s]
+        self._target = [x, y, yaw]  # commanded pose
+        self._phase = 0.0  # gait phase, [rad]
+        self._noise = [0.0, 0.0, 0.0, 0.0, 0.0]  # OU states: speed, yaw rate, odom x, odom y, odom theta
+        self._normals = np.empty((0, 5))
+        self._normal_i = 0
+        self._ou_dt = -1.0
+        self._ou_a = 0.0
+        self._ou_b = 0.0
+        s = rng.standard_normal(4)
+        self._odom_scale = (1.0 + config.odom_scale_noise * float(s[0]), 1.0 + config.odom_scale_noise * float(s[1]),
+                            1.0 + config.odom_scale_noise * float(s[2]))
+        self._odom_bias = config.odom_heading_drift * float(s[3])  # [rad/s] while walking
+        self._odom = [0.0, 0.0, 0.0]
+        self._prev = (x, y, yaw)
+        self.holding: int | None = None
+        self._refresh_weight()
+
+    # ---------------------------------------------------------------- setup helpers
+    def _stance_height(self) -> float:
+        """Torso height that puts the lower sole on the floor in the current posture, [m]."""
+        p.resetBasePositionAndOrientation(self.body_id, [0, 0, 1.0], [0, 0, 0, 1], physicsClientId=self._c)
+        pos, _ = self.link_pose("torso")
+        zl = p.getLinkState(self.body_id, self._link_index["l_sole"], computeForwardKinematics=True,
+                            physicsClientId=self._c)[4][2]
+        zr = p.getLinkState(self.body_id, self._link_index["r_sole"], computeForwardKinematics=True,
+                            physicsClientId=self._c)[4][2]
+        return float(pos[2] - min(zl, zr))
+
+    def _refresh_weight(self) -> None:
+        """Read the world's gravity and set the upward force that carries the robot's weight."""
+        g = p.getPhysicsEngineParameters(physicsClientId=self._c)["gravityAccelerationZ"]
+        self._weight = -self.mass * float(g)
+
+    def _apply_posture(self) -> None:
+        """Take the posture as the base of every joint's angle and set the joints to it at once."""
+        self._base_angles = [self._posture[n] for n in self._revolute_names]
+        p.resetJointStatesMultiDof(self.body_id, self._revolute, [[a] for a in self._base_angles],
+                                   physicsClientId=self._c)
+
+    def _place(self, x: float, y: float, yaw: float) -> None:
+        """Put the torso frame at (x, y, height) with heading yaw, at rest."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        cx, cy, cz = self._com
+        p.resetBasePositionAndOrientation(self.body_id, [x + c * cx - s * cy, y + s * cx + c * cy, self.height + cz],
+                                          _yaw_quat(yaw), physicsClientId=self._c)
+        p.resetBaseVelocity(self.body_id, [0, 0, 0], [0, 0, 0], physicsClientId=self._c)
+
+    # ---------------------------------------------------------------- commands
+    def move_toward(self, cmd: Command) -> None:
+        """Set the walking command (NAOqi moveToward): fractions of the maximum speeds.
+
+        Args:
+            cmd: x forward, y leftward, theta counter-clockwise, each clipped to [-1, 1];
+                non-finite components count as 0.
+        """
+        x, y, t = (float(v) if math.isfinite(float(v)) else 0.0 for v in (cmd.x, cmd.y, cmd.theta))
+        self._cmd = Command(x, y, t).clipped()
+
+    def step(self, dt: float) -> None:
+        """Advance the walk engine by one physics step; call once before each p.stepSimulation.
+
+        Updates the velocity (acceleration limits, actuator noise), the commanded pose and its
+        leash, the base constraint, the weight-carrying force, the gait joints, a held object
+        and the odometry.
+
+        Args:
+            dt: the physics time step, [s].
+        """
+        cfg = self.config
+        if dt != self._ou_dt:
+            self._ou_dt = dt
+            self._ou_a = math.exp(-dt / cfg.noise_time_constant)
+            self._ou_b = math.sqrt(1.0 - self._ou_a * self._ou_a)
+        if self._normal_i >= len(self._normals):
+            self._normals = self._rng.standard_normal((2048, 5))
+            self._normal_i = 0
+        n = self._normals[self._normal_i]
+        self._normal_i += 1
+        a, b = self._ou_a, self._ou_b
+        z = self._noise
+        for k in range(5):
+            z[k] = a * z[k] + b * float(n[k])
+
+        self._steps += 1
+        if self._steps % 240 == 0:
+            self._refresh_weight()
+        pos, q = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._c)
+        x, y, yaw = self._floor_pose(pos, q)
+        # the constraint only steers; this force carries the weight (cleared by every stepSimulation)
+        p.applyExternalForce(self.body_id, -1, (0.0, 0.0, self._weight), pos, p.WORLD_FRAME,
+                             physicsClientId=self._c)
+        self._update_odometry(x, y, yaw, dt)
+
+        # velocity command with actuator noise, then acceleration limits
+        cmd = self._cmd
+        walking = max(abs(cmd.x), abs(cmd.y), abs(cmd.theta)) > 0.0
+        speed_gain = 1.0 + cfg.speed_noise * z[0] if walking else 1.0
+        want = (cmd.x * cfg.max_forward_speed * speed_gain,
+                cmd.y * cfg.max_lateral_speed * speed_gain,
+                cmd.theta * cfg.max_turn_rate * speed_gain + (cfg.heading_drift * z[1] if walking else 0.0))
+        v = self._v
+        dv = cfg.max_linear_accel * dt
+        dw = cfg.max_angular_accel * dt
+        v[0] += min(max(want[0] - v[0], -dv), dv)
+        v[1] += min(max(want[1] - v[1], -dv), dv)
+        v[2] += min(max(want[2] - v[2], -dw), dw)
+
+        # Commanded pose: the actual pose plus the lead that makes the constraint (which removes
+        # the fraction erp of its error per step) move the body at v. It is re-anchored to the
+        # actual pose every step, so nothing winds up while blocked; the leash caps the lead.
+        k = dt / min(1.0, cfg.solver_erp)
+        c, s = math.cos(yaw), math.sin(yaw)
+        ex, ey = (c * v[0] - s * v[1]) * k, (s * v[0] + c * v[1]) * k
+        d = math.hypot(ex, ey)
+        if d > cfg.leash_distance:
+            ex, ey = ex * cfg.leash_distance / d, ey * cfg.leash_distance / d
+        eyaw = min(max(v[2] * k, -cfg.leash_angle), cfg.leash_angle)
+        tx, ty, tyaw = x + ex, y + ey, _wrap(yaw + eyaw)
+        self._target = [tx, ty, tyaw]
+        p.changeConstraint(self._cid, [tx, ty, self.height], _yaw_quat(tyaw), maxForce=cfg.max_force,
+                           physicsClientId=self._c)
+
+        self._gait(v, dt)
+        if self.holding is not None:
+            self._carry()
+
+    def _gait(self, v: list[float], dt: float) -> None:
+        """Set every joint: the posture, with the sine gait on legs and shoulders for walking velocity v."""
+        cfg = self.config
+        fx = v[0] / cfg.max_forward_speed
+        fy = v[1] / cfg.max_lateral_speed
+        fw = v[2] / cfg.max_turn_rate
+        act = min(1.0, max(abs(fx), abs(fy), abs(fw)))
+        if act > 1e-3:
+            self._phase = (self._phase + 2.0 * math.pi * cfg.gait_frequency * dt) % (2.0 * math.pi)
+        sp, cp = math.sin(self._phase), math.cos(self._phase)
+        st = self._posture
+        hip = cfg.hip_swing * max(-1.0, min(1.0, fx)) * sp
+        lift = cfg.step_height_knee * act
+        roll = cfg.hip_roll_swing * max(-1.0, min(1.0, fy)) * sp
+        lk = lift * max(0.0, cp)
+        rk = lift * max(0.0, -cp)
+        lh = st["LHipPitch"] - hip - 0.5 * lk
+        rh = st["RHipPitch"] + hip - 0.5 * rk
+        lkn = st["LKneePitch"] + lk
+        rkn = st["RKneePitch"] + rk
+        arm = cfg.arm_swing * max(-1.0, min(1.0, fx)) * sp
+        gait = (
+            lh, lkn, -(lh + lkn), roll, -roll,
+            rh, rkn, -(rh + rkn), roll, -roll,
+            st["LShoulderPitch"] + (arm if self.holding is None or cfg.grasp_link != "l_gripper" else 0.0),
+            st["RShoulderPitch"] - (arm if self.holding is None or cfg.grasp_link != "r_gripper" else 0.0),
+        )
+        angles = [[a] for a in self._base_angles]
+        for slot, a in zip(self._gait_slots, gait):
+            angles[slot][0] = a
+        p.resetJointStatesMultiDof(self.body_id, self._revolute, angles, physicsClientId=self._c)
+
+    def _update_odometry(self, x: float, y: float, yaw: float, dt: float) -> None:
+        """Dead-reckon the measured motion since the last step, with scale error, noise and drift."""
+        cfg = self.config
+        px, py, pyaw = self._prev
+        self._prev = (x, y, yaw)
+        dx, dy = x - px, y - py
+        c, s = math.cos(pyaw), math.sin(pyaw)
+        fwd = c * dx + s * dy  # displacement in the previous body frame
+        lat = -s * dx + c * dy
+        dth = _wrap(yaw - pyaw)
+        z = self._noise
+        sc = self._odom_scale
+        fwd *= sc[0] * (1.0 + cfg.odom_noise * z[2])
+        lat *= sc[1] * (1.0 + cfg.odom_noise * z[3])
+        dth *= sc[2] * (1.0 + cfg.odom_noise * z[4])
+        if self._cmd.x or self._cmd.y or self._cmd.theta:
+            dth += self._odom_bias * dt
+        o = self._odom
+        c, s = math.cos(o[2]), math.sin(o[2])
+        o[0] += c * fwd - s * lat
+        o[1] += s * fwd + c * lat
+        o[2] = _wrap(o[2] + dth)
+
+    # ---------------------------------------------------------------- state
+    def pose(self) -> tuple[float, float, float]:
+        """Ground truth: the torso frame on the floor plane.
+
+        Returns:
+            x, y [m] and yaw [rad] (counter-clockwise from +X).
+        """
+        pos, q = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._c)
+        return self._floor_pose(pos, q)
+
+    def _floor_pose(self, pos: tuple[float, ...], q: tuple[float, ...]) -> tuple[float, float, float]:
+        """Torso frame x, y [m] and yaw [rad] from the base centre of mass pose."""
+        qx, qy, qz, qw = q
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        c, s = math.cos(yaw), math.sin(yaw)
+        cx, cy, _ = self._com
+        return (pos[0] - (c * cx - s * cy), pos[1] - (s * cx + c * cy), yaw)
+
+    def velocity(self) -> tuple[float, float, float]:
+        """Ground truth: the torso's speed over the floor.
+
+        Returns:
+            vx, vy in the world frame [m/s] and the yaw rate [rad/s].
+        """
+        lin, ang = p.getBaseVelocity(self.body_id, physicsClientId=self._c)
+        return (float(lin[0]), float(lin[1]), float(ang[2]))
+
+    def odometry(self) -> Odometry:
+        """Dead-reckoned pose in the odometry frame (the start pose, or the last reset_odometry).
+
+        Returns:
+            Odometry with x forward and y leftward [m] and theta counter-clockwise [rad].
+        """
+        return Odometry(self._odom[0], self._odom[1], self._odom[2])
+
+    def reset_odometry(self) -> None:
+        """Start a new odometry frame at the current pose (for trial resets)."""
+        self._odom = [0.0, 0.0, 0.0]
+        self._prev = self.pose()
+
+    def joint_positions(self) -> dict[str, float]:
+        """Angles of the 26 revolute joints by Aldebaran name, [rad] (LHand/RHand: opening 0..1)."""
+        states = p.getJointStates(self.body_id, self._revolute, physicsClientId=self._c)
+        return {n: float(st[0]) for n, st in zip(self._revolute_names, states)}
+
+    def link_index(self, name: str) -> int:
+        """PyBullet link index of a link name ("torso" is the base, -1)."""
+        try:
+            return self._link_index[name]
+        except KeyError:
+            raise ConfigError(f"Nao.link_index: unknown link {name!r}; known: {sorted(self._link_index)}") from None
+
+    def link_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """World pose of a link frame (the URDF link origin, not its centre of mass).
+
+        Args:
+            name: link name, e.g. "torso", "Head", "CameraTop", "US1", "r_gripper".
+
+        Returns:
+            position, shape (3,), [m]; orientation quaternion xyzw, shape (4,).
+        """
+        i = self.link_index(name)
+        if i == -1:
+            pos, q = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._c)
+            r = np.array(p.getMatrixFromQuaternion(q)).reshape(3, 3)
+            return np.asarray(pos, dtype=float) - r @ np.asarray(self._com), np.asarray(q, dtype=float)
+        st = p.getLinkState(self.body_id, i, computeForwardKinematics=True, physicsClientId=self._c)
+        return np.asarray(st[4], dtype=float), np.asarray(st[5], dtype=float)
+
+    # ---------------------------------------------------------------- teleport and grasp
+    def teleport(self, x: float, y: float, yaw: float) -> None:
+        """Put the robot at a new pose at rest (kidnapping, trial resets).
+
+        The commanded pose, velocity and leash restart at the new pose. Odometry is not told:
+        it stays continuous, as a real robot carried elsewhere does not feel the move; call
+        reset_odometry() to start a new frame. A held object moves with the hand.
+
+        Args:
+            x: torso position on the floor, [m].
+            y: torso position on the floor, [m].
+            yaw: heading, [rad].
+        """
+        if not all(math.isfinite(v) for v in (x, y, yaw)):
+            raise ConfigError(f"Nao.teleport: expected finite x, y, yaw, got {(x, y, yaw)!r}")
+        self._place(x, y, yaw)
+        self._v = [0.0, 0.0, 0.0]
+        self._target = [x, y, _wrap(yaw)]
+        self._prev = (x, y, _wrap(yaw))
+        p.changeConstraint(self._cid, [x, y, self.height], _yaw_quat(yaw), maxForce=self.config.max_force,
+                           physicsClientId=self._c)
+        if self.holding is not None:
+            self._carry()
+
+    def attach(self, body_id: int) -> None:
+        """Grasp an object: it follows the hand frame kinematically until detach().
+
+        Every step puts the object's centre of mass at the hand frame (WalkConfig.grasp_link),
+        keeping the orientation it had relative to the hand when grasped. Its contacts with the
+        robot are off while held, and the holding arm takes a carry posture.
+
+        Args:
+            body_id: PyBullet body id of a movable (mass > 0) object.
+        """
+        if self.holding is not None:
+            raise ConfigError(f"Nao.attach: already holding body {self.holding}; detach() first")
+        if body_id == self.body_id:
+            raise ConfigError("Nao.attach: the robot cannot grasp itself")
+        try:
+            mass = p.getDynamicsInfo(body_id, -1, physicsClientId=self._c)[0]
+            _, q_obj = p.getBasePositionAndOrientation(body_id, physicsClientId=self._c)
+        except p.error:
+            raise ConfigError(f"Nao.attach: no body with id {body_id}") from None
+        if mass <= 0.0:
+            raise ConfigError(f"Nao.attach: body {body_id} is static (mass 0); only movable objects can be held")
+        self._set_object_collisions(body_id, 0)
+        self.holding = body_id
+        self._posture.update(CARRY[self.config.grasp_link])
+        self._apply_posture()
+        _, q_hand = self.link_pose(self.config.grasp_link)
+        inv = p.invertTransform([0, 0, 0], q_hand.tolist())[1]
+        self._grip_q = p.multiplyTransforms([0, 0, 0], inv, [0, 0, 0], q_obj)[1]
+        self._carry()
+
+    def _carry(self) -> None:
+        """Put the held object at the hand frame, at rest."""
+        st = p.getLinkState(self.body_id, self._grasp_idx, computeForwardKinematics=True, physicsClientId=self._c)
+        q = p.multiplyTransforms([0, 0, 0], st[5], [0, 0, 0], self._grip_q)[1]
+        p.resetBasePositionAndOrientation(self.holding, st[4], q, physicsClientId=self._c)
+        p.resetBaseVelocity(self.holding, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=self._c)
+
+    def detach(self) -> None:
+        """Let go of the held object where it is (it falls under gravity); no-op if the hand is empty."""
+        if self.holding is None:
+            return
+        self._set_object_collisions(self.holding, 1)
+        self.holding = None
+        for name in CARRY[self.config.grasp_link]:
+            self._posture[name] = STANCE.get(name, 0.0)
+        self._apply_posture()
+
+    def _set_object_collisions(self, body_id: int, enable: int) -> None:
+        """Switch contacts between an object and every robot link on (1) or off (0)."""
+        for i in self._link_index.values():
+            p.setCollisionFilterPair(self.body_id, body_id, i, -1, enable, physicsClientId=self._c)
+
+    def __repr__(self) -> str:
+        x, y, yaw = self.pose()
+        return (f"Nao(body_id={self.body_id}, pose=({x:.3f} m, {y:.3f} m, {math.degrees(yaw):.1f} deg), "
+                f"cmd=({self._cmd.x:.2f}, {self._cmd.y:.2f}, {self._cmd.theta:.2f}), holding={self.holding})")
