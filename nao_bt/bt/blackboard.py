@@ -21,7 +21,17 @@ COMMAND = "command"  # Command for the walk engine (leaves write, run loop reads
 ACTIVE_LEAF = "active_leaf"  # name of the leaf that acted this tick (leaves write)
 EVENTS = "events"  # list of event dicts for the metrics (leaves append)
 
-ALL_KEYS: tuple[str, ...] = (OBSERVATION, ESTIMATE, FEATURES, MAP, TARGET, COMMAND, ACTIVE_LEAF, EVENTS)
+# Keys beyond docs/interfaces.md's list, used by the trees in trees/:
+PLAN = "plan"  # Plan of the navigation's last step (NavigateDNF writes, SonarReflex reads for Eq. 37)
+PHASE = "phase"  # name of the protocol phase running (Phase writes)
+REQUEST = "request"  # dict asking the run loop to place the robot, or None (RequestPlacement writes,
+#                      the run loop answers by setting it to None)
+QUERY = "query"  # Query: the object being looked for (NextQuery or the run loop writes)
+QUERIES = "queries"  # list of Query still to look for (the run loop writes, NextQuery pops)
+
+ALL_KEYS: tuple[str, ...] = (
+    OBSERVATION, ESTIMATE, FEATURES, MAP, TARGET, COMMAND, ACTIVE_LEAF, EVENTS, PLAN, PHASE, REQUEST, QUERY, QUERIES,
+)
 
 
 def key(name: str) -> str:
@@ -36,8 +46,9 @@ class Target:
     Attributes:
         kind: "person", "object" or "pixel".
         label: what it is (e.g. the query image's file name), for logs.
-        reward: initial reward r^p(0) of every map neuron (Eq. 30), shape (n,), [1];
-            n is the map's neuron count when the target was set.
+        match: goodness of match m of every map neuron (Eq. 27 or 28), shape (n,), [1];
+            n is the map's neuron count when the target was set. SensorimotorMap.plan takes it.
+        reward: initial reward r^p(0) of every neuron (Eqs. 29-30), shape (n,), [1].
         position: where the goal is, shape (2,), ceiling-image pixels: the person's weighted
             mean position, the pixel, or the target node's position for an object.
         node: index of the target node (the neuron with the highest initial reward).
@@ -46,6 +57,7 @@ class Target:
 
     kind: str
     label: str
+    match: np.ndarray
     reward: np.ndarray
     position: np.ndarray
     node: int
@@ -54,6 +66,50 @@ class Target:
     def __repr__(self) -> str:
         x, y = (float(v) for v in self.position)
         return f"Target({self.kind} {self.label!r} at ({x:.1f}, {y:.1f}) px, node {self.node}, t={self.t:.2f} s)"
+
+
+@dataclass(frozen=True)
+class Query:
+    """An object to look for, given by its picture (Eq. 28).
+
+    Attributes:
+        label: the object's name (used by PickUp and in the metrics).
+        features: FeatureSet of the query image (keypoints (n, 2) px, descriptors (n, d)).
+    """
+
+    label: str
+    features: Any
+
+    def __repr__(self) -> str:
+        n = getattr(getattr(self.features, "descriptors", None), "shape", ("?",))[0]
+        return f"Query({self.label!r}, {n} features)"
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What the navigation computed on its last step (for the reflex's Eq. 37 and for drawing).
+
+    Attributes:
+        t: simulated time of the step, [s].
+        s_r: robot activity of every neuron (Eq. 1 over the robot hypotheses), shape (m,), [1].
+        reward: reward of every neuron after spreading (Eq. 33), shape (m,), [1].
+        q_d: desired next state (Eq. 34), shape (m,), in [0, 1].
+        u: DNF membrane potentials (Eq. 21), shape (36,), [1].
+        desired_orientation: O^d (Eq. 25), image angle, [rad]; nan when the field is flat.
+        command: the Command sent.
+    """
+
+    t: float
+    s_r: np.ndarray
+    reward: np.ndarray
+    q_d: np.ndarray
+    u: np.ndarray
+    desired_orientation: float
+    command: Command
+
+    def __repr__(self) -> str:
+        return (f"Plan(t={self.t:.2f} s, {self.s_r.shape[0]} neurons, O^d={np.degrees(self.desired_orientation):.0f} deg, "
+                f"{self.command})")
 
 
 @dataclass
@@ -91,6 +147,11 @@ class RunLoopIO:
         self.client.set(COMMAND, STOP)
         self.client.set(ACTIVE_LEAF, "")
         self.client.set(EVENTS, [])
+        self.client.set(PLAN, None)
+        self.client.set(PHASE, "")
+        self.client.set(REQUEST, None)
+        self.client.set(QUERY, None)
+        self.client.set(QUERIES, [])
 
     def begin_tick(self, observation: Any, estimate: Any, features: Any = None) -> None:
         """Post this tick's inputs and reset the outputs (command STOP, no active leaf).
@@ -132,6 +193,19 @@ class RunLoopIO:
     def target(self) -> Target | None:
         """The current target (None if none)."""
         return self.client.get(TARGET) if self.client.exists(TARGET) else None
+
+    @property
+    def request(self) -> dict[str, Any] | None:
+        """A pending request from the tree (e.g. {"kind": "place_robot", "start": ...}), or None."""
+        return self.client.get(REQUEST) if self.client.exists(REQUEST) else None
+
+    def answer_request(self) -> None:
+        """Tell the tree that its pending request has been carried out."""
+        self.client.set(REQUEST, None)
+
+    def set_queries(self, queries: list[Query]) -> None:
+        """Give the objects to look for, in order (NextQuery pops them into /nao/query)."""
+        self.client.set(QUERIES, list(queries))
 
     def drain_events(self) -> list[dict[str, Any]]:
         """Events appended since the last call (and forget them)."""

@@ -109,6 +109,8 @@ def add_spec(spec: NodeSpec) -> NodeSpec:
     if spec.kind not in NODE_KINDS:
         raise ValueError(f"node {spec.name!r}: kind {spec.kind!r} is not one of {NODE_KINDS}")
     names = [p.name for p in spec.ports]
+    if "name" in names or "ID" in names:
+        raise ValueError(f"node {spec.name!r}: 'name' and 'ID' are BehaviorTree.CPP's own attributes, not ports")
     if len(set(names)) != len(names):
         raise ValueError(f"node {spec.name!r}: duplicate port names {names}")
     _REGISTRY[spec.name] = spec

@@ -261,7 +261,8 @@ class _Checker:
         if chosen is None:
             if own != 1:
                 raise self.error(
-                    root, "root", f"main_tree_to_execute is missing and the file has {len(trees)} trees: {', '.join(trees)}"
+                    root, "root", f"main_tree_to_execute is missing and the file has {len(trees)} trees: {', '.join(trees)} "
+                    "(name one in main_tree_to_execute, or with --main)"
                 )
             chosen = next(iter(trees))
         if chosen not in trees:
@@ -385,7 +386,8 @@ class _Checker:
                 visit(tid, [tid])
 
     def port_values(
-        self, el: XmlElement, spec: NodeSpec, shown: str, attrs: dict[str, str], subst: dict[str, str]
+        self, el: XmlElement, spec: NodeSpec, shown: str, attrs: dict[str, str], subst: dict[str, str],
+        building: bool = False,
     ) -> dict[str, Any]:
         values: dict[str, Any] = {}
         for a, text in attrs.items():
@@ -406,7 +408,7 @@ class _Checker:
                 value = registry.convert_port(port, text)
             except ValueError as exc:
                 raise self.error(el, shown, f"port {a!r}: {exc}{via}") from None
-            if isinstance(value, BlackboardRef) and spec.kind in ("control", "decorator"):
+            if isinstance(value, BlackboardRef) and spec.kind in ("control", "decorator") and building:
                 raise self.error(el, shown, f"port {a!r}: {spec.kind} ports take a literal value, not {text!r}")
             values[a] = value
         for port in spec.ports:
@@ -433,7 +435,7 @@ class _Checker:
             name = el.attrs.get("name") or sid
             return py_trees.decorators.PassThrough(name=f"SubTree {name}", child=child)
         spec, shown, attrs = self.resolve(el)
-        values = self.port_values(el, spec, shown, attrs, subst)
+        values = self.port_values(el, spec, shown, attrs, subst, building=True)
         name = attrs.get("name") or spec.name
         try:
             if spec.kind in ("action", "condition"):

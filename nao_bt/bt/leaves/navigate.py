@@ -1,0 +1,116 @@
+"""NavigateDNF: map-guided walking, reward spreading to q^d, the Sigma-Pi input and the ring DNF each tick."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from py_trees.common import Status
+
+from nao_bt.bt import blackboard as bbk
+from nao_bt.bt.blackboard import Plan
+from nao_bt.bt.context import TreeContext
+from nao_bt.bt.leaves.base import NaoLeaf
+from nao_bt.bt.registry import Port, register
+from nao_bt.conventions import wrap_angle
+from nao_bt.types import STOP, Command
+
+
+@register(
+    "NavigateDNF",
+    ports=(
+        Port("speed", "float", 0.6, description="forward speed while heading roughly right (moveToward x)", minimum=0.0, maximum=1.0),
+        Port("goal_distance", "float", 30.0, description="SUCCESS within this distance of the target; 0: never (follow)", minimum=0.0, unit="px"),
+        Port("turn_in_place", "float", 1.2, description="stop walking forward while |O^d - O^p| exceeds this", minimum=0.0, maximum=math.pi, unit="rad"),
+        Port("min_confidence", "float", 0.1, description="stand still while the robot estimate is less confident", minimum=0.0, maximum=1.0),
+        Port("no_route_seconds", "float", 3.0, description="FAILURE after q^d has been zero this long (no reward near the robot)", minimum=0.0, unit="s"),
+    ),
+)
+class NavigateDNF(NaoLeaf):
+    """Walks to the target with SensorimotorMap.plan: reward and q^d (Eqs. 29-34), Eq. 14, the DNF (Eqs. 21-26).
+
+    Each tick: the robot activity s^r over its hypotheses, the target's reward spread over the
+    weighted graph, q^d, the Sigma-Pi input I, one step of the map's DNF and the turn command
+    of Eq. 26. It walks forward at ``speed`` while the field has a bump and the heading error
+    is under ``turn_in_place`` (turning on the spot otherwise), and leaves a Plan on the
+    blackboard for the reflex (Eq. 37) and the viewer.
+    RUNNING until the robot is within ``goal_distance`` of the target (SUCCESS); FAILURE without
+    a map or a target, or when q^d stays zero (no route). terminate() resets the field, so a
+    pre-empted navigation starts from rest when it resumes; it writes no command, because the
+    behaviour that pre-empted it has already written its own this tick.
+
+    Attributes:
+        no_route_since: simulated time since which q^d has been zero, or None.
+    """
+
+    WRITES = (bbk.PLAN,)
+
+    def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
+        super().__init__(name, ports, context)
+        self.no_route_since: float | None = None
+        self._map: Any = None
+
+    def initialise(self) -> None:
+        """Start from a field at rest."""
+        self._map = self.get(bbk.MAP)
+        if self._map is not None:
+            self._map.dnf.reset()
+        self.no_route_since = None
+        self.event("nav_start")
+
+    def fail(self, reason: str) -> Status:
+        self.feedback_message = reason
+        self.event("nav_fail", reason=reason)
+        return Status.FAILURE
+
+    def update(self) -> Status:
+        """One planning and control step."""
+        smap = self.get(bbk.MAP)
+        target = self.get(bbk.TARGET)
+        est = self.get(bbk.ESTIMATE)
+        if smap is None or smap.n_neurons == 0:
+            return self.fail("no map")
+        if target is None:
+            return self.fail("no target")
+        if target.match.shape[0] != smap.n_neurons:
+            return self.fail("the map changed since the target was set")
+        self._map = smap
+        robot = None if est is None else est.robot
+        o_p = math.nan if est is None else float(est.robot_orientation)
+        if robot is None or len(robot) == 0 or robot.confidence < self.port("min_confidence") or not math.isfinite(o_p):
+            self.act(STOP)
+            self.feedback_message = "waiting for the robot estimate"
+            return Status.RUNNING
+        goal = self.port("goal_distance")
+        if goal > 0.0 and float(np.hypot(*(robot.best() - target.position))) <= goal:
+            self.act(STOP)
+            self.event("goal_reached", kind=target.kind, label=target.label)
+            self.feedback_message = "goal reached"
+            return Status.SUCCESS
+        result = smap.plan(robot, target.match, o_p)
+        now = self.now()
+        if not np.any(result.q_d > 0.0):
+            if self.no_route_since is None:
+                self.no_route_since = now
+            if now - self.no_route_since >= self.port("no_route_seconds"):
+                return self.fail("no route: no reward next to the robot")
+        else:
+            self.no_route_since = None
+        o_d = result.o_d
+        if math.isfinite(o_d) and abs(float(wrap_angle(o_d - o_p))) <= self.port("turn_in_place"):
+            forward = self.port("speed")
+        else:
+            forward = 0.0
+        cmd = Command(x=forward, y=0.0, theta=result.turn)
+        self.act(cmd)
+        self.bb.set(bbk.PLAN, Plan(now, result.s_r, result.r, result.q_d, result.u, o_d, cmd))
+        self.feedback_message = "no bump yet" if not math.isfinite(o_d) else f"O^d {math.degrees(o_d):.0f} deg"
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        """Reset the field; record a pre-emption (INVALID while running) for the metrics."""
+        if self._map is not None:
+            self._map.dnf.reset()
+        if new_status == Status.INVALID and self.status == Status.RUNNING:
+            self.event("nav_preempted")

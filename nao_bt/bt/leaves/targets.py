@@ -1,0 +1,242 @@
+"""Target leaves: mark the goal in the map (the person, Eq. 27; an object, Eq. 28; a pixel), check it is reached."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from py_trees.common import Status
+
+from nao_bt.bt import blackboard as bbk
+from nao_bt.bt.blackboard import Query, Target
+from nao_bt.bt.context import TreeContext
+from nao_bt.bt.leaves.base import NaoLeaf
+from nao_bt.bt.registry import BlackboardRef, Port, register
+from nao_bt.errors import ImageError, TreeError
+from nao_bt.model import reward as reward_model
+from nao_bt.model.sensorimotor_map import ObjectTarget, PersonTarget
+
+
+def robot_position(estimate: Any) -> np.ndarray | None:
+    """The robot's best position hypothesis, shape (2,), [px], or None."""
+    if estimate is None:
+        return None
+    return estimate.robot.best()
+
+
+class TargetLeaf(NaoLeaf):
+    """Shared part of the target setters: build a Target from a goodness of match and post it."""
+
+    WRITES = (bbk.TARGET,)
+
+    def post(self, kind: str, label: str, match: np.ndarray, position: np.ndarray | None) -> Status:
+        """Eqs. 29-30 on the match, then write the target; FAILURE if no neuron gets reward.
+
+        Args:
+            kind: "person", "object", "pixel" or "explore".
+            label: what the target is.
+            match: goodness of match m of every neuron (Eq. 27 or 28), shape (m,).
+            position: goal position (px), or None to use the target node's position.
+
+        Returns:
+            SUCCESS when the target was written, FAILURE when no neuron passed Eq. 30.
+        """
+        smap = self.get(bbk.MAP)
+        r0 = reward_model.initial_reward(match, smap.config.planning)
+        if not np.any(r0 > 0.0):
+            self.feedback_message = f"no neuron matches the {kind} target"
+            return Status.FAILURE
+        node = int(np.argmax(r0))
+        pos = smap.graph.positions()[node] if position is None else np.asarray(position, dtype=float).copy()
+        old = self.get(bbk.TARGET)
+        target = Target(kind=kind, label=label, match=np.array(match, dtype=float), reward=r0, position=pos, node=node, t=self.now())
+        self.bb.set(bbk.TARGET, target)
+        if old is None or old.kind != kind or old.label != label or old.node != node:
+            self.event("target", kind=kind, label=label, node=node, x=float(pos[0]), y=float(pos[1]))
+        self.feedback_message = repr(target)
+        return Status.SUCCESS
+
+    def map_or_fail(self) -> Any:
+        smap = self.get(bbk.MAP)
+        if smap is None or smap.n_neurons == 0:
+            self.feedback_message = "no map"
+            return None
+        return smap
+
+
+@register(
+    "SetTargetPerson",
+    ports=(
+        Port("min_confidence", "float", 0.2, description="ignore the tracker below this person confidence", minimum=0.0, maximum=1.0),
+        Port("hold_seconds", "float", 2.0, description="keep the last person target this long while the person is not tracked", minimum=0.0, unit="s"),
+        Port("label", "str", "person", description="name of the target in events"),
+    ),
+)
+class SetTargetPerson(TargetLeaf):
+    """Marks the tracked person as the goal: Eq. 27 over the person hypotheses, then Eqs. 29-30.
+
+    Succeeds when the target is set; while the person is not tracked it keeps succeeding with
+    the last person target for ``hold_seconds``, then fails (also without a map). Tick it every
+    tick (under a ReactiveSequence) to follow a moving person.
+    """
+
+    def update(self) -> Status:
+        """Set the target from the person hypotheses."""
+        smap = self.map_or_fail()
+        est = self.get(bbk.ESTIMATE)
+        if smap is None or est is None:
+            self.feedback_message = "no map" if smap is None else "no estimate"
+            return Status.FAILURE
+        person = est.person
+        if len(person) == 0 or person.confidence < self.port("min_confidence"):
+            old = self.get(bbk.TARGET)
+            if (
+                old is not None
+                and old.kind == "person"
+                and old.match.shape[0] == smap.n_neurons
+                and self.now() - old.t <= self.port("hold_seconds")
+            ):
+                self.feedback_message = "person not tracked: keeping the last target"
+                return Status.SUCCESS
+            self.feedback_message = f"person not tracked (confidence {person.confidence:.2f})"
+            return Status.FAILURE
+        match = smap.goodness(PersonTarget(person.positions, person.weights))
+        return self.post("person", self.port("label"), match, person.best())
+
+
+@register(
+    "SetTargetPixel",
+    ports=(
+        Port("x", "float", required=True, description="goal x in the ceiling image", unit="px"),
+        Port("y", "float", required=True, description="goal y in the ceiling image", unit="px"),
+        Port("label", "str", "pixel", description="name of the target in events"),
+    ),
+)
+class SetTargetPixel(TargetLeaf):
+    """Marks a ceiling-image pixel as the goal (Eq. 27 with one hypothesis of weight 1)."""
+
+    def update(self) -> Status:
+        """Set the target at (x, y)."""
+        smap = self.map_or_fail()
+        if smap is None:
+            return Status.FAILURE
+        xy = np.array([self.port("x"), self.port("y")], dtype=float)
+        match = smap.goodness(PersonTarget(xy.reshape(1, 2), np.ones(1)))
+        return self.post("pixel", self.port("label"), match, xy)
+
+
+@register(
+    "SetTargetObject",
+    ports=(
+        Port("image", "path", None, description="query image file (relative to the tree file); or use features"),
+        Port("features", "str", None, description="blackboard reference to a Query or FeatureSet, e.g. {query}"),
+        Port("label", "str", "", description="object name (default: the Query's label or the image's file name)"),
+    ),
+)
+class SetTargetObject(TargetLeaf):
+    """Marks where the appearance memory best matches a query image as the goal (Eqs. 28-30).
+
+    The goal position is the target node, the neuron with the highest initial reward (the
+    paper's object-finding criterion). Fails when no stored feature matches the query.
+
+    Attributes:
+        image_features: FeatureSet extracted from the ``image`` port at load time, or None.
+    """
+
+    def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
+        super().__init__(name, ports, context)
+        has_image = self.ports["image"] is not None
+        has_features = self.ports["features"] is not None
+        if has_image == has_features:
+            raise ValueError("give exactly one of the ports image and features")
+        if has_features and not isinstance(self.ports["features"], BlackboardRef):
+            raise ValueError(f"port 'features': expected a blackboard reference like {{query}}, got {self.ports['features']!r}")
+        self.image_features = None
+        if has_image and not isinstance(self.ports["image"], BlackboardRef):
+            self.image_features = self._load(context.resolve(self.ports["image"]), context)
+
+    @staticmethod
+    def _load(path: Path, context: TreeContext) -> Any:
+        if not path.is_file():
+            raise ImageError(f"port 'image': query image {path} not found")
+        if context.extractor is None:
+            return None  # checked to exist; features are extracted when an extractor is given
+        if context.load_image is not None:
+            image = context.load_image(path)
+        else:
+            from nao_bt.perception.features import load_query_image
+
+            image = load_query_image(path)
+        return context.extractor.extract(image)
+
+    def query(self) -> tuple[str, Any]:
+        """(label, FeatureSet) of the query."""
+        label = self.port("label")
+        if self.ports["features"] is not None:
+            value = self.port("features")
+            if isinstance(value, Query):
+                return label or value.label, value.features
+            return label or "object", value
+        if self.image_features is None:
+            raise TreeError(f"leaf {self.name!r}: no feature extractor in the tree's context for port 'image'")
+        return label or Path(str(self.ports["image"])).stem, self.image_features
+
+    def update(self) -> Status:
+        """Set the target at the best appearance match."""
+        smap = self.map_or_fail()
+        if smap is None:
+            return Status.FAILURE
+        label, features = self.query()
+        if features is None:
+            self.feedback_message = "no query"
+            return Status.FAILURE
+        match = smap.goodness(ObjectTarget(features))
+        if not np.any(match > 0.0):
+            self.feedback_message = f"no stored feature matches {label!r}"
+            self.event("object_not_found", label=label)
+            return Status.FAILURE
+        return self.post("object", label, match, None)
+
+
+@register(
+    "GoalReached",
+    kind="condition",
+    ports=(
+        Port("distance_px", "float", 30.0, description="success radius around the target position", minimum=0.0, unit="px"),
+    ),
+)
+class GoalReached(NaoLeaf):
+    """SUCCESS when the robot's best position hypothesis is within distance_px of the target, else FAILURE."""
+
+    def update(self) -> Status:
+        """Compare the robot estimate with the target."""
+        target = self.get(bbk.TARGET)
+        xy = robot_position(self.get(bbk.ESTIMATE))
+        if target is None or xy is None:
+            self.feedback_message = "no target" if target is None else "robot not localized"
+            return Status.FAILURE
+        d = float(np.hypot(*(xy - target.position)))
+        self.feedback_message = f"{d:.0f} px from {target.kind}"
+        if d <= self.port("distance_px"):
+            return Status.SUCCESS
+        return Status.FAILURE
+
+
+@register("NextQuery")
+class NextQuery(NaoLeaf):
+    """Takes the next object to look for from /nao/queries into /nao/query; fails when none is left."""
+
+    WRITES = (bbk.QUERY, bbk.QUERIES)
+
+    def update(self) -> Status:
+        """Pop the first query."""
+        queries = self.get(bbk.QUERIES, [])
+        if not queries:
+            self.feedback_message = "no queries left"
+            return Status.FAILURE
+        q = queries[0]
+        self.bb.set(bbk.QUERIES, list(queries[1:]))
+        self.bb.set(bbk.QUERY, q)
+        self.event("query", label=getattr(q, "label", str(q)))
+        return Status.SUCCESS

@@ -1,0 +1,39 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- Navigate to the person (Section 6.2): the person target is refreshed every tick. -->
+<root BTCPP_format="4" main_tree_to_execute="GoToPersonTask">
+  <include path="common.xml"/>
+  <include path="learn_map.xml"/>
+
+  <BehaviorTree ID="GoToPersonTask">
+    <Sequence name="GoToPersonTask">
+      <SubTree ID="EnsureMap"/>
+      <Phase label="go_to_person"/>
+      <SubTree ID="GoToPerson"/>
+    </Sequence>
+  </BehaviorTree>
+
+  <!-- One trial: fails after 120 s of simulated time. -->
+  <BehaviorTree ID="GoToPerson">
+    <Trial label="go_to_person">
+      <Timeout msec="120000">
+        <ReactiveSequence name="TrackAndApproach">
+          <SetTargetPerson min_confidence="0.2" hold_seconds="2"/>
+          <SubTree ID="Approach" goal_px="40"/>
+        </ReactiveSequence>
+      </Timeout>
+    </Trial>
+  </BehaviorTree>
+
+  <!-- Repeated trials from start poses the run loop chooses (RequestPlacement start="random"). -->
+  <BehaviorTree ID="GoToPersonTrials">
+    <Repeat num_cycles="{trials}">
+      <Sequence name="OneTrial">
+        <RequestPlacement start="random" label="go_to_person"/>
+        <ForceSuccess>
+          <SubTree ID="GoToPerson"/>
+        </ForceSuccess>
+      </Sequence>
+    </Repeat>
+  </BehaviorTree>
+
+</root>

@@ -1,0 +1,20 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- Learn the sensorimotor map by watching the person walk, until the map stops growing (Section 6.1). -->
+<root BTCPP_format="4" main_tree_to_execute="LearnMap">
+
+  <BehaviorTree ID="LearnMap">
+    <Sequence name="LearnMap">
+      <Phase label="learn_map"/>
+      <ObservePerson min_confidence="0.5" quiet_seconds="60" max_seconds="900" min_neurons="10"/>
+    </Sequence>
+  </BehaviorTree>
+
+  <!-- Learn only when the blackboard has no usable map yet (e.g. none was given with __map). -->
+  <BehaviorTree ID="EnsureMap">
+    <Fallback name="EnsureMap">
+      <HaveMap min_neurons="10"/>
+      <SubTree ID="LearnMap"/>
+    </Fallback>
+  </BehaviorTree>
+
+</root>
