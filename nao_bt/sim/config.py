@@ -119,7 +119,7 @@ class ObjectConfig:
         y: centre along Y, [m].
         z: centre height above the floor, [m] (derived from ``support`` unless on a wall).
         yaw: rotation about Z, [rad] (a wall object is turned to face the room).
-        on: "floor", "wall" or the name of a piece of furniture it stands on (the file's ``support``).
+        support: "floor", "wall" or the name of a piece of furniture it stands on.
         colour: RGB in [0, 1] multiplied with the texture.
         texture: PNG under the world's folder, or None.
         graspable: whether the robot may pick it up.
@@ -132,7 +132,7 @@ class ObjectConfig:
     y: float  # [m]
     z: float  # [m]
     yaw: float = 0.0  # [rad]
-    on: str = "floor"
+    support: str = "floor"
     colour: tuple[float, float, float] = (1.0, 1.0, 1.0)  # [1]
     texture: Path | None = None
     graspable: bool = False
@@ -598,7 +598,7 @@ class _Loader:
                     self.fail(f"{w}.position", f"({x}, {y}) is not on '{on}' (its footprint spans "
                                                f"{_show_box(by_name[on].footprint())})")
             colour = self.colour(d["colour"], f"{w}.colour") if "colour" in d else ObjectConfig.colour
-            obj = ObjectConfig(name=name, shape=shape, size=size, x=x, y=y, z=z, yaw=yaw, on=on, colour=colour,
+            obj = ObjectConfig(name=name, shape=shape, size=size, x=x, y=y, z=z, yaw=yaw, support=on, colour=colour,
                                texture=self.texture(d.get("texture"), f"{w}.texture", colour),
                                graspable=self.boolean(d.get("graspable", False), f"{w}.graspable"))
             if on == "floor":
@@ -678,7 +678,7 @@ class _Loader:
                       f"start ({x}, {y}) is outside the room or within the robot clearance {clearance} m of a "
                       f"wall (x must be in [{-hw:.2f}, {hw:.2f}], y in [{-hd:.2f}, {hd:.2f}])")
         obstacles = [(f"furniture '{f.name}'", f.footprint()) for f in furniture]
-        obstacles += [(f"object '{o.name}'", o.footprint()) for o in objects if o.on == "floor"]
+        obstacles += [(f"object '{o.name}'", o.footprint()) for o in objects if o.support == "floor"]
         for what, poly in obstacles:
             gap = distance_to_polygon((x, y), poly)
             if gap < clearance:

@@ -1,0 +1,374 @@
+"""The simulated home: one PyBullet client with room, furniture, objects, Nao, person, sonars and cameras."""
+
+from __future__ import annotations
+
+import math
+import types
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import pybullet as p
+
+from nao_bt.errors import ConfigError
+from nao_bt.paths import NAO_URDF
+from nao_bt.sim.builder import SceneBuilder
+from nao_bt.sim.cameras import CeilingCamera, CeilingCameraConfig, HeadCamera, HeadCameraConfig, render_view
+from nao_bt.sim.config import WorldConfig
+from nao_bt.sim.nao import Nao, WalkConfig
+from nao_bt.sim.occupancy import CircleFootprint, OccupancyConfig, OccupancyGrid, RectFootprint
+from nao_bt.sim.person import Person, PersonConfig
+from nao_bt.sim.sonar import Sonars, SonarConfig
+from nao_bt.types import Command, Observation
+
+#: Index of each component's random stream (SeedSequence spawn key); never renumber, only append.
+STREAMS: dict[str, int] = {"robot": 0, "person": 1, "sonar": 2}
+#: The hand reaches an object whose centre is at most this far (horizontally) from the torso, [m].
+GRASP_REACH: float = 0.45
+#: Where hidden bodies wait during a background render, [m].
+_HIDDEN_Z: float = -50.0
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """The simulator's true state at one instant (for scoring and drawing only; the robot never sees it).
+
+    Attributes:
+        t: simulation time, [s].
+        robot_x, robot_y: torso position on the floor, [m].
+        robot_yaw: heading, counter-clockwise from +X, [rad].
+        person_x, person_y: person position, [m] (nan without a person).
+        person_yaw: person heading, [rad] (nan without a person).
+        objects: object name -> centre (x, y, z), [m].
+        holding: name of the object in the robot's hand, or None.
+    """
+
+    t: float
+    robot_x: float
+    robot_y: float
+    robot_yaw: float
+    person_x: float
+    person_y: float
+    person_yaw: float
+    objects: Mapping[str, tuple[float, float, float]]
+    holding: str | None
+
+
+def component_rng(seed: int, component: str) -> np.random.Generator:
+    """The random generator of one component: its own child of SeedSequence(seed).
+
+    Args:
+        seed: the run's seed.
+        component: a key of STREAMS.
+
+    Returns:
+        A generator equal to the one SeedSequence(seed).spawn(n)[STREAMS[component]] gives.
+    """
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(STREAMS[component],)))
+
+
+def _as_config(cls: type, value: Any, where: str) -> Any:
+    """A config dataclass from a loaded section (already an instance, or a mapping when the loader lacked cls)."""
+    if isinstance(value, cls):
+        return value
+    try:
+        return cls(**dict(value or {}))
+    except TypeError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+class World:
+    """A WorldConfig built in its own PyBullet client and advanced one control tick at a time.
+
+    Physics runs at rates.physics_hz with Nao.step before each stepSimulation; the person (massless,
+    moved kinematically, touching nothing) is stepped once per tick; each camera renders at most once
+    per tick and only when its next frame is due.
+
+    Attributes:
+        config: the world.
+        seed: the run's seed.
+        client: the PyBullet client id.
+        nao: the robot.
+        person: the person, or None when disabled.
+        ceiling: the ceiling camera.
+        head: the head camera.
+        sonars: the left and right sonar cones.
+        t: simulation time, [s].
+    """
+
+    def __init__(self, config: WorldConfig, seed: int, gui: bool = False) -> None:
+        """Build everything.
+
+        Args:
+            config: a world from load_world.
+            seed: seed of every random stream of this world.
+            gui: open PyBullet's window instead of DIRECT mode.
+        """
+        self.config = config
+        self.seed = int(seed)
+        self.client: int = p.connect(p.GUI if gui else p.DIRECT)
+        self._closed = False
+        try:
+            self._build(gui)
+        except BaseException:
+            self.close()
+            raise
+
+    # ------------------------------------------------------------------------------------------ building
+    def _build(self, gui: bool) -> None:
+        cfg, c = self.config, self.client
+        if gui:
+            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=c)
+            p.configureDebugVisualizer(p.COV_ENABLE_SHADOWS, 0, physicsClientId=c)
+        self._dt = 1.0 / cfg.rates.physics_hz
+        self._steps = cfg.rates.steps_per_tick
+        p.setGravity(0.0, 0.0, -9.81, physicsClientId=c)
+        p.setTimeStep(self._dt, physicsClientId=c)
+        self.scene = SceneBuilder(c)
+        self.scene.build_room(cfg.room)
+        for piece in cfg.furniture:
+            self.scene.build_furniture(piece)
+        for obj in cfg.objects:
+            self.scene.build_object(obj)
+            if obj.graspable:  # Nao.attach holds only movable bodies: give graspable objects a small mass
+                p.changeDynamics(self.scene.objects[obj.name], -1, mass=0.2, physicsClientId=c)
+        self._furniture_start = {n: self._base_xy_yaw(b) for n, b in self.scene.furniture.items()}
+
+        room = (cfg.room.width, cfg.room.depth)
+        rects = [RectFootprint(f.x, f.y, f.size[0], f.size[1], f.yaw) for f in cfg.furniture if f.kind != "cylinder"]
+        rects += [RectFootprint(o.x, o.y, o.size[0], o.size[1], o.yaw)
+                  for o in cfg.objects if o.support == "floor" and o.shape == "box"]
+        circles = [CircleFootprint(f.x, f.y, f.size[0] / 2) for f in cfg.furniture if f.kind == "cylinder"]
+        circles += [CircleFootprint(o.x, o.y, o.size[0] / 2)
+                    for o in cfg.objects if o.support == "floor" and o.shape == "cylinder"]
+        res = cfg.occupancy.cell_size
+        self._grids = {
+            "robot": OccupancyGrid(room, rects, circles, OccupancyConfig(res, cfg.robot.clearance)),
+            "person": OccupancyGrid(room, rects, circles, OccupancyConfig(res, cfg.person.clearance)),
+        }
+
+        walk = _as_config(WalkConfig, cfg.robot.walk, f"{cfg.path}: robot.walk")
+        self.nao = Nao(c, NAO_URDF, cfg.robot.x, cfg.robot.y, cfg.robot.yaw, walk, component_rng(self.seed, "robot"),
+                       floor_id=self.scene.floor)
+        self.sonars = Sonars.from_nao(c, self.nao, _as_config(SonarConfig, cfg.sonar, f"{cfg.path}: sonar"),
+                                      component_rng(self.seed, "sonar"), ignore_bodies=[self.scene.floor])
+        self.person: Person | None = None
+        if cfg.person.enabled:
+            pcfg = _as_config(PersonConfig, cfg.person.config, f"{cfg.path}: person")
+            self.person = Person(c, self._grids["person"], pcfg, component_rng(self.seed, "person"))
+        self.ceiling = CeilingCamera(c, _as_config(CeilingCameraConfig, cfg.ceiling.config, f"{cfg.path}: cameras.ceiling"),
+                                     room)
+        self.head = HeadCamera(c, lambda: self.nao.link_pose("CameraTop"),
+                               _as_config(HeadCameraConfig, cfg.head.config, f"{cfg.path}: cameras.head"))
+        self._tick = 0
+        self.t = 0.0
+        self._next_frame = {"ceiling": 0.0, "head": 0.0}
+        self._stamp = {"ceiling": math.nan, "head": math.nan}
+        self._holding: str | None = None
+        self._names_by_body = {b: n for n, b in self.scene.objects.items()}
+
+    def __repr__(self) -> str:
+        x, y, yaw = self.nao.pose()
+        return (f"World({self.config.name!r}, seed={self.seed}, t={self.t:.2f} s, robot=({x:.2f}, {y:.2f}, "
+                f"{math.degrees(yaw):.0f} deg), person={'on' if self.person else 'off'}, "
+                f"objects={len(self.scene.objects)})")
+
+    # ------------------------------------------------------------------------------------------ running
+    def tick(self, command: Command) -> Observation:
+        """Advance one control period and sense.
+
+        Args:
+            command: moveToward fractions, and a grasp (object name) or release request.
+
+        Returns:
+            The observation at the end of the period; an image is None when its camera had no new frame.
+        """
+        self._check_open()
+        if command.release and self.nao.holding is not None:
+            self.nao.detach()
+            self._holding = None
+        if command.grasp is not None and self.nao.holding is None:
+            self._try_grasp(command.grasp)
+        self.nao.move_toward(command)
+        for _ in range(self._steps):
+            self.nao.step(self._dt)
+            p.stepSimulation(physicsClientId=self.client)
+        self._tick += 1
+        self.t = self._tick * self._steps * self._dt
+        if self.person is not None:
+            self.person.step(self._steps * self._dt)
+        ceiling_img = self._frame("ceiling", self.config.ceiling.enabled, self.ceiling.render)
+        head_img = self._frame("head", self.config.head.enabled, self.head.render)
+        metres, norm = self.read_sonars()
+        return Observation(t=self.t, ceiling_image=ceiling_img, ceiling_stamp=self._stamp["ceiling"],
+                           head_image=head_img, head_stamp=self._stamp["head"], sonar_m=metres, sonar_norm=norm,
+                           odometry=self.nao.odometry(), holding=self._holding)
+
+    def _frame(self, which: str, enabled: bool, render: Any) -> np.ndarray | None:
+        """Render a camera when its frame is due (at most once per tick)."""
+        if not enabled or self.t + 1e-9 < self._next_frame[which]:
+            return None
+        period = 1.0 / (self.config.ceiling.rate_hz if which == "ceiling" else self.config.head.rate_hz)
+        self._next_frame[which] = max(self._next_frame[which] + period, self.t + 0.5 * period)
+        self._stamp[which] = self.t
+        return render()
+
+    def read_sonars(self) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right sonar readings now: metres (2,) and normalized (2,)."""
+        metres, norm = self.sonars.read()
+        return np.array(metres, float), np.array(norm, float)
+
+    def _try_grasp(self, name: str) -> None:
+        """Pick up a graspable object within reach of the torso; otherwise nothing happens."""
+        obj = next((o for o in self.config.objects if o.name == name), None)
+        if obj is None or not obj.graspable:
+            return
+        x, y, _ = self.nao.pose()
+        ox, oy, _ = self.object_position(name)
+        if math.hypot(ox - x, oy - y) <= GRASP_REACH:
+            self.nao.attach(self.scene.objects[name])
+            self._holding = name
+
+    # ------------------------------------------------------------------------------------------ queries
+    @property
+    def object_names(self) -> tuple[str, ...]:
+        """Names of the objects, in world-file order."""
+        return tuple(o.name for o in self.config.objects)
+
+    @property
+    def holding(self) -> str | None:
+        """Name of the object in the robot's hand, or None."""
+        return self._holding
+
+    def object_position(self, name: str) -> tuple[float, float, float]:
+        """Centre of an object now, [m] (ConfigError for an unknown name)."""
+        if name not in self.scene.objects:
+            raise ConfigError(f"unknown object {name!r}; the world has {', '.join(self.object_names)}")
+        pos, _ = p.getBasePositionAndOrientation(self.scene.objects[name], physicsClientId=self.client)
+        return (float(pos[0]), float(pos[1]), float(pos[2]))
+
+    def ground_truth(self) -> GroundTruth:
+        """The true state now (scoring and drawing only)."""
+        x, y, yaw = self.nao.pose()
+        px, py, pyaw = self.person.pose() if self.person is not None else (math.nan,) * 3
+        objects = types.MappingProxyType({n: self.object_position(n) for n in self.object_names})
+        return GroundTruth(self.t, float(x), float(y), float(yaw), float(px), float(py), float(pyaw), objects,
+                           self._holding)
+
+    def occupancy(self, kind: Literal["robot", "person"]) -> OccupancyGrid:
+        """The occupancy grid of the furniture inflated by the robot's or the person's clearance."""
+        if kind not in self._grids:
+            raise ConfigError(f"occupancy kind: expected 'robot' or 'person', got {kind!r}")
+        return self._grids[kind]
+
+    def furniture_moved(self) -> float:
+        """Largest displacement of any piece of furniture since the start, [m] (yaw change counted at 1 m/rad)."""
+        worst = 0.0
+        for name, body in self.scene.furniture.items():
+            x0, y0, z0, yaw0 = self._furniture_start[name]
+            x, y, z, yaw = self._base_xy_yaw(body)
+            dyaw = abs(math.remainder(yaw - yaw0, 2 * math.pi))
+            worst = max(worst, math.dist((x, y, z), (x0, y0, z0)), dyaw)
+        return worst
+
+    def _base_xy_yaw(self, body: int) -> tuple[float, float, float, float]:
+        pos, q = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        return (pos[0], pos[1], pos[2], p.getEulerFromQuaternion(q)[2])
+
+    # ------------------------------------------------------------------------------------------ renders
+    def render_empty_ceiling(self) -> np.ndarray:
+        """A ceiling frame of the room with the robot and the person hidden (the tracker's background).
+
+        Returns:
+            RGB image like ceiling.render(), shape (240, 320, 3), uint8.
+        """
+        self._check_open()
+        with self._hidden():
+            return self.ceiling.render()
+
+    def render_object_photo(self, name: str, distance: float = 0.8, angle_deg: float | None = None,
+                            height: float | None = None) -> np.ndarray:
+        """A photo of an object from a chosen viewpoint (robot and person hidden), as a query image.
+
+        Args:
+            name: the object.
+            distance: horizontal distance from the object's centre to the camera, [m].
+            angle_deg: direction from the object to the camera, counter-clockwise from +X, [deg];
+                None: straight in front of the object (its local -y side, the side a picture shows).
+            height: camera height, [m]; None: the object's centre height (at least 0.1 m).
+
+        Returns:
+            RGB image with the head camera's size and field of view, shape (240, 320, 3), uint8.
+        """
+        self._check_open()
+        if not distance > 0:
+            raise ConfigError(f"render_object_photo distance: expected > 0 m, got {distance}")
+        ox, oy, oz = self.object_position(name)
+        if angle_deg is None:
+            yaw = next(o.yaw for o in self.config.objects if o.name == name)
+            angle = yaw - math.pi / 2
+        else:
+            angle = math.radians(angle_deg)
+        eye = np.array([ox + distance * math.cos(angle), oy + distance * math.sin(angle),
+                        max(0.1, oz) if height is None else float(height)])
+        hc = self.head.config
+        aspect = math.tan(math.radians(hc.hfov_deg) / 2) / math.tan(math.radians(hc.vfov_deg) / 2)
+        with self._hidden():
+            return render_view(self.client, eye, np.array([ox, oy, oz]), np.array([0.0, 0.0, 1.0]), hc.vfov_deg,
+                               width=hc.image_size[0], height=hc.image_size[1], near=0.02, aspect=aspect)
+
+    def _hidden(self) -> "_Hide":
+        return _Hide(self)
+
+    # ------------------------------------------------------------------------------------------ control
+    def teleport_robot(self, x: float, y: float, yaw: float) -> None:
+        """Put the robot at (x [m], y [m], yaw [rad]) at rest."""
+        self._check_open()
+        self.nao.teleport(x, y, yaw)
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise ConfigError("World is closed")
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client (idempotent)."""
+        if not self._closed:
+            self._closed = True
+            try:
+                p.disconnect(physicsClientId=self.client)
+            except p.error:
+                pass
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class _Hide:
+    """Context: move the robot (and what it holds) far under the floor and hide the person; restore on exit."""
+
+    def __init__(self, world: World) -> None:
+        self.w = world
+        self.saved: list[tuple[int, Any, Any, Any, Any]] = []
+
+    def __enter__(self) -> None:
+        c = self.w.client
+        bodies = [self.w.nao.body_id] + ([self.w.nao.holding] if self.w.nao.holding is not None else [])
+        for b in bodies:
+            pos, q = p.getBasePositionAndOrientation(b, physicsClientId=c)
+            lin, ang = p.getBaseVelocity(b, physicsClientId=c)
+            self.saved.append((b, pos, q, lin, ang))
+            p.resetBasePositionAndOrientation(b, (pos[0], pos[1], pos[2] + _HIDDEN_Z), q, physicsClientId=c)
+        if self.w.person is not None:
+            self.w.person.set_hidden(True)
+
+    def __exit__(self, *exc: object) -> None:
+        c = self.w.client
+        for b, pos, q, lin, ang in self.saved:
+            p.resetBasePositionAndOrientation(b, pos, q, physicsClientId=c)
+            p.resetBaseVelocity(b, lin, ang, physicsClientId=c)
+        if self.w.person is not None:
+            self.w.person.set_hidden(False)
