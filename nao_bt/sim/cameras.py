@@ -18,6 +18,12 @@ PoseProvider = Callable[[], tuple[np.ndarray, np.ndarray]]
 #: Direction towards the light in the world frame (from above, a little from the south-east), [unit-less].
 LIGHT_DIRECTION: tuple[float, float, float] = (0.4, -0.3, 1.0)
 
+#: Where pybullet's TinyRenderer puts the optical axis of a W x H render, in pixel-centre coordinates
+#: (pixel (i, j) centred at (i, j)): at (W/2, H/2 - 1), not at the symmetric ((W-1)/2, (H-1)/2). It samples
+#: pixels at their corners, so the content sits +0.5 px in x and -0.5 px in y off the ideal model
+#: (measured: +0.53, -0.54 px). The models below include this offset so they match the render exactly.
+_TINY_OFFSET: tuple[float, float] = (0.5, -0.5)
+
 #: The widest angle from the optical axis the intermediate pinhole render of the fish-eye covers, [rad].
 _MAX_PINHOLE_THETA: float = math.radians(75.0)
 
@@ -142,7 +148,8 @@ class CeilingCamera:
     """Camera at (0, 0, height) looking down: image +x = world +X, image +y = world -Y.
 
     Pixel coordinates put the centre of pixel (column i, row j) at (i, j); the optical axis is at
-    ((w-1)/2, (h-1)/2). A point at camera-relative (a, b) = (x, -y) and depth h - z lies at angle
+    ((w-1)/2, (h-1)/2) for the fish-eye and at (w/2, h/2 - 1) for the pinhole (where the TinyRenderer
+    puts it). A point at camera-relative (a, b) = (x, -y) and depth h - z lies at angle
     theta = atan2(hypot(a, b), h - z) from the axis and maps to the radius r = f * theta (fisheye)
     or r = f * tan(theta) (pinhole) in the direction (a, b).
 
@@ -175,9 +182,12 @@ class CeilingCamera:
         self.room_size = (w, d)
         self.position = np.array([0.0, 0.0, float(config.height)])
         self._w, self._h = _check_size(config.image_size, "ceiling_camera.image_size")
-        self._c = np.array([(self._w - 1) / 2.0, (self._h - 1) / 2.0])
-        self.period = 1.0 / config.rate_hz
         fisheye = config.model == "fisheye"
+        # The fish-eye remap defines its own, symmetric, centre; the pinhole image is the render itself.
+        self._c = np.array([(self._w - 1) / 2.0, (self._h - 1) / 2.0])
+        if not fisheye:
+            self._c += _TINY_OFFSET
+        self.period = 1.0 / config.rate_hz
         if config.fov_deg is None:
             self.focal = self._fit_focal()
         else:
@@ -287,7 +297,7 @@ class CeilingCamera:
         theta = r / self.focal
         ok = theta < _MAX_PINHOLE_THETA
         ratio = np.where(r > 1e-12, np.tan(np.minimum(theta, _MAX_PINHOLE_THETA)) / np.maximum(r, 1e-12), 1.0 / self.focal)
-        cxr, cyr = (wr - 1) / 2.0, (hr - 1) / 2.0
+        cxr, cyr = (wr - 1) / 2.0 + _TINY_OFFSET[0], (hr - 1) / 2.0 + _TINY_OFFSET[1]
         mx = np.where(ok, cxr + fp * ratio * du, -10.0).astype(np.float32)
         my = np.where(ok, cyr + fp * ratio * dv, -10.0).astype(np.float32)
         self._maps = cv2.convertMaps(mx, my, cv2.CV_16SC2)
