@@ -131,7 +131,7 @@ class TextTexture(mg.Texture):
         font_face: CSS font family.
     """
 
-    def __init__(self, text: str, font_size: int = 44, font_face: str = "sans-serif") -> None:
+    def __init__(self, text: str, font_size: int = 64, font_face: str = "sans-serif") -> None:
         super().__init__()
         self.text = text
         self.font_size = font_size
@@ -179,7 +179,7 @@ class LabelLayer:
         size: label width and height, [m].
     """
 
-    def __init__(self, height: float = 0.85, size: float = 0.9) -> None:
+    def __init__(self, height: float = 0.85, size: float = 1.2) -> None:
         self.height = height
         self.size = size
         self._made: set[str] = set()

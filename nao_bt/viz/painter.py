@@ -92,7 +92,7 @@ class Painter:
             width, depth = self.world.room.width, self.world.room.depth
         else:
             width, depth = self.style.default_room
-        cam = self.style.camera_from or (0.0, -0.95 * depth, 1.05 * max(width, depth))
+        cam = self.style.camera_from or (0.0, -0.6 * depth, 0.75 * max(width, depth))
         c.move("/Cameras/default", np.eye(4))
         c.prop("/Cameras/default/rotated/<object>", "position", camera_position(cam))
         c.prop("/Grid", "visible", False)

@@ -119,62 +119,65 @@ def room_parts(room: Any, wall_opacity: float = 0.35) -> list[Part]:
     return parts
 
 
-def furniture_parts(f: Any) -> list[Part]:
-    """The pieces of one nao_bt.sim.config.FurnitureConfig, in the furniture's own frame (origin on the floor).
+def furniture_boxes(f: Any) -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
+    """The boxes a piece of furniture is made of: (half extents, centre) in its frame, origin on the floor, [m].
 
-    Tables get a top and four legs, chairs a seat, legs and a back, sofas and armchairs a base, a
-    back and arms, shelves three boards in a frame; boxes, cylinders and anything else one solid.
-    The back of a seat is on the local -x side.
+    The same pieces as nao_bt.sim.builder.furniture_parts (which imports pybullet, so the viewer
+    cannot call it; tests/test_viz.py checks the two agree): tables have a top and four legs,
+    chairs a seat, four legs and a back, sofas and armchairs a seat, a back and two arms, boxes
+    and shelves one solid. The back of a seat is on the local +y side.
 
     Args:
-        f: the furniture (kind, size, colour, texture).
+        f: a nao_bt.sim.config.FurnitureConfig (kind, size).
 
     Returns:
-        Parts relative to the furniture frame (place it with ``transform(f.x, f.y, 0, f.yaw)``).
+        The boxes; a cylinder returns no boxes (see furniture_parts).
     """
-    length, depth, height = f.size
-    rgb, tex = f.colour, f.texture
-    dark = tuple(0.7 * c for c in rgb)
-    if f.kind == "cylinder":
-        return [cylinder_part("body", length / 2, height, (0, 0, height / 2), rgb, texture=tex)]
-    if f.kind == "table":
-        top = min(0.04, 0.2 * height)
-        parts = [box_part("top", (length, depth, top), (0, 0, height - top / 2), rgb, texture=tex)]
-        leg = min(0.05, 0.15 * min(length, depth))
-        for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
-            parts.append(box_part(f"leg{i}", (leg, leg, height - top),
-                                  (sx * (length - leg) / 2, sy * (depth - leg) / 2, (height - top) / 2), dark))
-        return parts
-    if f.kind in ("chair", "sofa", "armchair"):
-        from nao_bt.sim.config import seat_height  # pure geometry, no pybullet
+    from nao_bt.sim.config import seat_height  # pure geometry, no pybullet
 
-        seat = seat_height(f.kind, height)
-        back = min(0.08, 0.2 * length) if f.kind == "chair" else min(0.2, 0.25 * length)
-        parts = [box_part("seat", (length, depth, 0.06 if f.kind == "chair" else seat),
-                          (0, 0, seat - (0.03 if f.kind == "chair" else seat / 2)), rgb, texture=tex),
-                 box_part("back", (back, depth, height - seat), (-(length - back) / 2, 0, seat + (height - seat) / 2),
-                          dark)]
-        if f.kind == "chair":
-            leg = 0.04
-            for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
-                parts.append(box_part(f"leg{i}", (leg, leg, seat - 0.06),
-                                      (sx * (length - leg) / 2, sy * (depth - leg) / 2, (seat - 0.06) / 2), dark))
-        else:
-            arm = min(0.15, 0.15 * depth)
-            arm_h = seat + 0.5 * (height - seat)
-            for i, sy in enumerate((1, -1)):
-                parts.append(box_part(f"arm{i}", (length, arm, arm_h), (0, sy * (depth - arm) / 2, arm_h / 2), dark))
-        return parts
-    if f.kind == "shelf":
-        board = 0.03
-        parts = [box_part("back", (length, board, height), (0, -(depth - board) / 2, height / 2), dark)]
-        for i, side in enumerate((1, -1)):
-            parts.append(box_part(f"side{i}", (board, depth, height), (side * (length - board) / 2, 0, height / 2),
-                                  rgb, texture=tex))
-        for i, z in enumerate(np.linspace(board / 2, height - board / 2, 4)):
-            parts.append(box_part(f"board{i}", (length, depth, board), (0, 0, float(z)), rgb, texture=tex))
-        return parts
-    return [box_part("body", (length, depth, height), (0, 0, height / 2), rgb, texture=tex)]
+    L, D, H = f.size
+    if f.kind == "cylinder":
+        return []
+    if f.kind == "table":
+        top, leg, inset = min(0.04, 0.2 * H), min(0.05, 0.2 * L, 0.2 * D), 0.03
+        lx, ly, lh = L / 2 - inset - leg / 2, D / 2 - inset - leg / 2, (H - top) / 2
+        return [((L / 2, D / 2, top / 2), (0.0, 0.0, H - top / 2))] + [
+            ((leg / 2, leg / 2, lh), (sx * lx, sy * ly, lh)) for sx in (-1, 1) for sy in (-1, 1)]
+    if f.kind == "chair":
+        hs = seat_height("chair", H)
+        slab, leg = 0.04, min(0.04, 0.15 * L)
+        lx, ly, lh = L / 2 - leg / 2, D / 2 - leg / 2, (hs - slab) / 2
+        return ([((L / 2, D / 2, slab / 2), (0.0, 0.0, hs - slab / 2))]
+                + [((leg / 2, leg / 2, lh), (sx * lx, sy * ly, lh)) for sx in (-1, 1) for sy in (-1, 1)]
+                + [((L / 2, 0.02, (H - hs) / 2), (0.0, D / 2 - 0.02, hs + (H - hs) / 2))])
+    if f.kind in ("sofa", "armchair"):
+        hs = seat_height(f.kind, H)
+        back, arm = min(0.22, 0.3 * D), min(0.15, 0.2 * L)
+        arm_h = min(H, hs + 0.2)
+        return ([((L / 2 - arm, (D - back) / 2, hs / 2), (0.0, -back / 2, hs / 2)),
+                 ((L / 2, back / 2, H / 2), (0.0, D / 2 - back / 2, H / 2))]
+                + [((arm / 2, (D - back) / 2, arm_h / 2), (sx * (L / 2 - arm / 2), -back / 2, arm_h / 2))
+                   for sx in (-1, 1)])
+    return [((L / 2, D / 2, H / 2), (0.0, 0.0, H / 2))]
+
+
+def furniture_parts(f: Any) -> list[Part]:
+    """Drawable pieces of one piece of furniture, in its own frame (place it with ``transform(f.x, f.y, 0, f.yaw)``).
+
+    Args:
+        f: a nao_bt.sim.config.FurnitureConfig (kind, size, colour, texture).
+
+    Returns:
+        Parts relative to the furniture frame: the boxes of furniture_boxes, or one upright cylinder.
+    """
+    L, D, H = f.size
+    if f.kind == "cylinder":
+        return [cylinder_part("body", L / 2, H, (0, 0, H / 2), f.colour, texture=f.texture)]
+    parts = []
+    for i, (half, centre) in enumerate(furniture_boxes(f)):
+        size = tuple(2 * h for h in half)
+        parts.append(box_part(f"part{i}", size, centre, f.colour, texture=f.texture))
+    return parts
 
 
 def object_parts(o: Any) -> list[Part]:
