@@ -1,16 +1,15 @@
-"""Time the sensors of nao_bt.sim: ceiling camera (full and partial renders), head camera, sonars, person.
+"""Time the sensors of nao_bt.sim: ceiling camera, head camera, sonars, person, occupancy paths.
 
 Usage: python benchmarks/bench_render.py [--repeats N]
 
 Prints the median and 90th percentile of wall time and of process CPU time per call in milliseconds
 (CPU time is the better figure on a shared machine). The scene is a 6 x 5 m furnished room with a
-walking person and a Nao-sized box that moves like the robot.
+person and a Nao-sized box. (World.render_ceiling's layered renderer is timed by the world's benchmark.)
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import time
 from typing import Callable
 
@@ -85,17 +84,6 @@ def main() -> None:
     print(f"scene: room {ROOM[0]} x {ROOM[1]} m, {len(FURNITURE)} pieces of furniture, person, robot stand-in")
     print(f"{'occupancy grid build (100 x 120 cells)':52s} wall {t_grid * 1e3:7.2f} ms")
 
-    robot_state = {"t": 0.0}
-
-    def move_world() -> None:
-        """Advance the person 0.1 s and the robot along a circle, as between two camera frames."""
-        person.step(0.1)
-        robot_state["t"] += 0.1
-        a = 0.1 * robot_state["t"]
-        p.resetBasePositionAndOrientation(robot, [0.8 * math.cos(a), -0.8 + 0.5 * math.sin(a), 0.29],
-                                          p.getQuaternionFromEuler([0, 0, a + math.pi / 2]), physicsClientId=cid)
-
-    moving = [person.body_id, robot]
     for model in ("fisheye", "pinhole"):
         cam = CeilingCamera(cid, CeilingCameraConfig(model=model), ROOM)
         print(f"-- {cam!r}")
@@ -104,23 +92,10 @@ def main() -> None:
         if model == "fisheye":
             timed("ceiling fisheye: cv2.remap", lambda: cam.remap(wide), n)
         timed(f"ceiling {model}: full frame", cam.render, n)
-        person.set_hidden(True)
-        p.resetBasePositionAndOrientation(robot, [0, 0, -50], [0, 0, 0, 1], physicsClientId=cid)
-        cam.set_background()
-        person.set_hidden(False)
-        move_world()
-
-        def partial() -> None:
-            move_world()
-            cam.render(moving)
-
-        timed(f"ceiling {model}: frame re-rendering person + robot only", partial, n)
-        worst = 0
-        for _ in range(n):
-            move_world()
-            diff = np.abs(cam.render_wide(moving).astype(int) - cam.render_wide().astype(int)).max(axis=2)
-            worst = max(worst, int((diff > 3).sum()))
-        print(f"{'':52s} partial vs full render, {n} frames: at most {worst} of {diff.size} pixels differ")
+    # The fit depends on the room's orientation: a room deeper (y) than wide (x) wastes image width.
+    cam = CeilingCamera(cid, CeilingCameraConfig(), (ROOM[1], ROOM[0]))
+    print(f"-- {cam!r}  (room {ROOM[1]} x {ROOM[0]} m)")
+    timed("ceiling fisheye, room turned 90 deg: full frame", cam.render, n)
 
     for size in ((320, 240), (160, 120)):
         head = HeadCamera(cid, lambda: (np.array([-2.0, 0.0, 0.52]), np.array([0.0, 0.0, 0.0, 1.0])),

@@ -211,37 +211,3 @@ def test_bad_camera_config_is_rejected(make, field: str) -> None:
     with pytest.raises(ConfigError, match=field):
         make()
 
-
-@pytest.mark.parametrize("model", ["fisheye", "pinhole"])
-def test_partial_render_matches_a_full_render(model: str) -> None:
-    """Re-rendering only around a walking person on a stored background gives (almost) the full render."""
-    from nao_bt.sim.occupancy import OccupancyConfig, OccupancyGrid
-    from nao_bt.sim.person import Person, PersonConfig
-
-    cid = p.connect(p.DIRECT)
-    try:
-        _box(cid, (0.0, 0.0, -0.01), (ROOM[0] / 2, ROOM[1] / 2, 0.01), (0.6, 0.6, 0.6))
-        _box(cid, (-1.5, 1.0, 0.4), (0.5, 0.3, 0.4), (0.2, 0.4, 0.7))
-        grid = OccupancyGrid(ROOM, [(-1.5, 1.0, 1.0, 0.6, 0.0)], config=OccupancyConfig(0.05, 0.09))
-        person = Person(cid, grid, PersonConfig(), np.random.default_rng(2), start_xy=np.array([0.5, 0.5]))
-        cam = CeilingCamera(cid, CeilingCameraConfig(model=model), ROOM)
-        person.set_hidden(True)
-        cam.set_background()
-        person.set_hidden(False)
-        for _ in range(3):
-            for _ in range(10):
-                person.step(0.1)
-            part = cam.render([person.body_id]).astype(int)
-            full = cam.render().astype(int)
-            assert (np.abs(part - full).max(axis=2) > 3).mean() < 0.001
-            assert (np.abs(full - cam.render([]).astype(int)).max(axis=2) > 3).sum() > 200  # person is drawn
-    finally:
-        p.disconnect(cid)
-
-
-def test_background_of_the_wrong_size_is_rejected(scene) -> None:
-    """set_background with an image that is not the render size raises ConfigError."""
-    cid, _ = scene
-    cam = CeilingCamera(cid, CeilingCameraConfig(), ROOM)
-    with pytest.raises(ConfigError, match="background"):
-        cam.set_background(np.zeros((240, 320, 3), dtype=np.uint8))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Callable
 
 import cv2
 import numpy as np
@@ -96,29 +96,6 @@ def render_view(
     view = p.computeViewMatrix([float(v) for v in eye], [float(v) for v in target], [float(v) for v in up])
     proj = p.computeProjectionMatrixFOV(float(fov_deg), float(aspect or width / height), float(near), float(far))
     return _get_image(client, view, proj, int(width), int(height), shadows)
-
-
-class _FullRender(Exception):
-    """A moving body reaches the camera's near plane: its box cannot be projected."""
-
-
-def _merge_boxes(boxes: list[tuple[int, int, int, int]]) -> list[tuple[int, int, int, int]]:
-    """Replace overlapping pixel boxes (x0, y0, x1, y1) by their union until none overlap."""
-    out = list(boxes)
-    merged = True
-    while merged:
-        merged = False
-        for i in range(len(out)):
-            for j in range(i + 1, len(out)):
-                a, b = out[i], out[j]
-                if a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]:
-                    out[i] = (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
-                    del out[j]
-                    merged = True
-                    break
-            if merged:
-                break
-    return out
 
 
 # ---------------------------------------------------------------------------------------- ceiling camera
@@ -223,7 +200,6 @@ class CeilingCamera:
             np.all((uv[:, 0] >= -0.5) & (uv[:, 0] <= self._w - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] <= self._h - 0.5))
         )
         self._view = p.computeViewMatrix(self.position.tolist(), [0.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-        self._background: np.ndarray | None = None
         if fisheye:
             self._setup_fisheye()
         else:
@@ -335,88 +311,24 @@ class CeilingCamera:
         """(width, height) of the pinhole render behind the image, [px]."""
         return self._render_size
 
-    def set_background(self, wide: np.ndarray | None = None) -> None:
-        """Keep a render of the static scene so that later frames re-render only around moving bodies.
+    @property
+    def view_matrix(self) -> list[float]:
+        """pybullet view matrix of the render (16 floats, column-major)."""
+        return list(self._view)
 
-        Hide or remove everything that moves (person, robot, objects that can be carried) first.
+    @property
+    def projection_matrix(self) -> list[float]:
+        """pybullet projection matrix of the render behind the image (16 floats, column-major)."""
+        return list(self._proj)
 
-        Args:
-            wide: a render_wide() image of the static scene; None renders it now.
-        """
-        img = self.render_wide() if wide is None else np.asarray(wide, dtype=np.uint8)
-        wr, hr = self._render_size
-        if img.shape != (hr, wr, 3):
-            raise ConfigError(f"ceiling camera background: expected shape {(hr, wr, 3)}, got {img.shape}")
-        self._background = img.copy()
-
-    def clear_background(self) -> None:
-        """Forget the background (every frame is rendered in full again)."""
-        self._background = None
-
-    def _body_box(self, body: int) -> tuple[int, int, int, int] | None:
-        """Pixel box (x0, y0, x1, y1) of a body's link AABBs in the render; None if off-image or too close."""
-        lo = np.full(3, np.inf)
-        hi = np.full(3, -np.inf)
-        for link in range(-1, p.getNumJoints(body, physicsClientId=self.client)):
-            a, b = p.getAABB(body, link, physicsClientId=self.client)
-            lo, hi = np.minimum(lo, a), np.maximum(hi, b)
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-        depth = self.position[2] - corners[:, 2]
-        if np.any(depth < self.config.near):
-            raise _FullRender()
-        uv = self._render_c + self._render_focal * np.stack(
-            [(corners[:, 0] - self.position[0]) / depth, -(corners[:, 1] - self.position[1]) / depth], 1
-        )
-        wr, hr = self._render_size
-        x0 = max(int(math.floor(uv[:, 0].min())) - 2, 0)
-        y0 = max(int(math.floor(uv[:, 1].min())) - 2, 0)
-        x1 = min(int(math.ceil(uv[:, 0].max())) + 3, wr)
-        y1 = min(int(math.ceil(uv[:, 1].max())) + 3, hr)
-        return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
-
-    def _window_projection(self, box: tuple[int, int, int, int]) -> list[float]:
-        """Off-axis projection whose render is exactly the given pixel box of the full render."""
-        wr, hr = self._render_size
-        x0, y0, x1, y1 = box
-        m = np.array(self._proj, dtype=float).reshape(4, 4).T  # pybullet gives column-major
-        xl, xr = -1.0 + 2.0 * x0 / wr, -1.0 + 2.0 * x1 / wr
-        yb, yt = 1.0 - 2.0 * y1 / hr, 1.0 - 2.0 * y0 / hr
-        out = m.copy()
-        out[0] = (m[0] - 0.5 * (xl + xr) * m[3]) / (0.5 * (xr - xl))
-        out[1] = (m[1] - 0.5 * (yb + yt) * m[3]) / (0.5 * (yt - yb))
-        return out.T.ravel().tolist()
-
-    def render_wide(self, moving_bodies: Sequence[int] | None = None) -> np.ndarray:
+    def render_wide(self) -> np.ndarray:
         """The pinhole render behind the image (the fish-eye's intermediate view, or the pinhole image).
-
-        With a background set (set_background) and moving_bodies given, only the pixel boxes around
-        those bodies' bounding boxes are rendered (each as an exact crop of the full view, by an off-axis
-        projection) and pasted onto the background; the rest of the scene must not have changed. The
-        result equals a full render except for a few pixels on triangle edges (floating-point rounding of
-        the window's rasterization; 0-10 pixels of 64,000 in bench_render.py), about 5x cheaper.
-        Shadows, or boxes covering most of the image, fall back to a full render.
-
-        Args:
-            moving_bodies: body ids that may have moved since the background was taken.
 
         Returns:
             RGB image, shape (render height, render width, 3), uint8.
         """
         wr, hr = self._render_size
-        if moving_bodies is None or self._background is None or self.config.shadows:
-            return _get_image(self.client, self._view, self._proj, wr, hr, self.config.shadows)
-        try:
-            boxes = [b for b in (self._body_box(int(body)) for body in moving_bodies) if b is not None]
-        except _FullRender:
-            return _get_image(self.client, self._view, self._proj, wr, hr, False)
-        boxes = _merge_boxes(boxes)
-        if sum((b[2] - b[0]) * (b[3] - b[1]) for b in boxes) > 0.6 * wr * hr:
-            return _get_image(self.client, self._view, self._proj, wr, hr, False)
-        img = self._background.copy()
-        for x0, y0, x1, y1 in boxes:
-            img[y0:y1, x0:x1] = _get_image(self.client, self._view, self._window_projection((x0, y0, x1, y1)),
-                                           x1 - x0, y1 - y0, False)
-        return img
+        return _get_image(self.client, self._view, self._proj, wr, hr, self.config.shadows)
 
     def remap(self, wide: np.ndarray) -> np.ndarray:
         """Turn an intermediate pinhole render into the fish-eye image (identity for the pinhole model).
@@ -432,16 +344,13 @@ class CeilingCamera:
         return cv2.remap(wide, self._maps[0], self._maps[1], cv2.INTER_LINEAR,
                          borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0))
 
-    def render(self, moving_bodies: Sequence[int] | None = None) -> np.ndarray:
+    def render(self) -> np.ndarray:
         """Render a frame.
-
-        Args:
-            moving_bodies: with a background set, re-render only around these bodies (see render_wide).
 
         Returns:
             RGB image, shape (height, width, 3) = (240, 320, 3) by default, uint8.
         """
-        return self.remap(self.render_wide(moving_bodies))
+        return self.remap(self.render_wide())
 
 
 # ---------------------------------------------------------------------------------------- head camera
