@@ -211,7 +211,7 @@ class Nao:
         self._target = [x, y, yaw]  # commanded pose
         self._phase = 0.0  # gait phase, [rad]
         self._noise = [0.0, 0.0, 0.0, 0.0, 0.0]  # OU states: speed, yaw rate, odom x, odom y, odom theta
-        self._normals = np.empty((0, 5))
+        self._normals: list[list[float]] = []
         self._normal_i = 0
         self._ou_dt = -1.0
         self._ou_a = 0.0
@@ -282,14 +282,12 @@ class Nao:
             self._ou_a = math.exp(-dt / cfg.noise_time_constant)
             self._ou_b = math.sqrt(1.0 - self._ou_a * self._ou_a)
         if self._normal_i >= len(self._normals):
-            self._normals = self._rng.standard_normal((2048, 5))
+            self._normals = self._rng.standard_normal((2048, 5)).tolist()  # drawn in blocks: cheaper
             self._normal_i = 0
         n = self._normals[self._normal_i]
         self._normal_i += 1
         a, b = self._ou_a, self._ou_b
-        z = self._noise
-        for k in range(5):
-            z[k] = a * z[k] + b * float(n[k])
+        self._noise = z = [a * zk + b * nk for zk, nk in zip(self._noise, n)]
 
         self._steps += 1
         if self._steps % 240 == 0:
