@@ -66,11 +66,14 @@ class Blobs:
         centroids: subpixel centroids weighted by colour membership, shape (n, 2), [px] (x right, y down).
         areas: summed soft membership of each blob (about its pixel count), shape (n,), [px^2].
         scores: how much each blob looks like the colour and size expected, shape (n,), in [0, 1].
+        truncated: whether each blob touches the image border or the unlit fish-eye corners (so part of
+            the agent may be outside the view and the centroid biased inwards), shape (n,), bool.
     """
 
     centroids: np.ndarray
     areas: np.ndarray
     scores: np.ndarray
+    truncated: np.ndarray
 
     def __len__(self) -> int:
         return int(self.centroids.shape[0])
@@ -88,12 +91,16 @@ class Markers:
         orientations: image angle from the cyan to the magenta centroid, shape (n,), [rad]; nan for a lone half.
         separations: distance between the two half centroids, shape (n,), [px]; 0 for a lone half.
         scores: plausibility of each candidate, shape (n,), in [0, 1] (pairs score higher than lone halves).
+        fronts: magenta centroids, shape (n, 2), [px]; nan where the candidate has no magenta half.
+        backs: cyan centroids, shape (n, 2), [px]; nan where the candidate has no cyan half.
     """
 
     centres: np.ndarray
     orientations: np.ndarray
     separations: np.ndarray
     scores: np.ndarray
+    fronts: np.ndarray
+    backs: np.ndarray
 
     def __len__(self) -> int:
         return int(self.centres.shape[0])
@@ -151,6 +158,8 @@ class BackgroundModel:
     Attributes:
         image: current background estimate, shape (h, w, 3), float32, [0..255].
         rate: blending factor per update where the scene matches the background, [1].
+        edge: 1 at pixels on or next to the image border or unlit pixels (fish-eye corners), else 0,
+            shape (h, w), float64.
     """
 
     def __init__(self, background: np.ndarray, rate: float = 0.0) -> None:
@@ -166,6 +175,11 @@ class BackgroundModel:
         self.image = background.astype(np.float32)
         self._u8 = background.copy()
         self.rate = float(rate)
+        # Pixels next to the image border or to unlit (exactly black) pixels such as fish-eye corners.
+        dead = (background.max(axis=2) == 0).astype(np.uint8)
+        dead[0, :] = dead[-1, :] = 1
+        dead[:, 0] = dead[:, -1] = 1
+        self.edge = cv2.dilate(dead, np.ones((3, 3), np.uint8)).astype(np.float64)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -204,7 +218,7 @@ class BackgroundModel:
 
 
 def _empty_blobs() -> Blobs:
-    return Blobs(np.zeros((0, 2)), np.zeros(0), np.zeros(0))
+    return Blobs(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0, bool))
 
 
 def _colour_mask(hsv: np.ndarray, band: HueBand) -> np.ndarray:
@@ -213,7 +227,7 @@ def _colour_mask(hsv: np.ndarray, band: HueBand) -> np.ndarray:
 
 
 def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[float, float],
-           max_blobs: int) -> Blobs:
+           max_blobs: int, edge: np.ndarray) -> Blobs:
     """Connected components of a colour mask with centroids weighted by soft colour membership.
 
     A pixel's membership rises linearly with saturation from the band's ``sat_min`` to ``sat_full``, so pixels
@@ -231,22 +245,25 @@ def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[f
     cx = np.bincount(lab, weights=w * xs, minlength=n)[1:]
     cy = np.bincount(lab, weights=w * ys, minlength=n)[1:]
     count = np.bincount(lab, minlength=n)[1:].astype(np.float64)
+    at_edge = np.bincount(lab, weights=edge[ys, xs], minlength=n)[1:] > 0
     lo, hi = area_range
     keep = (mass >= lo) & (mass <= hi * 1.5)
     if not keep.any():
         return _empty_blobs()
-    mass, cx, cy, count = mass[keep], cx[keep], cy[keep], count[keep]
+    mass, cx, cy, count, at_edge = mass[keep], cx[keep], cy[keep], count[keep], at_edge[keep]
     purity = mass / np.maximum(count, 1.0)
     size_ok = np.where(mass <= hi, 1.0, hi / mass)
     scores = np.clip(purity * size_ok, 0.0, 1.0)
     order = np.argsort(-mass)[:max_blobs]
     cent = np.stack([cx / mass, cy / mass], axis=1)[order]
-    return Blobs(cent, mass[order], scores[order])
+    return Blobs(cent, mass[order], scores[order], at_edge[order])
 
 
 def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
     """Pair each magenta blob with its nearest cyan blob; unpaired halves become weak candidates."""
     centres: list[np.ndarray] = []
+    fronts: list[np.ndarray] = []
+    backs: list[np.ndarray] = []
     angles: list[float] = []
     seps: list[float] = []
     scores: list[float] = []
@@ -265,24 +282,31 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
             m, c = magenta.centroids[i], cyan.centroids[j]
             # Area-weighted midpoint would drift when one half is partly hidden; the plain midpoint does not.
             centres.append(0.5 * (m + c))
+            fronts.append(m)
+            backs.append(c)
             angles.append(float(image_angle(m[0] - c[0], m[1] - c[1])))
             seps.append(float(d[i, j]))
             balance = min(magenta.areas[i], cyan.areas[j]) / max(magenta.areas[i], cyan.areas[j])
             scores.append(float(np.clip(0.5 + 0.5 * balance, 0, 1) * np.sqrt(magenta.scores[i] * cyan.scores[j])))
-    for blobs, used in ((magenta, used_m), (cyan, used_c)):
+    nan2 = np.full(2, np.nan)
+    for blobs, used, is_front in ((magenta, used_m, True), (cyan, used_c, False)):
         for i in np.flatnonzero(~used):
             centres.append(blobs.centroids[i])
+            fronts.append(blobs.centroids[i] if is_front else nan2)
+            backs.append(nan2 if is_front else blobs.centroids[i])
             angles.append(float("nan"))
             seps.append(0.0)
             scores.append(0.4 * float(blobs.scores[i]))
     if not centres:
-        return Markers(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
-    order = np.argsort(-np.asarray(scores))
+        return Markers(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)))
+    order = np.argsort(-np.asarray(scores), kind="stable")
     return Markers(
         np.asarray(centres, float)[order],
         np.asarray(angles, float)[order],
         np.asarray(seps, float)[order],
         np.asarray(scores, float)[order],
+        np.asarray(fronts, float).reshape(-1, 2)[order],
+        np.asarray(backs, float).reshape(-1, 2)[order],
     )
 
 
@@ -312,9 +336,10 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
     bands = (config.orange, config.magenta, config.cyan)
     colour = [_colour_mask(hsv, band) for band in bands]
     both = [cv2.bitwise_and(c, fg) for c in colour]
-    person = _blobs(both[0], sat, config.orange, config.person_area, config.max_blobs)
-    magenta = _blobs(both[1], sat, config.magenta, config.marker_half_area, config.max_blobs)
-    cyan = _blobs(both[2], sat, config.cyan, config.marker_half_area, config.max_blobs)
+    e = background.edge
+    person = _blobs(both[0], sat, config.orange, config.person_area, config.max_blobs, e)
+    magenta = _blobs(both[1], sat, config.magenta, config.marker_half_area, config.max_blobs, e)
+    cyan = _blobs(both[2], sat, config.cyan, config.marker_half_area, config.max_blobs, e)
     markers = _markers(magenta, cyan, config.marker_pair_distance)
     any_colour = cv2.bitwise_or(cv2.bitwise_or(colour[0], colour[1]), colour[2])
     return Detections(person, magenta, cyan, markers, fg > 0, any_colour > 0)

@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 
 from nao_bt.conventions import image_angle, wrap_angle
+from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.detect import BackgroundModel, DetectorConfig, Detections, check_image, detect
 from nao_bt.perception.particle_filter import ParticleFilter, ParticleFilterConfig
 
@@ -76,8 +77,19 @@ def _robot_filter() -> ParticleFilterConfig:
 class TrackerConfig:
     """Parameters of the ceiling tracker.
 
+    Without a calibration the tracker reports where the agents appear: the shirt blob and the head marker.
+    The person's shirt (about 1.2 m up) and the robot's marker (0.575 m) are seen at different heights, so
+    the same floor spot appears at different pixels for the two (up to ~35 px apart at the edge of the
+    fish-eye view). With a calibration both are moved to the pixel of the floor point below them, so the
+    person's and the robot's positions share one map.
+
     Attributes:
         detector: colours and blob sizes.
+        calibration: the ceiling camera's calibration; None reports positions as seen (no height correction).
+        person_height: height at which the shirt blob's centroid is seen (best fit of the rendered
+            mannequin: shirt top 1.47 m, sides visible off-axis), [m].
+        marker_height: height of the robot's head marker, [m].
+        truncated_sigma: measurement sigma of a blob cut by the image border, [px].
         person_filter: particle filter of the person.
         robot_filter: particle filter of the robot.
         background_rate: per-frame blending of the background where no agent is, [1] (0 = fixed background).
@@ -98,6 +110,10 @@ class TrackerConfig:
     """
 
     detector: DetectorConfig = field(default_factory=DetectorConfig)
+    calibration: CeilingCalibration | None = None
+    person_height: float = 1.2  # [m]
+    marker_height: float = 0.575  # [m]
+    truncated_sigma: float = 8.0  # [px]
     person_filter: ParticleFilterConfig = field(default_factory=_person_filter)
     robot_filter: ParticleFilterConfig = field(default_factory=_robot_filter)
     background_rate: float = 0.01  # [1]
@@ -374,17 +390,18 @@ class CeilingTracker:
         if image is not None:
             det = detect(image, self.background, cfg.detector)
             self.last_detections = det
-            p = det.person
-            self._person.observe(p.centroids, p.scores, np.full(len(p), cfg.person_filter.measurement_sigma), t, dt)
+            z, sig = self._person_measurements(det)
+            self._person.observe(z, det.person.scores, sig, t, dt)
             m = det.markers
-            sig = np.where(m.separations > 0, cfg.robot_filter.measurement_sigma, cfg.lone_half_sigma)
-            k = self._robot.observe(m.centres, m.scores, sig, t, dt)
+            z, angles, seps = self._marker_measurements(det)
+            sig = np.where(seps > 0, cfg.robot_filter.measurement_sigma, cfg.lone_half_sigma)
+            k = self._robot.observe(z, m.scores, sig, t, dt)
             if self._robot.reinitialized:
                 self._heading.reset()
-            if k >= 0 and m.separations[k] > 0:
-                marker_angle = float(m.orientations[k])
+            if k >= 0 and seps[k] > 0:
+                marker_angle = float(angles[k])
                 # Angular noise of the cyan->magenta vector from the two centroids' noise.
-                marker_sigma = float(np.sqrt(2.0) * cfg.centroid_sigma / max(m.separations[k], 0.5))
+                marker_sigma = float(np.sqrt(2.0) * cfg.centroid_sigma / max(seps[k], 0.5))
             self._learn_background(image, det)
         self._update_heading(marker_angle, marker_sigma)
         return TrackEstimate(
@@ -394,6 +411,29 @@ class CeilingTracker:
             robot_orientation=float(self._heading.x[0]) if self._heading.initialized else float("nan"),
             orientation_confidence=self._orientation_confidence(t),
         )
+
+    def _person_measurements(self, det: Detections) -> tuple[np.ndarray, np.ndarray]:
+        """Shirt centroids (moved to the floor when calibrated) and their measurement sigmas."""
+        cfg = self.config
+        p = det.person
+        z = p.centroids if cfg.calibration is None else cfg.calibration.to_floor(p.centroids, cfg.person_height)
+        sig = np.where(p.truncated, cfg.truncated_sigma, cfg.person_filter.measurement_sigma)
+        return z, sig
+
+    def _marker_measurements(self, det: Detections) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Marker centres, cyan->magenta image angles and half separations (moved to the floor when calibrated)."""
+        cfg = self.config
+        m = det.markers
+        if cfg.calibration is None:
+            return m.centres, m.orientations, m.separations
+        cal, h = cfg.calibration, cfg.marker_height
+        centres = cal.to_floor(m.centres, h)
+        paired = m.separations > 0
+        d = cal.to_floor(np.where(paired[:, None], m.fronts, 0.0), h) - cal.to_floor(
+            np.where(paired[:, None], m.backs, 0.0), h)
+        angles = np.where(paired, image_angle(d[:, 0], d[:, 1]), np.nan)
+        seps = np.where(paired, np.hypot(d[:, 0], d[:, 1]), 0.0)
+        return centres, angles, seps
 
     def _update_heading(self, marker_angle: float, marker_sigma: float) -> None:
         cfg = self.config
@@ -425,9 +465,14 @@ class CeilingTracker:
         if self.background.rate <= 0.0:
             return
         keep = cv2.dilate(det.agent_colour.astype(np.uint8), np.ones((9, 9), np.uint8))
-        for track, r in zip((self._person, self._robot), self.config.keep_out_radius):
+        cfg = self.config
+        heights = (cfg.person_height, cfg.marker_height)
+        for track, r, h in zip((self._person, self._robot), cfg.keep_out_radius, heights):
             if track.pf.initialized:
-                for x, y in track.pf.modes()[0]:
+                pos = track.pf.modes()[0]
+                if cfg.calibration is not None:
+                    pos = cfg.calibration.from_floor(pos, h)
+                for x, y in pos:
                     cv2.circle(keep, (int(round(x)), int(round(y))), int(r), 1, -1)
         self.background.update(image, keep.astype(bool))
 
