@@ -65,7 +65,8 @@ class WalkConfig:
         hip_swing: hip pitch amplitude at full forward speed, [rad].
         hip_roll_swing: hip roll amplitude at full lateral speed, [rad].
         arm_swing: shoulder pitch amplitude at full forward speed, [rad].
-        leash_distance: most the commanded base position may lead the actual one, [m].
+        leash_distance: most the commanded base position may lead the actual one, [m]
+            (the lead is v dt / erp, 2 mm at full speed; the leash only bites if erp is tiny).
         leash_angle: most the commanded yaw may lead the actual one, [rad].
         solver_erp: PyBullet's global error reduction parameter (setPhysicsEngineParameter(erp=...),
             default 0.2); the base constraint closes this fraction of its error per step, so the
@@ -129,10 +130,12 @@ def _yaw_quat(yaw: float) -> tuple[float, float, float, float]:
 class Nao:
     """A Nao H25 on the floor, walked by a bounded-force base constraint with a procedural gait.
 
-    The base (torso) is held by a fixed constraint to the world whose target is a commanded pose,
-    integrated from the moveToward velocity and kept on a short leash to the actual pose, so walls
-    and furniture stop the robot without being pushed and nothing lurches when the way clears.
-    The torso stays upright at a constant height. Joints are animated kinematically (their
+    The base (torso) is held by a fixed constraint to the world with a bounded force (15 N by
+    default; an extra upward force carries the weight). Every step its target, the commanded
+    pose, is set to the actual pose plus the lead that makes the constraint move the body at the
+    moveToward velocity (v dt / erp: 2 mm and 0.7 deg at full speed), so walls and furniture stop
+    the robot without being pushed, nothing winds up while it is blocked and nothing lurches when
+    the way clears. The torso stays upright (yaw only) at a constant height. Joints are animated kinematically (their
     motors are off and every step resets all 26 joint angles: legs and shoulders follow a sine
     gait, the rest hold the posture), which costs far less than 26 position motors; all
     collision shapes sit on the torso (urdf/README.md), so the robot collides as one rigid body.
@@ -406,7 +409,7 @@ class Nao:
         return (pos[0] - (c * cx - s * cy), pos[1] - (s * cx + c * cy), yaw)
 
     def velocity(self) -> tuple[float, float, float]:
-        """Ground truth: the torso's speed over the floor.
+        """Ground truth: the velocity of the torso's centre of mass over the floor.
 
         Returns:
             vx, vy in the world frame [m/s] and the yaw rate [rad/s].
