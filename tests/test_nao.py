@@ -328,16 +328,18 @@ def test_reset_odometry(scene: Scene) -> None:
 
 
 def test_grasp_carries_object(scene: Scene) -> None:
-    """An attached object follows the hand while walking, and falls when detached."""
+    """An attached object follows the hand upright while walking and turning, and falls when detached."""
     obj = scene.box((0.03, 0.03, 0.05), (0.3, -0.2, 0.05), mass=0.3)
     nao = scene.nao(QUIET)
     nao.attach(obj)
     assert nao.holding == obj
-    scene.run(nao, Command(1.0, 0.0, 0.0), 2.0)
+    scene.run(nao, Command(1.0, 0.0, 0.5), 2.0)
     hand, _ = nao.link_pose("r_gripper")
-    pos, _ = p.getBasePositionAndOrientation(obj, physicsClientId=scene.c)
+    pos, q = p.getBasePositionAndOrientation(obj, physicsClientId=scene.c)
     assert np.linalg.norm(np.array(pos) - hand) < 0.01
     assert pos[0] > 0.25
+    up = np.array(p.getMatrixFromQuaternion(q)).reshape(3, 3)[:, 2]
+    assert up[2] > 0.999  # carried upright
     nao.detach()
     assert nao.holding is None
     scene.run(nao, Command(), 1.0)

@@ -226,6 +226,7 @@ class Nao:
         self._odom = [0.0, 0.0, 0.0]
         self._prev = (x, y, yaw)
         self.holding: int | None = None
+        self._grip_q: tuple[float, ...] = (0.0, 0.0, 0.0, 1.0)  # held object's orientation, heading removed
         self._refresh_weight()
 
     # ---------------------------------------------------------------- setup helpers
@@ -487,7 +488,8 @@ class Nao:
         """Grasp an object: it follows the hand frame kinematically until detach().
 
         Every step puts the object's centre of mass at the hand frame (WalkConfig.grasp_link),
-        keeping the orientation it had relative to the hand when grasped. Its contacts with the
+        turning it with the robot's heading but otherwise keeping the orientation it had when
+        grasped (an upright bottle stays upright). Its contacts with the
         robot are off while held, and the holding arm takes a carry posture.
 
         Args:
@@ -508,15 +510,14 @@ class Nao:
         self.holding = body_id
         self._posture.update(CARRY[self.config.grasp_link])
         self._apply_posture()
-        _, q_hand = self.link_pose(self.config.grasp_link)
-        inv = p.invertTransform([0, 0, 0], q_hand.tolist())[1]
-        self._grip_q = p.multiplyTransforms([0, 0, 0], inv, [0, 0, 0], q_obj)[1]
+        yaw = self.pose()[2]
+        self._grip_q = p.multiplyTransforms([0, 0, 0], _yaw_quat(-yaw), [0, 0, 0], q_obj)[1]
         self._carry()
 
     def _carry(self) -> None:
-        """Put the held object at the hand frame, at rest."""
+        """Put the held object at the hand frame, at rest, turned with the robot's heading."""
         st = p.getLinkState(self.body_id, self._grasp_idx, computeForwardKinematics=True, physicsClientId=self._c)
-        q = p.multiplyTransforms([0, 0, 0], st[5], [0, 0, 0], self._grip_q)[1]
+        q = p.multiplyTransforms([0, 0, 0], _yaw_quat(self.pose()[2]), [0, 0, 0], self._grip_q)[1]
         p.resetBasePositionAndOrientation(self.holding, st[4], q, physicsClientId=self._c)
         p.resetBaseVelocity(self.holding, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=self._c)
 
