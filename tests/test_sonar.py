@@ -175,3 +175,31 @@ def test_bad_sonar_config_is_rejected() -> None:
     """A minimum range above the maximum raises ConfigError naming the fields."""
     with pytest.raises(ConfigError, match="sonar.range_min"):
         SonarConfig(range_min=3.0)
+
+
+class _StandInRobot:
+    """A torso box with an 'arm' link in front of the chest, exposing body_id and link_pose like sim/nao.py's Nao."""
+
+    def __init__(self, cid: int) -> None:
+        torso = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.05, 0.1, 0.1], physicsClientId=cid)
+        arm = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.01, 0.15, 0.1], physicsClientId=cid)
+        self.body_id = p.createMultiBody(0, torso, -1, [0.0, 0.0, 0.4], linkMasses=[0.0],
+                                         linkCollisionShapeIndices=[arm], linkVisualShapeIndices=[-1],
+                                         linkPositions=[[0.15, 0.0, 0.0]], linkOrientations=[[0, 0, 0, 1]],
+                                         linkInertialFramePositions=[[0, 0, 0]],
+                                         linkInertialFrameOrientations=[[0, 0, 0, 1]], linkParentIndices=[0],
+                                         linkJointTypes=[p.JOINT_FIXED], linkJointAxis=[[0, 0, 1]],
+                                         physicsClientId=cid)
+        self._frames = {"US3": _provider((0.04, 0.04, 0.4), 0.0), "US1": _provider((0.04, -0.04, 0.4), 0.0)}
+
+    def link_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        return self._frames[name]()
+
+
+def test_sonars_on_a_robot_see_through_its_own_body(client) -> None:
+    """Sonars.from_nao ignores the robot's own arm in front of the chest and reads the wall beyond it."""
+    cid, floor = client
+    robot = _StandInRobot(cid)
+    _box(cid, (1.09, 0.0, 0.5), (0.05, 2.0, 0.5))  # wall face at x = 1.04, 1.0 m from the sonars
+    s = Sonars.from_nao(cid, robot, SonarConfig(noise_std=0.0), np.random.default_rng(0), ignore_bodies=[floor])
+    assert s.read()[0] == pytest.approx([1.0, 1.0], abs=1e-3)
