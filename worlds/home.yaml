@@ -13,8 +13,8 @@ room:
   wall_thickness: 0.1   # [m]
   floor_colour: [1.0, 1.0, 1.0]
   floor_texture: textures/floor_wood.png
-  wall_colour: [1.0, 1.0, 1.0]
-  wall_texture: textures/wall_plaster.png
+  wall_colour: [0.88, 0.86, 0.8]
+  wall_texture: null    # plain walls: cheaper to render, and a repeated print only confuses matching
   texture_tile: 1.0     # textures repeat every metre
 
 furniture:

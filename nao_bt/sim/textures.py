@@ -72,17 +72,6 @@ def floor_wood(rng: np.random.Generator) -> np.ndarray:
     return img
 
 
-def wall_plaster(rng: np.random.Generator) -> np.ndarray:
-    """Pale wallpaper: soft noise with a faint diamond print."""
-    size = TEXTURE_SIZE
-    img = _canvas(size, (222, 218, 205)).astype(np.float32)
-    yy, xx = np.mgrid[0:size, 0:size]
-    diamond = ((np.abs((xx % 32) - 16) + np.abs((yy % 32) - 16)) < 3)
-    img[diamond] -= 30
-    img = cv2.GaussianBlur(img, (3, 3), 0)
-    return _noise(np.clip(img, 0, 255).astype(np.uint8), rng, 2.0)
-
-
 def fabric(rng: np.random.Generator) -> np.ndarray:
     """Blue-grey tartan: crossing stripes of several widths over a woven grain."""
     size = TEXTURE_SIZE
@@ -226,7 +215,6 @@ def painting(rng: np.random.Generator) -> np.ndarray:
 #: Every texture the repository ships: file name -> generator.
 TEXTURES: dict[str, Callable[[np.random.Generator], np.ndarray]] = {
     "floor_wood.png": floor_wood,
-    "wall_plaster.png": wall_plaster,
     "fabric.png": fabric,
     "dark_wood.png": dark_wood,
     "book_spines.png": book_spines,
