@@ -296,6 +296,20 @@ def test_reindex_keeps_buffers_with_their_neurons():
     assert int(np.argmax(match_scores(mem, sets[4], 3))) == 2
 
 
+def test_reindex_merging_neurons_keeps_the_newest_sets():
+    """reindex: two neurons mapped onto one keep only the newest `capacity` sets between them."""
+    rng = np.random.default_rng(25)
+    mem = AppearanceMemory(capacity=2)
+    views = [sift_set(rng, 8) for _ in range(4)]
+    for k, v in zip([0, 1, 0, 1], views):
+        mem.add(k, v)
+    mem.reindex(np.array([0, 0]))
+    kept = mem.sets_of(0)
+    assert len(kept) == 2
+    assert np.array_equal(kept[0].descriptors, views[2].descriptors)
+    assert np.array_equal(kept[1].descriptors, views[3].descriptors)
+
+
 def test_neurons_with_appearance_mask():
     """neurons_with_appearance: True exactly where sets are stored."""
     rng = np.random.default_rng(19)

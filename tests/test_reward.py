@@ -238,6 +238,25 @@ def test_qd_ignores_a_blocked_neighbour():
     assert q[1] == 0.0 and q[2] == pytest.approx(1.0)
 
 
+def test_qd_of_wide_alpha_can_peak_at_the_robot():
+    """Eq. 34 as written: with three active neurons the middle one (the robot's) gets the largest q^d."""
+    edges = chain(4)
+    s_r = np.array([0.6, 1.0, 0.6, 0.0])
+    r = np.array([0.7, 0.8, 0.9, 1.0])
+    q = desired_next_state(edges, np.ones(3), s_r, r)
+    assert int(np.argmax(q)) == 1
+
+
+def test_qd_excluding_alpha_points_past_the_robot():
+    """Eq. 34 with exclude_alpha: only neighbours outside alpha are desired, here the goal side's."""
+    edges = chain(5)
+    s_r = np.array([0.0, 0.6, 1.0, 0.6, 0.0])
+    r = np.array([0.6, 0.7, 0.8, 0.9, 1.0])
+    q = desired_next_state(edges, np.ones(4), s_r, r, exclude_alpha=True)
+    assert q[4] == pytest.approx(1.0) and q[0] < q[4]
+    assert np.all(q[1:4] == 0.0)
+
+
 def test_qd_is_zero_without_reward():
     """Eq. 34: with no reward anywhere q^d is the zero vector, not NaN."""
     q = desired_next_state(chain(3), np.ones(2), np.array([1.0, 0.0, 0.0]), np.zeros(3))

@@ -165,61 +165,96 @@ def _unpack(bits: np.ndarray) -> np.ndarray:
     return np.unpackbits(bits, axis=-1).astype(np.float32)
 
 
+def descriptor_norms(sets: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Squared norms (float descriptors) or popcounts (binary) of stored rows, inf for padding.
+
+    Args:
+        sets: stored sets, shape (S, K, d), float32 or uint8.
+        lengths: valid rows of each set, shape (S,).
+
+    Returns:
+        Shape (S, K), float32.
+    """
+    if sets.dtype == np.uint8:
+        norms = np.unpackbits(sets, axis=-1).sum(axis=-1, dtype=np.float32)
+    else:
+        norms = np.einsum("skd,skd->sk", sets, sets, dtype=np.float32)
+    valid = np.arange(sets.shape[1])[None, :] < np.asarray(lengths)[:, None]
+    return np.where(valid, norms, np.float32(np.inf)).astype(np.float32)
+
+
 def numpy_matcher(
-    query: np.ndarray, sets: np.ndarray, lengths: np.ndarray, ratio: float, chunk: int = 8192
+    query: np.ndarray,
+    sets: np.ndarray,
+    lengths: np.ndarray,
+    ratio: float,
+    norms: np.ndarray | None = None,
+    chunk: int = 8192,
 ) -> np.ndarray:
     """The default SetMatcher: brute force with one matrix product per chunk of stored descriptors.
 
     Squared L2 distances are ||a||^2 - 2 a.b + ||b||^2 (float32 matmul); Hamming distances of
     packed bits are popcount(a) + popcount(b) - 2 a.b on unpacked 0/1 bits. Padding rows get an
     infinite distance. The best and second-best distance of every query descriptor within every
-    set are kept in one pass over the set's rows.
+    set are kept in one pass over the set's rows (ties count: a descriptor stored twice is
+    ambiguous and fails the test).
 
     Args:
         query: query descriptors, shape (q, d), float32 or uint8.
         sets: stored sets, shape (S, K, d), same dtype, rows past ``lengths`` are padding.
         lengths: valid rows of each set, shape (S,), each >= 2.
         ratio: Lowe's ratio.
+        norms: ``descriptor_norms(sets, lengths)`` if already known (the memory keeps them).
         chunk: stored descriptors per matrix product (memory bound), [1].
 
     Returns:
         counts, shape (S,), int64.
     """
-    n_sets, k_max, _ = sets.shape
+    n_sets, k_max, dim = sets.shape
     nq = query.shape[0]
     counts = np.zeros(n_sets, np.int64)
     if nq == 0 or n_sets == 0:
         return counts
+    if query.dtype != sets.dtype or query.shape[1] != dim:
+        raise ConfigError(
+            f"query: expected {sets.dtype} descriptors of length {dim} like the stored sets, "
+            f"got {query.dtype} of length {query.shape[1]}"
+        )
+    if k_max < 2:
+        return counts  # no set can have a second nearest neighbour
     binary = query.dtype == np.uint8
     q = _unpack(query) if binary else np.ascontiguousarray(query, np.float32)
     qn = q.sum(axis=1) if binary else np.einsum("ij,ij->i", q, q)
-    valid = np.arange(k_max)[None, :] < np.asarray(lengths)[:, None]
+    q_t = np.ascontiguousarray((-2.0 * q).T, np.float32)  # (d', q): s @ q_t = -2 a.b
+    bn = descriptor_norms(sets, lengths) if norms is None else norms
+    thresh = np.float32(ratio if binary else ratio * ratio)  # Hamming, or squared L2
     step = max(1, chunk // k_max)
+    buf = np.empty((step * k_max, nq), np.float32)
+    m1 = np.empty((step, nq), np.float32)
+    m2 = np.empty((step, nq), np.float32)
+    tmp = np.empty((step, nq), np.float32)
     for a in range(0, n_sets, step):
         b = min(n_sets, a + step)
-        block = sets[a:b].reshape(-1, sets.shape[2])
+        w = b - a
+        block = sets[a:b].reshape(-1, dim)
         s = _unpack(block) if binary else block
-        sn = s.sum(axis=1) if binary else np.einsum("ij,ij->i", s, s)
-        sn = np.where(valid[a:b].reshape(-1), sn, np.inf).astype(np.float32)
-        dist = s @ q.T  # (M, q)
-        dist *= -2.0
-        dist += sn[:, None]
-        d3 = dist.reshape(b - a, k_max, nq)
-        m1 = d3[:, 0, :].copy()
-        m2 = np.full_like(m1, np.inf)
-        tmp = np.empty_like(m1)
-        for k in range(1, k_max):
+        dist = buf[: w * k_max]
+        np.matmul(s, q_t, out=dist)
+        dist += bn[a:b].reshape(-1, 1)
+        d3 = dist.reshape(w, k_max, nq)
+        b1, b2, t = m1[:w], m2[:w], tmp[:w]
+        np.minimum(d3[:, 0, :], d3[:, 1, :], out=b1)
+        np.maximum(d3[:, 0, :], d3[:, 1, :], out=b2)
+        for k in range(2, k_max):
             x = d3[:, k, :]
-            np.maximum(m1, x, out=tmp)
-            np.minimum(m2, tmp, out=m2)
-            np.minimum(m1, x, out=m1)
-        m1 = np.maximum(m1 + qn[None, :], 0.0)
-        m2 = np.maximum(m2 + qn[None, :], 0.0)
-        if binary:
-            ok = m1 < ratio * m2
-        else:
-            ok = m1 < (ratio * ratio) * m2  # squared distances
-        counts[a:b] = ok.sum(axis=1)
+            np.maximum(b1, x, out=t)
+            np.minimum(b2, t, out=b2)
+            np.minimum(b1, x, out=b1)
+        b1 += qn[None, :]
+        np.maximum(b1, 0.0, out=b1)
+        b2 += qn[None, :]
+        b2 *= thresh
+        counts[a:b] = np.count_nonzero(b1 < b2, axis=1)
     return counts
 
 
@@ -262,20 +297,25 @@ class AppearanceMemory:
         self._len = np.zeros(slots, np.int64)
         self._owner = np.zeros(slots, np.int64)
         self._stamp = np.zeros(slots, np.int64)
+        self._norm = np.zeros((slots, k), np.float32)  # descriptor_norms of each slot
 
     def _grow(self, need: int) -> None:
         if need <= self._len.shape[0]:
             return
         n = self.n_sets
-        old = (self._desc[:n], self._kp[:n], self._len[:n], self._owner[:n], self._stamp[:n])
+        old = self._arrays()
         self._alloc(max(need, 2 * self._len.shape[0], 16))
-        self._desc[:n], self._kp[:n], self._len[:n], self._owner[:n], self._stamp[:n] = old
+        for dst, src in zip(self._arrays(), old):
+            dst[:n] = src[:n]
+
+    def _arrays(self) -> tuple[np.ndarray, ...]:
+        return (self._desc, self._kp, self._len, self._owner, self._stamp, self._norm)
 
     def _keep(self, keep: np.ndarray) -> None:
         """Keep only the used slots where ``keep`` (shape (n_sets,)) is True, compacted in order."""
         idx = np.flatnonzero(keep)
         m = idx.size
-        for arr in (self._desc, self._kp, self._len, self._owner, self._stamp):
+        for arr in self._arrays():
             arr[:m] = arr[idx]
         self.n_sets = m
 
@@ -314,7 +354,7 @@ class AppearanceMemory:
         kp = features.keypoints[: cfg.max_features_per_set]
         own = self._slots_of(neuron)
         if own.size:
-            counts = numpy_matcher(desc, self._desc[own], self._len[own], cfg.ratio)
+            counts = numpy_matcher(desc, self._desc[own], self._len[own], cfg.ratio, self._norm[own])
             best = int(np.argmax(counts))
             if counts[best] >= cfg.dedup_fraction * desc.shape[0]:
                 self._stamp_counter += 1
@@ -343,6 +383,7 @@ class AppearanceMemory:
         self._kp[s, :n] = kp
         self._len[s] = n
         self._owner[s] = neuron
+        self._norm[s] = descriptor_norms(self._desc[s : s + 1], self._len[s : s + 1])[0]
         self._stamp_counter += 1
         self._stamp[s] = self._stamp_counter
         self.n_sets += 1
@@ -554,14 +595,15 @@ class AppearanceMemory:
         mem._len[:] = np.minimum(lens[stored], k)
         mem._owner[:] = owner[stored]
         mem._stamp[:] = np.arange(1, n_sets + 1)
+        mem._norm[:] = descriptor_norms(mem._desc, mem._len)
         mem._stamp_counter = n_sets
         mem.n_sets = n_sets
         mem._enforce_limits()
         return mem
 
-    def _arrays_for_matching(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _arrays_for_matching(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n = self.n_sets
-        return self._desc[:n], self._len[:n], self._owner[:n]
+        return self._desc[:n], self._len[:n], self._owner[:n], self._norm[:n]
 
     def __repr__(self) -> str:
         return (
@@ -609,9 +651,12 @@ def match_scores(
             f"query: expected kind {memory.kind!r} with {memory._dim}-long descriptors like the memory, "
             f"got {query.kind!r} with {query.dim}"
         )
-    sets, lengths, owner = memory._arrays_for_matching()
+    sets, lengths, owner, norms = memory._arrays_for_matching()
     inside = owner < n
-    counts = (matcher or numpy_matcher)(query.descriptors, sets, lengths, float(ratio))
+    if matcher is None:
+        counts = numpy_matcher(query.descriptors, sets, lengths, float(ratio), norms)
+    else:
+        counts = matcher(query.descriptors, sets, lengths, float(ratio))
     best = np.zeros(n, np.int64)
     np.maximum.at(best, owner[inside], np.asarray(counts, np.int64)[inside])
     return best / float(len(query))

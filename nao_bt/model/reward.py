@@ -29,6 +29,8 @@ class PlanningConfig:
             group alpha (Eq. 34; not given in the paper), [1].
         combine: how the spreads of several seeds are combined: "max" (one Dijkstra run from a
             virtual source, our default) or "sum" (Eq. 33 as written, one run per seed).
+        exclude_alpha: give q^d only to neighbours of alpha outside alpha (the paper's "next possible
+            position"; off by default: Eq. 34 as written also rates alpha's own neurons).
     """
 
     sigma: float = 20.0  # [px] Table A1
@@ -37,6 +39,7 @@ class PlanningConfig:
     discount: float = 0.9  # [1] lambda
     active_threshold: float = 0.1  # [1] on s^r
     combine: Combine = "max"
+    exclude_alpha: bool = False
 
     def __post_init__(self) -> None:
         if not self.sigma > 0:
@@ -320,12 +323,15 @@ def desired_next_state(
     s_r: np.ndarray,
     r: np.ndarray,
     active_threshold: float = 0.1,
+    exclude_alpha: bool = False,
 ) -> np.ndarray:
     """Activity of the desired next state q^d (Eq. 34), scaled to [0, 1] by its maximum.
 
     q^d_i2 = sum over i1 in alpha, (i1, i2) connected, of c_i1i2 s^r_i1 r_i2, where alpha is the
     set of neurons with robot activity s^r above ``active_threshold``; both directions of every
-    undirected connection count.
+    undirected connection count. As written, a neuron of alpha that neighbours other neurons of
+    alpha is rated too, and with a wide alpha the robot's own neuron can get the largest q^d;
+    ``exclude_alpha`` keeps q^d to the neighbours outside alpha.
 
     Args:
         edges: undirected connections, shape (E, 2), int node indices.
@@ -333,6 +339,7 @@ def desired_next_state(
         s_r: robot activity s^r of every neuron (Eq. 1), shape (m,), in [0, 1].
         r: reward of every neuron (Eq. 33), shape (m,), non-negative.
         active_threshold: activity above which a neuron belongs to alpha, [1].
+        exclude_alpha: set q^d of alpha's own neurons to 0.
 
     Returns:
         q^d, shape (m,), in [0, 1]; all zeros when no neighbour of alpha has reward.
@@ -347,6 +354,8 @@ def desired_next_state(
         i, weights=w * act[j], minlength=n
     )
     q = drive * rr
+    if exclude_alpha:
+        q[act > 0.0] = 0.0
     top = q.max() if n else 0.0
     if not top > 0.0:
         return np.zeros(n)
@@ -377,4 +386,4 @@ def plan(
     cfg = config or PlanningConfig()
     r0 = initial_reward(m, cfg)
     r = spread_reward(n_nodes, edges, c, r0, cfg.discount, cfg.combine)
-    return r, desired_next_state(edges, c, s_r, r, cfg.active_threshold)
+    return r, desired_next_state(edges, c, s_r, r, cfg.active_threshold, cfg.exclude_alpha)
