@@ -32,7 +32,10 @@ def home_grid() -> OccupancyGrid:
     return OccupancyGrid(ROOM, HOME, config=OccupancyConfig(0.05, PERSON_CLEARANCE))
 
 
-def _walk(grid: OccupancyGrid, seconds: float, seed: int, dt: float = 0.1, **cfg: float) -> tuple[np.ndarray, PersonWalker]:
+def _walk(
+    grid: OccupancyGrid, seconds: float, seed: int, dt: float = 0.1, **cfg: float
+) -> tuple[np.ndarray, PersonWalker]:
+    """Walk for a while; returns rows (x, y, yaw, speed) every dt and the walker."""
     w = PersonWalker(grid, PersonConfig(**cfg), np.random.default_rng(seed))
     poses = np.empty((int(round(seconds / dt)) + 1, 4))
     poses[0] = (*w.pose(), w.speed)

@@ -300,7 +300,8 @@ class CeilingCamera:
         r = np.hypot(du, dv)
         theta = r / self.focal
         ok = theta < _MAX_PINHOLE_THETA
-        ratio = np.where(r > 1e-12, np.tan(np.minimum(theta, _MAX_PINHOLE_THETA)) / np.maximum(r, 1e-12), 1.0 / self.focal)
+        tan_theta = np.tan(np.minimum(theta, _MAX_PINHOLE_THETA))
+        ratio = np.where(r > 1e-12, tan_theta / np.maximum(r, 1e-12), 1.0 / self.focal)
         cxr, cyr = self._render_c
         mx = np.where(ok, cxr + fp * ratio * du, -10.0).astype(np.float32)
         my = np.where(ok, cyr + fp * ratio * dv, -10.0).astype(np.float32)
@@ -379,7 +380,9 @@ class HeadCameraConfig:
     def __post_init__(self) -> None:
         for name in ("hfov_deg", "vfov_deg"):
             if not 0 < getattr(self, name) < 170:
-                raise ConfigError(f"head_camera.{name}: expected a field of view in (0, 170) deg, got {getattr(self, name)!r}")
+                raise ConfigError(
+                    f"head_camera.{name}: expected a field of view in (0, 170) deg, got {getattr(self, name)!r}"
+                )
         for name in ("rate_hz", "near", "far"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"head_camera.{name}: expected a number > 0, got {getattr(self, name)!r}")

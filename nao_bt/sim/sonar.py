@@ -54,7 +54,8 @@ class SonarConfig:
             raise ConfigError(f"sonar.rays: expected an integer >= 1, got {self.rays!r}")
         if not 0 <= self.range_min < self.range_max:
             raise ConfigError(
-                f"sonar.range_min/range_max: expected 0 <= range_min < range_max, got {self.range_min}, {self.range_max}"
+                f"sonar.range_min/range_max: expected 0 <= range_min < range_max, "
+                f"got {self.range_min}, {self.range_max}"
             )
         if not self.noise_std >= 0:
             raise ConfigError(f"sonar.noise_std: expected a number >= 0, got {self.noise_std}")
