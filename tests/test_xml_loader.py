@@ -395,3 +395,10 @@ def test_tree_defined_twice_across_files(tmp_path):
     (tmp_path / "lib.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="Main"><StandStill/></BehaviorTree></root>')
     msg = error_of(tmp_path, '<include path="lib.xml"/>\n<BehaviorTree ID="Main"><StandStill/></BehaviorTree>')
     assert "defined twice" in msg
+
+
+def test_single_own_tree_is_main_even_after_includes(tmp_path):
+    """Without main_tree_to_execute, a file's only own tree is the main one, not an included tree."""
+    (tmp_path / "lib.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="Lib"><AlwaysFailure/></BehaviorTree></root>')
+    p = write(tmp_path, '<include path="lib.xml"/>\n<BehaviorTree ID="Own"><StandStill/></BehaviorTree>', head='<root BTCPP_format="4">')
+    assert isinstance(load_tree(p).root, StandStill)

@@ -198,9 +198,11 @@ class _Checker:
             if a not in ("BTCPP_format", "main_tree_to_execute"):
                 raise self.error(root, "root", f"unknown attribute {a!r} (expected BTCPP_format, main_tree_to_execute)")
 
-    def collect(self, root: XmlElement, path: Path, trees: dict[str, XmlElement], chain: tuple[Path, ...]) -> int:
-        """Add the BehaviorTrees of a file and of the files it includes; return how many the file defines itself."""
-        own = 0
+    def collect(
+        self, root: XmlElement, path: Path, trees: dict[str, XmlElement], chain: tuple[Path, ...]
+    ) -> list[str]:
+        """Add the BehaviorTrees of a file and of the files it includes; return the IDs the file defines itself."""
+        own: list[str] = []
         for child in root.children:
             if child.tag in IGNORED_ROOT_TAGS:
                 continue
@@ -225,7 +227,7 @@ class _Checker:
                     child, f"BehaviorTree ID={tid!r}", f"must have exactly one child node, has {len(child.children)}"
                 )
             trees[tid] = child
-            own += 1
+            own.append(tid)
         return own
 
     def include(self, el: XmlElement, path: Path, trees: dict[str, XmlElement], chain: tuple[Path, ...]) -> None:
@@ -251,21 +253,23 @@ class _Checker:
         self.included.add(target)
         self.collect(sub, target, trees, chain + (target,))
 
-    def document(self, root: XmlElement, main: str | None) -> TreeDocument:
+    def document(self, root: XmlElement, main: str | None, require_main: bool = True) -> TreeDocument:
         self.check_root(root)
         trees: dict[str, XmlElement] = {}
         own = self.collect(root, self.path, trees, (self.path.resolve(),))
         if not trees:
             raise self.error(root, "root", "no <BehaviorTree> in the file")
         chosen = main or root.attrs.get("main_tree_to_execute")
-        if chosen is None:
-            if own != 1:
+        if chosen is None and not require_main and len(own) != 1:
+            chosen = ""  # a library of subtrees: checked, nothing to execute
+        elif chosen is None:
+            if len(own) != 1:
                 raise self.error(
                     root, "root", f"main_tree_to_execute is missing and the file has {len(trees)} trees: {', '.join(trees)} "
                     "(name one in main_tree_to_execute, or with --main)"
                 )
-            chosen = next(iter(trees))
-        if chosen not in trees:
+            chosen = own[0]
+        if chosen not in trees and (chosen or require_main):
             raise self.error(
                 root, "root", f"main tree {chosen!r} is not defined (trees in the file: {', '.join(trees)})"
             )
@@ -452,13 +456,14 @@ class _Checker:
             raise self.error(el, shown, str(exc)) from None
 
 
-def load_document(path: str | Path, main_tree: str | None = None, context: TreeContext | None = None) -> TreeDocument:
-    """Parse and validate a tree file without building it.
+def load_document(path: str | Path, main_tree: str | None = None, require_main: bool = False) -> TreeDocument:
+    """Parse and validate a tree file (every BehaviorTree in it and its includes) without building it.
 
     Args:
         path: the XML file.
         main_tree: ID of the tree to execute (None: main_tree_to_execute, or the only tree).
-        context: used only for its base_dir (ignored here).
+        require_main: if False, a file of several trees without main_tree_to_execute (a library
+            like trees/common.xml) is accepted, with main "".
 
     Returns:
         The checked document.
@@ -468,7 +473,7 @@ def load_document(path: str | Path, main_tree: str | None = None, context: TreeC
     """
     p = Path(path)
     root = read_tree_file(p)
-    return _Checker(p, context or TreeContext(base_dir=p.parent)).document(root, main_tree)
+    return _Checker(p, TreeContext(base_dir=p.parent)).document(root, main_tree, require_main)
 
 
 def load_tree(

@@ -82,11 +82,11 @@ class NaoLeaf(py_trees.behaviour.Behaviour):
         self.bb.set(bbk.COMMAND, command)
         self.bb.set(bbk.ACTIVE_LEAF, self.name)
 
-    def event(self, kind: str, **data: Any) -> None:
+    def event(self, event: str, /, **data: Any) -> None:
         """Append an event for the metrics: {"t", "leaf", "event", **data}."""
         if not self.bb.exists(bbk.EVENTS) or self.bb.get(bbk.EVENTS) is None:
             self.bb.set(bbk.EVENTS, [])
-        self.bb.get(bbk.EVENTS).append({"t": self.now(), "leaf": self.name, "event": kind, **data})
+        self.bb.get(bbk.EVENTS).append({"t": self.now(), "leaf": self.name, "event": event, **data})
 
     def __repr__(self) -> str:
         ports = ", ".join(f"{k}={v}" for k, v in self.ports.items())
