@@ -120,7 +120,7 @@ class Detections:
         markers: robot-marker candidates assembled from the two colours.
         foreground: boolean mask of pixels that differ from the background, shape (h, w).
         agent_colour: boolean mask of pixels with any agent colour, background or not, shape (h, w)
-            (kept out of background learning).
+            (kept out of background learning); None unless asked for.
     """
 
     person: Blobs
@@ -128,7 +128,7 @@ class Detections:
     cyan: Blobs
     markers: Markers
     foreground: np.ndarray
-    agent_colour: np.ndarray
+    agent_colour: np.ndarray | None
 
 
 def check_image(image: np.ndarray, name: str = "image") -> np.ndarray:
@@ -227,14 +227,17 @@ def _colour_mask(hsv: np.ndarray, band: HueBand) -> np.ndarray:
 
 
 def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[float, float],
-           max_blobs: int, edge: np.ndarray) -> Blobs:
+           max_blobs: int, edge: np.ndarray, offset: tuple[int, int] = (0, 0)) -> Blobs:
     """Connected components of a colour mask with centroids weighted by soft colour membership.
 
     A pixel's membership rises linearly with saturation from the band's ``sat_min`` to ``sat_full``, so pixels
-    only partly covered by the agent (blended with the floor at a blob's rim) count partly.
+    only partly covered by the agent (blended with the floor at a blob's rim) count partly. The arrays may be
+    a window of the frame whose top-left corner is at ``offset`` (x, y) [px].
     """
-    if cv2.countNonZero(mask) == 0:
+    x0, y0, w, h = cv2.boundingRect(mask)
+    if w == 0 or h == 0:
         return _empty_blobs()
+    mask, sat, edge = mask[y0:y0 + h, x0:x0 + w], sat[y0:y0 + h, x0:x0 + w], edge[y0:y0 + h, x0:x0 + w]
     n, labels = cv2.connectedComponents(mask, connectivity=8)
     pts = cv2.findNonZero(mask).reshape(-1, 2)
     xs, ys = pts[:, 0], pts[:, 1]
@@ -255,7 +258,7 @@ def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[f
     size_ok = np.where(mass <= hi, 1.0, hi / mass)
     scores = np.clip(purity * size_ok, 0.0, 1.0)
     order = np.argsort(-mass)[:max_blobs]
-    cent = np.stack([cx / mass, cy / mass], axis=1)[order]
+    cent = np.stack([cx / mass + (x0 + offset[0]), cy / mass + (y0 + offset[1])], axis=1)[order]
     return Blobs(cent, mass[order], scores[order], at_edge[order])
 
 
@@ -310,7 +313,8 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
     )
 
 
-def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfig) -> Detections:
+def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfig,
+           colour_mask: bool = False) -> Detections:
     """Find shirt blobs and head-marker candidates in one ceiling image.
 
     A pixel belongs to a colour class when its HSV value falls in the class's band and it differs from the
@@ -320,6 +324,8 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
         image: ceiling-camera frame, shape (h, w, 3), uint8 RGB, same shape as the background.
         background: the empty-room model.
         config: colours and sizes to look for.
+        colour_mask: also return the mask of agent-coloured pixels over the whole frame (for background
+            learning; costs about 0.5 ms).
 
     Returns:
         The detections of this frame.
@@ -331,15 +337,26 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
     if image.shape != background.shape:
         raise ImageError(f"image: expected shape {background.shape} like the background, got {image.shape}")
     fg = background.foreground(image, config.diff_threshold)
-    hsv = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
-    sat = hsv[..., 1]
     bands = (config.orange, config.magenta, config.cyan)
-    colour = [_colour_mask(hsv, band) for band in bands]
-    both = [cv2.bitwise_and(c, fg) for c in colour]
-    e = background.edge
-    person = _blobs(both[0], sat, config.orange, config.person_area, config.max_blobs, e)
-    magenta = _blobs(both[1], sat, config.magenta, config.marker_half_area, config.max_blobs, e)
-    cyan = _blobs(both[2], sat, config.cyan, config.marker_half_area, config.max_blobs, e)
+    any_colour = None
+    if colour_mask:
+        hsv_full = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
+        m = [_colour_mask(hsv_full, band) for band in bands]
+        any_colour = cv2.bitwise_or(cv2.bitwise_or(m[0], m[1]), m[2]) > 0
+    # Colour work only inside the foreground's bounding box.
+    x, y, w, h = cv2.boundingRect(fg)
+    if w == 0 or h == 0:
+        none = Markers(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)))
+        return Detections(_empty_blobs(), _empty_blobs(), _empty_blobs(), none, fg > 0, any_colour)
+    win = (slice(y, y + h), slice(x, x + w))
+    hsv = cv2.cvtColor(image[win], cv2.COLOR_RGB2HSV)
+    sat = hsv[..., 1]
+    fg_win = fg[win]
+    both = [cv2.bitwise_and(_colour_mask(hsv, band), fg_win) for band in bands]
+    e = background.edge[win]
+    o = (x, y)
+    person = _blobs(both[0], sat, config.orange, config.person_area, config.max_blobs, e, o)
+    magenta = _blobs(both[1], sat, config.magenta, config.marker_half_area, config.max_blobs, e, o)
+    cyan = _blobs(both[2], sat, config.cyan, config.marker_half_area, config.max_blobs, e, o)
     markers = _markers(magenta, cyan, config.marker_pair_distance)
-    any_colour = cv2.bitwise_or(cv2.bitwise_or(colour[0], colour[1]), colour[2])
-    return Detections(person, magenta, cyan, markers, fg > 0, any_colour > 0)
+    return Detections(person, magenta, cyan, markers, fg > 0, any_colour)

@@ -65,7 +65,6 @@ class ParticleFilter:
         self.particles = np.zeros((n, 4))
         self.weights = np.full(n, 1.0 / n)
         self.initialized = False
-        self._lo = np.zeros(2)
         self._hi = np.asarray(config.bounds, float) - 1e-6
 
     def __repr__(self) -> str:
@@ -130,7 +129,10 @@ class ParticleFilter:
         self._clip()
 
     def _clip(self) -> None:
-        np.clip(self.particles[:, 0:2], self._lo, self._hi, out=self.particles[:, 0:2])
+        for j in (0, 1):
+            col = self.particles[:, j]
+            np.maximum(col, 0.0, out=col)
+            np.minimum(col, self._hi[j], out=col)
 
     # ------------------------------------------------------------ measurement
     def predictive_likelihood(self, z: np.ndarray, sigma: float) -> np.ndarray:

@@ -92,7 +92,8 @@ class TrackerConfig:
         truncated_sigma: measurement sigma of a blob cut by the image border, [px].
         person_filter: particle filter of the person.
         robot_filter: particle filter of the robot.
-        background_rate: per-frame blending of the background where no agent is, [1] (0 = fixed background).
+        background_rate: blending of the background per frame where no agent is, [1] (0 = fixed background).
+        background_every: the background learns on every n-th frame only (with n times the rate), [frames].
         keep_out_radius: radius around each tracked agent the background never learns, [px].
         gate_sigma: kernel width of the gating likelihood around particles, [px].
         gate_min: a detection is associated only if its gating likelihood reaches this, [1].
@@ -117,6 +118,7 @@ class TrackerConfig:
     person_filter: ParticleFilterConfig = field(default_factory=_person_filter)
     robot_filter: ParticleFilterConfig = field(default_factory=_robot_filter)
     background_rate: float = 0.01  # [1]
+    background_every: int = 10  # [frames]
     keep_out_radius: tuple[float, float] = (40.0, 20.0)  # person, robot [px]
     gate_sigma: float = 8.0  # [px]
     gate_min: float = 0.05  # [1]
@@ -356,7 +358,9 @@ class CeilingTracker:
         check_image(background, "background")
         h, w = background.shape[:2]
         self.config = config
-        self.background = BackgroundModel(background, config.background_rate)
+        rate = min(config.background_rate * max(config.background_every, 1), 0.5)
+        self.background = BackgroundModel(background, rate)
+        self._frames = 0
         bounds = (float(w), float(h))
         pcfg = _with_bounds(config.person_filter, bounds)
         rcfg = _with_bounds(config.robot_filter, bounds)
@@ -388,7 +392,8 @@ class CeilingTracker:
         marker_angle = np.nan
         marker_sigma = np.inf
         if image is not None:
-            det = detect(image, self.background, cfg.detector)
+            learn = self.background.rate > 0.0 and (self._frames + 1) % max(cfg.background_every, 1) == 0
+            det = detect(image, self.background, cfg.detector, colour_mask=learn)
             self.last_detections = det
             z, sig = self._person_measurements(det)
             self._person.observe(z, det.person.scores, sig, t, dt)
@@ -462,7 +467,8 @@ class CeilingTracker:
         return float(np.exp(-0.5 * s * s))
 
     def _learn_background(self, image: np.ndarray, det: Detections) -> None:
-        if self.background.rate <= 0.0:
+        self._frames += 1
+        if det.agent_colour is None:
             return
         keep = cv2.dilate(det.agent_colour.astype(np.uint8), np.ones((9, 9), np.uint8))
         cfg = self.config

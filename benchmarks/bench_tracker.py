@@ -1,0 +1,274 @@
+"""Benchmark of the ceiling tracker on rendered worlds: accuracy against ground truth, re-acquisition, cost.
+
+A long run in worlds/home.yaml for each ceiling-camera model (fish-eye, pinhole): the person walks at
+random, the robot wanders (forward with turns that change every few seconds) and is kidnapped
+(teleported to a random free spot and heading) at regular times; on some frames a 2 s occlusion is
+staged by painting the background over the person. The frames are recorded once and tracked:
+  seen     no calibration: positions where the shirt / marker appear (scored against floor_to_pixel at
+           the shirt's / marker's height);
+  floor    with the camera calibration: the pixel of the floor point below each agent (scored against
+           floor_to_pixel at z = 0);
+  + distractor  the "floor" tracker on frames with a second person pasted in (the same mannequin cut
+           from a frame 37 s earlier, so it walks its own path).
+Errors count only frames where the agent is visible: its reference point lies inside the image (15 px
+margin for the person, 4 px for the marker) and a ray from the camera reaches it unobstructed.
+Orientation is scored against the image direction of a small step along the robot's true heading.
+
+Ground truth is used here for scoring only; the tracker sees images and times.
+
+Run: /work/venv/bin/python benchmarks/bench_tracker.py [--seconds 150] [--models fisheye pinhole] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pybullet as p
+
+from nao_bt.conventions import image_angle, wrap_angle
+from nao_bt.paths import WORLDS_DIR
+from nao_bt.perception.calibration import CeilingCalibration
+from nao_bt.perception.tracker import CeilingTracker, TrackerConfig
+from nao_bt.sim.config import load_world
+from nao_bt.sim.world import World
+from nao_bt.types import Command
+
+SHIRT_TOP = 1.45  # [m] ray target on the person
+PERSON_Z = 1.2  # [m] height the shirt blob is seen at (TrackerConfig.person_height)
+MARKER_Z = 0.575  # [m]
+
+
+@dataclass
+class Recording:
+    """Frames and ground truth of one run."""
+
+    model: str
+    background: np.ndarray
+    frames: list[np.ndarray]
+    t: np.ndarray  # (n,)
+    person_seen: np.ndarray  # (n, 2) px at PERSON_Z
+    person_floor: np.ndarray  # (n, 2) px at z = 0
+    robot_seen: np.ndarray  # (n, 2) px at MARKER_Z
+    robot_floor: np.ndarray  # (n, 2)
+    heading_seen: np.ndarray  # (n,) image angle of the true heading at MARKER_Z
+    heading_floor: np.ndarray  # (n,) at z = 0
+    person_visible: np.ndarray  # (n,) bool
+    robot_visible: np.ndarray  # (n,) bool
+    kidnaps: list[float]
+    occlusions: list[tuple[float, float]]
+    calibration: CeilingCalibration
+
+
+def _world(model: str, seed: int) -> World:
+    cfg = load_world(WORLDS_DIR / "home.yaml")
+    ceiling = replace(cfg.ceiling, config=replace(cfg.ceiling.config, model=model))
+    cfg = replace(cfg, ceiling=ceiling, head=replace(cfg.head, enabled=False))
+    return World(cfg, seed=seed)
+
+
+def _visible(world: World, target: np.ndarray, body: int) -> bool:
+    hit = p.rayTest(world.ceiling.position.tolist(), target.tolist(), physicsClientId=world.client)[0]
+    return hit[0] in (-1, body)
+
+
+def _heading_px(cam, xy: np.ndarray, yaw: float, z: float) -> float:
+    a = cam.floor_to_pixel(xy[None], z)[0]
+    b = cam.floor_to_pixel((xy + 0.05 * np.array([math.cos(yaw), math.sin(yaw)]))[None], z)[0]
+    return float(image_angle(b[0] - a[0], b[1] - a[1]))
+
+
+def record(model: str, seconds: float, seed: int, kidnap_every: float = 25.0,
+           occlude_every: float = 20.0) -> Recording:
+    """Run the world and keep every ceiling frame with the ground truth beside it."""
+    world = _world(model, seed)
+    rng = np.random.default_rng(seed + 100)
+    cam = world.ceiling
+    try:
+        bg = world.render_empty_ceiling()
+        grid = world.occupancy("robot")
+        rows: dict[str, list] = {k: [] for k in ("t", "ps", "pf", "rs", "rf", "hs", "hf", "pv", "rv")}
+        frames: list[np.ndarray] = []
+        kidnaps: list[float] = []
+        cmd = Command(x=0.8)
+        n = int(round(seconds * 10))
+        for k in range(n):
+            if k % 30 == 0:
+                cmd = Command(x=float(rng.uniform(0.4, 1.0)), theta=float(rng.uniform(-0.6, 0.6)))
+            if k > 0 and k % int(kidnap_every * 10) == 0:
+                x, y = grid.random_free_point(rng)
+                world.teleport_robot(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+                kidnaps.append(world.t + 0.1)
+            obs = world.tick(cmd)
+            if obs.ceiling_image is None:
+                continue
+            g = world.ground_truth()
+            rxy, pxy = np.array([g.robot_x, g.robot_y]), np.array([g.person_x, g.person_y])
+            marker = world.nao.link_pose("head_marker")[0]
+            rows["t"].append(obs.ceiling_stamp)
+            rows["ps"].append(cam.floor_to_pixel(pxy[None], PERSON_Z)[0])
+            rows["pf"].append(cam.floor_to_pixel(pxy[None], 0.0)[0])
+            rows["rs"].append(cam.floor_to_pixel(rxy[None], MARKER_Z)[0])
+            rows["rf"].append(cam.floor_to_pixel(rxy[None], 0.0)[0])
+            rows["hs"].append(_heading_px(cam, rxy, g.robot_yaw, MARKER_Z))
+            rows["hf"].append(_heading_px(cam, rxy, g.robot_yaw, 0.0))
+            w, h = bg.shape[1], bg.shape[0]
+            inside_p = np.all((rows["ps"][-1] >= 15) & (rows["ps"][-1] <= [w - 16, h - 16]))
+            inside_r = np.all((rows["rs"][-1] >= 4) & (rows["rs"][-1] <= [w - 5, h - 5]))
+            rows["pv"].append(bool(inside_p) and _visible(world, np.r_[pxy, SHIRT_TOP], world.person.body_id))
+            rows["rv"].append(bool(inside_r) and _visible(world, np.r_[marker[:2], marker[2] - 0.01],
+                                                          world.nao.body_id))
+            frames.append(obs.ceiling_image)
+        cal = CeilingCalibration(model, float(cam.focal), (float(cam._c[0]), float(cam._c[1])),
+                                 float(cam.position[2]))
+    finally:
+        world.close()
+    t = np.asarray(rows["t"])
+    rec = Recording(model, bg, frames, t, *(np.asarray(rows[k]) for k in ("ps", "pf", "rs", "rf", "hs", "hf")),
+                    np.asarray(rows["pv"]), np.asarray(rows["rv"]), kidnaps, [], cal)
+    # Stage 2 s occlusions: paint the background over the person (an occluder that looks like the room).
+    for start in np.arange(occlude_every / 2, seconds - 3.0, occlude_every):
+        idx = np.flatnonzero((t >= start) & (t < start + 2.0))
+        if idx.size == 0 or not rec.person_visible[idx].all():
+            continue
+        rec.occlusions.append((float(start), float(start) + 2.0))
+        for i in idx:
+            f = frames[i].copy()
+            cx, cy = rec.person_seen[i]
+            yy, xx = np.ogrid[: f.shape[0], : f.shape[1]]
+            disc = (xx - cx) ** 2 + (yy - cy) ** 2 <= 45**2
+            f[disc] = bg[disc]
+            frames[i] = f
+        rec.person_visible[idx] = False
+    return rec
+
+
+def with_distractor(rec: Recording, lag: int = 370) -> list[np.ndarray]:
+    """Frames with a second person: the person's pixels from ``lag`` frames earlier pasted in."""
+    out = []
+    for i, f in enumerate(rec.frames):
+        j = i - lag if i >= lag else i + lag
+        if j >= len(rec.frames):
+            out.append(f)
+            continue
+        src = rec.frames[j]
+        diff = np.abs(src.astype(np.int16) - rec.background.astype(np.int16)).max(axis=2) > 25
+        yy, xx = np.ogrid[: f.shape[0], : f.shape[1]]
+        cx, cy = rec.person_seen[j]
+        near = (xx - cx) ** 2 + (yy - cy) ** 2 <= 45**2
+        g = f.copy()
+        paste = diff & near
+        g[paste] = src[paste]
+        out.append(g)
+    return out
+
+
+def track(rec: Recording, calibrated: bool, frames: list[np.ndarray] | None = None, seed: int = 0) -> dict:
+    """Run a tracker over the frames; return estimates and timings."""
+    cfg = TrackerConfig(calibration=rec.calibration if calibrated else None)
+    tracker = CeilingTracker(cfg, rec.background, np.random.default_rng(seed))
+    est, ms, cpu = [], [], []
+    for f, t in zip(frames if frames is not None else rec.frames, rec.t):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        e = tracker.update(f, float(t))
+        cpu.append(1e3 * (time.thread_time() - c0))
+        ms.append(1e3 * (time.perf_counter() - t0))
+        est.append(e)
+    return {"est": est, "ms": np.asarray(ms), "cpu": np.asarray(cpu)}
+
+
+def _best(h) -> np.ndarray:
+    b = h.best()
+    return np.full(2, np.nan) if b is None else b
+
+
+def score(rec: Recording, run: dict, calibrated: bool) -> dict:
+    """Errors while visible, orientation error, re-acquisition times."""
+    est = run["est"]
+    pp = np.array([_best(e.person) for e in est])
+    rp = np.array([_best(e.robot) for e in est])
+    ori = np.array([e.robot_orientation for e in est])
+    p_true = rec.person_floor if calibrated else rec.person_seen
+    r_true = rec.robot_floor if calibrated else rec.robot_seen
+    h_true = rec.heading_floor if calibrated else rec.heading_seen
+    pe = np.linalg.norm(pp - p_true, axis=1)
+    re = np.linalg.norm(rp - r_true, axis=1)
+    oe = np.degrees(np.abs(wrap_angle(ori - h_true)))
+    settle = np.zeros(len(rec.t), bool)  # exclude 1 s after kidnaps and occlusions from "while visible"
+    for tk in rec.kidnaps:
+        settle |= (rec.t >= tk) & (rec.t < tk + 1.0)
+    occl_settle = np.zeros(len(rec.t), bool)
+    for _, end in rec.occlusions:
+        occl_settle |= (rec.t >= end) & (rec.t < end + 1.0)
+    pv = rec.person_visible & ~occl_settle
+    rv = rec.robot_visible & ~settle
+    out = {
+        "person_median": np.nanmedian(pe[pv]), "person_p95": np.nanpercentile(pe[pv], 95),
+        "person_visible": pv.mean(),
+        "robot_median": np.nanmedian(re[rv]), "robot_p95": np.nanpercentile(re[rv], 95),
+        "robot_visible": rv.mean(),
+        "orient_median": np.nanmedian(oe[rv]), "orient_p95": np.nanpercentile(oe[rv], 95),
+        "ms_median": np.median(run["ms"]), "ms_p95": np.percentile(run["ms"], 95),
+        "cpu_ms_median": np.median(run["cpu"]), "cpu_ms_p95": np.percentile(run["cpu"], 95),
+    }
+    reacq = []
+    for tk in rec.kidnaps:
+        idx = np.flatnonzero(rec.t >= tk)
+        ok = idx[(re[idx] < 10.0) & (oe[idx] < 20.0)]
+        reacq.append(rec.t[ok[0]] - tk + 0.1 if ok.size else np.inf)  # +0.1: the frame interval
+    out["kidnap_reacquire_max"] = max(reacq) if reacq else np.nan
+    back = []
+    for _, end in rec.occlusions:
+        idx = np.flatnonzero(rec.t >= end)
+        ok = idx[pe[idx] < 10.0]
+        back.append(rec.t[ok[0]] - end + 0.1 if ok.size else np.inf)
+    out["occlusion_reacquire_max"] = max(back) if back else np.nan
+    # After each stretch the person was out of view (>= 1 s), time to be within 10 px again.
+    vis = rec.person_visible
+    starts = np.flatnonzero(vis[1:] & ~vis[:-1]) + 1
+    gaps = []
+    for s in starts:
+        prev = np.flatnonzero(vis[:s])
+        if prev.size and rec.t[s] - rec.t[prev[-1]] >= 1.0:
+            ok = np.flatnonzero((np.arange(len(vis)) >= s) & (pe < 10.0))
+            gaps.append(rec.t[ok[0]] - rec.t[s] + 0.1 if ok.size else np.inf)
+    out["reappear_reacquire_max"] = max(gaps) if gaps else np.nan
+    out["n_kidnaps"], out["n_occlusions"], out["n_reappearances"] = len(rec.kidnaps), len(rec.occlusions), len(gaps)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=150.0)
+    ap.add_argument("--models", nargs="+", default=["fisheye", "pinhole"])
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    keys = ["person_median", "person_p95", "robot_median", "robot_p95", "orient_median", "orient_p95",
+            "kidnap_reacquire_max", "occlusion_reacquire_max", "reappear_reacquire_max", "ms_median", "ms_p95", "cpu_ms_median", "cpu_ms_p95"]
+    units = ["px", "px", "px", "px", "deg", "deg", "s", "s", "s", "ms", "ms", "ms", "ms"]
+    for model in args.models:
+        t0 = time.perf_counter()
+        rec = record(model, args.seconds, args.seed)
+        print(f"\n== {model}: {len(rec.frames)} frames ({args.seconds:.0f} s simulated, recorded in "
+              f"{time.perf_counter() - t0:.0f} s); person visible {rec.person_visible.mean():.0%}, robot visible "
+              f"{rec.robot_visible.mean():.0%}; {len(rec.kidnaps)} kidnaps, {len(rec.occlusions)} staged occlusions")
+        results = {
+            "seen": score(rec, track(rec, False), False),
+            "floor": score(rec, track(rec, True), True),
+            "floor+distractor": score(rec, track(rec, True, with_distractor(rec)), True),
+        }
+        print(f"{'metric':28s}" + "".join(f"{name:>18s}" for name in results))
+        for key, unit in zip(keys, units):
+            print(f"{key + ' [' + unit + ']':28s}" + "".join(f"{r[key]:18.2f}" for r in results.values()))
+        r = results["seen"]
+        print(f"{'reappearances scored':28s}{r['n_reappearances']:18d}")
+        print(f"(ms = wall time per frame, cpu_ms = the tracking thread's CPU time; load average "
+              f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+
+
+if __name__ == "__main__":
+    main()
