@@ -134,3 +134,12 @@ def test_task_trees_put_the_reflex_above_navigation():
             parent = nav.parent
             assert isinstance(parent, py_trees.composites.Selector) and not parent.memory, path.name
             assert type(parent.children[0]).__name__ == "SonarReflex" and parent.children[1] is nav, path.name
+
+
+def test_readme_documents_every_node_type():
+    """trees/README.md names every node type a tree file may use."""
+    from nao_bt.bt import registry
+
+    text = (TREES_DIR / "README.md").read_text()
+    missing = [s.name for s in registry.all_specs() if f"`{s.name}`" not in text and f"#### {s.name} " not in text]
+    assert missing == []

@@ -22,7 +22,7 @@ from nao_bt.types import STOP, Command
     ports=(
         Port("speed", "float", 0.6, description="forward speed while heading roughly right (moveToward x)", minimum=0.0, maximum=1.0),
         Port("goal_distance", "float", 30.0, description="SUCCESS within this distance of the target; 0: never (follow)", minimum=0.0, unit="px"),
-        Port("turn_in_place", "float", 1.2, description="stop walking forward while |O^d - O^p| exceeds this", minimum=0.0, maximum=math.pi, unit="rad"),
+        Port("turn_in_place", "float", 1.2, description="turn on the spot while the heading error O^d - O^p is larger than this either way", minimum=0.0, maximum=math.pi, unit="rad"),
         Port("min_confidence", "float", 0.1, description="stand still while the robot estimate is less confident", minimum=0.0, maximum=1.0),
         Port("no_route_seconds", "float", 3.0, description="FAILURE after q^d has been zero this long (no reward near the robot)", minimum=0.0, unit="s"),
     ),
