@@ -26,7 +26,7 @@ furniture:
      colour: [1.0, 1.0, 1.0], texture: textures/dark_wood.png}
   # Armchair east of the tea table, its back to the east, facing west (yaw -90).
   - {name: armchair, kind: armchair, position: [1.5, 1.6], yaw: -90, size: [0.85, 0.85, 0.8],
-     colour: [0.75, 0.9, 0.75], texture: textures/fabric.png}
+     colour: [1.0, 0.85, 0.75], texture: textures/fabric.png}
   - {name: side_table, kind: cylinder, position: [1.55, 2.55], yaw: 0, size: [0.45, 0.45, 0.5],
      colour: [1.0, 1.0, 1.0], texture: textures/dark_wood.png}
   # Low bookcase on the west wall, its back to the wall (yaw 90: back on -x), facing east.
@@ -62,6 +62,9 @@ objects:
 
 cameras:
   ceiling:
+    model: fisheye      # equidistant fish-eye like the paper's camera (or pinhole)
+    height: 2.7         # above the room centre [m]
+    fov_deg: null       # null: the widest view that still shows the whole floor
     rate_hz: 10         # the paper's 10 fps
   head:
     rate_hz: 10

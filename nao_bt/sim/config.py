@@ -26,8 +26,14 @@ RESERVED_COLOURS: dict[str, tuple[float, float, float]] = {
 }
 #: A colour closer than this (Euclidean, RGB in [0, 1]) to a reserved colour is rejected, [1].
 RESERVED_RGB_DISTANCE: float = 0.35
-#: A saturated, bright colour within this hue of a reserved colour is rejected too, [deg].
-RESERVED_HUE_DEG: float = 15.0
+#: Hue half-widths around each reserved colour within which a saturated colour is rejected, [deg]; they
+#: cover the tracker's HSV bands (nao_bt.perception.detect: orange 10-44, magenta 276-324, cyan 160-200 deg).
+RESERVED_HUE_DEG: dict[str, float] = {"person shirt orange": 18.0, "robot marker magenta": 25.0,
+                                      "robot marker cyan": 21.0}
+#: Saturation above which (and value above RESERVED_VALUE) a colour in a reserved hue band is rejected, [1]
+#: (the tracker's band starts at 110/255).
+RESERVED_SATURATION: float = 0.43
+RESERVED_VALUE: float = 0.2
 #: A texture whose share of reserved-looking pixels exceeds this is rejected, [1].
 RESERVED_TEXTURE_SHARE: float = 0.005
 
@@ -309,26 +315,30 @@ def reserved_colour_mask(rgb: np.ndarray) -> np.ndarray:
         rgb: colours in [0, 1], shape (..., 3).
 
     Returns:
-        Boolean mask, shape (...,): True where a colour is within RESERVED_RGB_DISTANCE of a
-        reserved colour, or saturated (> 0.5) and bright (> 0.5) within RESERVED_HUE_DEG of its hue.
+        Boolean mask, shape (...,): True where a colour is within RESERVED_RGB_DISTANCE of a reserved
+        colour, or within its hue band (RESERVED_HUE_DEG) with saturation above RESERVED_SATURATION and
+        value above RESERVED_VALUE.
     """
     rgb = np.asarray(rgb, float)
     mx, mn = rgb.max(axis=-1), rgb.min(axis=-1)
     sat = np.where(mx > 0, (mx - mn) / np.maximum(mx, 1e-9), 0.0)
     hue = _hue_deg(rgb)
     mask = np.zeros(rgb.shape[:-1], bool)
-    for ref in RESERVED_COLOURS.values():
+    for name, ref in RESERVED_COLOURS.items():
         ref_a = np.asarray(ref)
         mask |= np.linalg.norm(rgb - ref_a, axis=-1) < RESERVED_RGB_DISTANCE
         dh = np.abs((hue - float(_hue_deg(ref_a)) + 180.0) % 360.0 - 180.0)
-        mask |= (dh < RESERVED_HUE_DEG) & (sat > 0.5) & (mx > 0.5)
+        mask |= (dh < RESERVED_HUE_DEG[name]) & (sat > RESERVED_SATURATION) & (mx > RESERVED_VALUE)
     return mask
 
 
 def _hue_deg(rgb: np.ndarray) -> np.ndarray:
     """HSV hue of colours in [0, 1], shape (...,), [deg]."""
     r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
-    return np.degrees(np.arctan2(math.sqrt(3.0) * (g - b), 2.0 * r - g - b)) % 360.0
+    mx, mn = rgb.max(axis=-1), rgb.min(axis=-1)
+    c = np.maximum(mx - mn, 1e-12)
+    h = np.where(mx == r, ((g - b) / c) % 6.0, np.where(mx == g, (b - r) / c + 2.0, (r - g) / c + 4.0))
+    return (60.0 * h) % 360.0
 
 
 # ----------------------------------------------------------------------------------------------

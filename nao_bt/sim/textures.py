@@ -52,33 +52,33 @@ def _glyphs(img: np.ndarray, rng: np.random.Generator, n: int, box: tuple[int, i
 
 
 def floor_wood(rng: np.random.Generator) -> np.ndarray:
-    """Light oak planks with grain lines and dark joints (tiles seamlessly every plank row)."""
+    """Pale, greyish oak planks with grain lines and dark joints (tiles seamlessly every plank row)."""
     size = 2 * TEXTURE_SIZE
-    img = _canvas(size, (170, 140, 105))
+    img = _canvas(size, (175, 150, 120))
     plank_h = size // 8
     for row in range(8):
         y0 = row * plank_h
         shade = rng.uniform(-18, 18)
-        img[y0:y0 + plank_h] = np.clip(np.asarray((170, 140, 105)) + shade, 0, 255)
+        img[y0:y0 + plank_h] = np.clip(np.asarray((175, 150, 120)) + shade, 0, 255)
         for _ in range(10):
             yy = int(y0 + rng.integers(2, plank_h - 2))
             phase, amp = rng.uniform(0, 6.3), rng.uniform(0.5, 2.5)
             xs = np.arange(size)
             ys = (yy + amp * np.sin(xs / rng.uniform(8, 30) + phase)).astype(np.int32)
-            img[np.clip(ys, 0, size - 1), xs] = (125, 98, 70)
+            img[np.clip(ys, 0, size - 1), xs] = (130, 112, 94)
         cut = int(rng.integers(0, size))
-        img[y0:y0 + plank_h, cut:cut + 2] = (80, 60, 45)
-        img[y0:y0 + 1] = (80, 60, 45)
+        img[y0:y0 + plank_h, cut:cut + 2] = (80, 70, 62)
+        img[y0:y0 + 1] = (80, 70, 62)
     return img
 
 
 def fabric(rng: np.random.Generator) -> np.ndarray:
     """Blue-grey tartan: crossing stripes of several widths over a woven grain."""
     size = TEXTURE_SIZE
-    img = _canvas(size, (70, 85, 120)).astype(np.float32)
+    img = _canvas(size, (72, 80, 128)).astype(np.float32)
     for _ in range(7):
         w, pos = int(rng.integers(2, 9)), int(rng.integers(0, size))
-        col = np.asarray(rng.choice([(190, 195, 205), (40, 45, 70), (120, 130, 160), (200, 190, 120)]), np.float32)
+        col = np.asarray(rng.choice([(190, 192, 210), (40, 42, 75), (118, 122, 170), (200, 190, 120)]), np.float32)
         img[:, pos:pos + w] = 0.5 * img[:, pos:pos + w] + 0.5 * col
         img[pos:pos + w, :] = 0.5 * img[pos:pos + w, :] + 0.5 * col
     yy, xx = np.mgrid[0:size, 0:size]
@@ -87,9 +87,9 @@ def fabric(rng: np.random.Generator) -> np.ndarray:
 
 
 def dark_wood(rng: np.random.Generator) -> np.ndarray:
-    """Walnut veneer: dark brown with wavy light grain and knots."""
+    """Walnut veneer: dark grey-brown with wavy light grain and knots."""
     size = TEXTURE_SIZE
-    img = _canvas(size, (95, 62, 40)).astype(np.float32)
+    img = _canvas(size, (86, 72, 64)).astype(np.float32)
     xs = np.arange(size)
     for _ in range(18):
         y = rng.uniform(0, size)
@@ -97,16 +97,16 @@ def dark_wood(rng: np.random.Generator) -> np.ndarray:
         img[ys, xs] += 35
     for _ in range(3):
         c = (int(rng.integers(10, size - 10)), int(rng.integers(10, size - 10)))
-        cv2.ellipse(img, c, (int(rng.integers(4, 9)), int(rng.integers(2, 5))), 0, 0, 360, (55, 35, 22), 2)
+        cv2.ellipse(img, c, (int(rng.integers(4, 9)), int(rng.integers(2, 5))), 0, 0, 360, (50, 46, 44), 2)
     return _noise(np.clip(img, 0, 255).astype(np.uint8), rng, 5.0)
 
 
 def book_spines(rng: np.random.Generator) -> np.ndarray:
     """A shelf front: rows of coloured book spines with titles and dark gaps."""
     size = TEXTURE_SIZE
-    img = _canvas(size, (60, 45, 35))
-    palette = [(150, 30, 40), (30, 70, 130), (40, 110, 60), (210, 190, 120), (90, 60, 120), (230, 230, 220),
-               (120, 40, 30), (50, 50, 60)]
+    img = _canvas(size, (45, 42, 40))
+    palette = [(150, 30, 40), (30, 70, 130), (40, 110, 60), (215, 200, 140), (70, 60, 130), (230, 230, 220),
+               (120, 30, 45), (50, 50, 60)]
     for r in range(3):
         y0, y1 = r * size // 3 + 3, (r + 1) * size // 3 - 2
         x = 0
@@ -123,16 +123,17 @@ def book_spines(rng: np.random.Generator) -> np.ndarray:
 
 
 def book_cover(rng: np.random.Generator) -> np.ndarray:
-    """A red book cover: a title block, a framed picture and lines of text."""
+    """A navy book cover: a cream frame, a title, a night-sky picture and lines of text."""
     size = TEXTURE_SIZE
-    img = _canvas(size, (150, 25, 35))
-    cv2.rectangle(img, (8, 8), (size - 9, size - 9), (235, 215, 150), 2)
-    cv2.rectangle(img, (24, 40), (size - 25, 88), (30, 40, 80), -1)
-    for _ in range(12):
+    img = _canvas(size, (25, 40, 110))
+    cv2.rectangle(img, (8, 8), (size - 9, size - 9), (235, 225, 190), 2)
+    cv2.rectangle(img, (24, 40), (size - 25, 88), (10, 15, 40), -1)
+    stars = [(250, 250, 240), (150, 200, 250), (240, 230, 120), (170, 220, 170)]
+    for _ in range(14):
         c = (int(rng.integers(26, size - 26)), int(rng.integers(42, 86)))
-        cv2.circle(img, c, int(rng.integers(2, 8)), tuple(int(v) for v in rng.integers(120, 255, 3)), -1)
-    _glyphs(img, rng, 3, (14, 12, size - 30, 36), [(245, 230, 170)], (0.5, 0.7))
-    _glyphs(img, rng, 6, (14, 92, size - 30, size - 12), [(245, 230, 170), (255, 255, 255)], (0.3, 0.4))
+        cv2.circle(img, c, int(rng.integers(2, 7)), stars[int(rng.integers(len(stars)))], -1)
+    _glyphs(img, rng, 3, (14, 12, size - 30, 36), [(245, 235, 200)], (0.5, 0.7))
+    _glyphs(img, rng, 6, (14, 92, size - 30, size - 12), [(245, 235, 200), (255, 255, 255)], (0.3, 0.4))
     return img
 
 
@@ -196,7 +197,7 @@ def plant_leaves(rng: np.random.Generator) -> np.ndarray:
 
 
 def painting(rng: np.random.Generator) -> np.ndarray:
-    """An abstract painting in a gold frame: overlapping polygons and circles in strong colours."""
+    """An abstract painting in a dark frame: overlapping polygons and circles in strong colours."""
     size = TEXTURE_SIZE
     img = _canvas(size, (235, 225, 200))
     palette = [(200, 30, 40), (30, 60, 160), (240, 200, 30), (20, 20, 20), (40, 140, 70), (250, 250, 250)]
@@ -208,7 +209,7 @@ def painting(rng: np.random.Generator) -> np.ndarray:
         else:
             c = (int(rng.integers(15, size - 15)), int(rng.integers(15, size - 15)))
             cv2.circle(img, c, int(rng.integers(5, 20)), col, -1 if rng.random() < 0.6 else 3)
-    cv2.rectangle(img, (0, 0), (size - 1, size - 1), (150, 120, 50), 7)
+    cv2.rectangle(img, (0, 0), (size - 1, size - 1), (110, 100, 92), 7)
     return img
 
 

@@ -1,0 +1,242 @@
+"""Tests for nao_bt.sim.config: loading worlds and rejecting bad world files with clear messages."""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from nao_bt.errors import ConfigError
+from nao_bt.paths import WORLDS_DIR
+from nao_bt.sim.config import distance_to_polygon, load_world, reserved_colour_mask
+
+TEXTURE = WORLDS_DIR / "textures" / "book_cover.png"
+
+
+def minimal() -> dict[str, Any]:
+    """A small valid world: a 4 x 4 m room with one box and one object."""
+    return {
+        "name": "mini",
+        "room": {"width": 4.0, "depth": 4.0},
+        "furniture": [
+            {"name": "crate", "kind": "box", "position": [1.0, 1.0], "size": [0.5, 0.5, 0.4],
+             "colour": [0.3, 0.4, 0.5]},
+            {"name": "stool", "kind": "cylinder", "position": [-1.0, 1.0], "size": [0.4, 0.4, 0.45]},
+            {"name": "table", "kind": "table", "position": [-1.0, -1.0], "size": [0.8, 0.6, 0.7]},
+        ],
+        "objects": [
+            {"name": "book", "shape": "box", "size": [0.15, 0.04, 0.2], "support": "crate",
+             "position": [1.0, 1.0], "texture": "tex.png", "graspable": True},
+        ],
+        "robot": {"x": 0.0, "y": 0.0, "yaw": 90},
+    }
+
+
+def write(tmp_path: Path, world: dict[str, Any] | str, name: str = "w.yaml") -> Path:
+    """Write a world (dict or raw text) next to a copy of a texture; returns its path."""
+    folder = tmp_path / "world"
+    folder.mkdir(exist_ok=True)
+    (folder / "tex.png").write_bytes(TEXTURE.read_bytes())
+    path = folder / name
+    path.write_text(world if isinstance(world, str) else yaml.safe_dump(world), encoding="utf-8")
+    return path
+
+
+def error_of(tmp_path: Path, world: dict[str, Any] | str) -> str:
+    """The ConfigError message load_world gives for a world."""
+    path = write(tmp_path, world)
+    with pytest.raises(ConfigError) as info:
+        load_world(path)
+    msg = str(info.value)
+    assert str(path) in msg, "the message names the file"
+    return msg
+
+
+@pytest.mark.parametrize("path", sorted(WORLDS_DIR.glob("*.yaml")), ids=lambda p: p.name)
+def test_every_shipped_world_loads(path: Path) -> None:
+    """Every world file in worlds/ loads and has a room with positive size."""
+    cfg = load_world(path)
+    assert cfg.room.width > 0 and cfg.room.depth > 0
+
+
+def test_minimal_world_loads_with_derived_heights(tmp_path: Path) -> None:
+    """An object standing on furniture gets its centre at the support height plus half its height."""
+    cfg = load_world(write(tmp_path, minimal()))
+    book = cfg.objects[0]
+    assert book.z == pytest.approx(0.4 + 0.1)
+    assert cfg.robot.yaw == pytest.approx(math.pi / 2)
+    assert book.texture is not None and book.texture.is_file()
+
+
+def test_home_has_the_papers_objects_and_gap() -> None:
+    """The home world has book, bottle, docking station (>= 6 textured objects) and a 25 cm sofa/tea-table gap."""
+    cfg = load_world(WORLDS_DIR / "home.yaml")
+    names = {o.name for o in cfg.objects}
+    assert {"book", "bottle", "docking_station"} <= names
+    assert sum(o.texture is not None for o in cfg.objects) >= 6
+    sofa, table = cfg.furniture_named("sofa"), cfg.furniture_named("tea_table")
+    gap = (sofa.y - sofa.size[1] / 2) - (table.y + table.size[1] / 2)
+    assert gap == pytest.approx(0.25, abs=1e-9)
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    """A missing world file gives a ConfigError naming it."""
+    path = tmp_path / "nope.yaml"
+    with pytest.raises(ConfigError, match="nope.yaml: world file not found"):
+        load_world(path)
+
+
+def test_yaml_syntax_error_gives_line(tmp_path: Path) -> None:
+    """A YAML syntax error names the line where the parser stopped."""
+    msg = error_of(tmp_path, "room:\n  width: 4\n  depth: [4, 5\nrobot: {}\n")
+    assert "line 4" in msg and "YAML syntax error" in msg
+
+
+def test_unknown_key_suggests_closest(tmp_path: Path) -> None:
+    """A misspelt key is reported with its path and the closest valid name."""
+    w = minimal()
+    w["furniture"][1]["colur"] = [0.2, 0.2, 0.2]
+    msg = error_of(tmp_path, w)
+    assert "furniture[1].colur" in msg and "did you mean 'colour'" in msg
+
+
+def test_unknown_key_in_external_section(tmp_path: Path) -> None:
+    """Keys of the cameras' own config are checked too (with a suggestion)."""
+    w = minimal()
+    w["cameras"] = {"ceiling": {"hieght": 2.5}}
+    msg = error_of(tmp_path, w)
+    assert "cameras.ceiling.hieght" in msg and "'height'" in msg
+
+
+def test_yaml_boolean_key_is_explained(tmp_path: Path) -> None:
+    """A key YAML 1.1 reads as a boolean (on:) gets an explanation, not a bare 'unknown key'."""
+    text = yaml.safe_dump(minimal()).replace("support: crate", "on: crate")
+    assert "on: crate" in text
+    msg = error_of(tmp_path, text)
+    assert "objects[0].True" in msg and "boolean" in msg
+
+
+def test_wrong_type(tmp_path: Path) -> None:
+    """A string where a number belongs names the field and what was expected."""
+    w = minimal()
+    w["room"]["width"] = "wide"
+    msg = error_of(tmp_path, w)
+    assert "room.width: expected a number" in msg
+
+
+def test_non_positive_size(tmp_path: Path) -> None:
+    """A size with a negative or zero entry is rejected with the list shown."""
+    w = minimal()
+    w["furniture"][2]["size"] = [1, -2, 0.5]
+    msg = error_of(tmp_path, w)
+    assert "furniture[2].size: expected 3 positive numbers, got [1, -2, 0.5]" in msg
+
+
+def test_robot_start_inside_furniture(tmp_path: Path) -> None:
+    """A robot starting within its clearance of furniture is rejected, naming the piece."""
+    w = minimal()
+    w["robot"] = {"x": 1.0, "y": 0.6}  # 0.15 m from the crate's edge, clearance 0.17 m
+    msg = error_of(tmp_path, w)
+    assert "robot" in msg and "crate" in msg and "clearance" in msg
+
+
+def test_robot_start_outside_room(tmp_path: Path) -> None:
+    """A robot starting outside the floor is rejected."""
+    w = minimal()
+    w["robot"] = {"x": 2.5, "y": 0.0}
+    msg = error_of(tmp_path, w)
+    assert "robot.x" in msg and "outside the room" in msg
+
+
+def test_missing_texture(tmp_path: Path) -> None:
+    """A texture that does not exist is rejected with the path looked for."""
+    w = minimal()
+    w["objects"][0]["texture"] = "missing.png"
+    msg = error_of(tmp_path, w)
+    assert "objects[0].texture" in msg and "does not exist" in msg
+
+
+def test_texture_escaping_world_folder(tmp_path: Path) -> None:
+    """A texture path leading out of the world's folder is rejected even when the file exists."""
+    (tmp_path / "outside.png").write_bytes(TEXTURE.read_bytes())
+    w = minimal()
+    w["objects"][0]["texture"] = "../outside.png"
+    msg = error_of(tmp_path, w)
+    assert "objects[0].texture" in msg and "leaves the world's folder" in msg
+
+
+@pytest.mark.parametrize("colour", [[1.0, 0.45, 0.0], [0.95, 0.05, 0.9], [0.1, 0.9, 0.95]])
+def test_reserved_tracker_colours_rejected(tmp_path: Path, colour: list[float]) -> None:
+    """Furniture painted like the shirt or the head marker is rejected."""
+    w = minimal()
+    w["furniture"][0]["colour"] = colour
+    msg = error_of(tmp_path, w)
+    assert "furniture[0].colour" in msg and "reserved" in msg
+
+
+def test_reserved_mask_allows_ordinary_colours() -> None:
+    """Greyish browns, dark reds, blues, greys and yellow are not reserved colours."""
+    ok = np.array([[0.45, 0.38, 0.33], [0.6, 0.1, 0.15], [0.2, 0.3, 0.6], [0.5, 0.5, 0.5], [0.94, 0.78, 0.12]])
+    assert not reserved_colour_mask(ok).any()
+
+
+def test_object_not_on_its_support(tmp_path: Path) -> None:
+    """An object placed beside the furniture it claims to stand on is rejected."""
+    w = minimal()
+    w["objects"][0]["position"] = [0.0, 0.0]
+    msg = error_of(tmp_path, w)
+    assert "objects[0].position" in msg and "not on 'crate'" in msg
+
+
+def test_camera_faster_than_control(tmp_path: Path) -> None:
+    """A camera rate above the control rate is rejected (at most one frame per tick)."""
+    w = minimal()
+    w["cameras"] = {"head": {"rate_hz": 20}}
+    msg = error_of(tmp_path, w)
+    assert "cameras.head.rate_hz" in msg
+
+
+def test_physics_rate_multiple_of_control(tmp_path: Path) -> None:
+    """A physics rate that is not a whole multiple of the control rate is rejected."""
+    w = minimal()
+    w["rates"] = {"physics_hz": 235, "control_hz": 10}
+    msg = error_of(tmp_path, w)
+    assert "rates.physics_hz" in msg and "multiple" in msg
+
+
+def test_external_config_validation_is_wrapped(tmp_path: Path) -> None:
+    """A value the camera module rejects comes back as a ConfigError naming file and section."""
+    w = minimal()
+    w["cameras"] = {"ceiling": {"model": "orthographic"}}
+    msg = error_of(tmp_path, w)
+    assert "cameras.ceiling" in msg and "fisheye" in msg
+
+
+def test_wall_object_snaps_to_wall(tmp_path: Path) -> None:
+    """A picture near the east wall is moved flat onto it and turned to face the room."""
+    w = minimal()
+    w["objects"].append({"name": "pic", "shape": "box", "size": [0.5, 0.02, 0.4], "support": "wall",
+                         "position": [1.9, 0.0, 0.8]})
+    pic = load_world(write(tmp_path, w)).objects[1]
+    assert pic.x == pytest.approx(2.0 - 0.01)
+    assert pic.yaw == pytest.approx(-math.pi / 2)  # local -y (the front) points to -x, into the room
+
+
+def test_distance_to_polygon() -> None:
+    """Distance to a unit square is 0 inside and the Euclidean gap outside."""
+    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    assert distance_to_polygon((0.5, 0.5), sq) == 0.0
+    assert distance_to_polygon((2.0, 0.5), sq) == pytest.approx(1.0)
+    assert distance_to_polygon((2.0, 2.0), sq) == pytest.approx(math.sqrt(2.0))
+
+
+def test_loader_does_not_mutate_input(tmp_path: Path) -> None:
+    """Loading the same file twice gives equal configs (no hidden state)."""
+    w = minimal()
+    path = write(tmp_path, copy.deepcopy(w))
+    assert load_world(path) == load_world(path)
