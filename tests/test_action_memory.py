@@ -152,3 +152,19 @@ def test_action_input_points_from_the_robot_to_the_desired_neighbour():
         am.learn_transition(0, 2)
     inp = am.action_input(np.array([1.0, 0.2, 0.2]), np.array([0.0, 1.0, 0.0]))
     assert int(np.argmax(inp)) == 9
+
+
+def test_uphill_gating_ignores_transitions_that_lose_reward():
+    """With a reward, Eq. 14 counts i1 -> i2 only when r_i2 > r_i1; the printed sum counts both ways."""
+    g = graph_of([(100, 100), (130, 100), (70, 100)], [(0, 1), (0, 2)])
+    am = ActionMemory(g)
+    for _ in range(10):
+        am.learn_transition(0, 1)
+        am.learn_transition(0, 2)
+    s = np.array([1.0, 0.3, 0.3])
+    q = np.array([0.0, 1.0, 1.0])  # both neighbours equally desirable by q^d
+    r = np.array([0.5, 1.0, 0.25])  # but only the +x one is uphill
+    gated = am.action_input(s, q, r)
+    assert int(np.argmax(gated)) == 9 and gated[27] < 1e-3 * gated[9]
+    printed = ActionMemory(g, ActionConfig(uphill_only=False)).action_input(s, q, r)
+    assert printed[27] == pytest.approx(printed[9])

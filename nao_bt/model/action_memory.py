@@ -137,15 +137,17 @@ class ActionMemory:
         self.n_learned += 1
         return True
 
-    def action_input(self, s_r: np.ndarray, q_d: np.ndarray) -> np.ndarray:
+    def action_input(self, s_r: np.ndarray, q_d: np.ndarray, r: np.ndarray | None = None) -> np.ndarray:
         """Input to the action layer, Eq. 14, summed over directed edges only.
 
-        I_k = sum over edges (i, j) of w_{k,i,j} s_i q_j + w_{k,j,i} s_j q_i. Only the edges whose
-        products are non-zero enter the matrix product.
+        I_k = sum over edges (i, j) of w_{k,i,j} s_i q_j + w_{k,j,i} s_j q_i. With a reward r and
+        ``config.uphill_only``, a directed edge i1 -> i2 counts only when r_i2 > r_i1 (a step
+        towards the goal). Only the edges whose products are non-zero enter the matrix product.
 
         Args:
             s_r: the robot's map activity s^r, shape (m,), [1].
             q_d: the desired next state q^d, shape (m,), in [0, 1].
+            r: the spread reward, shape (m,), or None (no gating).
 
         Returns:
             I, shape (n_directions,), [1].
@@ -157,8 +159,16 @@ class ActionMemory:
         if s_r.shape != (m,) or q_d.shape != (m,):
             raise ValueError(f"action_input: expected s_r and q_d of shape ({m},), got {s_r.shape}, {q_d.shape}")
         ends = g.edge_ends[:e]
-        fwd = s_r[ends[:, 0]] * q_d[ends[:, 1]]
-        bwd = s_r[ends[:, 1]] * q_d[ends[:, 0]]
+        a, b = ends[:, 0], ends[:, 1]
+        fwd = s_r[a] * q_d[b]
+        bwd = s_r[b] * q_d[a]
+        if r is not None and self.config.uphill_only:
+            r = np.asarray(r, dtype=float)
+            if r.shape != (m,):
+                raise ValueError(f"action_input: expected r of shape ({m},), got {r.shape}")
+            ra, rb = r[a], r[b]
+            fwd = np.where(rb > ra, fwd, 0.0)
+            bwd = np.where(ra > rb, bwd, 0.0)
         out = np.zeros(self.config.n_directions)
         nf = np.flatnonzero(fwd)
         if nf.size:

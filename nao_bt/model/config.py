@@ -92,17 +92,23 @@ class ActionConfig:
             bump, which would teach no direction); 8 gives a half-width at half maximum of about 24 deg
             (about 50 deg full width), a few DNF neurons wide.
         eta: learning rate of Eq. 20, [1 per observed transition].
+        uphill_only: Eq. 14 counts a transition i1 -> i2 only when the reward rises along it
+            (r_i2 > r_i1), as reward spreads only downhill in Eq. 31; False sums every connection
+            as printed (measured: the heading then points up to 75 deg off, docs/model.md).
     """
 
     n_directions: int = 36  # [1]
     kappa: float = 8.0  # [1]
     eta: float = 0.2  # [1]
+    uphill_only: bool = True
 
     def __post_init__(self) -> None:
         n = type(self).__name__
         _check_int(n, "n_directions", self.n_directions, 3)
         _check(n, "kappa", self.kappa, 0.0, 700.0)
         _check(n, "eta", self.eta, 0.0, 1.0, lo_open=True)
+        if not isinstance(self.uphill_only, bool):
+            raise ConfigError(f"{n}.uphill_only: expected true or false, got {self.uphill_only!r}")
 
 
 @dataclass(frozen=True)

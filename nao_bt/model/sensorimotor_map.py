@@ -299,7 +299,7 @@ class SensorimotorMap:
         r0 = reward.initial_reward(m, pc)
         r = reward.spread_reward(g.n_neurons, edges, c, r0, pc.discount, pc.combine)
         q_d = reward.desired_next_state(edges, c, s_r, r, pc.active_threshold)
-        inp = self.actions.action_input(s_r, q_d)
+        inp = self.actions.action_input(s_r, q_d, r)
         u = self.dnf.step(inp)
         o_d = self.dnf.desired_orientation()
         turn = self.dnf.heading_command(robot_orientation)

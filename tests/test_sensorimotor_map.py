@@ -1,0 +1,220 @@
+"""Tests of the composed sensorimotor map: learning, planning on a graph, obstacles and appearance hooks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nao_bt.model.appearance import FeatureSet
+from nao_bt.model.config import GWRConfig, MapConfig
+from nao_bt.model.graph import Graph
+from nao_bt.model.sensorimotor_map import ObjectTarget, PersonTarget, SensorimotorMap
+from test_gwr import person_walk
+
+ONE = np.array([1.0])
+
+
+def grid_map(nx: int = 6, ny: int = 5, spacing: float = 30.0) -> SensorimotorMap:
+    """A map whose graph is an nx x ny grid, every connection's action weights learned both ways."""
+    g = Graph(36, 8)
+    for j in range(ny):
+        for i in range(nx):
+            g.add_neuron(40.0 + spacing * i, 40.0 + spacing * j, 0.09)
+    for j in range(ny):
+        for i in range(nx):
+            k = j * nx + i
+            if i + 1 < nx:
+                g.add_edge(k, k + 1)
+            if j + 1 < ny:
+                g.add_edge(k, k + nx)
+    smap = SensorimotorMap(graph=g)
+    for i, j in g.edges().tolist():
+        for _ in range(10):
+            smap.actions.learn_transition(i, j)
+    return smap
+
+
+def at(smap: SensorimotorMap, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Robot hypotheses: certainly at neuron k's position."""
+    return smap.graph.positions()[k][None, :], ONE
+
+
+def features(rng: np.random.Generator, n: int = 40) -> FeatureSet:
+    """A random SIFT-like feature set."""
+    kp = rng.uniform(0, 320, (n, 2)).astype(np.float32)
+    desc = rng.random((n, 128)).astype(np.float32)
+    return FeatureSet(kp, desc, "sift")
+
+
+def test_repr_names_neurons_and_edges():
+    """The map's repr gives its neuron and edge counts."""
+    r = repr(grid_map(3, 2))
+    assert "neurons=6" in r and "edges=7" in r
+
+
+def test_observing_a_person_walking_along_x_learns_plus_and_minus_x_actions():
+    """Walking back and forth along +x teaches the connections 90 deg one way and -90 deg the other."""
+    smap = SensorimotorMap()
+    xs = np.concatenate([np.arange(20.0, 300.0, 1.0), np.arange(300.0, 20.0, -1.0)] * 4)
+    walk = np.column_stack((xs, np.full_like(xs, 120.0)))
+    for xi in walk:
+        smap.observe_person(xi)
+    g = smap.graph
+    learned = 0
+    for i, j in g.edges().tolist():
+        if not g.w_fwd[g.edge_row(i, j)].any():
+            continue
+        learned += 1
+        dx = g.positions()[j, 0] - g.positions()[i, 0]
+        expect = math.pi / 2 if dx > 0 else -math.pi / 2
+        assert abs(math.remainder(smap.actions.preferred_direction(i, j) - expect, 2 * math.pi)) < math.radians(10)
+        assert abs(math.remainder(smap.actions.preferred_direction(j, i) + expect, 2 * math.pi)) < math.radians(10)
+    assert learned >= 5
+
+
+def test_learn_trajectory_equals_observing_sample_by_sample():
+    """The fast batch path learns exactly what observe_person does sample by sample."""
+    walk = person_walk(np.random.default_rng(4), 3000)
+    a, b = SensorimotorMap(), SensorimotorMap()
+    a.learn_trajectory(walk)
+    for xi in walk:
+        b.observe_person(xi)
+    assert np.array_equal(a.graph.positions(), b.graph.positions())
+    assert np.array_equal(a.graph.action_weights()[0], b.graph.action_weights()[0])
+    assert a.prev_winner == b.prev_winner
+
+
+def test_robot_activity_is_the_weighted_sum_of_eq1_over_hypotheses():
+    """s^r_i = sum_s w_s exp(-||v_i - xi_s||^2 / (2 sigma^2))."""
+    smap = grid_map(3, 2)
+    hyps = np.array([[40.0, 40.0], [70.0, 55.0]])
+    w = np.array([0.7, 0.3])
+    pos = smap.graph.positions()
+    expect = sum(w[s] * np.exp(-((pos - hyps[s]) ** 2).sum(1) / 800.0) for s in range(2))
+    assert np.allclose(smap.robot_activity(hyps, w), expect)
+
+
+def test_following_q_d_from_every_node_of_a_grid_reaches_the_goal():
+    """From any node, stepping to the neuron with the largest q^d reaches the goal in a shortest path."""
+    nx, ny = 6, 5
+    smap = grid_map(nx, ny)
+    goal = nx * ny - 1
+    target = PersonTarget(smap.graph.positions()[goal][None, :], ONE)
+    for start in range(nx * ny):
+        k, steps = start, 0
+        sx, sy = start % nx, start // nx
+        shortest = (nx - 1 - sx) + (ny - 1 - sy)
+        while k != goal and steps <= shortest:
+            res = smap.plan(at(smap, k), target)
+            k = int(np.argmax(res.q_d))
+            steps += 1
+        assert k == goal and steps == shortest, f"start {start}: ended at {k} after {steps} steps"
+
+
+def test_planned_heading_points_along_the_corridor_to_the_goal():
+    """In a corridor with the goal to the +x side, the DNF's O^d settles within 20 deg of 90 deg."""
+    smap = grid_map(8, 1)
+    target = PersonTarget(smap.graph.positions()[7][None, :], ONE)
+    for _ in range(30):
+        res = smap.plan(at(smap, 2), target, robot_orientation=0.0)
+    assert abs(math.degrees(res.o_d) - 90.0) < 20.0
+    assert res.turn == pytest.approx(smap.config.dnf.c_o)  # facing 0 deg, it turns towards +90 deg
+
+
+def test_at_target_when_the_robot_is_on_the_goal():
+    """at_target is True only when the robot's most active neuron holds initial reward."""
+    smap = grid_map(4, 1)
+    target = PersonTarget(smap.graph.positions()[3][None, :], ONE)
+    assert smap.plan(at(smap, 3), target).at_target
+    assert not smap.plan(at(smap, 0), target).at_target
+
+
+@pytest.fixture(scope="module")
+def room() -> SensorimotorMap:
+    """A map learned from a 20,000-sample person walk in the room."""
+    smap = SensorimotorMap()
+    smap.learn_trajectory(person_walk(np.random.default_rng(8), 20000))
+    return smap
+
+
+def test_a_point_robot_steered_by_the_map_reaches_the_person(room):
+    """A robot walking 2 px per tick and turning by the heading command reaches the target."""
+    target_xy = np.array([280.0, 200.0])
+    target = PersonTarget(target_xy[None, :], ONE)
+    room.dnf.reset()
+    pos, ori = np.array([40.0, 40.0]), 0.0  # facing +y, about 56 deg off the target's direction
+    for _ in range(400):
+        res = room.plan((pos[None, :], ONE), target, ori)
+        if res.at_target:
+            break
+        ori += 0.5 * res.turn
+        pos = pos + 2.0 * np.array([math.sin(ori), math.cos(ori)])
+    assert res.at_target and np.hypot(*(pos - target_xy)) < 3 * room.config.gwr.sigma
+
+
+def test_blocked_connection_loses_weight_and_reward_goes_around():
+    """Sonar readings under gamma lower the travelled connection's weight in the map itself."""
+    smap = grid_map(4, 1)
+    target = PersonTarget(smap.graph.positions()[3][None, :], ONE)
+    res = smap.plan(at(smap, 1), target)
+    for _ in range(30):
+        step = smap.interact(np.array([0.05, 0.05]), res.s_r, res.q_d)
+    assert step.reflex and step.blocked_edge == smap.graph.edge_row(1, 2)
+    assert smap.graph.weights()[step.blocked_edge] < 0.1
+    res2 = smap.plan(at(smap, 0), target)
+    assert res2.r[0] < 0.5 * res.r[0]
+
+
+def test_clear_sonar_recovers_a_lowered_weight_slowly():
+    """With clear readings the lowered connection near the robot recovers, more slowly than it fell."""
+    smap = grid_map(4, 1)
+    target = PersonTarget(smap.graph.positions()[3][None, :], ONE)
+    res = smap.plan(at(smap, 1), target)
+    row = smap.graph.edge_row(1, 2)
+    smap.interact(np.array([0.05, 0.05]), res.s_r, res.q_d)
+    fell = 1.0 - smap.graph.weights()[row]
+    before = smap.graph.weights()[row]
+    smap.interact(np.array([1.0, 1.0]), res.s_r, res.q_d)
+    rose = smap.graph.weights()[row] - before
+    assert 0.0 < rose < fell
+
+
+def test_appearance_is_stored_at_the_robots_neuron_and_found_by_an_object_query():
+    """Features seen at a neuron (Eq. 13) make that neuron the best match of the same query (Eq. 28)."""
+    smap = grid_map(4, 2)
+    rng = np.random.default_rng(5)
+    fs = features(rng)
+    assert smap.observe_appearance(at(smap, 5), fs) == 5
+    smap.observe_appearance(at(smap, 1), features(rng))
+    m = smap.goodness(ObjectTarget(fs))
+    assert int(np.argmax(m)) == 5 and m[5] > 0.9
+
+
+def test_removed_neurons_carry_their_appearance_and_person_track_along():
+    """When GWR removes a neuron, the appearance sets and the previous winner move to the new indices."""
+    g = Graph(36, 8)
+    g.add_neuron(200.0, 200.0, 1.0)  # 0: far, only linked to A
+    g.add_neuron(0.0, 0.0, 1.0)  # 1: A
+    g.add_neuron(15.0, 0.0, 1.0)  # 2: B
+    g.add_edge(0, 1)
+    g.add_edge(1, 2)
+    smap = SensorimotorMap(MapConfig(gwr=GWRConfig(age_max=5)), graph=g)
+    rng = np.random.default_rng(6)
+    fs = features(rng)
+    assert smap.appearance.add(2, fs)
+    removed = False
+    for _ in range(8):
+        removed |= smap.observe_person(np.array([3.0, 0.0])).removed
+    assert removed and smap.n_neurons == 2
+    assert smap.prev_winner == 0  # A, renumbered from 1
+    assert smap.appearance.count(1) == 1 and smap.appearance.count(0) == 0
+
+
+def test_plan_without_any_robot_hypothesis_gives_no_command():
+    """With no robot hypothesis there is no activity, no desired state and no turn."""
+    smap = grid_map(3, 1)
+    target = PersonTarget(smap.graph.positions()[2][None, :], ONE)
+    res = smap.plan((np.zeros((0, 2)), np.zeros(0)), target, 0.0)
+    assert not res.q_d.any() and res.turn == 0.0 and not res.at_target
