@@ -57,7 +57,7 @@ def test_reflex_takes_control_within_one_tick(run):
     cmd = tick(BLOCKED)
     assert h.io.active_leaf == "SonarReflex"
     assert calls == [Status.INVALID] and nav.status == Status.INVALID
-    assert cmd.theta != 0.0 and any(e["event"] == "nav_preempted" for e in h.io.drain_events())
+    assert cmd.theta != 0.0 and any(e["event"] == "nav_cancelled" for e in h.io.drain_events())
 
 
 def test_reflex_turns_towards_the_freer_side(run):

@@ -285,6 +285,16 @@ def test_observe_person_skips_repeated_estimates(tmp_path):
     assert m.gwr.n_samples == 1
 
 
+def test_observe_person_learns_once_per_ceiling_frame(tmp_path):
+    """Between ceiling frames (same ceiling_stamp) the tracker's predictions are not learned."""
+    m = SensorimotorMap()
+    h = leaf(tmp_path, "<ObservePerson/>", m)
+    for k in range(6):
+        obs = observation(0.1 * k, ceiling_stamp=0.2 * (k // 3))
+        h.tick(obs, estimate((0, 0), 0.0, person_xy=(50 + k, 50), t=0.1 * k))
+    assert m.gwr.n_samples == 2
+
+
 def test_observe_person_fails_when_budget_runs_out_small(tmp_path):
     """The time budget ends learning with FAILURE while the map is smaller than min_neurons."""
     h = leaf(tmp_path, '<ObservePerson max_seconds="1" min_neurons="50"/>', SensorimotorMap())

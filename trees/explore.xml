@@ -19,7 +19,7 @@
                   <Explore coverage="0.9"/>
                   <ForceSuccess>
                     <Timeout msec="60000">
-                      <SubTree ID="Approach" goal_px="15"/>
+                      <SubTree ID="Approach" goal_px="25"/>
                     </Timeout>
                   </ForceSuccess>
                 </Sequence>

@@ -52,7 +52,7 @@ class Explore(TargetLeaf):
         frac = float(have.mean()) if n else 0.0
         limit = self.port("max_targets")
         todo = np.flatnonzero(~have)
-        todo = todo[[int(i) not in self.tried for i in todo]] if todo.size else todo
+        todo = todo[~np.isin(todo, np.fromiter(self.tried, dtype=np.int64, count=len(self.tried)))]
         if frac >= self.port("coverage") or todo.size == 0 or (limit >= 0 and self.chosen >= limit):
             self.event("explore_done", coverage=frac, targets=self.chosen)
             self.feedback_message = f"done: {100 * frac:.0f} % of neurons have appearance"

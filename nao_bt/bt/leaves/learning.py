@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from py_trees.common import Status
 
 from nao_bt.bt import blackboard as bbk
@@ -25,8 +26,8 @@ from nao_bt.types import STOP
 class ObservePerson(NaoLeaf):
     """Watches the person and feeds each new position estimate to the map (GWR, Eqs. 1-12; actions, Eqs. 15-20).
 
-    The robot stands still. One sample per new ceiling estimate (a repeated estimate time is
-    skipped); when the person is lost the map forgets the previous winner, so no transition is
+    The robot stands still. One sample per new ceiling image (observation.ceiling_stamp; the
+    estimate's time when there is no stamp), so predictions between frames are not learned; when the person is lost the map forgets the previous winner, so no transition is
     learned across the gap. SUCCESS once the map has at least ``min_neurons`` and either no
     neuron was inserted for ``quiet_seconds`` or ``max_seconds`` passed; FAILURE if the budget
     ran out with fewer neurons. Without a map on the blackboard it starts one from the
@@ -36,7 +37,7 @@ class ObservePerson(NaoLeaf):
         start: simulated time learning began, [s].
         last_insert: simulated time of the last neuron insertion, [s].
         samples: samples learned in this run.
-        last_t: time of the last estimate learned from, [s].
+        last_t: stamp of the last ceiling image (or estimate) learned from, [s].
     """
 
     WRITES = (bbk.MAP,)
@@ -71,14 +72,18 @@ class ObservePerson(NaoLeaf):
         self.act(STOP)
         now = self.now()
         est = self.get(bbk.ESTIMATE)
-        if est is not None and est.t != self.last_t:
+        obs = self.get(bbk.OBSERVATION)
+        stamp = float(obs.ceiling_stamp) if obs is not None else float("nan")
+        if est is not None and not np.isfinite(stamp):
+            stamp = float(est.t)
+        if est is not None and stamp != self.last_t:
+            self.last_t = stamp
             person = est.person
             if len(person) > 0 and person.confidence >= self.port("min_confidence"):
                 step = smap.observe_person(person.best())
                 self.samples += 1
                 if step.inserted:
                     self.last_insert = now
-                self.last_t = est.t
             else:
                 smap.forget_person()
         n = smap.n_neurons

@@ -109,8 +109,8 @@ class NavigateDNF(NaoLeaf):
         return Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
-        """Reset the field; record a pre-emption (INVALID while running) for the metrics."""
+        """Reset the field; record a cancellation (INVALID while running: pre-empted by the reflex or a goal check above, or a timeout)."""
         if self._map is not None:
             self._map.dnf.reset()
         if new_status == Status.INVALID and self.status == Status.RUNNING:
-            self.event("nav_preempted")
+            self.event("nav_cancelled")

@@ -120,7 +120,13 @@ class Trial(py_trees.decorators.Decorator):
             trial=self.count,
             status=new_status.name,
             duration=self.context.now() - self.start,
-            target=None if target is None else repr(target),
+            target=None if target is None else {
+                "kind": target.kind,
+                "label": target.label,
+                "node": target.node,
+                "x": float(target.position[0]),
+                "y": float(target.position[1]),
+            },
         )
 
 
