@@ -48,7 +48,9 @@ def walk(points: Sequence[Sequence[float]], step: float = 2.0) -> np.ndarray:
     return np.array(out)
 
 
-def corridor_map(x0: float = 20.0, x1: float = 300.0, ys: Sequence[float] = (105.0, 120.0, 135.0), reps: int = 6) -> SensorimotorMap:
+def corridor_map(
+    x0: float = 20.0, x1: float = 300.0, ys: Sequence[float] = (105.0, 120.0, 135.0), reps: int = 6
+) -> SensorimotorMap:
     """A map learned from a person walking back and forth along a horizontal corridor."""
     pts = []
     for _ in range(reps):
@@ -116,5 +118,6 @@ class Harness:
 def write_tree(tmp_path: Path, body: str, name: str = "t.xml") -> Path:
     """A tree file whose main tree ``Main`` is ``body``."""
     p = tmp_path / name
-    p.write_text(f'<root BTCPP_format="4" main_tree_to_execute="Main">\n<BehaviorTree ID="Main">\n{body}\n</BehaviorTree>\n</root>\n')
+    head = '<root BTCPP_format="4" main_tree_to_execute="Main">\n<BehaviorTree ID="Main">'
+    p.write_text(f"{head}\n{body}\n</BehaviorTree>\n</root>\n")
     return p

@@ -140,7 +140,10 @@ def test_clear_readings_recover_nearby_connections(run):
 def test_reflex_without_adaptation_leaves_weights_alone(tmp_path):
     """SonarReflex adapt="false" fires but changes no connection weight."""
     smap = corridor_map()
-    tree = '<Sequence><SetTargetPixel x="280" y="120"/><ReactiveFallback><SonarReflex adapt="false"/><NavigateDNF/></ReactiveFallback></Sequence>'
+    tree = (
+        '<Sequence><SetTargetPixel x="280" y="120"/>'
+        '<ReactiveFallback><SonarReflex adapt="false"/><NavigateDNF/></ReactiveFallback></Sequence>'
+    )
     h = Harness(write_tree(tmp_path, tree), smap)
     before = smap.graph.weights()
     for k in range(20):

@@ -224,7 +224,8 @@ def test_navigate_fails_without_target(tmp_path, smap):
 
 def test_navigate_waits_for_a_confident_robot_estimate(tmp_path, smap):
     """With an unconfident robot estimate NavigateDNF stands still and keeps running."""
-    h = leaf(tmp_path, '<Sequence><SetTargetPixel x="250" y="120"/><NavigateDNF min_confidence="0.5"/></Sequence>', smap)
+    xml = '<Sequence><SetTargetPixel x="250" y="120"/><NavigateDNF min_confidence="0.5"/></Sequence>'
+    h = leaf(tmp_path, xml, smap)
     h.tick(observation(0.0), estimate((40, 120), math.pi / 2, confidence=0.2))
     assert h.tree.root.status == Status.RUNNING and h.io.command == STOP
 

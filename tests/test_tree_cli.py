@@ -15,7 +15,10 @@ from nao_bt.paths import TREES_DIR
 from nao_bt.tree import dot_text, main
 
 TREE_FILES = sorted(TREES_DIR.glob("*.xml"))
-GOOD = '<root BTCPP_format="4"><BehaviorTree ID="Main"><Sequence name="top"><Wait seconds="1"/></Sequence></BehaviorTree></root>'
+GOOD = (
+    '<root BTCPP_format="4"><BehaviorTree ID="Main">'
+    '<Sequence name="top"><Wait seconds="1"/></Sequence></BehaviorTree></root>'
+)
 
 
 @pytest.fixture(autouse=True)
@@ -86,7 +89,8 @@ def test_module_entry_point_exit_code(tmp_path):
     """python -m nao_bt.tree returns exit code 2 for a bad file."""
     tree = tmp_path / "bad.xml"
     tree.write_text('<!DOCTYPE x [<!ENTITY a "b">]><root/>')
-    proc = subprocess.run([sys.executable, "-m", "nao_bt.tree", str(tree)], capture_output=True, text=True, cwd=tmp_path)
+    cmd = [sys.executable, "-m", "nao_bt.tree", str(tree)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2 and "not allowed" in proc.stderr
 
 

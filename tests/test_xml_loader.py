@@ -254,7 +254,8 @@ def test_bad_bool_value(tmp_path):
 
 def test_unknown_subtree(tmp_path):
     """A SubTree naming no BehaviorTree is rejected with its line."""
-    msg = error_of(tmp_path, '<BehaviorTree ID="Main">\n<Sequence>\n<SubTree ID="Missing"/>\n</Sequence>\n</BehaviorTree>')
+    body = '<BehaviorTree ID="Main">\n<Sequence>\n<SubTree ID="Missing"/>\n</Sequence>\n</BehaviorTree>'
+    msg = error_of(tmp_path, body)
     assert "t.xml:4:" in msg and "unknown SubTree 'Missing'" in msg
 
 
@@ -303,13 +304,15 @@ def test_ambiguous_main_tree(tmp_path):
 
 def test_wrong_format_version(tmp_path):
     """BTCPP_format other than 4 is rejected."""
-    msg = error_of(tmp_path, '<BehaviorTree ID="Main"><StandStill/></BehaviorTree>', head='<root BTCPP_format="3" main_tree_to_execute="Main">')
+    head = '<root BTCPP_format="3" main_tree_to_execute="Main">'
+    msg = error_of(tmp_path, '<BehaviorTree ID="Main"><StandStill/></BehaviorTree>', head=head)
     assert "BTCPP_format" in msg and "t.xml:1:" in msg
 
 
 def test_decorator_child_count(tmp_path):
     """A decorator with two children is rejected."""
-    msg = error_of(tmp_path, '<BehaviorTree ID="Main">\n<Inverter><StandStill/><StandStill/></Inverter>\n</BehaviorTree>')
+    body = '<BehaviorTree ID="Main">\n<Inverter><StandStill/><StandStill/></Inverter>\n</BehaviorTree>'
+    msg = error_of(tmp_path, body)
     assert "t.xml:3:" in msg and "exactly one child" in msg
 
 
@@ -338,7 +341,8 @@ def test_missing_file():
 def test_entity_tricks_rejected_before_parsing(tmp_path, prolog):
     """DOCTYPE and ENTITY declarations (billion laughs, external entities) are refused with a line."""
     p = tmp_path / "t.xml"
-    p.write_text(f'<?xml version="1.0"?>\n{prolog}\n<root BTCPP_format="4"><BehaviorTree ID="M"><StandStill/></BehaviorTree></root>\n')
+    tree = '<root BTCPP_format="4"><BehaviorTree ID="M"><StandStill/></BehaviorTree></root>'
+    p.write_text(f'<?xml version="1.0"?>\n{prolog}\n{tree}\n')
     with pytest.raises(TreeError, match=r"t\.xml:2: .*not allowed"):
         load_tree(p)
 
@@ -392,13 +396,18 @@ def test_missing_include(tmp_path):
 
 def test_tree_defined_twice_across_files(tmp_path):
     """The same BehaviorTree ID in a file and in its include is rejected."""
-    (tmp_path / "lib.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="Main"><StandStill/></BehaviorTree></root>')
+    (tmp_path / "lib.xml").write_text(
+        '<root BTCPP_format="4"><BehaviorTree ID="Main"><StandStill/></BehaviorTree></root>'
+    )
     msg = error_of(tmp_path, '<include path="lib.xml"/>\n<BehaviorTree ID="Main"><StandStill/></BehaviorTree>')
     assert "defined twice" in msg
 
 
 def test_single_own_tree_is_main_even_after_includes(tmp_path):
     """Without main_tree_to_execute, a file's only own tree is the main one, not an included tree."""
-    (tmp_path / "lib.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="Lib"><AlwaysFailure/></BehaviorTree></root>')
-    p = write(tmp_path, '<include path="lib.xml"/>\n<BehaviorTree ID="Own"><StandStill/></BehaviorTree>', head='<root BTCPP_format="4">')
+    (tmp_path / "lib.xml").write_text(
+        '<root BTCPP_format="4"><BehaviorTree ID="Lib"><AlwaysFailure/></BehaviorTree></root>'
+    )
+    body = '<include path="lib.xml"/>\n<BehaviorTree ID="Own"><StandStill/></BehaviorTree>'
+    p = write(tmp_path, body, head='<root BTCPP_format="4">')
     assert isinstance(load_tree(p).root, StandStill)

@@ -108,8 +108,8 @@ class Plan:
     command: Command
 
     def __repr__(self) -> str:
-        return (f"Plan(t={self.t:.2f} s, {self.s_r.shape[0]} neurons, O^d={np.degrees(self.desired_orientation):.0f} deg, "
-                f"{self.command})")
+        od = np.degrees(self.desired_orientation)
+        return f"Plan(t={self.t:.2f} s, {self.s_r.shape[0]} neurons, O^d={od:.0f} deg, {self.command})"
 
 
 @dataclass

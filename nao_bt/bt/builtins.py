@@ -127,16 +127,53 @@ def _always_failure(name: str, ports: dict[str, Any], context: TreeContext) -> B
 
 _COUNT = "-1 means forever"
 for _spec in (
-    NodeSpec("Sequence", "control", (), _sequence, "children in order, remembering the running one (py_trees Sequence, memory=True)"),
-    NodeSpec("ReactiveSequence", "control", (), _reactive_sequence, "children in order from the first on every tick (py_trees Sequence, memory=False)"),
-    NodeSpec("Fallback", "control", (), _fallback, "first child that does not fail, remembering the running one (py_trees Selector, memory=True)"),
-    NodeSpec("ReactiveFallback", "control", (), _reactive_fallback, "first child that does not fail, re-checked from the first every tick; pre-empts a running later child (py_trees Selector, memory=False)"),
+    NodeSpec(
+        "Sequence",
+        "control",
+        (),
+        _sequence,
+        "children in order, remembering the running one (py_trees Sequence, memory=True)",
+    ),
+    NodeSpec(
+        "ReactiveSequence",
+        "control",
+        (),
+        _reactive_sequence,
+        "children in order from the first on every tick (py_trees Sequence, memory=False)",
+    ),
+    NodeSpec(
+        "Fallback",
+        "control",
+        (),
+        _fallback,
+        "first child that does not fail, remembering the running one (py_trees Selector, memory=True)",
+    ),
+    NodeSpec(
+        "ReactiveFallback",
+        "control",
+        (),
+        _reactive_fallback,
+        "first child that does not fail, re-checked from the first every tick; pre-empts a running later "
+        "child (py_trees Selector, memory=False)",
+    ),
     NodeSpec(
         "Parallel",
         "control",
         (
-            Port("success_count", "int", -1, description="children that must succeed: -1 (all), the number of children, or 1", minimum=-1),
-            Port("failure_count", "int", 1, description="children whose failure fails the node: only 1 (py_trees fails on the first failure)", minimum=-1),
+            Port(
+                "success_count",
+                "int",
+                -1,
+                description="children that must succeed: -1 (all), the number of children, or 1",
+                minimum=-1,
+            ),
+            Port(
+                "failure_count",
+                "int",
+                1,
+                description="children whose failure fails the node: only 1 (py_trees fails on the first failure)",
+                minimum=-1,
+            ),
         ),
         _parallel,
         "ticks every child every tick (py_trees Parallel, SuccessOnAll or SuccessOnOne)",
@@ -165,7 +202,13 @@ for _spec in (
     ),
     NodeSpec("ForceSuccess", "decorator", (), _force_success, "failure becomes success (py_trees FailureIsSuccess)"),
     NodeSpec("ForceFailure", "decorator", (), _force_failure, "success becomes failure (py_trees SuccessIsFailure)"),
-    NodeSpec("KeepRunningUntilFailure", "decorator", (), _keep_running, "success becomes running (py_trees SuccessIsRunning)"),
+    NodeSpec(
+        "KeepRunningUntilFailure",
+        "decorator",
+        (),
+        _keep_running,
+        "success becomes running (py_trees SuccessIsRunning)",
+    ),
     NodeSpec("AlwaysSuccess", "action", (), _always_success, "succeeds at once (py_trees behaviours.Success)"),
     NodeSpec("AlwaysFailure", "action", (), _always_failure, "fails at once (py_trees behaviours.Failure)"),
 ):

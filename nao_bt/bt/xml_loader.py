@@ -210,7 +210,9 @@ class _Checker:
                 self.include(child, path, trees, chain)
                 continue
             if child.tag != "BehaviorTree":
-                raise self.error(child, child.tag, "expected <BehaviorTree ID=\"...\"> or <include path=\"...\"> under <root>")
+                raise self.error(
+                    child, child.tag, "expected <BehaviorTree ID=\"...\"> or <include path=\"...\"> under <root>"
+                )
             tid = child.attrs.get("ID")
             if not tid:
                 raise self.error(child, "BehaviorTree", "missing required attribute ID")
@@ -265,8 +267,10 @@ class _Checker:
         elif chosen is None:
             if len(own) != 1:
                 raise self.error(
-                    root, "root", f"main_tree_to_execute is missing and the file has {len(trees)} trees: {', '.join(trees)} "
-                    "(name one in main_tree_to_execute, or with --main)"
+                    root,
+                    "root",
+                    f"main_tree_to_execute is missing and the file has {len(trees)} trees: {', '.join(trees)} "
+                    "(name one in main_tree_to_execute, or with --main)",
                 )
             chosen = own[0]
         if chosen not in trees and (chosen or require_main):

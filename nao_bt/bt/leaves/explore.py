@@ -17,7 +17,14 @@ from nao_bt.model.sensorimotor_map import PersonTarget
 @register(
     "Explore",
     ports=(
-        Port("coverage", "float", 0.9, description="done when this fraction of neurons has appearance", minimum=0.0, maximum=1.0),
+        Port(
+            "coverage",
+            "float",
+            0.9,
+            description="done when this fraction of neurons has appearance",
+            minimum=0.0,
+            maximum=1.0,
+        ),
         Port("max_targets", "int", -1, description="done after choosing this many targets (-1: no limit)", minimum=-1),
     ),
 )

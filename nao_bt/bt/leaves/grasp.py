@@ -25,7 +25,12 @@ def _holding(leaf: NaoLeaf) -> str | None:
 @register(
     "PickUp",
     ports=(
-        Port("object", "str", required=True, description="name of the object to pick up, or {query} (a Query: its label)"),
+        Port(
+            "object",
+            "str",
+            required=True,
+            description="name of the object to pick up, or {query} (a Query: its label)",
+        ),
         _TIMEOUT,
     ),
 )

@@ -1,4 +1,4 @@
-"""Learning leaves: ObservePerson grows the map from the watched person (Eqs. 1-20), LearnAppearance stores views (Eq. 13)."""
+"""Learning leaves: ObservePerson grows the map from the person (Eqs. 1-20), LearnAppearance stores views (Eq. 13)."""
 
 from __future__ import annotations
 
@@ -17,8 +17,22 @@ from nao_bt.types import STOP
 @register(
     "ObservePerson",
     ports=(
-        Port("min_confidence", "float", 0.5, description="learn only from person estimates at least this confident", minimum=0.0, maximum=1.0),
-        Port("quiet_seconds", "float", 60.0, description="done when no neuron was inserted for this long", minimum=0.0, unit="s"),
+        Port(
+            "min_confidence",
+            "float",
+            0.5,
+            description="learn only from person estimates at least this confident",
+            minimum=0.0,
+            maximum=1.0,
+        ),
+        Port(
+            "quiet_seconds",
+            "float",
+            60.0,
+            description="done when no neuron was inserted for this long",
+            minimum=0.0,
+            unit="s",
+        ),
         Port("max_seconds", "float", 900.0, description="time budget; done when it runs out", minimum=0.0, unit="s"),
         Port("min_neurons", "int", 10, description="not done before the map has this many neurons", minimum=2),
     ),
@@ -27,8 +41,9 @@ class ObservePerson(NaoLeaf):
     """Watches the person and feeds each new position estimate to the map (GWR, Eqs. 1-12; actions, Eqs. 15-20).
 
     The robot stands still. One sample per new ceiling image (observation.ceiling_stamp; the
-    estimate's time when there is no stamp), so predictions between frames are not learned; when the person is lost the map forgets the previous winner, so no transition is
-    learned across the gap. SUCCESS once the map has at least ``min_neurons`` and either no
+    estimate's time when there is no stamp), so predictions between frames are not learned;
+    when the person is lost the map forgets the previous winner, so no transition is learned
+    across the gap. SUCCESS once the map has at least ``min_neurons`` and either no
     neuron was inserted for ``quiet_seconds`` or ``max_seconds`` passed; FAILURE if the budget
     ran out with fewer neurons. Without a map on the blackboard it starts one from the
     context's map_factory.
@@ -107,7 +122,14 @@ class ObservePerson(NaoLeaf):
 @register(
     "LearnAppearance",
     ports=(
-        Port("min_confidence", "float", 0.3, description="store views only while the robot estimate is this confident", minimum=0.0, maximum=1.0),
+        Port(
+            "min_confidence",
+            "float",
+            0.3,
+            description="store views only while the robot estimate is this confident",
+            minimum=0.0,
+            maximum=1.0,
+        ),
     ),
 )
 class LearnAppearance(NaoLeaf):

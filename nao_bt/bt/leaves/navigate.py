@@ -20,11 +20,47 @@ from nao_bt.types import STOP, Command
 @register(
     "NavigateDNF",
     ports=(
-        Port("speed", "float", 0.6, description="forward speed while heading roughly right (moveToward x)", minimum=0.0, maximum=1.0),
-        Port("goal_distance", "float", 30.0, description="SUCCESS within this distance of the target; 0: never (follow)", minimum=0.0, unit="px"),
-        Port("turn_in_place", "float", 1.2, description="turn on the spot while the heading error O^d - O^p is larger than this either way", minimum=0.0, maximum=math.pi, unit="rad"),
-        Port("min_confidence", "float", 0.1, description="stand still while the robot estimate is less confident", minimum=0.0, maximum=1.0),
-        Port("no_route_seconds", "float", 3.0, description="FAILURE after q^d has been zero this long (no reward near the robot)", minimum=0.0, unit="s"),
+        Port(
+            "speed",
+            "float",
+            0.6,
+            description="forward speed while heading roughly right (moveToward x)",
+            minimum=0.0,
+            maximum=1.0,
+        ),
+        Port(
+            "goal_distance",
+            "float",
+            30.0,
+            description="SUCCESS within this distance of the target; 0: never (follow)",
+            minimum=0.0,
+            unit="px",
+        ),
+        Port(
+            "turn_in_place",
+            "float",
+            1.2,
+            description="turn on the spot while the heading error O^d - O^p is larger than this either way",
+            minimum=0.0,
+            maximum=math.pi,
+            unit="rad",
+        ),
+        Port(
+            "min_confidence",
+            "float",
+            0.1,
+            description="stand still while the robot estimate is less confident",
+            minimum=0.0,
+            maximum=1.0,
+        ),
+        Port(
+            "no_route_seconds",
+            "float",
+            3.0,
+            description="FAILURE after q^d has been zero this long (no reward near the robot)",
+            minimum=0.0,
+            unit="s",
+        ),
     ),
 )
 class NavigateDNF(NaoLeaf):
@@ -109,7 +145,7 @@ class NavigateDNF(NaoLeaf):
         return Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
-        """Reset the field; record a cancellation (INVALID while running: pre-empted by the reflex or a goal check above, or a timeout)."""
+        """Reset the field; record a cancellation (INVALID while running: reflex, goal check or timeout)."""
         if self._map is not None:
             self._map.dnf.reset()
         if new_status == Status.INVALID and self.status == Status.RUNNING:

@@ -23,7 +23,12 @@ _DEFAULT_OBSTACLE = MapConfig().obstacle
 @register(
     "SonarReflex",
     ports=(
-        Port("adapt", "bool", True, description="adapt connection weights: Eqs. 37-38 while firing, Eq. 39 while clear"),
+        Port(
+            "adapt",
+            "bool",
+            True,
+            description="adapt connection weights: Eqs. 37-38 while firing, Eq. 39 while clear",
+        ),
     ),
 )
 class SonarReflex(NaoLeaf):

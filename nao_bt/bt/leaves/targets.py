@@ -50,7 +50,9 @@ class TargetLeaf(NaoLeaf):
         node = int(np.argmax(r0))
         pos = smap.graph.positions()[node] if position is None else np.asarray(position, dtype=float).copy()
         old = self.get(bbk.TARGET)
-        target = Target(kind=kind, label=label, match=np.array(match, dtype=float), reward=r0, position=pos, node=node, t=self.now())
+        target = Target(
+            kind=kind, label=label, match=np.array(match, dtype=float), reward=r0, position=pos, node=node, t=self.now()
+        )
         self.bb.set(bbk.TARGET, target)
         if old is None or old.kind != kind or old.label != label or old.node != node:
             self.event("target", kind=kind, label=label, node=node, x=float(pos[0]), y=float(pos[1]))
@@ -68,8 +70,22 @@ class TargetLeaf(NaoLeaf):
 @register(
     "SetTargetPerson",
     ports=(
-        Port("min_confidence", "float", 0.2, description="ignore the tracker below this person confidence", minimum=0.0, maximum=1.0),
-        Port("hold_seconds", "float", 2.0, description="keep the last person target this long while the person is not tracked", minimum=0.0, unit="s"),
+        Port(
+            "min_confidence",
+            "float",
+            0.2,
+            description="ignore the tracker below this person confidence",
+            minimum=0.0,
+            maximum=1.0,
+        ),
+        Port(
+            "hold_seconds",
+            "float",
+            2.0,
+            description="keep the last person target this long while the person is not tracked",
+            minimum=0.0,
+            unit="s",
+        ),
         Port("label", "str", "person", description="name of the target in events"),
     ),
 )
@@ -151,7 +167,8 @@ class SetTargetObject(TargetLeaf):
         if has_image == has_features:
             raise ValueError("give exactly one of the ports image and features")
         if has_features and not isinstance(self.ports["features"], BlackboardRef):
-            raise ValueError(f"port 'features': expected a blackboard reference like {{query}}, got {self.ports['features']!r}")
+            got = self.ports["features"]
+            raise ValueError(f"port 'features': expected a blackboard reference like {{query}}, got {got!r}")
         self.image_features = None
         if has_image and not isinstance(self.ports["image"], BlackboardRef):
             self.image_features = self._load(context.resolve(self.ports["image"]), context)
@@ -203,7 +220,14 @@ class SetTargetObject(TargetLeaf):
     "GoalReached",
     kind="condition",
     ports=(
-        Port("distance_px", "float", 30.0, description="success radius around the target position", minimum=0.0, unit="px"),
+        Port(
+            "distance_px",
+            "float",
+            30.0,
+            description="success radius around the target position",
+            minimum=0.0,
+            unit="px",
+        ),
     ),
 )
 class GoalReached(NaoLeaf):

@@ -34,7 +34,12 @@ class Phase(NaoLeaf):
 @register(
     "RequestPlacement",
     ports=(
-        Port("start", "str", "random", description="where the robot should be put: a start name of the world, or random"),
+        Port(
+            "start",
+            "str",
+            "random",
+            description="where the robot should be put: a start name of the world, or random",
+        ),
         Port("label", "str", "", description="trial label passed to the run loop"),
     ),
 )
