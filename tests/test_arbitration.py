@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 from py_trees.common import Status
 
-from bt_fakes import CLEAR, Harness, KinematicRobot, corridor_map, estimate, observation, write_tree
+from bt_fakes import CLEAR, Harness, KinematicRobot, corridor_map, estimate, observation, walk, write_tree
 from nao_bt.bt.leaves.navigate import NavigateDNF
 from nao_bt.bt.leaves.reflex import SonarReflex
 from nao_bt.model.obstacle import obstacle_signal
+from nao_bt.model.sensorimotor_map import SensorimotorMap
 
 ARBITRATION = (
     '<Sequence><SetTargetPixel x="280" y="120"/>'
@@ -174,3 +175,43 @@ def test_turns_around_to_a_goal_behind(tmp_path):
         cmds.append(cmd)
     assert cmds[5].x == 0.0 and cmds[5].theta != 0.0
     assert robot.x > start_x + 20.0
+
+
+def two_route_map() -> SensorimotorMap:
+    """A map of two routes from (40, 120) to (220, 120): direct along y = 120, or a detour by y = 190."""
+    start, goal = (40, 120), (220, 120)
+    direct, detour = [start, goal], [start, (40, 190), (220, 190), goal]
+    pts: list = []
+    for _ in range(8):
+        pts += direct + direct[::-1][1:] + detour[1:] + detour[::-1][1:]
+    m = SensorimotorMap()
+    m.learn_trajectory(walk(pts))
+    return m
+
+
+def test_lowered_connection_sends_next_trial_the_other_way(tmp_path):
+    """Once the direct route's connections are low (as Eq. 38 leaves them), the next trial takes the detour."""
+    # The paper's Figure 7: trial 1 with every weight 1 walks the direct route; trial 2, after the
+    # connections in the middle of that route were lowered to 0.05, turns down to the detour.
+    smap = two_route_map()
+    pos, edges = smap.graph.positions(), smap.graph.edges()
+    ys = np.maximum(pos[edges[:, 0], 1], pos[edges[:, 1], 1])
+    xs = np.minimum(pos[edges[:, 0], 0], pos[edges[:, 1], 0])
+    middle = np.flatnonzero((ys < 135) & (xs > 110) & (xs < 150))
+    assert middle.size  # the premise: the direct route has connections in its middle
+    tree = write_tree(
+        tmp_path,
+        '<Sequence><SetTargetPixel x="220" y="120"/>'
+        '<ReactiveFallback><SonarReflex/><NavigateDNF goal_distance="15"/></ReactiveFallback></Sequence>',
+    )
+    ends = []
+    for trial in range(2):
+        if trial == 1:
+            smap.graph.set_weights(middle, np.full(middle.size, 0.05))
+        h = Harness(tree, smap, dt=0.2)
+        robot = KinematicRobot(40.0, 120.0, math.pi / 2, speed=5.0)
+        for _ in range(125):
+            robot.step(h.tick(observation(h.t), estimate(robot.xy, robot.angle, t=h.t)), h.dt)
+        ends.append(robot.xy)
+    assert ends[0][0] > 90.0 and ends[0][1] < 135.0  # along the direct route
+    assert ends[1][0] < 70.0 and ends[1][1] > 150.0  # down towards the detour
