@@ -8,6 +8,7 @@ binary). Three cases at 300 neurons:
              the neurons and scaled by 10 (the whole would need about 0.7 GB).
 
 Run: /work/venv/bin/python benchmarks/bench_appearance.py [--neurons 300] [--repeats 7]
+(matrix products use OpenBLAS threads; on a busy 2-core machine OPENBLAS_NUM_THREADS=1 is steadier)
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from nao_bt.model.appearance import AppearanceConfig, AppearanceMemory, FeatureS
 
 
 def random_view(rng: np.random.Generator, kind: str, n: int) -> FeatureSet:
+    """A new random view with n keypoints."""
     kp = (rng.random((n, 2)) * [320, 240]).astype(np.float32)
     if kind == "orb":
         return FeatureSet(kp, rng.integers(0, 256, (n, 32), dtype=np.uint8), "orb")
@@ -31,24 +33,28 @@ def seen_again(rng: np.random.Generator, fs: FeatureSet) -> FeatureSet:
     """The same view from nearly the same pose: noise, and a few keypoints lost."""
     keep = rng.random(len(fs)) > 0.1
     if fs.kind == "orb":
-        flips = (rng.random(fs.descriptors.shape) < 0.03).astype(np.uint8) << rng.integers(0, 8, fs.descriptors.shape, dtype=np.uint8)
+        bit = rng.integers(0, 8, fs.descriptors.shape, dtype=np.uint8)
+        flips = (rng.random(fs.descriptors.shape) < 0.03).astype(np.uint8) << bit
         d = fs.descriptors ^ flips
     else:
         d = fs.descriptors + rng.normal(0, 4, fs.descriptors.shape).astype(np.float32)
     return FeatureSet(fs.keypoints[keep], d[keep], fs.kind)
 
 
-def time_match(mem: AppearanceMemory, query: FeatureSet, n: int, repeats: int) -> float:
+def time_match(mem: AppearanceMemory, query: FeatureSet, n: int, repeats: int) -> str:
+    """Median and fastest time of match_scores over all neurons, as text in ms."""
     match_scores(mem, query, n)
     ts = []
     for _ in range(repeats):
         t = time.perf_counter()
         match_scores(mem, query, n)
         ts.append(time.perf_counter() - t)
-    return float(np.median(ts)) * 1e3
+    return f"{np.median(ts) * 1e3:.1f} ms (fastest {min(ts) * 1e3:.1f})"
 
 
-def filled(rng: np.random.Generator, kind: str, neurons: int, sets: int, per_set: int, cfg: AppearanceConfig) -> AppearanceMemory:
+def filled(
+    rng: np.random.Generator, kind: str, neurons: int, sets: int, per_set: int, cfg: AppearanceConfig
+) -> AppearanceMemory:
     """A memory with ``sets`` new views of ``per_set`` descriptors at every neuron (built directly)."""
     dim, dt = (32, np.uint8) if kind == "orb" else (128, np.float32)
     total = neurons * sets * per_set
@@ -93,24 +99,28 @@ def main() -> None:
                 mem.add(k, seen_again(rng, views[k][int(rng.integers(args.views))]))
                 adds += 1
         add_ms = (time.perf_counter() - t) / adds * 1e3
-        query = seen_again(rng, views[n // 2][0])
+        query = seen_again(rng, mem.sets_of(n // 2)[-1])  # a view stored there, seen once more
         ms = time_match(mem, query, n, args.repeats)
         hit = int(np.argmax(match_scores(mem, query, n))) == n // 2
         print(
             f"{kind:4s} realistic: {adds} adds, {add_ms:.2f} ms/add, stored {mem.n_sets} sets "
             f"({mem.n_sets / n:.1f}/neuron), {mem.n_descriptors()} descriptors, skipped {mem.n_skipped}; "
-            f"match {len(query)}-feature query: {ms:.1f} ms (right neuron: {hit})"
+            f"match {len(query)}-feature query: {ms} (right neuron: {hit})"
         )
         # worst: every view new, descriptor budget full everywhere
         sets = cfg.max_descriptors_per_neuron // cfg.max_features_per_set
         mem = filled(rng, kind, n, sets, cfg.max_features_per_set, cfg)
         ms = time_match(mem, random_view(rng, kind, per_view), n, args.repeats)
-        print(f"{kind:4s} worst:     {mem.n_sets} sets, {mem.n_descriptors()} descriptors; match: {ms:.1f} ms")
+        print(f"{kind:4s} worst:     {mem.n_sets} sets, {mem.n_descriptors()} descriptors; match: {ms}")
         # uncapped: the paper's 64 sets x 70 per neuron, on a tenth of the neurons, times 10
         big = AppearanceConfig(max_features_per_set=70, max_descriptors_per_neuron=64 * 70)
         part = max(1, n // 10)
         mem = filled(rng, kind, part, 64, 70, big)
-        ms = time_match(mem, random_view(rng, kind, per_view), part, max(3, args.repeats // 2))
+        q = random_view(rng, kind, per_view)
+        match_scores(mem, q, part)
+        t = time.perf_counter()
+        match_scores(mem, q, part)
+        ms = (time.perf_counter() - t) * 1e3
         print(
             f"{kind:4s} uncapped:  {mem.n_descriptors()} descriptors on {part} neurons: {ms:.1f} ms "
             f"-> about {ms * n / part:.0f} ms for {n} neurons"
