@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.sparse.csgraph import shortest_path
 import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse.csgraph import shortest_path
 
 from nao_bt.errors import ConfigError
 from nao_bt.model.reward import (
@@ -323,3 +325,26 @@ def test_config_rejects_discount_of_one():
     """PlanningConfig: lambda = 1 (no discount) is refused."""
     with pytest.raises(ConfigError, match="discount"):
         PlanningConfig(discount=1.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(1, 12),
+    data=st.data(),
+    combine=st.sampled_from(["max", "sum"]),
+)
+def test_reward_and_qd_stay_finite_and_bounded(n, data, combine):
+    """Eqs. 31-34 on any small graph: r in [0, n max r0] without NaN, q^d in [0, 1] with max 1 or all 0."""
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    chosen = data.draw(st.lists(st.sampled_from(pairs), unique=True, max_size=len(pairs))) if pairs else []
+    edges = np.array(chosen, dtype=np.int64).reshape(-1, 2)
+    c = np.array(data.draw(st.lists(st.floats(0.0, 1.0), min_size=len(edges), max_size=len(edges))))
+    r0 = np.array(data.draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n)))
+    s_r = np.array(data.draw(st.lists(st.floats(0.0, 1.0), min_size=n, max_size=n)))
+    r = spread_reward(n, edges, c, r0, 0.9, combine)
+    assert np.all(np.isfinite(r)) and np.all(r >= 0.0)
+    assert np.all(r <= n * r0.max() + 1e-12)
+    assert np.all(r[r0 > 0] >= r0[r0 > 0] * (1 - 1e-12))
+    q = desired_next_state(edges, c, s_r, r)
+    assert np.all(np.isfinite(q)) and np.all((q >= 0.0) & (q <= 1.0))
+    assert q.max() == 0.0 or q.max() == pytest.approx(1.0)
