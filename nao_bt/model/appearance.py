@@ -220,6 +220,12 @@ def numpy_matcher(
             f"query: expected {sets.dtype} descriptors of length {dim} like the stored sets, "
             f"got {query.dtype} of length {query.shape[1]}"
         )
+    lengths = np.asarray(lengths)
+    k_used = int(lengths.max())
+    if k_used < k_max:  # rows past every set's length are padding only
+        sets = sets[:, :k_used]
+        norms = None if norms is None else norms[:, :k_used]
+        k_max = k_used
     if k_max < 2:
         return counts  # no set can have a second nearest neighbour
     binary = query.dtype == np.uint8
