@@ -105,8 +105,8 @@ def book_spines(rng: np.random.Generator) -> np.ndarray:
     """A shelf front: rows of coloured book spines with titles and dark gaps."""
     size = TEXTURE_SIZE
     img = _canvas(size, (45, 42, 40))
-    palette = [(150, 30, 40), (30, 70, 130), (40, 110, 60), (215, 200, 140), (70, 60, 130), (230, 230, 220),
-               (120, 30, 45), (50, 50, 60)]
+    palette = [(140, 20, 65), (30, 70, 130), (40, 110, 60), (215, 200, 140), (70, 60, 130), (230, 230, 220),
+               (100, 25, 45), (50, 50, 60)]
     for r in range(3):
         y0, y1 = r * size // 3 + 3, (r + 1) * size // 3 - 2
         x = 0
@@ -142,8 +142,8 @@ def bottle_label(rng: np.random.Generator) -> np.ndarray:
     size = TEXTURE_SIZE
     img = _canvas(size, (30, 100, 50))
     img[30:98] = (240, 235, 215)
-    img[30:34] = img[94:98] = (180, 30, 40)
-    _glyphs(img, rng, 2, (8, 36, size - 30, 60), [(20, 60, 30), (180, 30, 40)], (0.6, 0.8))
+    img[30:34] = img[94:98] = (170, 20, 70)
+    _glyphs(img, rng, 2, (8, 36, size - 30, 60), [(20, 60, 30), (170, 20, 70)], (0.6, 0.8))
     _glyphs(img, rng, 5, (8, 60, size - 40, 92), [(40, 40, 40)], (0.3, 0.35))
     bars = rng.integers(0, 2, 40)
     for i, b in enumerate(bars):
@@ -160,7 +160,7 @@ def dock_panel(rng: np.random.Generator) -> np.ndarray:
     img = _canvas(size, (55, 58, 62))
     cv2.circle(img, (size // 2, 44), 24, (235, 235, 235), 3)
     pts = np.array([[64, 26], [54, 48], [64, 46], [60, 64], [74, 38], [64, 40]], np.int32)
-    cv2.fillPoly(img, [pts], (240, 210, 40))
+    cv2.fillPoly(img, [pts], (235, 225, 45))
     for x in range(20, size - 20, 8):
         img[80:110, x:x + 3] = (25, 25, 28)
     cv2.putText(img, "NAO", (40, 124), cv2.FONT_HERSHEY_DUPLEX, 0.5, (220, 220, 220), 1, cv2.LINE_AA)
@@ -200,7 +200,7 @@ def painting(rng: np.random.Generator) -> np.ndarray:
     """An abstract painting in a dark frame: overlapping polygons and circles in strong colours."""
     size = TEXTURE_SIZE
     img = _canvas(size, (235, 225, 200))
-    palette = [(200, 30, 40), (30, 60, 160), (240, 200, 30), (20, 20, 20), (40, 140, 70), (250, 250, 250)]
+    palette = [(30, 60, 160), (235, 225, 45), (20, 20, 20), (40, 140, 70), (250, 250, 250), (120, 170, 220)]
     for _ in range(14):
         col = palette[int(rng.integers(len(palette)))]
         if rng.random() < 0.5:

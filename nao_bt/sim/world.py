@@ -168,7 +168,8 @@ class World:
                                _as_config(HeadCameraConfig, cfg.head.config, f"{cfg.path}: cameras.head"))
         self._tick = 0
         self.t = 0.0
-        self._next_frame = {"ceiling": 0.0, "head": 0.0}
+        first = self._steps * self._dt  # the end of the first tick
+        self._next_frame = {"ceiling": first, "head": first}
         self._stamp = {"ceiling": math.nan, "head": math.nan}
         self._holding: str | None = None
         graspable = {o.name for o in cfg.objects if o.graspable}
@@ -223,7 +224,8 @@ class World:
         if not enabled or self.t + 1e-9 < self._next_frame[which]:
             return None
         period = 1.0 / (self.config.ceiling.rate_hz if which == "ceiling" else self.config.head.rate_hz)
-        self._next_frame[which] = max(self._next_frame[which] + period, self.t + 0.5 * period)
+        while self._next_frame[which] <= self.t + 1e-9:  # frames at the first tick, then every period
+            self._next_frame[which] += period
         self._stamp[which] = self.t
         return render()
 
@@ -319,7 +321,8 @@ class World:
             name: the object.
             distance: horizontal distance from the object's centre to the camera, [m].
             angle_deg: direction from the object to the camera, counter-clockwise from +X, [deg];
-                None: straight in front of the object (its local -y side, the side a picture shows).
+                None: the direction closest to the object's front (its local -y side, the side a
+                picture shows) from which the camera stands in free space and sees the object.
             height: camera height, [m]; None: the object's centre height (at least 0.1 m).
 
         Returns:
@@ -328,19 +331,35 @@ class World:
         self._check_open()
         if not distance > 0:
             raise ConfigError(f"render_object_photo distance: expected > 0 m, got {distance}")
-        ox, oy, oz = self.object_position(name)
+        centre = np.array(self.object_position(name))
+        z = max(0.1, centre[2]) if height is None else float(height)
         if angle_deg is None:
-            yaw = next(o.yaw for o in self.config.objects if o.name == name)
-            angle = yaw - math.pi / 2
+            eye = self._photo_viewpoint(name, centre, distance, z)
         else:
-            angle = math.radians(angle_deg)
-        eye = np.array([ox + distance * math.cos(angle), oy + distance * math.sin(angle),
-                        max(0.1, oz) if height is None else float(height)])
+            a = math.radians(angle_deg)
+            eye = np.array([centre[0] + distance * math.cos(a), centre[1] + distance * math.sin(a), z])
         hc = self.head.config
         aspect = math.tan(math.radians(hc.hfov_deg) / 2) / math.tan(math.radians(hc.vfov_deg) / 2)
         with self._hidden():
-            return render_view(self.client, eye, np.array([ox, oy, oz]), np.array([0.0, 0.0, 1.0]), hc.vfov_deg,
+            return render_view(self.client, eye, centre, np.array([0.0, 0.0, 1.0]), hc.vfov_deg,
                                width=hc.image_size[0], height=hc.image_size[1], near=0.02, aspect=aspect)
+
+    def _photo_viewpoint(self, name: str, centre: np.ndarray, distance: float, z: float) -> np.ndarray:
+        """The free viewpoint nearest to the object's front (24 directions tried), shape (3,), [m]."""
+        yaw = next(o.yaw for o in self.config.objects if o.name == name)
+        front = yaw - math.pi / 2
+        offsets = sorted(range(-12, 13), key=abs)
+        grid = self.occupancy("person")
+        body = self.scene.objects[name]
+        for k in offsets:
+            a = front + k * math.pi / 12
+            eye = np.array([centre[0] + distance * math.cos(a), centre[1] + distance * math.sin(a), z])
+            if not bool(grid.is_free(eye[None, :2])[0]):
+                continue
+            hit = p.rayTest(eye.tolist(), centre.tolist(), physicsClientId=self.client)[0]
+            if hit[0] in (body, -1):
+                return eye
+        return np.array([centre[0] + distance * math.cos(front), centre[1] + distance * math.sin(front), z])
 
     def _hidden(self, extra: list[int] | None = None) -> "_Hide":
         """Context hiding the robot, its held object, the person and extra bodies."""

@@ -1,0 +1,265 @@
+"""Tests for nao_bt.sim.world: building the home world, ticking it, sensing, renders and ground truth."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterator
+
+import cv2
+import numpy as np
+import pybullet as p
+import pytest
+
+from nao_bt.errors import ConfigError
+from nao_bt.paths import WORLDS_DIR
+from nao_bt.sim.config import CameraSection, WorldConfig, load_world
+from nao_bt.sim.world import STREAMS, World, component_rng
+from nao_bt.types import Command
+
+HOME = WORLDS_DIR / "home.yaml"
+
+
+@pytest.fixture(scope="module")
+def home_config() -> WorldConfig:
+    return load_world(HOME)
+
+
+@pytest.fixture(scope="module")
+def walked(home_config: WorldConfig) -> Iterator[tuple[World, list, list]]:
+    """The home world after 10 simulated seconds of the robot walking (forward, turning) and the person walking.
+
+    Cameras are off here to keep the test fast; test_images_shapes_and_change_when_robot_moves renders.
+    """
+    off = dataclasses.replace(home_config, ceiling=dataclasses.replace(home_config.ceiling, enabled=False),
+                              head=dataclasses.replace(home_config.head, enabled=False))
+    world = World(off, seed=3)
+    truths, observations = [world.ground_truth()], []
+    for k in range(100):
+        observations.append(world.tick(Command(x=1.0, theta=0.4 if k < 50 else -0.4)))
+        truths.append(world.ground_truth())
+    yield world, truths, observations
+    world.close()
+
+
+@pytest.fixture()
+def fresh(home_config: WorldConfig) -> Iterator[World]:
+    world = World(home_config, seed=0)
+    yield world
+    world.close()
+
+
+def test_ten_seconds_without_nan(walked: tuple[World, list, list]) -> None:
+    """Ten simulated seconds of walking keep every ground-truth value finite."""
+    _, truths, _ = walked
+    values = np.array([[g.robot_x, g.robot_y, g.robot_yaw, g.person_x, g.person_y, g.person_yaw] for g in truths])
+    assert np.all(np.isfinite(values))
+    assert all(np.all(np.isfinite(v)) for g in truths for v in g.objects.values())
+
+
+def test_no_furniture_moved(walked: tuple[World, list, list]) -> None:
+    """Walking robot and person leave every piece of furniture where it was."""
+    world, _, _ = walked
+    assert world.furniture_moved() < 1e-6
+
+
+def test_robot_and_person_moved(walked: tuple[World, list, list]) -> None:
+    """Both the robot (about 0.1 m/s) and the person (0.6-1.2 m/s when walking) moved in 10 s."""
+    _, truths, _ = walked
+    robot_path = sum(math.hypot(b.robot_x - a.robot_x, b.robot_y - a.robot_y) for a, b in zip(truths, truths[1:]))
+    person_path = sum(math.hypot(b.person_x - a.person_x, b.person_y - a.person_y) for a, b in zip(truths, truths[1:]))
+    assert 0.3 < robot_path < 1.5
+    assert person_path > 2.0
+
+
+def test_robot_stays_in_room(walked: tuple[World, list, list], home_config: WorldConfig) -> None:
+    """The robot never leaves the floor (no explosion, walls hold)."""
+    _, truths, _ = walked
+    hw, hd = home_config.room.width / 2, home_config.room.depth / 2
+    assert all(abs(g.robot_x) < hw and abs(g.robot_y) < hd for g in truths)
+
+
+def test_observation_time_and_sonars(walked: tuple[World, list, list]) -> None:
+    """Each tick advances 0.1 s; sonars give two readings; disabled cameras give no images."""
+    _, _, obs = walked
+    assert [o.t for o in obs[:3]] == pytest.approx([0.1, 0.2, 0.3])
+    assert all(o.sonar_m.shape == (2,) and np.all((o.sonar_norm >= 0) & (o.sonar_norm <= 1)) for o in obs)
+    assert all(o.ceiling_image is None and o.head_image is None for o in obs)
+
+
+def test_images_shapes_and_change_when_robot_moves(fresh: World) -> None:
+    """Both images are 240x320x3 uint8, stamped with the tick time, and change when the robot moves."""
+    first = fresh.tick(Command(x=1.0, theta=0.5))
+    for _ in range(5):
+        last = fresh.tick(Command(x=1.0, theta=0.5))
+    for o in (first, last):
+        assert o.ceiling_image.shape == (240, 320, 3) and o.ceiling_image.dtype == np.uint8
+        assert o.head_image.shape == (240, 320, 3) and o.head_image.dtype == np.uint8
+    assert last.ceiling_stamp == pytest.approx(last.t) and last.head_stamp == pytest.approx(last.t)
+    fresh.person.set_hidden(True)  # only the robot's motion may explain the difference
+    try:
+        head_a, ceil_a = fresh.head.render(), fresh.render_ceiling()
+        fresh.teleport_robot(fresh.config.robot.x - 0.3, fresh.config.robot.y, 0.5)
+        head_b, ceil_b = fresh.head.render(), fresh.render_ceiling()
+    finally:
+        fresh.person.set_hidden(False)
+    assert np.abs(head_a.astype(int) - head_b.astype(int)).mean() > 2.0
+    assert np.any(ceil_a != ceil_b, axis=2).sum() > 20
+
+
+def test_slower_camera_renders_every_other_tick(home_config: WorldConfig) -> None:
+    """A 5 Hz ceiling camera with 10 Hz control gives a frame on every second tick and None between."""
+    slow = dataclasses.replace(home_config, ceiling=CameraSection(enabled=True, rate_hz=5.0,
+                                                                  config=home_config.ceiling.config))
+    with World(slow, seed=0) as world:
+        got = [world.tick(Command()).ceiling_image is not None for _ in range(6)]
+    assert got == [True, False, True, False, True, False]
+
+
+def test_fisheye_shows_whole_floor(fresh: World, home_config: WorldConfig) -> None:
+    """All four floor corners of the home project inside the fish-eye ceiling image."""
+    hw, hd = home_config.room.width / 2, home_config.room.depth / 2
+    corners = np.array([[-hw, -hd], [hw, -hd], [hw, hd], [-hw, hd]])
+    uv = fresh.ceiling.floor_to_pixel(corners)
+    assert np.all((uv[:, 0] >= 0) & (uv[:, 0] <= 319) & (uv[:, 1] >= 0) & (uv[:, 1] <= 239))
+    assert home_config.ceiling.config.model == "fisheye"
+
+
+def test_layered_ceiling_matches_full_render(fresh: World) -> None:
+    """The composited ceiling frame equals a full render except for at most 1 % of pixels (edge rounding)."""
+    for _ in range(5):
+        fresh.tick(Command(x=1.0))
+    fast, full = fresh.render_ceiling(), fresh.ceiling.render()
+    differ = np.any(fast != full, axis=2).mean()
+    assert differ < 0.01
+
+
+def test_robot_hidden_under_table_top_in_ceiling_view(fresh: World) -> None:
+    """A robot standing under the dining table is hidden by its top, as in a full render."""
+    table = fresh.config.furniture_named("dining_table")
+    fresh.teleport_robot(table.x, table.y, 0.0)
+    fresh.tick(Command())
+    fast, full = fresh.render_ceiling(), fresh.ceiling.render()
+    assert np.any(fast != full, axis=2).mean() < 0.01
+    uv = fresh.ceiling.floor_to_pixel(np.array([[table.x, table.y]]), z=table.size[2])[0].astype(int)
+    patch_fast = fast[uv[1] - 3:uv[1] + 4, uv[0] - 3:uv[0] + 4]
+    empty = fresh.render_empty_ceiling()[uv[1] - 3:uv[1] + 4, uv[0] - 3:uv[0] + 4]
+    assert np.array_equal(patch_fast, empty)
+
+
+def _orange(img: np.ndarray) -> np.ndarray:
+    """Pixels in the shirt's hue band (OpenCV hue 5-22, saturation >= 110)."""
+    hsv = cv2.cvtColor(img, cv2.COLOR_RGB2HSV)
+    return (hsv[..., 0] >= 5) & (hsv[..., 0] <= 22) & (hsv[..., 1] >= 110) & (hsv[..., 2] >= 60)
+
+
+def test_empty_ceiling_has_no_person(fresh: World) -> None:
+    """Around the person's shirt the normal frame is orange and the background render is not."""
+    fresh.tick(Command())
+    g = fresh.ground_truth()
+    u, v = fresh.ceiling.floor_to_pixel(np.array([[g.person_x, g.person_y]]), z=1.3)[0].astype(int)
+    window = (slice(max(0, v - 8), v + 9), slice(max(0, u - 8), u + 9))
+    assert _orange(fresh.render_ceiling())[window].sum() > 20
+    assert _orange(fresh.render_empty_ceiling())[window].sum() == 0
+
+
+def test_empty_render_restores_bodies(fresh: World) -> None:
+    """After a background render, robot and person are back where they were."""
+    fresh.tick(Command())
+    before = fresh.ground_truth()
+    fresh.render_empty_ceiling()
+    after = fresh.ground_truth()
+    assert (after.robot_x, after.robot_y, after.person_x, after.person_y) == \
+        (before.robot_x, before.robot_y, before.person_x, before.person_y)
+
+
+def test_object_photos_are_distinct(fresh: World) -> None:
+    """Each object's photo matches a farther photo of the same object better than any other object's (SIFT)."""
+    sift = cv2.SIFT_create()
+    matcher = cv2.BFMatcher(cv2.NORM_L2)
+
+    def features(img: np.ndarray) -> np.ndarray:
+        _, des = sift.detectAndCompute(cv2.cvtColor(img, cv2.COLOR_RGB2GRAY), None)
+        return des if des is not None else np.zeros((0, 128), np.float32)
+
+    names = fresh.object_names
+    # photograph each object from about 2.5 times its size, then 25 % further away
+    dist = {o.name: float(np.clip(2.5 * max(o.size), 0.35, 1.0)) for o in fresh.config.objects}
+    near = {n: features(fresh.render_object_photo(n, distance=dist[n])) for n in names}
+    far = {n: features(fresh.render_object_photo(n, distance=1.25 * dist[n])) for n in names}
+
+    def good(a: np.ndarray, b: np.ndarray) -> int:
+        if len(a) < 2 or len(b) < 2:
+            return 0
+        return sum(1 for m in matcher.knnMatch(a, b, k=2) if len(m) == 2 and m[0].distance < 0.75 * m[1].distance)
+
+    assert len(names) >= 6
+    for n in names:
+        scores = {m: good(near[n], far[m]) for m in names}
+        assert max(scores, key=scores.__getitem__) == n, (n, scores)
+
+
+def test_object_photo_unknown_name(fresh: World) -> None:
+    """Asking for a photo of an object that does not exist raises ConfigError listing the objects."""
+    with pytest.raises(ConfigError, match="unknown object 'unicorn'.*book"):
+        fresh.render_object_photo("unicorn")
+
+
+def test_grasp_within_reach_and_release(fresh: World) -> None:
+    """A grasp command next to the bottle picks it up; release puts it down; out of reach nothing happens."""
+    bottle = fresh.object_position("bottle")
+    fresh.teleport_robot(bottle[0], bottle[1] - 1.2, math.pi / 2)
+    assert fresh.tick(Command(grasp="bottle")).holding is None
+    fresh.teleport_robot(bottle[0], bottle[1] - 0.4, math.pi / 2)
+    obs = fresh.tick(Command(grasp="bottle"))
+    assert obs.holding == "bottle" and fresh.ground_truth().holding == "bottle"
+    assert fresh.tick(Command(release=True)).holding is None
+
+
+def test_gap_open_for_person_closed_for_robot(fresh: World) -> None:
+    """The middle of the 25 cm sofa/tea-table gap is free on the person's grid and blocked on the robot's."""
+    sofa, table = fresh.config.furniture_named("sofa"), fresh.config.furniture_named("tea_table")
+    mid = np.array([[table.x, 0.5 * ((sofa.y - sofa.size[1] / 2) + (table.y + table.size[1] / 2))]])
+    assert bool(fresh.occupancy("person").is_free(mid)[0])
+    assert not bool(fresh.occupancy("robot").is_free(mid)[0])
+
+
+def test_occupancy_kind_checked(fresh: World) -> None:
+    """An unknown occupancy kind raises ConfigError."""
+    with pytest.raises(ConfigError, match="robot' or 'person"):
+        fresh.occupancy("cat")  # type: ignore[arg-type]
+
+
+def test_same_seed_same_run(home_config: WorldConfig) -> None:
+    """Two worlds with one seed give identical ground truth after 2 s; another seed starts the person elsewhere."""
+    off = dataclasses.replace(home_config, ceiling=dataclasses.replace(home_config.ceiling, enabled=False),
+                              head=dataclasses.replace(home_config.head, enabled=False))
+
+    def run(seed: int) -> tuple[float, ...]:
+        with World(off, seed=seed) as w:
+            for _ in range(20):
+                w.tick(Command(x=0.5, theta=0.2))
+            g = w.ground_truth()
+            return (g.robot_x, g.robot_y, g.robot_yaw, g.person_x, g.person_y)
+
+    a, b, c = run(5), run(5), run(6)
+    assert a == b
+    assert a != c
+
+
+def test_component_streams_are_spawned_children() -> None:
+    """Each component's generator is child STREAMS[name] of SeedSequence(seed), so streams are independent."""
+    children = np.random.SeedSequence(42).spawn(len(STREAMS))
+    for name, k in STREAMS.items():
+        expect = np.random.default_rng(children[k]).random(4)
+        assert np.array_equal(component_rng(42, name).random(4), expect)
+
+
+def test_close_disconnects_and_is_idempotent(home_config: WorldConfig) -> None:
+    """Leaving the context disconnects the client; close() twice is harmless; ticking after raises."""
+    with World(home_config, seed=0) as w:
+        client = w.client
+    assert p.getConnectionInfo(physicsClientId=client)["isConnected"] == 0
+    w.close()
+    with pytest.raises(ConfigError, match="closed"):
+        w.tick(Command())
