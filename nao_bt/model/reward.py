@@ -211,9 +211,13 @@ def initial_reward(m: np.ndarray, config: PlanningConfig | None = None) -> np.nd
 def _edge_lengths(
     e: np.ndarray, w: np.ndarray, lam: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Rows, columns and length -log(lam c) > 0 of the edges that carry reward (c > 0)."""
+    """Rows < columns and length -log(lam c) > 0 of the edges that carry reward (c > 0).
+
+    Each undirected connection must appear once (a duplicate's lengths would add up).
+    """
     keep = w > 0.0
-    rows, cols = e[keep, 0], e[keep, 1]
+    rows = np.minimum(e[keep, 0], e[keep, 1])
+    cols = np.maximum(e[keep, 0], e[keep, 1])
     length = -np.log(lam * w[keep])
     return rows, cols, length
 
@@ -237,7 +241,7 @@ def spread_reward(
 
     Args:
         n_nodes: number of neurons m.
-        edges: undirected connections, shape (E, 2), int node indices.
+        edges: undirected connections, shape (E, 2), int node indices, each pair once (either order).
         c: connection weights, shape (E,), in [0, 1].
         r0: initial reward r(0), shape (m,), non-negative.
         lam: discount factor lambda, in (0, 1).
