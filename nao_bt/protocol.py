@@ -1,0 +1,359 @@
+"""The paper's experiments in order: learn the map, explore, go to the person, find objects, the narrow path, follow."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from py_trees.common import Status
+
+from nao_bt.bt.blackboard import Query
+from nao_bt.bt.context import TreeContext
+from nao_bt.bt.xml_loader import load_tree
+from nao_bt.metrics import TrialResult, score_trial
+from nao_bt.model.config import MapConfig
+from nao_bt.model.sensorimotor_map import SensorimotorMap
+from nao_bt.paths import TREES_DIR
+from nao_bt.runner import Session
+from nao_bt.types import STOP, Command
+
+#: The paper's object criterion: the target node lies within this of the object, [px].
+OBJECT_NODE_RADIUS_PX: float = 30.0
+#: Success distance to the person (Habitat-style), [m].
+PERSON_SUCCESS_M: float = 0.5
+#: Success distance to a pixel goal, [m].
+GOAL_SUCCESS_M: float = 0.4
+#: Phases of the default protocol, in order.
+PHASES: tuple[str, ...] = ("learn_map", "explore", "go_to_person", "find_object", "narrow_path", "follow_person")
+
+
+@dataclass(frozen=True)
+class ProtocolConfig:
+    """How long and how often each experiment runs.
+
+    Attributes:
+        learn_time: longest time to watch the person, [s] simulated.
+        explore_time: time to explore for appearance, [s].
+        person_trials: go_to_person trials from random starts.
+        object_trials: find_object trials per object.
+        narrow_trials: trials of the narrow-path experiment (the paper's Figure 8: 3).
+        trial_time: time budget of one navigation trial, [s].
+        follow_time: duration of follow_person, [s].
+        min_start_distance: random starts lie at least this far from the goal, [m].
+    """
+
+    learn_time: float = 240.0  # [s]
+    explore_time: float = 120.0  # [s]
+    person_trials: int = 5
+    object_trials: int = 1
+    narrow_trials: int = 3
+    trial_time: float = 90.0  # [s]
+    follow_time: float = 120.0  # [s]
+    min_start_distance: float = 1.5  # [m]
+
+
+@dataclass
+class ProtocolResult:
+    """What the protocol measured.
+
+    Attributes:
+        map: map-learning figures (neurons, edges, coverage, time).
+        trials: every scored navigation trial.
+        follow: follow_person figures (mean and max distance).
+        extra: anything else per phase (object target-node errors, oracle times).
+        interrupted: True if Ctrl-C stopped the run.
+    """
+
+    map: dict[str, Any] = field(default_factory=dict)
+    trials: list[TrialResult] = field(default_factory=list)
+    follow: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
+    interrupted: bool = False
+
+
+def tree_path(task: str) -> Path:
+    """The tree file of a task name (trees/<task>.xml) or the path itself if it is a file."""
+    p = Path(task)
+    if p.suffix == ".xml":
+        return p
+    return TREES_DIR / f"{task}.xml"
+
+
+class Protocol:
+    """Runs the paper's experiments on a Session and scores them against ground truth.
+
+    The experimenter's actions (placing the robot at a start, asking the person to stand or walk,
+    showing a picture) are done here; everything the robot decides comes from the trees.
+
+    Attributes:
+        session: the run loop.
+        config: durations and counts.
+        result: what was measured so far.
+        on_tick: progress callback, called after every tick.
+    """
+
+    def __init__(self, session: Session, config: ProtocolConfig | None = None,
+                 on_tick: Callable[[Session], None] | None = None) -> None:
+        self.session = session
+        self.config = config or ProtocolConfig()
+        self.result = ProtocolResult()
+        self.on_tick = on_tick
+        self.context = TreeContext(
+            extractor=session.extractor,
+            map_factory=lambda: SensorimotorMap(MapConfig()),
+            control_period=session.world.config.rates.control_period,
+            clock=lambda: session.world.t,
+        )
+        self.trajectories: dict[str, np.ndarray] = {}
+        self.goals: dict[str, np.ndarray] = {}
+
+    # ------------------------------------------------------------------ helpers
+    def _tree(self, task: str, main: str | None = None) -> Any:
+        return load_tree(tree_path(task), self.context, main_tree=main)
+
+    def _run(self, task: str, max_time: float, phase: str, main: str | None = None) -> Status:
+        self.session.phase = phase
+        return self.session.run(self._tree(task, main), max_time, self.on_tick)
+
+    def _random_start(self, goal_xy: np.ndarray) -> None:
+        grid = self.session.world.occupancy("robot")
+        reach = None
+        for _ in range(200):
+            x, y = grid.random_free_point(self.session.rng)
+            if math.hypot(x - goal_xy[0], y - goal_xy[1]) < self.config.min_start_distance:
+                continue
+            reach = (x, y)
+            if math.isfinite(grid.path_length((x, y), tuple(goal_xy))):
+                break
+        x, y = reach if reach is not None else grid.random_free_point(self.session.rng)
+        yaw = float(self.session.rng.uniform(-math.pi, math.pi))
+        self.session.world.teleport_robot(float(x), float(y), yaw)
+        self.session.command = STOP
+
+    def _settle(self, seconds: float = 1.0) -> None:
+        """Let the tracker see the robot after it was placed (stand still)."""
+        world = self.session.world
+        for _ in range(int(round(seconds / world.config.rates.control_period))):
+            obs = world.tick(STOP)
+            self.session.tracker.update(obs.ceiling_image, obs.t)
+
+    def _path_slice(self, start_row: int) -> np.ndarray:
+        log = self.session.log
+        return np.stack([log.column("robot_x", start_row), log.column("robot_y", start_row)], axis=1)
+
+    def _score(self, task: str, start_row: int, goal_xy: np.ndarray, success_m: float,
+               duration: float, success: bool | None = None) -> TrialResult:
+        world = self.session.world
+        walked = self._path_slice(start_row)
+        shortest = world.occupancy("robot").path_length(tuple(walked[0]), tuple(goal_xy)) if len(walked) else 0.0
+        if not math.isfinite(shortest):
+            shortest = float(np.linalg.norm(walked[0] - goal_xy))
+        events = self.session.log.events
+        t0 = self.session.log.rows[start_row][0] if start_row < len(self.session.log.rows) else 0.0
+        reflex = sum(1 for e in events if e.get("event") == "reflex_start" and e.get("t", 0.0) >= t0)
+        res = score_trial(task, walked, goal_xy, shortest, success_m, duration,
+                          collisions=0, reflex_activations=reflex, success=success)
+        self.result.trials.append(res)
+        pix = world.ceiling.floor_to_pixel(walked) if len(walked) else np.zeros((0, 2))
+        name = f"{task} #{sum(1 for t in self.result.trials if t.task == task)}"
+        self.trajectories[name] = pix
+        self.goals[name] = world.ceiling.floor_to_pixel(np.asarray(goal_xy, float).reshape(1, 2))[0]
+        return res
+
+    # ------------------------------------------------------------------ phases
+    def learn_map(self) -> None:
+        """Watch the person walk until the map stops growing (or the time budget ends)."""
+        world = self.session.world
+        world.set_person_walking(True)
+        world.set_camera_enabled("head", False)
+        t0 = world.t
+        status = self._run("learn_map", self.config.learn_time, "learn_map")
+        smap = self.session.map
+        self.result.map = {
+            "neurons": 0 if smap is None else int(smap.n_neurons),
+            "edges": 0 if smap is None else int(smap.n_edges),
+            "watch_time_s": round(world.t - t0, 2),
+            "stopped_growing": status == Status.SUCCESS,
+            "coverage": self.coverage(),
+        }
+
+    def coverage(self) -> float:
+        """Fraction of the person's free floor within 2 sigma of a neuron (pixel space), [1]."""
+        smap = self.session.map
+        if smap is None or smap.n_neurons == 0:
+            return 0.0
+        world = self.session.world
+        grid = world.occupancy("person")
+        cells = np.argwhere(grid.free)
+        pts = grid.cell_to_world(cells)
+        uv = world.ceiling.floor_to_pixel(pts)
+        pos = smap.positions()
+        sigma = smap.config.gwr.sigma
+        d2 = ((uv[:, None, :] - pos[None, :, :]) ** 2).sum(-1).min(axis=1) if len(uv) else np.zeros(0)
+        return float(np.mean(d2 <= (2.0 * sigma) ** 2)) if len(d2) else 0.0
+
+    def explore(self) -> None:
+        """Walk to the parts of the map with no appearance yet, learning what they look like."""
+        world = self.session.world
+        world.set_camera_enabled("head", True)
+        self._run("explore", self.config.explore_time, "explore")
+        world.set_camera_enabled("head", False)
+        smap = self.session.map
+        n = 0 if smap is None else int(np.count_nonzero(smap.appearance.neurons_with_appearance(smap.n_neurons)))
+        self.result.extra["explore"] = {"neurons_with_appearance": n,
+                                        "neurons": 0 if smap is None else int(smap.n_neurons)}
+
+    def go_to_person(self) -> None:
+        """Navigate to the standing person from random starts."""
+        world = self.session.world
+        grid = world.occupancy("robot")
+        for _ in range(self.config.person_trials):
+            px, py = grid.random_free_point(self.session.rng)
+            world.set_person_walking(False, at=(float(px), float(py)))
+            self._random_start(np.array([px, py]))
+            self._settle()
+            row, t0 = len(self.session.log.rows), world.t
+            status = self._run("go_to_person", self.config.trial_time, "go_to_person", main="GoToPerson")
+            gt = world.ground_truth()
+            self._score("go_to_person", row, np.array([gt.person_x, gt.person_y]), PERSON_SUCCESS_M,
+                        world.t - t0, success=None if status != Status.FAILURE else False)
+        world.set_person_walking(True)
+
+    def find_object(self) -> None:
+        """Show a photo of each object from a new viewpoint; the robot finds and approaches it."""
+        world, session = self.session.world, self.session
+        per: dict[str, list[float]] = {}
+        for name in world.object_names:
+            for _ in range(self.config.object_trials):
+                photo = world.render_object_photo(name, distance=float(session.rng.uniform(0.5, 1.0)),
+                                                  angle_deg=float(session.rng.uniform(-40.0, 40.0)))
+                feats = session.extractor.extract(photo)
+                session.io.set_queries([Query(name, feats)])
+                goal = np.array(world.object_position(name)[:2])
+                self._random_start(goal)
+                self._settle()
+                row, t0 = len(session.log.rows), world.t
+                session.io.client.set("query", Query(name, feats))
+                self._run("find_object", self.config.trial_time, "find_object", main="FindObject")
+                target = session.io.target
+                obj_px = world.ceiling.floor_to_pixel(goal.reshape(1, 2))[0]
+                err = math.inf if target is None else float(np.linalg.norm(np.asarray(target.position) - obj_px))
+                per.setdefault(name, []).append(err)
+                self._score(f"find_object:{name}", row, goal, GOAL_SUCCESS_M + 0.3, world.t - t0,
+                            success=err <= OBJECT_NODE_RADIUS_PX)
+        self.result.extra["object_node_error_px"] = {k: [round(e, 1) for e in v] for k, v in per.items()}
+
+    def narrow_path(self) -> None:
+        """Repeat the trial whose learned route runs through the 25 cm gap until the map has adapted."""
+        world, session = self.session.world, self.session
+        trial = world.config.narrow_path
+        if trial is None:
+            self.result.extra["narrow_path"] = "the world defines no narrow_path trial"
+            return
+        goal = np.array(trial.person, float)
+        world.set_person_walking(False, at=(float(goal[0]), float(goal[1])))
+        times = []
+        for _ in range(self.config.narrow_trials):
+            world.teleport_robot(*trial.start)
+            session.command = STOP
+            self._settle()
+            row, t0 = len(session.log.rows), world.t
+            self._run("go_to_person", self.config.trial_time, "narrow_path", main="GoToPerson")
+            res = self._score("narrow_path", row, goal, GOAL_SUCCESS_M, world.t - t0)
+            times.append(res.time_to_goal if res.success else math.nan)
+        world.teleport_robot(*trial.start)
+        self._settle()
+        row, t0 = len(session.log.rows), world.t
+        oracle_time = self.oracle(goal, self.config.trial_time)
+        self._score("narrow_path_oracle", row, goal, GOAL_SUCCESS_M, world.t - t0)
+        self.result.extra["narrow_path"] = {"trial_times_s": times, "oracle_time_s": oracle_time}
+        world.set_person_walking(True)
+
+    def oracle(self, goal: np.ndarray, max_time: float) -> float:
+        """Drive along the robot-feasible shortest path with ground truth (the paper's 'manual control').
+
+        Returns:
+            Time to reach the goal, [s] (nan if not reached within max_time).
+        """
+        world, session = self.session.world, self.session
+        session.phase = "oracle"
+        x, y, _ = world.nao.pose()
+        path = np.asarray(world.occupancy("robot").shortest_path((x, y), tuple(goal)), float)
+        t0 = world.t
+        k = 0
+        while world.t - t0 < max_time and len(path):
+            x, y, yaw = world.nao.pose()
+            if math.hypot(goal[0] - x, goal[1] - y) <= GOAL_SUCCESS_M:
+                session.command = STOP
+                return world.t - t0
+            while k < len(path) - 1 and math.hypot(path[k][0] - x, path[k][1] - y) < 0.25:
+                k += 1
+            err = math.remainder(math.atan2(path[k][1] - y, path[k][0] - x) - yaw, 2 * math.pi)
+            fwd = max(0.0, math.cos(err)) if abs(err) < 0.8 else 0.0
+            session.command = Command(x=fwd, theta=float(np.clip(2.0 * err, -1.0, 1.0)))
+            obs = world.tick(session.command)
+            est = session.tracker.update(obs.ceiling_image, obs.t)
+            session._record(obs, est)
+        session.command = STOP
+        return math.nan
+
+    def follow_person(self) -> None:
+        """Follow the walking person, re-planning every tick; report the mean distance."""
+        world, session = self.session.world, self.session
+        world.set_person_walking(True)
+        row = len(session.log.rows)
+        self._run("follow_person", self.config.follow_time, "follow_person")
+        log = session.log
+        d = np.hypot(log.column("robot_x", row) - log.column("person_x", row),
+                     log.column("robot_y", row) - log.column("person_y", row))
+        self.result.follow = {"mean_distance_m": float(np.nanmean(d)) if len(d) else math.nan,
+                              "max_distance_m": float(np.nanmax(d)) if len(d) else math.nan,
+                              "duration_s": float(len(d) * world.config.rates.control_period)}
+
+    def run_task(self, task: str, query_image: np.ndarray | None = None, max_time: float | None = None) -> ProtocolResult:
+        """Run one task: a protocol phase by name, or any tree file (learning a map first if needed).
+
+        Args:
+            task: a phase name or a tree file path.
+            query_image: the picture for find_object/fetch_object (RGB image), or None.
+            max_time: time budget, [s] simulated (None: the phase's default).
+        """
+        session = self.session
+        try:
+            if task == "learn_map":
+                if max_time is not None:
+                    self.config = dataclasses.replace(self.config, learn_time=max_time)
+                self.learn_map()
+                return self.result
+            if session.map is None:
+                self.learn_map()
+            if query_image is not None:
+                session.io.client.set("query", Query("query", session.extractor.extract(query_image)))
+            if task in PHASES and query_image is None:
+                getattr(self, task)()
+                return self.result
+            session.world.set_camera_enabled("head", True)
+            row, t0 = len(session.log.rows), session.world.t
+            main = "FindObject" if task == "find_object" else None
+            status = self._run(task, max_time or self.config.trial_time, Path(task).stem, main=main)
+            self.result.extra[Path(task).stem] = {"status": status.name, "time_s": round(session.world.t - t0, 3),
+                                                  "ticks": len(session.log.rows) - row}
+        except KeyboardInterrupt:
+            self.result.interrupted = True
+        return self.result
+
+    def run(self, phases: tuple[str, ...] = PHASES) -> ProtocolResult:
+        """Run the phases in order; Ctrl-C ends the run and keeps what was measured."""
+        try:
+            for phase in phases:
+                if phase != "learn_map" and self.session.map is None:
+                    self.learn_map()
+                getattr(self, phase)()
+        except KeyboardInterrupt:
+            self.result.interrupted = True
+        return self.result

@@ -1,0 +1,260 @@
+"""python -m nao_bt.run WORLD.yaml: run the paper's protocol (or one task) end to end and write the results."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nao_bt.cli import run_main
+from nao_bt.errors import ConfigError
+from nao_bt.io import atomic_write_text
+
+TASKS: tuple[str, ...] = ("protocol", "learn_map", "explore", "go_to_person", "follow_person", "find_object",
+                          "fetch_object", "narrow_path")
+
+
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    """The command line (see --help)."""
+    ap = argparse.ArgumentParser(prog="python -m nao_bt.run", description=__doc__)
+    ap.add_argument("world", type=Path, help="world file (YAML), e.g. worlds/home.yaml")
+    ap.add_argument("--task", default="protocol",
+                    help=f"one of {', '.join(TASKS)}, or a tree file (.xml); default: the whole protocol")
+    ap.add_argument("--seed", type=int, default=1, help="seed of every random stream (default 1)")
+    ap.add_argument("--map", type=Path, default=None, help="start from a saved map (.npz), skip learning")
+    ap.add_argument("--query-image", type=Path, default=None, help="picture of the object for find_object/fetch_object")
+    ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>/)")
+    ap.add_argument("--viz", action="store_true", help="show the run live in a browser (meshcat)")
+    ap.add_argument("--record", type=Path, default=None, help="write a self-contained HTML replay")
+    ap.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
+    ap.add_argument("--fast", action="store_true", help="with --viz: run as fast as possible")
+    ap.add_argument("--quick", action="store_true", help="short protocol (fewer and shorter trials)")
+    ap.add_argument("--person-trials", type=int, default=None, help="go_to_person trials (default 5)")
+    ap.add_argument("--time", type=float, default=None, help="time budget of a single task, [s] simulated")
+    return ap.parse_args(argv)
+
+
+def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """Validate every input before anything runs or is written (bad input: NaoBtError)."""
+    from nao_bt.protocol import tree_path
+    from nao_bt.sim.config import load_world
+
+    world_cfg = load_world(args.world)
+    task = str(args.task)
+    if task not in TASKS and not task.endswith(".xml"):
+        raise ConfigError(f"--task: expected one of {', '.join(TASKS)} or a tree file ending in .xml, got {task!r}")
+    if task not in ("protocol", "narrow_path"):
+        from nao_bt.bt.xml_loader import load_document
+
+        path = tree_path(task)
+        if not path.is_file():
+            raise ConfigError(f"--task: tree file {path} does not exist")
+        load_document(path)
+    smap = None
+    if args.map is not None:
+        from nao_bt.model.persistence import load_map
+
+        smap = load_map(args.map)
+    query = None
+    if args.query_image is not None:
+        from nao_bt.perception.features import load_query_image
+
+        query = load_query_image(args.query_image)
+    if args.person_trials is not None and args.person_trials < 1:
+        raise ConfigError(f"--person-trials: expected a positive integer, got {args.person_trials}")
+    if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
+        raise ConfigError(f"--time: expected a positive number of seconds, got {args.time}")
+    return world_cfg, smap, query
+
+
+class Progress:
+    """A live status line per phase (tqdm), updated every simulated second."""
+
+    def __init__(self) -> None:
+        from tqdm import tqdm
+
+        self._tqdm = tqdm
+        self.bar: Any = None
+        self.phase = ""
+        self.last = -1.0
+
+    def __call__(self, session: Any) -> None:
+        if session.phase != self.phase:
+            if self.bar is not None:
+                self.bar.close()
+            self.phase = session.phase
+            self.bar = self._tqdm(desc=f"{self.phase:>14}", unit="sim s", leave=True,
+                                  bar_format="{desc}: {n:.0f} sim s [{elapsed}, {rate_fmt}] {postfix}",
+                                  file=sys.stderr)
+        t = session.world.t
+        if t - self.last >= 1.0 and self.bar is not None:
+            self.bar.update(1.0 if self.last >= 0 else 0.0)
+            smap = session.map
+            leaf = session.io.active_leaf
+            self.bar.set_postfix_str(f"t={t:.0f}s neurons={0 if smap is None else smap.n_neurons} leaf={leaf}",
+                                     refresh=False)
+            self.last = t
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _summary_table(metrics: dict[str, Any]) -> str:
+    lines = ["", f"{'experiment':<24}{'trials':>7}{'success':>9}{'SPL':>7}{'time [s]':>10}"]
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for t in metrics.get("trials", []):
+        groups.setdefault(t["task"], []).append(t)
+    for name, ts in groups.items():
+        succ = np.mean([t["success"] for t in ts])
+        spl = np.mean([t["spl"] for t in ts])
+        tt = np.mean([t["time_to_goal"] for t in ts])
+        lines.append(f"{name:<24}{len(ts):>7}{100 * succ:>8.0f}%{spl:>7.2f}{tt:>10.1f}")
+    m = metrics.get("map", {})
+    if m:
+        lines.append(f"map: {m.get('neurons')} neurons, {m.get('edges')} edges, "
+                     f"coverage {100 * m.get('coverage', 0):.0f}% of the free floor after {m.get('watch_time_s')} s")
+    f = metrics.get("follow", {})
+    if f:
+        lines.append(f"follow_person: mean distance {f.get('mean_distance_m', math.nan):.2f} m")
+    return "\n".join(lines)
+
+
+def _write_outputs(stage: Path, session: Any, protocol: Any, metrics: dict[str, Any]) -> None:
+    from nao_bt.model.persistence import save_map
+    from nao_bt.plots import plot_map, plot_success_bars, plot_trajectories
+    from nao_bt.runner import TRAJECTORY_COLUMNS
+
+    atomic_write_text(stage / "metrics.json", json.dumps(metrics, indent=2, sort_keys=True, default=_json_default))
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(TRAJECTORY_COLUMNS)
+    w.writerows(session.log.rows)
+    atomic_write_text(stage / "trajectory.csv", buf.getvalue())
+    atomic_write_text(stage / "events.json", json.dumps(session.log.events, indent=1, default=_json_default))
+    smap = session.map
+    if smap is not None and smap.n_neurons > 0:
+        save_map(stage / "map.npz", smap)
+        plot_map(stage / "map.png", session.log.last_ceiling, smap.positions(), smap.edges(), smap.weights())
+    if protocol is not None and protocol.trajectories:
+        plot_trajectories(stage / "trials.png", session.log.last_ceiling, protocol.trajectories, protocol.goals)
+        objs = [t for t in protocol.result.trials if t.task.startswith("find_object:")]
+        if objs:
+            names = sorted({t.task.split(":", 1)[1] for t in objs})
+            rates = [float(np.mean([t.success for t in objs if t.task.endswith(":" + n)])) for n in names]
+            plot_success_bars(stage / "objects.png", names, rates, "find_object: target node within 30 px")
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    return repr(o)
+
+
+def _finish(stage: Path, out: Path, complete: bool) -> Path:
+    """Move the staged results into place without ever overwriting a complete earlier run with a partial one."""
+    if out.exists() and any(out.iterdir()):
+        if not complete:
+            dest = out.with_name(out.name + "-interrupted-" + datetime.now().strftime("%Y%m%d-%H%M%S"))
+            os.replace(stage, dest)
+            return dest
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+        os.replace(out, old / "run")
+        os.replace(stage, out)
+        shutil.rmtree(old, ignore_errors=True)
+        return out
+    if out.exists():
+        out.rmdir()
+    os.replace(stage, out)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the protocol or one task; see parse_args."""
+    args = parse_args(argv)
+    world_cfg, smap, query = _check_inputs(args)
+
+    from nao_bt.protocol import Protocol, ProtocolConfig
+    from nao_bt.runner import Session
+    from nao_bt.sim.world import World
+
+    out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = out.resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+
+    pcfg = ProtocolConfig()
+    if args.quick:
+        pcfg = ProtocolConfig(learn_time=150.0, explore_time=60.0, person_trials=2, narrow_trials=2,
+                              trial_time=60.0, follow_time=30.0)
+    if args.person_trials is not None:
+        import dataclasses
+
+        pcfg = dataclasses.replace(pcfg, person_trials=args.person_trials)
+
+    wall0 = time.perf_counter()
+    viewer = None
+    world = World(world_cfg, seed=args.seed)
+    try:
+        if args.viz or args.record is not None:
+            from nao_bt.viz.hook import RunViewer
+
+            viewer = RunViewer(world, live=args.viz, record=args.record)
+        session = Session(world, seed=args.seed, sensorimotor_map=smap, viewer=viewer,
+                          realtime=args.realtime or (args.viz and not args.fast))
+        progress = Progress()
+        protocol = Protocol(session, pcfg, on_tick=progress)
+        complete = True
+        try:
+            if args.task == "protocol":
+                protocol.run()
+            else:
+                protocol.run_task(args.task, query_image=query, max_time=args.time)
+            complete = not protocol.result.interrupted
+        except KeyboardInterrupt:
+            complete = False
+        finally:
+            progress.close()
+        metrics = {
+            "world": str(args.world), "task": args.task, "seed": args.seed, "complete": complete,
+            "sim_time_s": round(world.t, 3),
+            "map": protocol.result.map, "follow": protocol.result.follow, "extra": protocol.result.extra,
+            "trials": [t.to_dict() for t in protocol.result.trials],
+        }
+        _write_outputs(stage, session, protocol, metrics)
+        if viewer is not None:
+            viewer.close()
+    except BaseException:
+        world.close()
+        if any(stage.iterdir()):
+            dest = _finish(stage, out, complete=False)
+            print(f"partial results in {dest}", file=sys.stderr)
+        else:
+            shutil.rmtree(stage, ignore_errors=True)
+        raise
+    world.close()
+    dest = _finish(stage, out, complete)
+    print(_summary_table(metrics))
+    print(f"\nwall time {time.perf_counter() - wall0:.0f} s for {world.t:.0f} s simulated; results in {dest}")
+    return 0 if complete else 130
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))
