@@ -231,3 +231,16 @@ def test_any_walk_keeps_the_graph_valid(seed, speed):
     assert ((g.weights() >= 0.0) & (g.weights() <= 1.0)).all()
     assert e.min() >= 0 and e.max() < g.n_neurons and (e[:, 0] < e[:, 1]).all()
     assert all(g.degree(i) > 0 for i in range(g.n_neurons))
+
+
+def test_weighted_activity_equals_the_reward_modules_eq27():
+    """Eq. 1 summed over weighted hypotheses equals reward.goodness_from_hypotheses (Eq. 27)."""
+    from nao_bt.model.gwr import weighted_activity
+    from nao_bt.model.reward import goodness_from_hypotheses
+
+    rng = np.random.default_rng(12)
+    gwr = GWR()
+    gwr.learn(person_walk(rng, 3000))
+    hyps, w = rng.uniform(0, 320, (7, 2)), rng.dirichlet(np.ones(7))
+    expect = goodness_from_hypotheses(gwr.graph.positions(), hyps, w, 20.0)
+    assert np.allclose(weighted_activity(gwr.graph, hyps, w, 20.0), expect, rtol=1e-9, atol=1e-12)

@@ -27,6 +27,41 @@ def activity(positions: np.ndarray, xi: np.ndarray, sigma: float) -> np.ndarray:
     return np.exp(-np.einsum("ij,ij->i", d, d) / (2.0 * sigma * sigma))
 
 
+def weighted_activity(graph: Graph, positions: np.ndarray, weights: np.ndarray, sigma: float) -> np.ndarray:
+    """Eq. 1 summed over weighted position hypotheses: a_i = sum_s w_s exp(-||v_i - xi_s||^2 / (2 sigma^2)).
+
+    This is the robot activity s^r (Eq. 1 over the tracker's hypotheses) and, with a target's
+    hypotheses, the goodness of match of Eq. 27. Distances use the graph's |v|^2 column:
+    ||v - xi||^2 = |v|^2 - 2 v.xi + |xi|^2, one (m, 2) x (2, n) product.
+
+    Args:
+        graph: the spatial memory.
+        positions: hypotheses xi_s, shape (n, 2), [px]; finite.
+        weights: their weights w_s, shape (n,), non-negative.
+        sigma: width, [px].
+
+    Returns:
+        Shape (m,), in [0, sum(w)]; zeros when there is no hypothesis.
+    """
+    xi = np.asarray(positions, dtype=float).reshape(-1, 2)
+    w = np.asarray(weights, dtype=float).reshape(-1)
+    if w.shape[0] != xi.shape[0]:
+        raise ValueError(f"weighted_activity: {xi.shape[0]} positions but {w.shape[0]} weights")
+    if not (np.isfinite(xi).all() and np.isfinite(w).all()) or (w.size and w.min() < 0.0):
+        raise ValueError("weighted_activity: positions and weights must be finite, weights >= 0")
+    m = graph.n_neurons
+    if m == 0 or xi.shape[0] == 0:
+        return np.zeros(m)
+    pos = graph.pos[:m]
+    d2 = pos[:, :2] @ (-2.0 * xi.T)
+    d2 += pos[:, 2:3]
+    d2 += (xi * xi).sum(axis=1)
+    np.maximum(d2, 0.0, out=d2)
+    d2 *= -1.0 / (2.0 * sigma * sigma)
+    np.exp(d2, out=d2)
+    return d2 @ w
+
+
 @dataclass(frozen=True, slots=True)
 class GWRStep:
     """What one GWR update did.

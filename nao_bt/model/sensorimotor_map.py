@@ -16,7 +16,7 @@ from nao_bt.model.appearance import AppearanceMemory, FeatureSet, match_scores
 from nao_bt.model.config import MapConfig
 from nao_bt.model.dnf import DNF
 from nao_bt.model.graph import Graph
-from nao_bt.model.gwr import GWR, GWRStep
+from nao_bt.model.gwr import GWR, GWRStep, weighted_activity
 
 
 @dataclass(frozen=True)
@@ -254,10 +254,13 @@ class SensorimotorMap:
             s^r, shape (m,), in [0, sum of weights].
         """
         pos, w = _hyps(robot, weights)
-        return reward.goodness_from_hypotheses(self.graph.positions(), pos, w, self.config.gwr.sigma)
+        return weighted_activity(self.graph, pos, w, self.config.gwr.sigma)
 
     def goodness(self, target: Target) -> np.ndarray:
         """Goodness of match m of every neuron with a target (Eq. 27 for a person, Eq. 28 for an object).
+
+        Eq. 27 is Eq. 1 summed over the target's weighted hypotheses, computed by
+        gwr.weighted_activity (equal to reward.goodness_from_hypotheses, faster on large maps).
 
         Args:
             target: PersonTarget, ObjectTarget, or a precomputed m of shape (m,).
@@ -266,8 +269,7 @@ class SensorimotorMap:
             m, shape (m,).
         """
         if isinstance(target, PersonTarget):
-            return reward.goodness_from_hypotheses(self.graph.positions(), target.positions, target.weights,
-                                                   self.config.planning.sigma)
+            return weighted_activity(self.graph, target.positions, target.weights, self.config.planning.sigma)
         if isinstance(target, ObjectTarget):
             scores = match_scores(self.appearance, target.features, self.graph.n_neurons,
                                   self.config.appearance.ratio)
