@@ -15,7 +15,7 @@ import pytest
 import umsgpack
 
 from nao_bt.errors import ConfigError
-from nao_bt.paths import HOME_WORLD, NAO_URDF
+from nao_bt.paths import NAO_URDF
 from nao_bt.viz.canvas import MemoryCanvas
 from nao_bt.viz.dnf_layer import DnfStyle
 from nao_bt.viz.frame import VizFrame
@@ -256,16 +256,16 @@ def test_missing_urdf_raises_config_error(tmp_path: Path) -> None:
 
 
 def test_furniture_boxes_match_the_simulator() -> None:
-    """The viewer's furniture pieces are the simulator builder's, for every piece of the home world."""
+    """The viewer's furniture pieces are the simulator builder's, for every kind of furniture but the cylinder."""
     builder = pytest.importorskip("nao_bt.sim.builder")
-    from nao_bt.sim.config import load_world
+    from nao_bt.sim.config import FURNITURE_KINDS, FurnitureConfig
     from nao_bt.viz.scene import furniture_boxes
 
-    world = load_world(HOME_WORLD)
-    for f in world.furniture:
-        if f.kind == "cylinder":
+    for kind in FURNITURE_KINDS:
+        if kind == "cylinder":
             continue
-        np.testing.assert_allclose(np.array(furniture_boxes(f)), np.array(builder.furniture_parts(f)), err_msg=f.name)
+        f = FurnitureConfig(name=kind, kind=kind, x=0.3, y=-0.2, yaw=0.5, size=(1.3, 0.7, 0.85))
+        np.testing.assert_allclose(np.array(furniture_boxes(f)), np.array(builder.furniture_parts(f)), err_msg=kind)
 
 
 # ------------------------------------------------------------------------------------- replay
@@ -429,3 +429,34 @@ def test_view_cli_bad_map_exits_2_without_traceback(tmp_path: Path) -> None:
     assert res.returncode == 2
     assert "bad.npz" in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "x.html").exists()
+
+
+# ------------------------------------------------------------------------------------- encoding
+
+
+def test_fast_pack_gives_umsgpack_bytes() -> None:
+    """canvas.pack encodes a mixed command byte for byte as umsgpack.packb does."""
+    from nao_bt.viz.canvas import pack
+
+    obj = {"ints": [0, 127, 128, -1, -32, -33, 255, 256, 65536, -129, -32769, 2**33, -(2**33)],
+           "floats": [0.5, -1e300], "text": ["", "x" * 31, "y" * 32, "z" * 300], "flags": [True, False, None],
+           "raw": b"\x00\x01", "ext": [umsgpack.Ext(0x17, b"abcd"), umsgpack.Ext(0x17, b"q" * 300)],
+           "nested": {str(i): list(range(i)) for i in range(18)}}
+    assert pack(obj) == umsgpack.packb(obj)
+
+
+def test_batch_frames_round_trip() -> None:
+    """unpack_batch returns the (type, path, data) commands pack_batch packed, in order."""
+    from nao_bt.viz.server import pack_batch, unpack_batch
+
+    cmds = [(b"set_transform", b"/meshcat/a", b"\x01" * 70), (b"set_property", b"/meshcat/b", b"")]
+    assert unpack_batch(pack_batch(cmds)) == [list(c) for c in cmds]
+
+
+def test_unpack_batch_rejects_a_truncated_frame() -> None:
+    """A batch cut short raises ValueError instead of running half a command."""
+    from nao_bt.viz.server import pack_batch, unpack_batch
+
+    blob = pack_batch([(b"set_transform", b"/meshcat/a", b"\x01" * 70)])
+    with pytest.raises(ValueError, match="truncated"):
+        unpack_batch(blob[:-1])

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import meshcat.geometry as mg
@@ -61,6 +60,12 @@ class DnfLayer:
     def __init__(self, style: DnfStyle | None = None) -> None:
         self.style = style or DnfStyle()
         self._yaws = bar_yaws()
+        c, s = np.cos(self._yaws), np.sin(self._yaws)
+        self._bars = np.zeros((DNF_SIZE, 4, 4))
+        self._bars[:, 0, 0], self._bars[:, 0, 1], self._bars[:, 1, 0], self._bars[:, 1, 1] = c, -s, s, c
+        self._bars[:, 0, 3], self._bars[:, 1, 3] = self.style.radius * c, self.style.radius * s
+        self._bars[:, 3, 3] = 1.0
+        self._bar_paths = tuple(f"dnf/bar{k:02d}" for k in range(DNF_SIZE))
 
     def parts(self) -> list[Part]:
         """The static pieces: one unit-height bar per neuron (scaled in z each tick) and the arrow."""
@@ -86,12 +91,8 @@ class DnfLayer:
         x, y = frame.robot_pose[0], frame.robot_pose[1]
         canvas.show("dnf", True)
         canvas.move("dnf", transform(x, y, 0.0))
-        heights = bar_heights(frame.dnf_u, s)
-        for k in range(DNF_SIZE):
-            yaw = self._yaws[k]
-            m = transform(s.radius * math.cos(yaw), s.radius * math.sin(yaw), 0.0, yaw)
-            m[:3, 2] *= heights[k]
-            canvas.move(f"dnf/bar{k:02d}", m)
+        self._bars[:, 2, 2] = bar_heights(frame.dnf_u, s)
+        canvas.move_many(self._bar_paths, self._bars)
         if frame.desired_heading is None:
             canvas.show("dnf/heading", False)
         else:

@@ -74,6 +74,7 @@ class Painter:
         self.trajectories = TrajectoryLayer(chunk_s=self.style.traj_chunk_s)
         self.frames = 0
         self._last_joints: dict[str, float] | None = None
+        self._link_paths = tuple(f"robot/links/{link}" for link in (robot.link_names if robot is not None else ()))
         self._moved_objects: set[str] = set()
 
     # -- static scene ----------------------------------------------------------------------------
@@ -118,6 +119,7 @@ class Painter:
         self._place("", self.sonar_layer.parts())
         for path in ("robot", "dnf", "label", "estimate/robot", "estimate/person"):
             c.show(path, False)
+        c.end()
 
     # -- per frame -------------------------------------------------------------------------------
 
@@ -132,8 +134,7 @@ class Painter:
         c.move("robot", transform(x, y, z, yaw))
         if self.robot is not None and frame.robot_joints != self._last_joints:
             poses = self.robot.link_transforms(frame.robot_joints)
-            for link in self.robot.link_names:
-                c.move(f"robot/links/{link}", poses[link])
+            c.move_many(self._link_paths, np.stack([poses[link] for link in self.robot.link_names]))
             self._last_joints = dict(frame.robot_joints)
 
     def _draw_person(self, frame: VizFrame) -> None:
@@ -174,6 +175,7 @@ class Painter:
         self.sonar_layer.draw(self.canvas, frame)
         self.label_layer.draw(self.canvas, frame)
         self.trajectories.draw(self.canvas, frame, clock, force)
+        self.canvas.end()
         self.frames += 1
 
     def __repr__(self) -> str:

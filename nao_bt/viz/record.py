@@ -96,30 +96,55 @@ class _Track:
 
 
 def _same(a: Any, b: Any) -> bool:
+    """Equal booleans, or float tuples within 1e-5 of each other."""
     if isinstance(a, bool) or isinstance(b, bool):
         return a == b
-    return bool(np.max(np.abs(np.asarray(a, float) - np.asarray(b, float))) < 1e-5)
+    return all(abs(x - y) < 1e-5 for x, y in zip(a, b))
+
+
+def decompose(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions, quaternions (x, y, z, w) and scales of 4x4 transforms (rotation times positive scale).
+
+    Args:
+        matrices: shape (n, 4, 4).
+
+    Returns:
+        (positions (n, 3) [m], quaternions (n, 4), scales (n, 3)).
+    """
+    m = np.asarray(matrices, float).reshape(-1, 4, 4)
+    scale = np.linalg.norm(m[:, :3, :3], axis=1)
+    r = m[:, :3, :3] / np.where(scale > 1e-12, scale, 1.0)[:, None, :]
+    tr = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
+    cand = np.stack([tr, r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]], axis=1)
+    case = np.argmax(cand, axis=1)  # Shepperd: divide by the largest component
+    q = np.empty((len(m), 4))
+    for k in range(4):
+        sel = case == k
+        if not sel.any():
+            continue
+        rr = r[sel]
+        if k == 0:
+            w = np.sqrt(1.0 + tr[sel]) / 2.0
+            q[sel] = np.stack([(rr[:, 2, 1] - rr[:, 1, 2]) / (4 * w), (rr[:, 0, 2] - rr[:, 2, 0]) / (4 * w),
+                               (rr[:, 1, 0] - rr[:, 0, 1]) / (4 * w), w], axis=1)
+        else:
+            i = k - 1
+            j, l = (i + 1) % 3, (i + 2) % 3
+            v = np.sqrt(np.maximum(0.0, 1.0 + rr[:, i, i] - rr[:, j, j] - rr[:, l, l])) / 2.0
+            out = np.empty((int(sel.sum()), 4))
+            out[:, i] = v
+            out[:, j] = (rr[:, j, i] + rr[:, i, j]) / (4 * v)
+            out[:, l] = (rr[:, l, i] + rr[:, i, l]) / (4 * v)
+            out[:, 3] = (rr[:, l, j] - rr[:, j, l]) / (4 * v)
+            q[sel] = out
+    q *= np.where(q[:, 3:4] < 0, -1.0, 1.0)  # one sign convention keeps interpolation short
+    return m[:, :3, 3].copy(), q, scale
 
 
 def _decompose(m: np.ndarray) -> tuple[list[float], list[float], list[float]]:
-    """Position, quaternion (x, y, z, w) and scale of a 4x4 transform (rotation times positive scale)."""
-    scale = np.linalg.norm(m[:3, :3], axis=0)
-    r = m[:3, :3] / np.where(scale > 1e-12, scale, 1.0)
-    w = math.sqrt(max(0.0, 1.0 + r[0, 0] + r[1, 1] + r[2, 2])) / 2.0
-    if w > 1e-6:
-        x = (r[2, 1] - r[1, 2]) / (4 * w)
-        y = (r[0, 2] - r[2, 0]) / (4 * w)
-        z = (r[1, 0] - r[0, 1]) / (4 * w)
-    else:  # rotation by about pi: take the largest diagonal
-        i = int(np.argmax(np.diag(r)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        q = np.zeros(4)
-        q[i] = math.sqrt(max(0.0, 1.0 + r[i, i] - r[j, j] - r[k, k])) / 2.0
-        q[j] = (r[j, i] + r[i, j]) / (4 * q[i])
-        q[k] = (r[k, i] + r[i, k]) / (4 * q[i])
-        q[3] = (r[k, j] - r[j, k]) / (4 * q[i])
-        x, y, z, w = q
-    return list(m[:3, 3]), [x, y, z, w], list(scale)
+    """decompose() of one 4x4 transform, as lists."""
+    pos, quat, scale = decompose(m[None])
+    return pos[0].tolist(), quat[0].tolist(), scale[0].tolist()
 
 
 class RecordCanvas(Canvas):
@@ -144,8 +169,11 @@ class RecordCanvas(Canvas):
         self.t0: float | None = None
         self._prev = 0.0
         self._now = 0.0
+        self._pending_paths: list[str] = []
+        self._pending_mats: list[np.ndarray] = []
 
     def begin(self, t: float) -> None:
+        self._flush_moves()
         super().begin(t)
         if self.t0 is None:
             self.t0 = float(t)
@@ -175,17 +203,40 @@ class RecordCanvas(Canvas):
         self._versions[path] = k + 1
 
     def _move(self, path: str, matrix: np.ndarray) -> None:
+        self._move_many([path], np.asarray(matrix, float)[None])
+
+    def _move_many(self, paths: list[str], matrices: np.ndarray) -> None:
         if self.t0 is None:
-            self._transforms[path] = matrix.copy()
+            for path, m in zip(paths, matrices):
+                self._transforms[path] = m.copy()
             return
-        pos, quat, scale = _decompose(matrix)
-        start = self._transforms.get(path)
-        p0, q0, s0 = _decompose(start) if start is not None else (pos, quat, scale)
-        self._track(path, "position", "vector3", p0).add(self._now, pos, self._prev)
-        self._track(path, "quaternion", "quaternion", q0).add(self._now, quat, self._prev)
-        self._track(path, "scale", "vector3", s0).add(self._now, scale, self._prev)
-        if start is None or self._now == 0.0:
-            self._transforms[path] = matrix.copy()
+        self._pending_paths.extend(paths)
+        self._pending_mats.append(np.asarray(matrices, float).reshape(-1, 4, 4))
+
+    def _flush_moves(self) -> None:
+        """Turn the moves of the current frame into keyframes (decomposed all at once)."""
+        if not self._pending_paths:
+            return
+        paths, matrices = self._pending_paths, np.concatenate(self._pending_mats)
+        self._pending_paths, self._pending_mats = [], []
+        pos, quat, scale = (a.tolist() for a in decompose(matrices))
+        for i, path in enumerate(paths):
+            tracks = self._tracks.get(path)
+            if tracks is None or "position" not in tracks:
+                start = self._transforms.get(path)
+                if start is not None:
+                    p0, q0, s0 = _decompose(start)
+                else:
+                    p0, q0, s0 = pos[i], quat[i], scale[i]
+                self._track(path, "position", "vector3", p0)
+                self._track(path, "quaternion", "quaternion", q0)
+                self._track(path, "scale", "vector3", s0)
+                tracks = self._tracks[path]
+            tracks["position"].add(self._now, pos[i], self._prev)
+            tracks["quaternion"].add(self._now, quat[i], self._prev)
+            tracks["scale"].add(self._now, scale[i], self._prev)
+            if self._now == 0.0 or path not in self._transforms:
+                self._transforms[path] = matrices[i].copy()
 
     def _show(self, path: str, visible: bool) -> None:
         if self.t0 is None:
@@ -201,6 +252,7 @@ class RecordCanvas(Canvas):
 
     def commands(self) -> list[dict[str, Any]]:
         """The meshcat commands that rebuild the scene and start the animation, in order."""
+        self._flush_moves()
         cmds: list[dict[str, Any]] = []
         for path, obj in self._objects.items():
             cmds.append({"type": "set_object", "object": obj, "path": path})

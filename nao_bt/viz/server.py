@@ -13,6 +13,7 @@ import atexit
 import functools
 import os
 import queue
+import struct
 import subprocess
 import sys
 import threading
@@ -68,15 +69,72 @@ def _make_bridge_class():  # noqa: ANN202 - the class depends on an optional hea
     import tornado.web
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
+    class _Mute:
+        """Stands in for the REP socket while the commands of a batch run: they must not reply one by one."""
+
+        def send(self, *_: object, **__: object) -> None:
+            return None
+
     class BoundBridge(ZMQWebSocketBridge):
-        """meshcat's bridge with the web server bound to ``self.host`` instead of every interface."""
+        """meshcat's bridge with the web server bound to ``self.host`` instead of every interface.
+
+        It also takes a ``batch`` request: one frame holding many commands (see unpack_batch), run in
+        order as if sent one by one, answered with a single ``ok`` - one ZeroMQ round trip per tick
+        instead of one per command.
+        """
 
         def make_app(self) -> tornado.web.Application:
             app = super().make_app()
             app.listen = functools.partial(tornado.web.Application.listen, app, address=self.host)
             return app
 
+        def handle_zmq(self, frames: list[bytes]) -> None:
+            if frames and frames[0] == b"batch":
+                real = self.zmq_socket
+                self.zmq_socket = _Mute()
+                try:
+                    for command in unpack_batch(frames[1] if len(frames) > 1 else b""):
+                        super().handle_zmq(command)
+                except ValueError as exc:
+                    self.zmq_socket = real
+                    real.send(f"error: {exc}".encode())
+                    return
+                finally:
+                    self.zmq_socket = real
+                real.send(b"ok")
+                return
+            super().handle_zmq(frames)
+
     return BoundBridge
+
+
+def pack_batch(commands: Sequence[tuple[bytes, bytes, bytes]]) -> bytes:
+    """Pack (type, path, msgpack data) commands into one frame: per command three little-endian
+    uint32 lengths, then the three byte strings."""
+    out = []
+    for kind, path, data in commands:
+        out.append(struct.pack("<III", len(kind), len(path), len(data)))
+        out.extend((kind, path, data))
+    return b"".join(out)
+
+
+def unpack_batch(blob: bytes) -> list[list[bytes]]:
+    """The commands of a pack_batch frame, each as meshcat's three frames [type, path, data].
+
+    Raises:
+        ValueError: the frame is truncated.
+    """
+    out, i, n = [], 0, len(blob)
+    while i < n:
+        if i + 12 > n:
+            raise ValueError("truncated batch header")
+        a, b, c = struct.unpack_from("<III", blob, i)
+        i += 12
+        if i + a + b + c > n:
+            raise ValueError("truncated batch command")
+        out.append([blob[i:i + a], blob[i + a:i + a + b], blob[i + a + b:i + a + b + c]])
+        i += a + b + c
+    return out
 
 
 def _check_host(host: str) -> str:

@@ -45,8 +45,9 @@ class Viewer:
             self._server = start_server(host)
             zmq_url = self._server.zmq_url
         self.zmq_url = zmq_url
-        self.canvas = ZmqCanvas(zmq_url)
+        self.canvas: ZmqCanvas | None = None
         try:
+            self.canvas = ZmqCanvas(zmq_url)
             if self._server is not None:
                 self.url = self._server.web_url
             else:
@@ -106,7 +107,8 @@ class Viewer:
             if self.painter is not None:
                 self.flush(timeout_s=3.0)
         finally:
-            self.canvas.close()
+            if self.canvas is not None:
+                self.canvas.close()
             if self._server is not None:
                 self._server.stop()
 
