@@ -75,22 +75,13 @@ def map_frame(smap: Any, to_floor: PixelToFloor) -> tuple[Any, int]:
     Returns:
         (the frame, neurons dropped because the camera model cannot place them on the floor).
     """
-    from nao_bt.viz.frame import VizFrame
+    from nao_bt.viz.frame import VizFrame, place_on_floor
 
     g = smap.graph
     px = np.asarray(g.positions(), float).reshape(-1, 2)
-    edges = np.asarray(g.edges(), np.int64).reshape(-1, 2)
-    c = np.asarray(g.weights(), float).reshape(-1)
-    xy = to_floor(px) if len(px) else np.zeros((0, 2))
-    ok = np.all(np.isfinite(xy), axis=1)
-    dropped = int((~ok).sum())
-    if dropped:
-        new_index = np.cumsum(ok) - 1
-        keep = ok[edges].all(axis=1) if len(edges) else np.zeros(0, bool)
-        edges, c = new_index[edges[keep]], c[keep]
-        xy = xy[ok]
+    xy, edges, _, (c,) = place_on_floor(px, to_floor, g.edges(), edge_values=[np.asarray(g.weights(), float).reshape(-1)])
     frame = VizFrame(t=0.0, map_nodes_xy=xy, map_edges=edges, map_weights=c, map_version=1)
-    return frame, dropped
+    return frame, len(px) - len(xy)
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:

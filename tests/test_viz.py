@@ -460,3 +460,22 @@ def test_unpack_batch_rejects_a_truncated_frame() -> None:
     blob = pack_batch([(b"set_transform", b"/meshcat/a", b"\x01" * 70)])
     with pytest.raises(ValueError, match="truncated"):
         unpack_batch(blob[:-1])
+
+
+def test_place_on_floor_drops_points_the_camera_cannot_place() -> None:
+    """A neuron mapped to NaN is dropped with its edges; the remaining edges are renumbered, weights kept in step."""
+    from nao_bt.viz.frame import place_on_floor
+
+    def to_floor(px: np.ndarray) -> np.ndarray:
+        out = px / 100.0
+        out[px[:, 0] > 500] = np.nan
+        return out
+
+    px = np.array([[0.0, 0.0], [900.0, 0.0], [100.0, 0.0], [200.0, 0.0]])
+    edges = np.array([[0, 1], [1, 2], [2, 3], [0, 3]])
+    xy, e, (r,), (c,) = place_on_floor(px, to_floor, edges, point_values=[np.arange(4.0)],
+                                      edge_values=[np.array([0.1, 0.2, 0.3, 0.4])])
+    np.testing.assert_allclose(xy, [[0, 0], [1, 0], [2, 0]])
+    np.testing.assert_array_equal(e, [[1, 2], [0, 2]])
+    np.testing.assert_allclose(c, [0.3, 0.4])
+    np.testing.assert_allclose(r, [0.0, 2.0, 3.0])

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,6 +23,52 @@ def image_angle_to_world_yaw(angle: np.ndarray | float) -> np.ndarray | float:
         The same direction as a world yaw, counter-clockwise from +X, [rad].
     """
     return np.asarray(angle, dtype=float) - np.pi / 2.0
+
+
+def place_on_floor(positions_px: np.ndarray, to_floor: Callable[[np.ndarray], np.ndarray],
+                   edges: np.ndarray | None = None, point_values: Sequence[np.ndarray | None] = (),
+                   edge_values: Sequence[np.ndarray | None] = ()) -> tuple[np.ndarray, np.ndarray | None,
+                                                                         list[np.ndarray | None],
+                                                                         list[np.ndarray | None]]:
+    """Place pixel positions (neurons or hypotheses) on the floor, dropping those the mapping cannot place.
+
+    The ceiling camera's ``pixel_to_floor`` returns NaN for fish-eye pixels 90 deg or more off axis;
+    such points are dropped together with the edges that touch them, and edge indices renumbered.
+
+    Args:
+        positions_px: positions in ceiling-image pixels, shape (n, 2), [px].
+        to_floor: pixel -> floor mapping, (n, 2) px -> (n, 2) m (e.g. CeilingCamera.pixel_to_floor).
+        edges: index pairs into the positions, shape (E, 2), or None.
+        point_values: arrays of length n (reward, hypothesis weights...), filtered with the points.
+        edge_values: arrays of length E (connection weights c), filtered with the edges.
+
+    Returns:
+        (floor positions (k, 2) [m], renumbered edges or None, filtered point values, filtered edge values);
+        a None value stays None.
+    """
+    px = np.asarray(positions_px, float).reshape(-1, 2)
+    xy = np.asarray(to_floor(px), float).reshape(-1, 2) if len(px) else np.zeros((0, 2))
+    ok = np.all(np.isfinite(xy), axis=1)
+    e = None if edges is None else np.asarray(edges, np.int64).reshape(-1, 2)
+    keep_e = np.zeros(0, bool) if e is None or not len(e) else ok[e].all(axis=1)
+
+    def filtered(values: Sequence[np.ndarray | None], mask: np.ndarray, what: str) -> list[np.ndarray | None]:
+        out: list[np.ndarray | None] = []
+        for v in values:
+            if v is None:
+                out.append(None)
+                continue
+            arr = np.asarray(v)
+            if len(arr) != len(mask):
+                raise ConfigError(f"place_on_floor: a {what} array has {len(arr)} entries, expected {len(mask)}")
+            out.append(arr[mask])
+        return out
+
+    pv = filtered(point_values, ok, "point value")
+    ev = filtered(edge_values, keep_e, "edge value")
+    if e is not None:
+        e = (np.cumsum(ok) - 1)[e[keep_e]] if len(e) else e
+    return xy[ok], e, pv, ev
 
 
 def _array(name: str, value: object, ndim: int, cols: int | None = None, dtype: type = float) -> np.ndarray | None:
