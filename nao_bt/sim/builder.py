@@ -17,6 +17,8 @@ from nao_bt.sim.config import FurnitureConfig, ObjectConfig, RoomConfig, seat_he
 
 #: Furniture textures repeat every this many metres on each face, [m].
 FURNITURE_TILE: float = 0.5
+#: Largest edge of the pieces the floor and wall visuals are cut into, [m].
+ROOM_TILE: float = 1.0
 #: Facets of a cylinder mesh (visual and footprint).
 CYLINDER_SEGMENTS: int = 20
 
@@ -133,6 +135,37 @@ def cylinder_mesh(radius: float, half_height: float, centre: tuple[float, float,
     return Mesh(np.array(verts, float), np.array(idx, np.int32), np.array(uvs, float), np.array(normals, float))
 
 
+def tiled_quad(corner: tuple[float, float, float], along: tuple[float, float, float],
+               up: tuple[float, float, float], tile: float, piece: float | None = None) -> Mesh:
+    """A flat rectangle cut into pieces, facing along ``along x up``, its texture repeating every ``tile``.
+
+    Args:
+        corner: one corner, [m].
+        along: the edge from that corner that runs along the texture's u axis, [m].
+        up: the edge along the texture's v axis, [m].
+        tile: metres per texture repeat, [m].
+        piece: largest piece edge, [m] (None: ROOM_TILE).
+
+    Returns:
+        The mesh, counter-clockwise seen from the side the normal points to.
+    """
+    c, a, b = (np.asarray(v, float) for v in (corner, along, up))
+    la, lb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    size = ROOM_TILE if piece is None else piece
+    na, nb = max(1, int(math.ceil(la / size - 1e-9))), max(1, int(math.ceil(lb / size - 1e-9)))
+    ga, gb = np.meshgrid(np.linspace(0.0, 1.0, na + 1), np.linspace(0.0, 1.0, nb + 1), indexing="ij")
+    verts = c + ga.reshape(-1, 1) * a + gb.reshape(-1, 1) * b
+    uvs = np.stack([ga.reshape(-1) * la / tile, gb.reshape(-1) * lb / tile], axis=1)
+    normal = np.cross(a, b)
+    normal /= np.linalg.norm(normal)
+    idx = []
+    for i in range(na):
+        for j in range(nb):
+            k0, k1 = i * (nb + 1) + j, (i + 1) * (nb + 1) + j
+            idx += [k0, k1, k1 + 1, k0, k1 + 1, k0 + 1]
+    return Mesh(verts, np.array(idx, np.int32), uvs, np.tile(normal, (len(verts), 1)))
+
+
 def furniture_parts(piece: FurnitureConfig) -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
     """The boxes a piece of furniture is made of, in its own frame (origin on the floor).
 
@@ -225,20 +258,34 @@ class SceneBuilder:
         return body
 
     def build_room(self, room: RoomConfig) -> None:
-        """The floor (a plane; its visual a tiled quad) and four walls outside the floor area."""
+        """The floor (a collision plane) and four walls outside the floor area.
+
+        Their visuals are cut into tiles of about ROOM_TILE metres: TinyRenderer scans each
+        triangle's screen bounding box, and a few huge triangles seen at a grazing angle cost more
+        than many small ones. Walls show only their inner face and top (nothing looks from outside).
+        """
         hw, hd = room.width / 2, room.depth / 2
         col = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)
-        floor_mesh = box_mesh((hw, hd, 0.0005), (0.0, 0.0, -0.0005), tile=room.texture_tile)
-        top = Mesh(floor_mesh.vertices[16:20], np.array([0, 1, 2, 0, 2, 3], np.int32), floor_mesh.uvs[16:20],
-                   floor_mesh.normals[16:20])
-        self.floor = self._body(0.0, col, self._visual(top, room.floor_colour), (0.0, 0.0, 0.0), 0.0,
+        floor = tiled_quad((-hw, -hd, 0.0), (room.width, 0.0, 0.0), (0.0, room.depth, 0.0), room.texture_tile)
+        self.floor = self._body(0.0, col, self._visual(floor, room.floor_colour), (0.0, 0.0, 0.0), 0.0,
                                 room.floor_colour, room.floor_texture)
-        t, H = room.wall_thickness, room.wall_height
-        walls = (((hw + t, t / 2, H / 2), (0.0, hd + t / 2, H / 2)), ((hw + t, t / 2, H / 2), (0.0, -hd - t / 2, H / 2)),
-                 ((t / 2, hd, H / 2), (hw + t / 2, 0.0, H / 2)), ((t / 2, hd, H / 2), (-hw - t / 2, 0.0, H / 2)))
-        for half, centre in walls:
+        t, H, tile = room.wall_thickness, room.wall_height, room.texture_tile
+        # (collision half extents, centre), inner face (corner, along, up), top (corner, along, across)
+        walls = (
+            ((hw + t, t / 2, H / 2), (0.0, hd + t / 2, H / 2), ((-hw, hd, 0.0), (room.width, 0, 0), (0, 0, H)),
+             ((-hw - t, hd, H), (room.width + 2 * t, 0, 0), (0, t, 0))),
+            ((hw + t, t / 2, H / 2), (0.0, -hd - t / 2, H / 2), ((hw, -hd, 0.0), (-room.width, 0, 0), (0, 0, H)),
+             ((-hw - t, -hd - t, H), (room.width + 2 * t, 0, 0), (0, t, 0))),
+            ((t / 2, hd, H / 2), (hw + t / 2, 0.0, H / 2), ((hw, hd, 0.0), (0, -room.depth, 0), (0, 0, H)),
+             ((hw, -hd, H), (t, 0, 0), (0, room.depth, 0))),
+            ((t / 2, hd, H / 2), (-hw - t / 2, 0.0, H / 2), ((-hw, -hd, 0.0), (0, room.depth, 0), (0, 0, H)),
+             ((-hw - t, -hd, H), (t, 0, 0), (0, room.depth, 0))),
+        )
+        for half, centre, inner, top in walls:
             col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
-            vis = self._visual(box_mesh(half, tile=room.texture_tile), room.wall_colour)
+            mesh = Mesh.merge([tiled_quad(*inner, tile), tiled_quad(*top, tile)])
+            mesh = Mesh(mesh.vertices - np.asarray(centre), mesh.indices, mesh.uvs, mesh.normals)
+            vis = self._visual(mesh, room.wall_colour)
             self.walls.append(self._body(0.0, col, vis, centre, 0.0, room.wall_colour, room.wall_texture))
 
     def build_furniture(self, piece: FurnitureConfig) -> int:
