@@ -148,14 +148,14 @@ def bench_plan(ticks: int) -> None:
         m = smap.goodness(target)
         r0 = reward.initial_reward(m, pc)
         r = reward.spread_reward(g.n_neurons, e, c, r0, pc.discount, pc.combine)
-        q = reward.desired_next_state(e, c, s_r, r, pc.active_threshold)
+        q = reward.desired_next_state(e, c, s_r, r, pc.active_threshold, pc.exclude_alpha)
         inp = smap.actions.action_input(s_r, q, r)
         parts = [
             _time(lambda: smap.robot_activity(robot), ticks),
             _time(lambda: smap.goodness(target), ticks),
             _time(lambda: reward.spread_reward(g.n_neurons, e, c, reward.initial_reward(m, pc), pc.discount,
                                                pc.combine), ticks),
-            _time(lambda: reward.desired_next_state(e, c, s_r, r, pc.active_threshold), ticks),
+            _time(lambda: reward.desired_next_state(e, c, s_r, r, pc.active_threshold, pc.exclude_alpha), ticks),
             _time(lambda: smap.actions.action_input(s_r, q, r), ticks),
             _time(lambda: smap.dnf.step(inp), ticks),
         ]

@@ -300,7 +300,7 @@ class SensorimotorMap:
         c = g.edge_c[: g.n_edges]
         r0 = reward.initial_reward(m, pc)
         r = reward.spread_reward(g.n_neurons, edges, c, r0, pc.discount, pc.combine)
-        q_d = reward.desired_next_state(edges, c, s_r, r, pc.active_threshold)
+        q_d = reward.desired_next_state(edges, c, s_r, r, pc.active_threshold, pc.exclude_alpha)
         inp = self.actions.action_input(s_r, q_d, r)
         u = self.dnf.step(inp)
         o_d = self.dnf.desired_orientation()
