@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from nao_bt.model.appearance import FeatureSet
 from nao_bt.model.config import GWRConfig, MapConfig
@@ -218,3 +220,24 @@ def test_plan_without_any_robot_hypothesis_gives_no_command():
     target = PersonTarget(smap.graph.positions()[2][None, :], ONE)
     res = smap.plan((np.zeros((0, 2)), np.zeros(0)), target, 0.0)
     assert not res.q_d.any() and res.turn == 0.0 and not res.at_target
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.lists(st.tuples(st.floats(0.0, 1.0), st.floats(0.0, 1.0)), min_size=1, max_size=15))
+def test_learning_planning_and_obstacles_keep_the_map_valid(seed, sonars):
+    """Any mix of learning, planning and sonar readings keeps c in [0, 1], no NaN, edges on existing neurons."""
+    rng = np.random.default_rng(seed)
+    smap = SensorimotorMap(MapConfig(gwr=GWRConfig(age_max=15)))
+    walk = person_walk(rng, 1200, speed=float(rng.uniform(0.5, 6.0)))
+    target = PersonTarget(rng.uniform(0, 320, (3, 2)), rng.dirichlet(np.ones(3)))
+    for k, (s1, s2) in enumerate(sonars):
+        smap.learn_trajectory(walk[k * 80 : (k + 1) * 80])
+        robot = (rng.uniform(0, 320, (2, 2)), np.array([0.6, 0.4]))
+        res = smap.plan(robot, target, float(rng.uniform(-np.pi, np.pi)))
+        smap.interact(np.array([s1, s2]), res.s_r, res.q_d)
+        g = smap.graph
+        c, e = g.weights(), g.edges()
+        assert ((c >= 0.0) & (c <= 1.0)).all()
+        assert np.isfinite(g.positions()).all() and np.isfinite(res.u).all() and np.isfinite(res.r).all()
+        assert np.isfinite(res.action_input).all() and np.isfinite(res.turn)
+        assert e.size == 0 or (e.min() >= 0 and e.max() < g.n_neurons and (e[:, 0] < e[:, 1]).all())
