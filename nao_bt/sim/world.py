@@ -456,8 +456,8 @@ class LayeredCeiling:
     than a full render; it matches a full render except for about 0.3 % of pixels on the moving
     bodies' edges, where the two rasterizations round differently.
 
-    Needs the ceiling camera's view/projection matrices and render size (CeilingCamera's _view,
-    _proj, _render_size) and no shadows; World falls back to CeilingCamera.render() otherwise.
+    Needs the ceiling camera's view_matrix, projection_matrix, render_size and remap(), and no
+    shadows; World falls back to CeilingCamera.render() otherwise.
 
     Attributes:
         world: the world whose ceiling camera this renders.
@@ -477,8 +477,8 @@ class LayeredCeiling:
         """Args: world: the world (its ceiling camera, bodies and client)."""
         self.world = world
         cam = world.ceiling
-        self._view, self._proj = cam._view, cam._proj  # noqa: SLF001 - see supported()
-        self._size: tuple[int, int] = tuple(cam._render_size)  # noqa: SLF001
+        self._view, self._proj = list(cam.view_matrix), list(cam.projection_matrix)
+        self._size: tuple[int, int] = tuple(cam.render_size)
         self._pv = (np.asarray(self._proj, float).reshape(4, 4).T @ np.asarray(self._view, float).reshape(4, 4).T)
         self._bg: tuple[np.ndarray, np.ndarray] | None = None
         self._rest: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = {}
@@ -490,7 +490,8 @@ class LayeredCeiling:
     @staticmethod
     def supported(cam: CeilingCamera) -> bool:
         """Whether a ceiling camera exposes what layering needs (and renders without shadows)."""
-        return all(hasattr(cam, a) for a in ("_view", "_proj", "_render_size", "remap")) and not cam.config.shadows
+        return all(hasattr(cam, a) for a in ("view_matrix", "projection_matrix", "render_size", "remap")) \
+            and not cam.config.shadows
 
     def _grab(self, proj: Any, w: int, h: int, segmentation: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """One render: RGB (h, w, 3) uint8, depth (h, w) float32, body ids (h, w) or None."""
