@@ -219,10 +219,11 @@ def main() -> int:
         rec = Recorder(None, urdf)
         line("recorder", run_loop(n, it, rec))
     it = calibrate(50.0)
+    alone = run_loop(n, it, None, realtime=True)
     with Viewer(None, urdf, realtime=True, out=None) as viewer:
         r = run_loop(n, it, viewer, realtime=True)
-    print(f"\nrealtime 10 Hz, 50 ms work + live viewer: {r.wall:.2f} s wall for {n / 10:.1f} s simulated, "
-          f"{r.late} of {n} ticks ended late")
+    print(f"\nrealtime 10 Hz, 50 ms work: without viewer {alone.wall:.2f} s wall for {n / 10:.1f} s simulated, "
+          f"{alone.late} of {n} ticks late; with the live viewer {r.wall:.2f} s, {r.late} late")
 
     ticks = int(args.replay_minutes * 600)
     rec = Recorder(None, urdf)

@@ -479,3 +479,12 @@ def test_place_on_floor_drops_points_the_camera_cannot_place() -> None:
     np.testing.assert_array_equal(e, [[1, 2], [0, 2]])
     np.testing.assert_allclose(c, [0.3, 0.4])
     np.testing.assert_allclose(r, [0.0, 2.0, 3.0])
+
+
+def test_viewer_package_does_not_import_pybullet() -> None:
+    """Importing the viewer, recorder and painter in a fresh interpreter leaves pybullet unimported."""
+    code = ("import sys, nao_bt.viz.viewer, nao_bt.viz.record, nao_bt.viz.painter, nao_bt.viz.scene; "
+            "print('pybullet' in sys.modules)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "False"
