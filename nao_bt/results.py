@@ -1,0 +1,157 @@
+"""python -m nao_bt.results: run the protocol on several seeds and write docs/results.md from their metrics."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nao_bt.cli import run_main
+from nao_bt.errors import ConfigError
+from nao_bt.io import atomic_write_text
+from nao_bt.paths import HOME_WORLD, ROOT
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds from "1-5" or "1,3,7".
+
+    Args:
+        text: a range "a-b" or a comma-separated list.
+
+    Returns:
+        The seeds, in order.
+    """
+    try:
+        if "-" in text:
+            a, b = (int(v) for v in text.split("-", 1))
+            seeds = list(range(a, b + 1))
+        else:
+            seeds = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ConfigError(f"--seeds: expected a range like 1-5 or a list like 1,2,3, got {text!r}") from None
+    if not seeds:
+        raise ConfigError(f"--seeds: no seed in {text!r}")
+    return seeds
+
+
+def _mean(values: Sequence[float]) -> float:
+    v = [x for x in values if x is not None and math.isfinite(x)]
+    return float(np.mean(v)) if v else math.nan
+
+
+def _fmt(x: float, spec: str = ".2f") -> str:
+    return "n/a" if x is None or not math.isfinite(x) else format(x, spec)
+
+
+def summarize(runs: dict[int, dict[str, Any]]) -> str:
+    """docs/results.md's text from each seed's metrics.json.
+
+    Args:
+        runs: seed -> parsed metrics.json.
+
+    Returns:
+        Markdown.
+    """
+    seeds = sorted(runs)
+    out = ["# Results", "",
+           f"The paper's protocol on `{runs[seeds[0]].get('world')}`, seeds {', '.join(map(str, seeds))}. "
+           "Written by `python -m nao_bt.results` (see the end of this page for the exact command).", ""]
+    out += ["## Map learning (watching the person)", "",
+            "| seed | neurons | edges | coverage of the free floor | watch time [s] |", "|---|---|---|---|---|"]
+    for s in seeds:
+        m = runs[s].get("map", {})
+        out.append(f"| {s} | {m.get('neurons')} | {m.get('edges')} | {100 * m.get('coverage', 0):.0f} % "
+                   f"| {m.get('watch_time_s')} |")
+    trials = [(s, t) for s in seeds for t in runs[s].get("trials", [])]
+
+    def group(prefix: str) -> list[dict[str, Any]]:
+        return [t for _, t in trials if t["task"] == prefix or t["task"].startswith(prefix + ":")]
+
+    gp = group("go_to_person")
+    out += ["", "## go_to_person", "",
+            f"{len(gp)} trials from random starts; success = stopped within 0.5 m of the person.", "",
+            "| trials | success | mean SPL | mean SoftSPL | mean time [s] | reflex activations |",
+            "|---|---|---|---|---|---|",
+            f"| {len(gp)} | {100 * _mean([t['success'] for t in gp]):.0f} % | {_fmt(_mean([t['spl'] for t in gp]))} "
+            f"| {_fmt(_mean([t['soft_spl'] for t in gp]))} | {_fmt(_mean([t['time_to_goal'] for t in gp]), '.1f')} "
+            f"| {sum(t['reflex_activations'] for t in gp)} |"]
+    fo = group("find_object")
+    names = sorted({t["task"].split(":", 1)[1] for t in fo})
+    out += ["", "## find_object (the paper's Figure 6B)", "",
+            "Success = the target node (highest initial reward) lies within 30 px of the object.", "",
+            "| object | trials | success |", "|---|---|---|"]
+    for n in names:
+        ts = [t for t in fo if t["task"] == f"find_object:{n}"]
+        out.append(f"| {n} | {len(ts)} | {100 * _mean([t['success'] for t in ts]):.0f} % |")
+    out += ["", "## Narrow path (the paper's Figures 7 and 8B)", "",
+            "Time to the person behind the 25 cm gap between sofa and tea table, trial by trial from the same "
+            "start, and a shortest-path oracle with ground truth (the paper's manual control).", "",
+            "| seed | trial times [s] | oracle [s] |", "|---|---|---|"]
+    for s in seeds:
+        npx = runs[s].get("extra", {}).get("narrow_path", {})
+        if isinstance(npx, dict):
+            times = ", ".join(_fmt(x, ".1f") for x in npx.get("trial_times_s", []))
+            out.append(f"| {s} | {times} | {_fmt(npx.get('oracle_time_s', math.nan), '.1f')} |")
+    out += ["", "## follow_person", "", "| seed | mean distance [m] | max distance [m] | duration [s] |",
+            "|---|---|---|---|"]
+    for s in seeds:
+        f = runs[s].get("follow", {})
+        if f:
+            out.append(f"| {s} | {_fmt(f.get('mean_distance_m', math.nan))} | {_fmt(f.get('max_distance_m', math.nan))} "
+                       f"| {_fmt(f.get('duration_s', math.nan), '.0f')} |")
+    return "\n".join(out) + "\n"
+
+
+def _run_seed(world: Path, seed: int, out: Path, extra: list[str]) -> tuple[int, float, int]:
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "nao_bt.run", str(world), "--seed", str(seed), "--out", str(out),
+                        *extra], cwd=ROOT, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.stderr.write(r.stderr[-2000:])
+    return seed, time.perf_counter() - t0, r.returncode
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the seeds (two at a time) and write the summary."""
+    ap = argparse.ArgumentParser(prog="python -m nao_bt.results", description=__doc__)
+    ap.add_argument("--world", type=Path, default=HOME_WORLD)
+    ap.add_argument("--seeds", default="1-5")
+    ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "results", help="where each seed's run goes")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results.md")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--person-trials", type=int, default=4, help="go_to_person trials per seed (5 seeds x 4 = 20)")
+    ap.add_argument("--summarize-only", action="store_true", help="only rewrite the page from existing runs")
+    args = ap.parse_args(argv)
+    seeds = parse_seeds(args.seeds)
+    if not args.world.is_file():
+        raise ConfigError(f"--world: {args.world} does not exist")
+    extra = ["--person-trials", str(args.person_trials)]
+    if not args.summarize_only:
+        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+            for seed, wall, rc in pool.map(lambda s: _run_seed(args.world, s, args.runs / f"seed{s}", extra), seeds):
+                print(f"seed {seed}: exit {rc}, {wall:.0f} s wall")
+    runs = {}
+    for s in seeds:
+        f = args.runs / f"seed{s}" / "metrics.json"
+        if f.is_file():
+            runs[s] = json.loads(f.read_text())
+    if not runs:
+        raise ConfigError(f"no metrics.json under {args.runs}")
+    cmd = (f"python -m nao_bt.results --seeds {args.seeds} --person-trials {args.person_trials}")
+    text = summarize(runs) + f"\nCommand: `{cmd}`\n"
+    atomic_write_text(args.out, text)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main(main))
