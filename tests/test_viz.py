@@ -94,7 +94,7 @@ def test_scene_tree_has_robot_map_and_dnf_paths_after_one_tick(tiny_robot: Robot
     for link in ("torso", "head", "l_thigh"):
         assert f"/meshcat/robot/links/{link}/v0" in paths
     assert {"/meshcat/map/nodes", "/meshcat/map/edges"} <= paths
-    bars = {p for p in paths if re.fullmatch(r"/meshcat/dnf/bar\d\d/box", p)}
+    bars = {p for p in paths if re.fullmatch(r"/meshcat/dnf/bars/bar\d\d/box", p)}
     assert len(bars) == 36
 
 
@@ -163,10 +163,10 @@ def test_strongest_dnf_neuron_draws_the_tallest_bar_in_its_direction(tiny_robot:
     u = np.full(36, -1.0)
     u[9] = 2.0
     painter.draw(square_map(robot_pose=(1.0, 2.0, 0.3), dnf_u=u), clock=0.0)
-    bar = canvas.transforms["/meshcat/dnf/bar09"]
+    bar = canvas.transforms["/meshcat/dnf/bars/bar09"]
     np.testing.assert_allclose(bar[:2, 3], [style.radius, 0.0], atol=1e-9)
     assert np.linalg.norm(bar[:3, 2]) == pytest.approx(style.min_height + 2.0 * style.bar_scale)
-    other = canvas.transforms["/meshcat/dnf/bar27"]
+    other = canvas.transforms["/meshcat/dnf/bars/bar27"]
     assert np.linalg.norm(other[:3, 2]) == pytest.approx(style.min_height)
     np.testing.assert_allclose(canvas.transforms["/meshcat/dnf"][:2, 3], [1.0, 2.0])
 
@@ -180,6 +180,15 @@ def test_heading_arrow_points_along_desired_heading(tiny_robot: RobotModel) -> N
     assert canvas.visible["/meshcat/dnf/heading"] is True
     painter.draw(square_map(t=0.1), clock=0.1)
     assert canvas.visible["/meshcat/dnf/heading"] is False
+
+
+def test_orientation_estimate_arrow_follows_o_p(tiny_robot: RobotModel) -> None:
+    """The tracker's orientation O^p gets its own arrow, turned to the given world yaw."""
+    painter, canvas = painter_for(tiny_robot)
+    painter.draw(square_map(robot_heading_estimate=-0.4), clock=0.0)
+    m = canvas.transforms["/meshcat/dnf/orientation"]
+    assert math.atan2(m[1, 0], m[0, 0]) == pytest.approx(-0.4)
+    assert canvas.visible["/meshcat/dnf/orientation"] is True
 
 
 def test_sonar_cone_tint_follows_reading(tiny_robot: RobotModel) -> None:
@@ -387,7 +396,7 @@ def test_live_scene_reaches_the_server(live_viewer) -> None:  # noqa: ANN001
     html = live_viewer.static_html()
     blobs = re.findall(r'data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"', html)
     paths = {umsgpack.unpackb(base64.b64decode(b)).get("path") for b in blobs}
-    assert {"/meshcat/robot/links/torso/v0", "/meshcat/map/edges", "/meshcat/dnf/bar00/box"} <= paths
+    assert {"/meshcat/robot/links/torso/v0", "/meshcat/map/edges", "/meshcat/dnf/bars/bar00/box"} <= paths
 
 
 def test_server_rejects_a_malformed_host() -> None:

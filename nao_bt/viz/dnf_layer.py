@@ -11,9 +11,10 @@ from nao_bt.viz.canvas import Canvas
 from nao_bt.viz.frame import DNF_SIZE, VizFrame, image_angle_to_world_yaw
 from nao_bt.viz.scene import Part, material, transform
 
-#: Bar colour (violet) and arrow colour (black), RGB in [0, 1].
+#: Bar colour (violet), O^d arrow colour (black) and O^p arrow colour (the estimate's sky blue), RGB in [0, 1].
 BAR_RGB = (0.45, 0.1, 0.7)
 ARROW_RGB = (0.05, 0.05, 0.05)
+ESTIMATE_RGB = (0.45, 0.75, 1.0)
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,7 @@ def bar_heights(u: np.ndarray, style: DnfStyle) -> np.ndarray:
 
 
 class DnfLayer:
-    """Draws ``dnf/bar00`` .. ``dnf/bar35`` around the robot and ``dnf/heading`` (the O^d arrow).
+    """Draws ``dnf/bars/bar00`` .. ``bar35`` around the robot, ``dnf/heading`` (O^d) and ``dnf/orientation`` (O^p).
 
     The ring's group ``dnf`` follows the robot's position but not its yaw: bar k points along the
     world direction of image angle 10 k deg, so the ring reads like a compass of the field.
@@ -65,7 +66,7 @@ class DnfLayer:
         self._bars[:, 0, 0], self._bars[:, 0, 1], self._bars[:, 1, 0], self._bars[:, 1, 1] = c, -s, s, c
         self._bars[:, 0, 3], self._bars[:, 1, 3] = self.style.radius * c, self.style.radius * s
         self._bars[:, 3, 3] = 1.0
-        self._bar_paths = tuple(f"dnf/bar{k:02d}" for k in range(DNF_SIZE))
+        self._bar_paths = tuple(f"dnf/bars/bar{k:02d}" for k in range(DNF_SIZE))
 
     def parts(self) -> list[Part]:
         """The static pieces: one unit-height bar per neuron (scaled in z each tick) and the arrow."""
@@ -73,26 +74,40 @@ class DnfLayer:
         out = []
         for k in range(DNF_SIZE):
             box = mg.Mesh(mg.Box([s.bar_width, s.bar_width, 1.0]), material(BAR_RGB))
-            out.append(Part(f"bar{k:02d}/box", box, transform(z=0.5)))
+            out.append(Part(f"bars/bar{k:02d}/box", box, transform(z=0.5)))
         shaft_len = 0.8 * s.arrow_length
         to_x = np.array([[0.0, 1, 0, 0], [-1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])  # meshcat's +Y onto +X
         shaft = mg.Mesh(mg.Cylinder(shaft_len, 0.012), material(ARROW_RGB))
         head = mg.Mesh(mg.Cylinder(s.arrow_length - shaft_len, radiusTop=0.0, radiusBottom=0.035), material(ARROW_RGB))
         out.append(Part("heading/shaft", shaft, transform(x=shaft_len / 2) @ to_x))
         out.append(Part("heading/head", head, transform(x=shaft_len + (s.arrow_length - shaft_len) / 2) @ to_x))
+        thin = mg.Mesh(mg.Cylinder(shaft_len, 0.007), material(ESTIMATE_RGB))
+        tip = mg.Mesh(mg.Cylinder(s.arrow_length - shaft_len, radiusTop=0.0, radiusBottom=0.022), material(ESTIMATE_RGB))
+        out.append(Part("orientation/shaft", thin, transform(x=shaft_len / 2) @ to_x))
+        out.append(Part("orientation/head", tip, transform(x=shaft_len + (s.arrow_length - shaft_len) / 2) @ to_x))
         return out
 
     def draw(self, canvas: Canvas, frame: VizFrame) -> None:
-        """Move the ring to the robot, scale the bars by u_k and turn the arrow to O^d."""
+        """Move the ring to the robot, scale the bars by u_k and turn the arrows to O^d and O^p."""
         s = self.style
-        if frame.robot_pose is None or frame.dnf_u is None:
+        if frame.robot_pose is None or (frame.dnf_u is None and frame.desired_heading is None
+                                        and frame.robot_heading_estimate is None):
             canvas.show("dnf", False)
             return
         x, y = frame.robot_pose[0], frame.robot_pose[1]
         canvas.show("dnf", True)
         canvas.move("dnf", transform(x, y, 0.0))
-        self._bars[:, 2, 2] = bar_heights(frame.dnf_u, s)
-        canvas.move_many(self._bar_paths, self._bars)
+        if frame.dnf_u is None:
+            canvas.show("dnf/bars", False)
+        else:
+            canvas.show("dnf/bars", True)
+            self._bars[:, 2, 2] = bar_heights(frame.dnf_u, s)
+            canvas.move_many(self._bar_paths, self._bars)
+        if frame.robot_heading_estimate is None:
+            canvas.show("dnf/orientation", False)
+        else:
+            canvas.show("dnf/orientation", True)
+            canvas.move("dnf/orientation", transform(0.0, 0.0, s.arrow_z + 0.02, frame.robot_heading_estimate))
         if frame.desired_heading is None:
             canvas.show("dnf/heading", False)
         else:

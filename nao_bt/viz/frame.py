@@ -109,6 +109,7 @@ class VizFrame:
         robot_joints: joint name -> position, [rad] (Aldebaran names as in urdf/nao.urdf).
         robot_hyps: the tracker's robot position hypotheses, shape (n, 2), [m].
         robot_hyp_weights: their weights, shape (n,), [1] (None = equal).
+        robot_heading_estimate: the tracker's orientation O^p as a world yaw, [rad], or None.
         person_pose: ground-truth (x, y[, yaw]) of the person, [m], [rad].
         person_hyps: the tracker's person hypotheses, shape (n, 2), [m].
         person_hyp_weights: their weights, shape (n,), [1].
@@ -131,6 +132,7 @@ class VizFrame:
     robot_joints: Mapping[str, float] = field(default_factory=dict)
     robot_hyps: np.ndarray | None = None
     robot_hyp_weights: np.ndarray | None = None
+    robot_heading_estimate: float | None = None
     person_pose: tuple[float, ...] | None = None
     person_hyps: np.ndarray | None = None
     person_hyp_weights: np.ndarray | None = None
@@ -184,8 +186,10 @@ class VizFrame:
             raise ConfigError(f"VizFrame.dnf_u: expected {DNF_SIZE} activations, got {len(self.dnf_u)}")
         if self.sonar_m is not None and len(self.sonar_m) != 2:
             raise ConfigError(f"VizFrame.sonar_m: expected 2 distances (left, right), got {len(self.sonar_m)}")
-        if self.desired_heading is not None and not np.isfinite(self.desired_heading):
-            raise ConfigError("VizFrame.desired_heading: expected a finite yaw or None")
+        for name in ("desired_heading", "robot_heading_estimate"):
+            value = getattr(self, name)
+            if value is not None and not np.isfinite(value):
+                raise ConfigError(f"VizFrame.{name}: expected a finite yaw or None")
 
     def __repr__(self) -> str:
         m = 0 if self.map_nodes_xy is None else len(self.map_nodes_xy)

@@ -144,6 +144,19 @@ def _check_host(host: str) -> str:
     return host
 
 
+def _exit_with_parent(bridge: object) -> None:
+    """Stop the server once the process that started it is gone (even if it was killed)."""
+    import tornado.ioloop
+
+    parent = os.getppid()
+
+    def check() -> None:
+        if os.getppid() != parent:
+            bridge.ioloop.stop()  # type: ignore[attr-defined]
+
+    tornado.ioloop.PeriodicCallback(check, 1000).start()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the server until terminated.
 
@@ -164,6 +177,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     bridge = bridge_cls(zmq_url=zmq_url, host=host, port=args.web_port)
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
+    _exit_with_parent(bridge)
     try:
         bridge.run()
     except KeyboardInterrupt:
