@@ -240,3 +240,16 @@ def test_loader_does_not_mutate_input(tmp_path: Path) -> None:
     w = minimal()
     path = write(tmp_path, copy.deepcopy(w))
     assert load_world(path) == load_world(path)
+
+
+def test_named_starts_and_narrow_path(tmp_path: Path) -> None:
+    """Named starts and the narrow-path trial load with yaw in radians; a start inside furniture is rejected."""
+    w = minimal()
+    w["starts"] = {"corner": [-1.5, 1.5, 180]}
+    w["narrow_path"] = {"start": [0.0, -1.0, 90], "person": [0.5, 0.5]}
+    cfg = load_world(write(tmp_path, w))
+    assert cfg.starts["corner"] == pytest.approx((-1.5, 1.5, math.pi))
+    assert cfg.narrow_path.person == (0.5, 0.5)
+    w["starts"] = {"bad": [1.0, 1.0, 0]}
+    msg = error_of(tmp_path, w)
+    assert "starts.bad" in msg and "crate" in msg

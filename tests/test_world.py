@@ -263,3 +263,43 @@ def test_close_disconnects_and_is_idempotent(home_config: WorldConfig) -> None:
     w.close()
     with pytest.raises(ConfigError, match="closed"):
         w.tick(Command())
+
+
+def test_person_stands_where_told_and_walks_again(fresh: World) -> None:
+    """set_person_walking(False, at) parks the person there for good; walking again moves it on."""
+    spot = (0.0, 0.3)
+    fresh.set_person_walking(False, at=spot)
+    for _ in range(10):
+        fresh.tick(Command())
+    g = fresh.ground_truth()
+    assert (g.person_x, g.person_y) == pytest.approx(spot)
+    fresh.set_person_walking(True)
+    for _ in range(30):
+        fresh.tick(Command())
+    g = fresh.ground_truth()
+    assert math.hypot(g.person_x - spot[0], g.person_y - spot[1]) > 0.3
+
+
+def test_person_cannot_stand_in_furniture(fresh: World) -> None:
+    """Parking the person inside the sofa raises ConfigError."""
+    sofa = fresh.config.furniture_named("sofa")
+    with pytest.raises(ConfigError, match="not free floor"):
+        fresh.set_person_walking(False, at=(sofa.x, sofa.y))
+
+
+def test_camera_switch(fresh: World) -> None:
+    """A head camera switched off gives no frames; switched on, the next tick has one."""
+    fresh.set_camera_enabled("head", False)
+    assert fresh.tick(Command()).head_image is None
+    assert fresh.tick(Command()).ceiling_image is not None
+    fresh.set_camera_enabled("head", True)
+    assert fresh.tick(Command()).head_image is not None
+
+
+def test_narrow_path_trial_needs_the_gap(fresh: World) -> None:
+    """In the home's Fig. 7 trial the person's way through the gap is about half the robot's way around."""
+    trial = fresh.config.narrow_path
+    start, goal = np.array(trial.start[:2]), np.array(trial.person)
+    person_way = fresh.occupancy("person").path_length(start, goal)
+    robot_way = fresh.occupancy("robot").path_length(start, goal)
+    assert person_way < 2.0 and robot_way > 1.5 * person_way and math.isfinite(robot_way)

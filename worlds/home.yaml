@@ -87,3 +87,14 @@ rates:
 
 occupancy:
   cell_size: 0.05
+
+# Named robot start poses [x, y, yaw_deg] (runs may start the robot at one of them).
+starts:
+  dock: [1.8, -1.2, 0]          # in front of the docking station, facing it
+  centre: [0.0, 0.3, 90]        # the open floor in the middle, facing north
+
+# The paper's Fig. 7 trial: the robot starts east of the sofa/tea-table gap, the person stands west of it.
+# Through the gap the way is 1.6 m (the person's route); around the tea table it is about 3 m.
+narrow_path:
+  start: [0.15, 1.9, 180]       # 0.175 m from the sofa front, 0.25 m east of the tea table, facing west
+  person: [-1.4, 1.95]          # 0.3 m west of the tea table, in front of the sofa

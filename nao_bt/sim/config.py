@@ -217,6 +217,11 @@ class RatesConfig:
         """Physics steps in one control tick."""
         return int(round(self.physics_hz / self.control_hz))
 
+    @property
+    def control_period(self) -> float:
+        """Duration of one control tick, [s]."""
+        return 1.0 / self.control_hz
+
 
 @dataclass(frozen=True)
 class OccupancySection:
@@ -227,6 +232,19 @@ class OccupancySection:
     """
 
     cell_size: float = 0.05  # [m]
+
+
+@dataclass(frozen=True)
+class NarrowPathTrial:
+    """The paper's Fig. 7 trial: the robot starts on one side of a gap it cannot pass, the person stands on the other.
+
+    Attributes:
+        start: robot start (x [m], y [m], yaw [rad]) (the file gives the yaw in degrees).
+        person: where the person stands, (x, y), [m].
+    """
+
+    start: tuple[float, float, float]
+    person: tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -243,6 +261,8 @@ class WorldConfig:
         sonar: nao_bt.sim.sonar's SonarConfig (or a mapping while that module is missing).
         rates: physics and control rates.
         occupancy: occupancy-grid settings.
+        starts: named robot start poses, name -> (x [m], y [m], yaw [rad]).
+        narrow_path: the Fig. 7 trial, or None.
     """
 
     path: Path
@@ -258,6 +278,8 @@ class WorldConfig:
     sonar: Any
     rates: RatesConfig
     occupancy: OccupancySection = field(default_factory=OccupancySection)
+    starts: Mapping[str, tuple[float, float, float]] = field(default_factory=lambda: types.MappingProxyType({}))
+    narrow_path: NarrowPathTrial | None = None
 
     def furniture_named(self, name: str) -> FurnitureConfig:
         """The piece of furniture with this name (KeyError if none)."""
@@ -682,20 +704,61 @@ class _Loader:
         y = self.number(d.get("y", 0.0), "robot.y")
         yaw = math.radians(self.number(d.get("yaw", 0.0), "robot.yaw"))
         clearance = self.number(d.get("clearance", RobotSection.clearance), "robot.clearance", positive=True)
+        self.clear_spot(x, y, clearance, room, furniture, objects, "robot", "robot", "start")
+        walk_cfg = self.external("walk", dict(self.mapping_any(d.get("walk"), "robot.walk")), "robot.walk")
+        return RobotSection(x=x, y=y, yaw=yaw, clearance=clearance, walk=walk_cfg)
+
+    def clear_spot(self, x: float, y: float, clearance: float, room: RoomConfig, furniture: Sequence[FurnitureConfig],
+                   objects: Sequence[ObjectConfig], where: str, who: str, what_spot: str) -> None:
+        """Check (x, y) lies in the room and at least `clearance` from walls and footprints."""
         hw, hd = room.width / 2 - clearance, room.depth / 2 - clearance
         if not (-hw <= x <= hw and -hd <= y <= hd):
-            self.fail("robot.x" if abs(x) > hw else "robot.y",
-                      f"start ({x}, {y}) is outside the room or within the robot clearance {clearance} m of a "
-                      f"wall (x must be in [{-hw:.2f}, {hw:.2f}], y in [{-hd:.2f}, {hd:.2f}])")
+            field_ = where + (".x" if abs(x) > hw else ".y") if where == "robot" else where
+            self.fail(field_, f"{what_spot} ({x}, {y}) is outside the room or within the {who} clearance "
+                              f"{clearance} m of a wall (x must be in [{-hw:.2f}, {hw:.2f}], y in "
+                              f"[{-hd:.2f}, {hd:.2f}])")
         obstacles = [(f"furniture '{f.name}'", f.footprint()) for f in furniture]
         obstacles += [(f"object '{o.name}'", o.footprint()) for o in objects if o.support == "floor"]
         for what, poly in obstacles:
             gap = distance_to_polygon((x, y), poly)
             if gap < clearance:
-                self.fail("robot", f"start ({x}, {y}) is {'inside' if gap == 0 else f'{gap:.2f} m from'} {what}; "
-                                   f"the robot needs a clearance of {clearance} m")
-        walk_cfg = self.external("walk", dict(self.mapping_any(d.get("walk"), "robot.walk")), "robot.walk")
-        return RobotSection(x=x, y=y, yaw=yaw, clearance=clearance, walk=walk_cfg)
+                self.fail(where, f"{what_spot} ({x}, {y}) is {'inside' if gap == 0 else f'{gap:.2f} m from'} "
+                                 f"{what}; the {who} needs a clearance of {clearance} m")
+
+    def pose(self, value: Any, where: str) -> tuple[float, float, float]:
+        """A pose [x, y, yaw_deg] -> (x, y, yaw [rad])."""
+        x, y, yaw = self.numbers(value, where, 3)
+        return x, y, math.radians(yaw)
+
+    def starts(self, raw: Any, room: RoomConfig, furniture: Sequence[FurnitureConfig],
+               objects: Sequence[ObjectConfig], robot: RobotSection) -> Mapping[str, tuple[float, float, float]]:
+        """Named robot start poses: name -> [x, y, yaw_deg], each clear like the robot's start."""
+        d = self.mapping_any(raw, "starts")
+        out: dict[str, tuple[float, float, float]] = {}
+        for name, value in d.items():
+            w = f"starts.{name}"
+            pose = self.pose(value, w)
+            self.clear_spot(pose[0], pose[1], robot.clearance, room, furniture, objects, w, "robot", "start")
+            out[str(name)] = pose
+        return types.MappingProxyType(out)
+
+    def narrow_path(self, raw: Any, room: RoomConfig, furniture: Sequence[FurnitureConfig],
+                    objects: Sequence[ObjectConfig], robot: RobotSection,
+                    person: PersonSection) -> NarrowPathTrial | None:
+        """The Fig. 7 trial: start [x, y, yaw_deg] clear for the robot, person [x, y] clear for the person."""
+        if raw is None:
+            return None
+        d = self.mapping(raw, "narrow_path", ["start", "person"])
+        for req in ("start", "person"):
+            if req not in d:
+                self.fail("narrow_path", f"missing key '{req}'")
+        start = self.pose(d["start"], "narrow_path.start")
+        self.clear_spot(start[0], start[1], robot.clearance, room, furniture, objects, "narrow_path.start",
+                        "robot", "start")
+        px, py = self.numbers(d["person"], "narrow_path.person", 2)
+        self.clear_spot(px, py, person.clearance, room, furniture, objects, "narrow_path.person", "person",
+                        "position")
+        return NarrowPathTrial(start=start, person=(px, py))
 
     def sonar(self, raw: Any) -> Any:
         """The sonar section, handed whole to nao_bt.sim.sonar's SonarConfig."""
@@ -786,7 +849,7 @@ def load_world(path: str | Path) -> WorldConfig:
     if raw is None:
         ld.fail("", "the file is empty; a world needs at least a room")
     top = ["name", "seed", "room", "furniture", "objects", "cameras", "person", "robot", "sonar", "rates",
-           "occupancy"]
+           "occupancy", "starts", "narrow_path"]
     d = ld.mapping(raw, "", top)
     room = ld.room(d.get("room"))
     furniture = ld.furniture(d.get("furniture"), room)
@@ -795,16 +858,19 @@ def load_world(path: str | Path) -> WorldConfig:
     occ = ld.mapping(d.get("occupancy"), "occupancy", ["cell_size"])
     occupancy = OccupancySection(cell_size=ld.number(occ.get("cell_size", OccupancySection.cell_size),
                                                      "occupancy.cell_size", positive=True))
+    person = ld.person(d.get("person"))
+    robot = ld.robot(d.get("robot"), room, furniture, objects)
     return WorldConfig(
         path=path.resolve(),
         name=ld.string(d.get("name", path.stem), "name"),
         seed=ld.integer(d.get("seed", 0), "seed"),
         room=room, furniture=furniture, objects=objects, ceiling=ceiling, head=head,
-        person=ld.person(d.get("person")),
-        robot=ld.robot(d.get("robot"), room, furniture, objects),
+        person=person, robot=robot,
         sonar=ld.sonar(d.get("sonar")),
         rates=ld.rates(d.get("rates"), ceiling, head),
-        occupancy=occupancy)
+        occupancy=occupancy,
+        starts=ld.starts(d.get("starts"), room, furniture, objects, robot),
+        narrow_path=ld.narrow_path(d.get("narrow_path"), room, furniture, objects, robot, person))
 
 
 def _join(where: str, key: str) -> str:

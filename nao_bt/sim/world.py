@@ -19,7 +19,7 @@ from nao_bt.sim.config import WorldConfig
 from nao_bt.sim.layers import HeadFrameCache, Hide, LayeredCeiling
 from nao_bt.sim.nao import Nao, WalkConfig
 from nao_bt.sim.occupancy import CircleFootprint, OccupancyConfig, OccupancyGrid, RectFootprint
-from nao_bt.sim.person import Person, PersonConfig
+from nao_bt.sim.person import Person, PersonConfig, PersonWalker
 from nao_bt.sim.sonar import Sonars, SonarConfig
 from nao_bt.types import Command, Observation
 
@@ -54,6 +54,32 @@ class GroundTruth:
     person_yaw: float
     objects: Mapping[str, tuple[float, float, float]]
     holding: str | None
+
+
+class StandingPerson:
+    """Walking logic of a person standing still (stands in for PersonWalker while paused).
+
+    Attributes:
+        x, y: position, [m].
+        yaw: heading, [rad].
+        speed: always 0, [m/s].
+        distance_walked: always 0, [m] (the mannequin's legs stay together).
+    """
+
+    def __init__(self, x: float, y: float, yaw: float) -> None:
+        self.x, self.y, self.yaw = float(x), float(y), float(yaw)
+        self.speed = 0.0
+        self.distance_walked = 0.0
+
+    def __repr__(self) -> str:
+        return f"StandingPerson(x={self.x:.2f}, y={self.y:.2f}, yaw={self.yaw:.2f})"
+
+    def pose(self) -> tuple[float, float, float]:
+        """Ground-truth pose (x [m], y [m], yaw [rad])."""
+        return self.x, self.y, self.yaw
+
+    def step(self, dt: float) -> None:
+        """Stand still."""
 
 
 def component_rng(seed: int, component: str) -> np.random.Generator:
@@ -159,9 +185,11 @@ class World:
         self.sonars = Sonars.from_nao(c, self.nao, _as_config(SonarConfig, cfg.sonar, f"{cfg.path}: sonar"),
                                       component_rng(self.seed, "sonar"), ignore_bodies=[self.scene.floor])
         self.person: Person | None = None
+        self._person_rng = component_rng(self.seed, "person")
+        self._person_paused: Any = None  # the walking logic while the person stands still
         if cfg.person.enabled:
             pcfg = _as_config(PersonConfig, cfg.person.config, f"{cfg.path}: person")
-            self.person = Person(c, self._grids["person"], pcfg, component_rng(self.seed, "person"))
+            self.person = Person(c, self._grids["person"], pcfg, self._person_rng)
         self.ceiling = CeilingCamera(c, _as_config(CeilingCameraConfig, cfg.ceiling.config, f"{cfg.path}: cameras.ceiling"),
                                      room)
         self.head = HeadCamera(c, lambda: self.nao.link_pose("CameraTop"),
@@ -170,6 +198,7 @@ class World:
         self.t = 0.0
         first = self._steps * self._dt  # the end of the first tick
         self._next_frame = {"ceiling": first, "head": first}
+        self._camera_on = {"ceiling": cfg.ceiling.enabled, "head": cfg.head.enabled}
         self._stamp = {"ceiling": math.nan, "head": math.nan}
         self._holding: str | None = None
         graspable = {o.name for o in cfg.objects if o.graspable}
@@ -212,8 +241,8 @@ class World:
         self.t = self._tick * self._steps * self._dt
         if self.person is not None:
             self.person.step(self._steps * self._dt)
-        ceiling_img = self._frame("ceiling", self.config.ceiling.enabled, self.render_ceiling)
-        head_img = self._frame("head", self.config.head.enabled, self._head_cache.render)
+        ceiling_img = self._frame("ceiling", self._camera_on["ceiling"], self.render_ceiling)
+        head_img = self._frame("head", self._camera_on["head"], self._head_cache.render)
         metres, norm = self.read_sonars()
         return Observation(t=self.t, ceiling_image=ceiling_img, ceiling_stamp=self._stamp["ceiling"],
                            head_image=head_img, head_stamp=self._stamp["head"], sonar_m=metres, sonar_norm=norm,
@@ -366,6 +395,58 @@ class World:
         return Hide(self, extra)
 
     # ------------------------------------------------------------------------------------------ control
+    def set_camera_enabled(self, which: Literal["ceiling", "head"], enabled: bool) -> None:
+        """Switch a camera's rendering on or off (on again: the next tick has a frame).
+
+        Args:
+            which: "ceiling" or "head".
+            enabled: render it when due (True) or never (False).
+        """
+        if which not in self._camera_on:
+            raise ConfigError(f"set_camera_enabled: expected 'ceiling' or 'head', got {which!r}")
+        if enabled and not self._camera_on[which]:
+            self._next_frame[which] = self.t + self._steps * self._dt
+        self._camera_on[which] = bool(enabled)
+
+    def set_person_walking(self, walking: bool, at: tuple[float, float] | None = None) -> None:
+        """Let the person walk, or make it stand still (optionally moved to a spot first).
+
+        Standing, the person keeps its heading; walking again, it starts new random legs from where it
+        stands (drawing from its own random stream), or a paused replay resumes where it was.
+
+        Args:
+            walking: True to walk, False to stand.
+            at: where to stand, (x, y) [m] on the person's free floor; None: where it is.
+        """
+        self._check_open()
+        if self.person is None:
+            return
+        logic = self.person.logic
+        if walking:
+            if isinstance(logic, StandingPerson):
+                paused, self._person_paused = self._person_paused, None
+                if paused is not None and not isinstance(paused, PersonWalker) and at is None:
+                    self.person.logic = paused  # a replay resumes where it was paused
+                else:
+                    start = np.array(at if at is not None else logic.pose()[:2], float)
+                    self._check_person_spot(start)
+                    self.person.logic = PersonWalker(self._grids["person"], self.person.config, self._person_rng,
+                                                     start_xy=start)
+            self.person.step(0.0)
+            return
+        x, y, yaw = logic.pose()
+        if at is not None:
+            self._check_person_spot(np.array(at, float))
+            x, y = float(at[0]), float(at[1])
+        if not isinstance(logic, StandingPerson):
+            self._person_paused = logic
+        self.person.logic = StandingPerson(x, y, yaw)
+        self.person.step(0.0)
+
+    def _check_person_spot(self, xy: np.ndarray) -> None:
+        if not bool(self._grids["person"].is_free(xy.reshape(1, 2))[0]):
+            raise ConfigError(f"set_person_walking: ({xy[0]:.2f}, {xy[1]:.2f}) m is not free floor for the person")
+
     def teleport_robot(self, x: float, y: float, yaw: float) -> None:
         """Put the robot at (x [m], y [m], yaw [rad]) at rest."""
         self._check_open()
