@@ -303,3 +303,11 @@ def test_narrow_path_trial_needs_the_gap(fresh: World) -> None:
     person_way = fresh.occupancy("person").path_length(start, goal)
     robot_way = fresh.occupancy("robot").path_length(start, goal)
     assert person_way < 2.0 and robot_way > 1.5 * person_way and math.isfinite(robot_way)
+
+
+def test_object_photo_angle_changes_view(fresh: World) -> None:
+    """Photos of the book from 0 and 30 deg off its front differ, and a photo is repeatable."""
+    a = fresh.render_object_photo("book", distance=0.6)
+    b = fresh.render_object_photo("book", distance=0.6, angle_deg=30.0)
+    assert np.array_equal(a, fresh.render_object_photo("book", distance=0.6))
+    assert np.abs(a.astype(int) - b.astype(int)).mean() > 5.0

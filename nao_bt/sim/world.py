@@ -342,16 +342,17 @@ class World:
         with self.hidden():
             return self.ceiling.render()
 
-    def render_object_photo(self, name: str, distance: float = 0.8, angle_deg: float | None = None,
+    def render_object_photo(self, name: str, distance: float = 0.8, angle_deg: float | None = 0.0,
                             height: float | None = None) -> np.ndarray:
         """A photo of an object from a chosen viewpoint (robot and person hidden), as a query image.
 
         Args:
             name: the object.
             distance: horizontal distance from the object's centre to the camera, [m].
-            angle_deg: direction from the object to the camera, counter-clockwise from +X, [deg];
-                None: the direction closest to the object's front (its local -y side, the side a
-                picture shows) from which the camera stands in free space and sees the object.
+            angle_deg: direction of the camera seen from the object, counter-clockwise from the object's
+                front (its local -y side, the side a picture shows), [deg]; None means 0. If the camera
+                would stand inside furniture, outside the room or not see the object, the nearest
+                direction in 15 deg steps that works is taken.
             height: camera height, [m]; None: the object's centre height (at least 0.1 m).
 
         Returns:
@@ -362,33 +363,29 @@ class World:
             raise ConfigError(f"render_object_photo distance: expected > 0 m, got {distance}")
         centre = np.array(self.object_position(name))
         z = max(0.1, centre[2]) if height is None else float(height)
-        if angle_deg is None:
-            eye = self._photo_viewpoint(name, centre, distance, z)
-        else:
-            a = math.radians(angle_deg)
-            eye = np.array([centre[0] + distance * math.cos(a), centre[1] + distance * math.sin(a), z])
+        eye = self._photo_viewpoint(name, centre, distance, z, math.radians(angle_deg or 0.0))
         hc = self.head.config
         aspect = math.tan(math.radians(hc.hfov_deg) / 2) / math.tan(math.radians(hc.vfov_deg) / 2)
         with self.hidden():
             return render_view(self.client, eye, centre, np.array([0.0, 0.0, 1.0]), hc.vfov_deg,
                                width=hc.image_size[0], height=hc.image_size[1], near=0.02, aspect=aspect)
 
-    def _photo_viewpoint(self, name: str, centre: np.ndarray, distance: float, z: float) -> np.ndarray:
-        """The free viewpoint nearest to the object's front (24 directions tried), shape (3,), [m]."""
+    def _photo_viewpoint(self, name: str, centre: np.ndarray, distance: float, z: float,
+                         offset: float) -> np.ndarray:
+        """The free viewpoint nearest to the requested direction (24 directions tried), shape (3,), [m]."""
         yaw = next(o.yaw for o in self.config.objects if o.name == name)
-        front = yaw - math.pi / 2
-        offsets = sorted(range(-12, 13), key=abs)
+        wanted = yaw - math.pi / 2 + offset
         grid = self.occupancy("person")
         body = self.scene.objects[name]
-        for k in offsets:
-            a = front + k * math.pi / 12
+        for k in sorted(range(-12, 13), key=lambda k: (abs(k), -k)):
+            a = wanted + k * math.pi / 12
             eye = np.array([centre[0] + distance * math.cos(a), centre[1] + distance * math.sin(a), z])
             if not bool(grid.is_free(eye[None, :2])[0]):
                 continue
             hit = p.rayTest(eye.tolist(), centre.tolist(), physicsClientId=self.client)[0]
             if hit[0] in (body, -1):
                 return eye
-        return np.array([centre[0] + distance * math.cos(front), centre[1] + distance * math.sin(front), z])
+        return np.array([centre[0] + distance * math.cos(wanted), centre[1] + distance * math.sin(wanted), z])
 
     def hidden(self, extra: list[int] | None = None) -> Hide:
         """Context hiding the robot, what it holds, the person and the extra bodies (for one render)."""
