@@ -497,3 +497,106 @@ def test_viewer_package_does_not_import_pybullet() -> None:
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == "False"
+
+
+# ------------------------------------------------------------------------------------- run-loop hook
+
+
+class _Client:
+    """Stands in for the py_trees blackboard client (exists / get)."""
+
+    def __init__(self, values: dict) -> None:
+        self.values = values
+
+    def exists(self, key: str) -> bool:
+        return key in self.values
+
+    def get(self, key: str) -> object:
+        return self.values[key]
+
+
+class _Hyps:
+    """Stands in for perception's Hypotheses (positions in pixels, weights, len)."""
+
+    def __init__(self, positions: np.ndarray, weights: np.ndarray) -> None:
+        self.positions, self.weights = positions, weights
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+
+def fake_session(t: float = 1.0, plan_t: float = 1.0, weights: tuple[float, ...] = (1.0, 0.5)):  # noqa: ANN201
+    """A Session-shaped object: a 3-neuron map in pixels, a fresh plan, a target and tracker estimates."""
+    from types import SimpleNamespace
+
+    from nao_bt.sim.config import RatesConfig, RoomConfig
+
+    def to_floor(uv: np.ndarray) -> np.ndarray:  # 1 px = 1 cm, image centre at the origin, y up
+        uv = np.asarray(uv, float).reshape(-1, 2)
+        return np.column_stack([(uv[:, 0] - 160.0) / 100.0, -(uv[:, 1] - 120.0) / 100.0])
+
+    config = SimpleNamespace(rates=RatesConfig(), room=RoomConfig(), furniture=(), objects=())
+    gt = SimpleNamespace(robot_x=0.5, robot_y=0.2, robot_yaw=0.1, person_x=-1.0, person_y=0.3, person_yaw=0.0,
+                         objects={"cup": (1.0, 1.0, 0.5)}, holding=None)
+    nao = SimpleNamespace(joint_positions=lambda: {"HeadYaw": 0.2},
+                          link_pose=lambda name: (np.array([0.5, 0.2, 0.31]), np.array([0, 0, 0, 1.0])))
+    world = SimpleNamespace(t=t, config=config, ceiling=SimpleNamespace(pixel_to_floor=to_floor),
+                            ground_truth=lambda: gt, nao=nao)
+    graph = SimpleNamespace(positions=lambda: np.array([[160.0, 120.0], [260.0, 120.0], [160.0, 20.0]]),
+                            edges=lambda: np.array([[0, 1], [0, 2]]), weights=lambda: np.array(weights))
+    smap = SimpleNamespace(n_neurons=3, graph=graph)
+    plan = SimpleNamespace(t=plan_t, reward=np.array([0.1, 0.2, 1.0]), u=np.linspace(-1, 1, 36),
+                           desired_orientation=math.pi / 2)
+    est = SimpleNamespace(robot=_Hyps(np.array([[210.0, 100.0]]), np.array([1.0])),
+                          person=_Hyps(np.zeros((0, 2)), np.zeros(0)), robot_orientation=math.pi)
+    io = SimpleNamespace(active_leaf="NavigateDNF", target=SimpleNamespace(node=2), client=_Client({"plan": plan}))
+    return SimpleNamespace(world=world, observation=SimpleNamespace(sonar_m=np.array([0.5, 0.9])), estimate=est,
+                           map=smap, io=io)
+
+
+def test_run_hook_places_the_map_and_the_plan_on_the_floor() -> None:
+    """The hook converts map pixels and hypotheses to metres, O^d and O^p to world yaws, and passes reward and target."""
+    from nao_bt.viz.hook import RunViewer
+
+    session = fake_session()
+    hook = RunViewer(session.world, live=False, record=None)
+    f = hook.frame(session)
+    np.testing.assert_allclose(f.map_nodes_xy, [[0, 0], [1, 0], [0, 1]])
+    np.testing.assert_allclose(f.robot_hyps, [[0.5, 0.2]])
+    assert f.desired_heading == pytest.approx(0.0)  # image angle 90 deg = image +x = world +X
+    assert f.robot_heading_estimate == pytest.approx(math.pi / 2)  # image angle 180 deg = image -y = world +Y
+    np.testing.assert_allclose(f.reward, [0.1, 0.2, 1.0])
+    np.testing.assert_array_equal(f.targets, [2])
+    assert f.robot_z == pytest.approx(0.31) and f.active_leaf == "NavigateDNF"
+
+
+def test_run_hook_bumps_map_version_only_when_the_map_changes() -> None:
+    """Two ticks of the same map share a version; a changed weight gives a new one."""
+    from nao_bt.viz.hook import RunViewer
+
+    hook = RunViewer(fake_session().world, live=False, record=None)
+    v1 = hook.frame(fake_session()).map_version
+    v2 = hook.frame(fake_session(t=1.1, plan_t=1.1)).map_version
+    v3 = hook.frame(fake_session(t=1.2, plan_t=1.2, weights=(0.0, 0.5))).map_version
+    assert v1 == v2 and v3 != v2
+
+
+def test_run_hook_hides_a_stale_plan() -> None:
+    """A plan from 5 s ago (navigation not running) draws no DNF, no O^d and no reward."""
+    from nao_bt.viz.hook import RunViewer
+
+    session = fake_session(t=6.0, plan_t=1.0)
+    f = RunViewer(session.world, live=False, record=None).frame(session)
+    assert f.dnf_u is None and f.desired_heading is None and f.reward is None
+
+
+def test_run_hook_writes_the_replay_on_close(tiny_urdf: Path, tmp_path: Path) -> None:
+    """With record=FILE, close() writes a replay page holding the map's edges."""
+    from nao_bt.viz.hook import RunViewer
+
+    session = fake_session()
+    hook = RunViewer(session.world, live=False, record=tmp_path / "run.html", urdf_path=tiny_urdf, out=None)
+    hook.update(session)
+    hook.close()
+    paths = {c.get("path") for c in decode_page((tmp_path / "run.html").read_text())}
+    assert "/meshcat/map/edges/v0" in paths
