@@ -27,6 +27,7 @@ import os
 import time
 from dataclasses import dataclass, replace
 
+import cv2
 import numpy as np
 import pybullet as p
 
@@ -148,20 +149,25 @@ def record(model: str, seconds: float, seed: int, kidnap_every: float = 25.0,
 
 
 def with_distractor(rec: Recording, lag: int = 370) -> list[np.ndarray]:
-    """Frames with a second person: the person's pixels from ``lag`` frames earlier pasted in."""
+    """Frames with a second person from frame ``lag`` on: the person's pixels ``lag`` frames earlier pasted in.
+
+    Before that the person is alone, so the track starts on the right one; the pasted pixels are the
+    source frame's foreground within 45 px of its person, without the robot's marker colours.
+    """
     out = []
+    yy, xx = np.ogrid[: rec.background.shape[0], : rec.background.shape[1]]
     for i, f in enumerate(rec.frames):
-        j = i - lag if i >= lag else i + lag
-        if j >= len(rec.frames):
+        if i < lag:
             out.append(f)
             continue
+        j = i - lag
         src = rec.frames[j]
         diff = np.abs(src.astype(np.int16) - rec.background.astype(np.int16)).max(axis=2) > 25
-        yy, xx = np.ogrid[: f.shape[0], : f.shape[1]]
-        cx, cy = rec.person_seen[j]
-        near = (xx - cx) ** 2 + (yy - cy) ** 2 <= 45**2
+        hue = cv2.cvtColor(src, cv2.COLOR_RGB2HSV)[..., 0]
+        marker = (hue >= 75) & (hue <= 165)  # cyan .. magenta
+        px, py = rec.person_seen[j]
+        paste = diff & ~marker & ((xx - px) ** 2 + (yy - py) ** 2 <= 45**2)
         g = f.copy()
-        paste = diff & near
         g[paste] = src[paste]
         out.append(g)
     return out
@@ -184,6 +190,28 @@ def track(rec: Recording, calibrated: bool, frames: list[np.ndarray] | None = No
 def _best(h) -> np.ndarray:
     b = h.best()
     return np.full(2, np.nan) if b is None else b
+
+
+def captures(rec: Recording, run: dict, lag: int = 370) -> dict:
+    """How often and how long the person's track sat on the pasted distractor instead of the person.
+
+    A frame counts as captured when the best hypothesis is within 10 px of the distractor and more than
+    20 px from the person (floor pixels), among frames where both are visible.
+    """
+    pp = np.array([_best(e.person) for e in run["est"]])
+    n = len(rec.t)
+    dist = np.full((n, 2), np.nan)
+    dist[lag:] = rec.person_floor[: n - lag]
+    both = np.zeros(n, bool)
+    both[lag:] = rec.person_visible[lag:] & rec.person_visible[: n - lag]
+    on_d = (np.linalg.norm(pp - dist, axis=1) < 10.0) & (np.linalg.norm(pp - rec.person_floor, axis=1) > 20.0)
+    cap = on_d & both
+    runs, cur = [], 0
+    for c in on_d[lag:]:
+        cur = cur + 1 if c else 0
+        runs.append(cur)
+    return {"captured_fraction": float(cap.sum() / max(both.sum(), 1)),
+            "longest_capture": 0.1 * (max(runs) if runs else 0)}
 
 
 def score(rec: Recording, run: dict, calibrated: bool) -> dict:
@@ -256,16 +284,20 @@ def main() -> None:
         print(f"\n== {model}: {len(rec.frames)} frames ({args.seconds:.0f} s simulated, recorded in "
               f"{time.perf_counter() - t0:.0f} s); person visible {rec.person_visible.mean():.0%}, robot visible "
               f"{rec.robot_visible.mean():.0%}; {len(rec.kidnaps)} kidnaps, {len(rec.occlusions)} staged occlusions")
+        d_run = track(rec, True, with_distractor(rec))
         results = {
             "seen": score(rec, track(rec, False), False),
             "floor": score(rec, track(rec, True), True),
-            "floor+distractor": score(rec, track(rec, True, with_distractor(rec)), True),
+            "floor+distractor": score(rec, d_run, True),
         }
+        cap = captures(rec, d_run)
         print(f"{'metric':28s}" + "".join(f"{name:>18s}" for name in results))
         for key, unit in zip(keys, units):
             print(f"{key + ' [' + unit + ']':28s}" + "".join(f"{r[key]:18.2f}" for r in results.values()))
         r = results["seen"]
         print(f"{'reappearances scored':28s}{r['n_reappearances']:18d}")
+        print(f"distractor (from t = 37 s): track on it instead of the person in {cap['captured_fraction']:.1%} "
+              f"of the frames both are visible; longest such stretch {cap['longest_capture']:.1f} s")
         print(f"(ms = wall time per frame, cpu_ms = the tracking thread's CPU time; load average "
               f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
 

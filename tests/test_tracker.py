@@ -160,3 +160,83 @@ def test_bad_frame_raises_image_error(bg: np.ndarray) -> None:
     tracker = CeilingTracker(TrackerConfig(), bg, np.random.default_rng(0))
     with pytest.raises(ImageError):
         tracker.update(np.zeros((240, 320), np.uint8), 0.0)
+
+
+# ------------------------------------------------------------------------------------ rendered worlds
+# The recording and scoring code is the benchmark's (benchmarks/bench_tracker.py), run here on a short
+# sequence: 10 s, a staged 2 s occlusion of the person from t = 3 s, the robot kidnapped at t = 6 s.
+
+def _bench():
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    if "bench_tracker" in sys.modules:
+        return sys.modules["bench_tracker"]
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_tracker.py"
+    spec = importlib.util.spec_from_file_location("bench_tracker", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["bench_tracker"] = mod  # dataclasses look their module up there
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module", params=["fisheye", "pinhole"])
+def rendered(request: pytest.FixtureRequest) -> tuple:
+    pytest.importorskip("pybullet")
+    bench = _bench()
+    rec = bench.record(request.param, seconds=10.0, seed=0, kidnap_every=6.0, occlude_every=6.0)
+    seen = bench.score(rec, bench.track(rec, calibrated=False), calibrated=False)
+    floor = bench.score(rec, bench.track(rec, calibrated=True), calibrated=True)
+    return rec, seen, floor
+
+
+def test_rendered_position_errors_within_bounds(rendered: tuple) -> None:
+    """On rendered frames the position error while visible has median <= 4 px and p95 <= 10 px for both agents."""
+    _, seen, _ = rendered
+    assert seen["person_median"] <= 4.0 and seen["person_p95"] <= 10.0
+    assert seen["robot_median"] <= 4.0 and seen["robot_p95"] <= 10.0
+
+
+def test_rendered_floor_positions_within_bounds(rendered: tuple) -> None:
+    """With the calibration, floor-point positions meet the same bounds against floor_to_pixel at z = 0."""
+    _, _, floor = rendered
+    assert floor["person_median"] <= 4.0 and floor["person_p95"] <= 10.0
+    assert floor["robot_median"] <= 4.0 and floor["robot_p95"] <= 10.0
+
+
+def test_rendered_orientation_error_within_bounds(rendered: tuple) -> None:
+    """The robot's image-angle orientation has a median error of at most 10 deg."""
+    _, seen, floor = rendered
+    assert seen["orient_median"] <= 10.0 and floor["orient_median"] <= 10.0
+
+
+def test_rendered_occlusion_is_survived(rendered: tuple) -> None:
+    """Through a staged 2 s occlusion the person is within 10 px again at most 1 s after it ends."""
+    rec, seen, _ = rendered
+    assert rec.occlusions, "the recording should contain a staged occlusion"
+    assert seen["occlusion_reacquire_max"] <= 1.0
+
+
+def test_rendered_kidnapped_robot_is_reacquired(rendered: tuple) -> None:
+    """After the robot is teleported, position (10 px) and heading (20 deg) are right again within 1 s."""
+    rec, seen, floor = rendered
+    assert rec.kidnaps, "the recording should contain a kidnapping"
+    assert seen["kidnap_reacquire_max"] <= 1.0 and floor["kidnap_reacquire_max"] <= 1.0
+
+
+def test_calibration_agrees_with_the_rendering_camera(rendered: tuple) -> None:
+    """The tracker's calibration moves a point seen at 1.2 m to exactly where the camera shows its floor point."""
+    pytest.importorskip("pybullet")
+    from nao_bt.sim.cameras import CeilingCamera  # noqa: F401  (the World built rec.calibration from it)
+
+    rec, _, _ = rendered
+    bench = _bench()
+    world = bench._world(rec.model, seed=0)
+    try:
+        xy = np.array([[-2.0, -1.5], [0.3, 0.2], [1.8, 1.4]])
+        seen = world.ceiling.floor_to_pixel(xy, 1.2)
+        np.testing.assert_allclose(rec.calibration.to_floor(seen, 1.2), world.ceiling.floor_to_pixel(xy, 0.0),
+                                   atol=1e-6)
+    finally:
+        world.close()

@@ -135,12 +135,13 @@ class ParticleFilter:
             np.minimum(col, self._hi[j], out=col)
 
     # ------------------------------------------------------------ measurement
-    def predictive_likelihood(self, z: np.ndarray, sigma: float) -> np.ndarray:
+    def predictive_likelihood(self, z: np.ndarray, sigma: float, radius: np.ndarray | float = 0.0) -> np.ndarray:
         """How well the current belief explains candidate detections (used for gating and association).
 
         Args:
             z: candidate positions, shape (m, 2), [px].
             sigma: width of the kernel around each particle, [px].
+            radius: each candidate's extent, scalar or shape (m,), [px]; distances within it count as 0.
 
         Returns:
             For each candidate the weighted mean of exp(-d^2 / (2 sigma^2)) over particles, shape (m,), in [0, 1].
@@ -148,21 +149,26 @@ class ParticleFilter:
         z = np.asarray(z, float).reshape(-1, 2)
         if z.shape[0] == 0 or not self.initialized:
             return np.zeros(z.shape[0])
-        d2 = ((self.particles[None, :, 0:2] - z[:, None, :]) ** 2).sum(axis=2)
-        return np.exp(-0.5 * d2 / (sigma * sigma)) @ self.weights
+        d = np.sqrt(((self.particles[None, :, 0:2] - z[:, None, :]) ** 2).sum(axis=2))
+        d = np.maximum(d - np.broadcast_to(np.asarray(radius, float), (z.shape[0],))[:, None], 0.0)
+        return np.exp(-0.5 * (d * d) / (sigma * sigma)) @ self.weights
 
-    def update(self, z: np.ndarray, sigma: float | None = None) -> float:
+    def update(self, z: np.ndarray, sigma: float | None = None, radius: float = 0.0) -> float:
         """Weight particles by a Gaussian likelihood around one detection and resample when degenerate.
 
         Args:
             z: the associated detection, shape (2,), [px].
             sigma: measurement standard deviation, [px] (default: the config's).
+            radius: extent of the detection, [px]: particles within it are equally likely (a blob that
+                holds the target somewhere, e.g. two merged people), the Gaussian falls off outside.
 
         Returns:
             The effective sample size after weighting (before resampling), [particles].
         """
         s = self.config.measurement_sigma if sigma is None else float(sigma)
         d2 = ((self.particles[:, 0:2] - np.asarray(z, float)) ** 2).sum(axis=1)
+        if radius > 0.0:
+            d2 = np.maximum(np.sqrt(d2) - radius, 0.0) ** 2
         logw = np.log(np.maximum(self.weights, 1e-300)) - 0.5 * d2 / (s * s)
         logw -= logw.max()
         w = np.exp(logw)

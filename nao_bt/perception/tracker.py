@@ -100,7 +100,10 @@ class TrackerConfig:
         reacquire_after: an unexplained detection re-initializes a track not supported for this long, [s].
         distractor_gate: distance within which a detection continues a distractor track, [px].
         distractor_timeout: a distractor track unseen for this long is forgotten, [s].
-        shared_sigma: measurement sigma for a blob shared with a known distractor (merged blobs), [px].
+        merge_coast: while merged with a distractor the target only predicts for this long, then the merged
+            blob keeps it inside (flat likelihood over the blob), [s].
+        merge_area_ratio: a blob a distractor claims counts as merged with the target only if its area exceeds
+            the distractor's usual area by this factor, [1].
         confidence_tau: time constant with which confidence decays while detections are missing, [s].
         lone_half_sigma: measurement sigma of a marker candidate made of one colour half only, [px].
         centroid_sigma: centroid noise of one marker half, used for the orientation's measurement noise, [px].
@@ -125,7 +128,8 @@ class TrackerConfig:
     reacquire_after: float = 0.15  # [s]
     distractor_gate: float = 25.0  # [px]
     distractor_timeout: float = 2.0  # [s]
-    shared_sigma: float = 10.0  # [px]
+    merge_area_ratio: float = 1.3  # [1]
+    merge_coast: float = 1.0  # [s]
     confidence_tau: float = 1.0  # [s]
     lone_half_sigma: float = 3.5  # [px]
     centroid_sigma: float = 0.35  # [px]
@@ -143,13 +147,17 @@ class _Distractors:
     robot, a person stepping out from behind furniture) is not, so it can.
     """
 
-    def __init__(self, gate: float, timeout: float) -> None:
+    def __init__(self, gate: float, timeout: float, growth: float) -> None:
         self.gate = gate
         self.timeout = timeout
+        self.growth = growth
+        self.now = 0.0
+        self.matched = np.zeros(0)
         self.pos = np.zeros((0, 2))
         self.vel = np.zeros((0, 2))
         self.last = np.zeros(0)
         self.established = np.zeros(0, bool)
+        self.area = np.zeros(0)
 
     def match(self, z: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Greedy nearest-neighbour matching of detections to predicted distractor positions.
@@ -164,22 +172,26 @@ class _Distractors:
             return out, dist
         pred = self.pos + self.vel * dt
         d = np.linalg.norm(z[:, None, :] - pred[None, :, :], axis=2)
+        # A track that only coasted lately (hidden, or merged with the target) may have drifted.
+        gate = self.gate + np.minimum(self.growth * np.maximum(self.now - self.matched, 0.0), self.gate)
+        d = np.where(d <= gate[None, :], d, np.inf)
         taken = np.zeros(self.pos.shape[0], bool)
         for flat in np.argsort(d, axis=None):
             i, j = np.unravel_index(flat, d.shape)
-            if d[i, j] > self.gate:
+            if not np.isfinite(d[i, j]):
                 break
             if out[i] >= 0 or taken[j]:
                 continue
             out[i], taken[j], dist[i] = j, True, d[i, j]
         return out, dist
 
-    def update(self, z: np.ndarray, owner: np.ndarray, t: float, dt: float, main_supported: bool,
-               shared: int = -1) -> None:
+    def update(self, z: np.ndarray, areas: np.ndarray, owner: np.ndarray, t: float, dt: float,
+               main_supported: bool, shared: int = -1) -> None:
         """Continue matched tracks, coast unmatched ones, start new ones, forget stale ones.
 
         Args:
             z: detections the main track did not take, shape (m, 2), [px].
+            areas: their blob areas, shape (m,), [px^2].
             owner: distractor track each continues (-1: a new one), shape (m,).
             t: time, [s].
             dt: time since the previous frame, [s].
@@ -195,7 +207,9 @@ class _Distractors:
                     v = (z[i] - self.pos[j]) / dt
                     self.vel[j] = 0.5 * self.vel[j] + 0.5 * v
                 self.pos[j] = z[i]
+                self.area[j] = 0.7 * self.area[j] + 0.3 * areas[i]
                 self.last[j] = t
+                self.matched[j] = t
                 self.established[j] |= main_supported
                 matched[j] = True
         coast = ~matched
@@ -209,15 +223,25 @@ class _Distractors:
             self.vel = np.vstack([self.vel, np.zeros((k, 2))])
             self.last = np.append(self.last, np.full(k, t))
             self.established = np.append(self.established, np.full(k, main_supported))
-        keep = (t - self.last) <= self.timeout
-        self.pos, self.vel, self.last, self.established = (
-            self.pos[keep], self.vel[keep], self.last[keep], self.established[keep])
+            self.area = np.append(self.area, areas[new])
+            self.matched = np.append(self.matched, np.full(k, t))
+        self._keep((t - self.last) <= self.timeout)
+
+    def near_established(self, z: np.ndarray, radius: float) -> np.ndarray:
+        """Whether each position lies within radius [px] of an established track, shape (m,)."""
+        known = self.pos[self.established]
+        if known.shape[0] == 0 or z.shape[0] == 0:
+            return np.zeros(z.shape[0], bool)
+        return np.linalg.norm(z[:, None, :] - known[None, :, :], axis=2).min(axis=1) <= radius
+
+    def _keep(self, keep: np.ndarray) -> None:
+        self.pos, self.vel, self.last, self.established, self.area, self.matched = (
+            self.pos[keep], self.vel[keep], self.last[keep], self.established[keep], self.area[keep],
+            self.matched[keep])
 
     def remove(self, j: int) -> None:
         """Forget one track (it became the main target)."""
-        keep = np.arange(self.pos.shape[0]) != j
-        self.pos, self.vel, self.last, self.established = (
-            self.pos[keep], self.vel[keep], self.last[keep], self.established[keep])
+        self._keep(np.arange(self.pos.shape[0]) != j)
 
 
 class _Track:
@@ -226,64 +250,91 @@ class _Track:
     def __init__(self, pf_config: ParticleFilterConfig, config: TrackerConfig, rng: np.random.Generator) -> None:
         self.pf = ParticleFilter(pf_config, rng)
         self.cfg = config
-        self.distractors = _Distractors(config.distractor_gate, config.distractor_timeout)
+        self.distractors = _Distractors(config.distractor_gate, config.distractor_timeout,
+                                        pf_config.max_speed)
         self.last_support = -np.inf
         self.quality = 0.0
         self.supported = False
         self.reinitialized = False
+        self.area = 0.0
+        self.merged_since = np.inf
 
     def predict(self, dt: float, t: float) -> None:
         lost = t - self.last_support if np.isfinite(self.last_support) else 0.0
         self.pf.predict(dt, lost_for=lost if lost > 1.5 * max(dt, 1e-3) else 0.0)
         self.supported = False
 
-    def observe(self, z: np.ndarray, scores: np.ndarray, sigmas: np.ndarray, t: float, dt: float) -> int:
+    def observe(self, z: np.ndarray, scores: np.ndarray, sigmas: np.ndarray, areas: np.ndarray, t: float,
+                dt: float) -> int:
         """Associate at most one detection, update the filter; return its index or -1."""
         cfg = self.cfg
         chosen = -1
         self.reinitialized = False
+        self.distractors.now = t
         if z.shape[0]:
             owner, dist = self.distractors.match(z, dt)
             est = np.append(self.distractors.established, False)[owner]  # owner -1 -> False
+            claimed = np.zeros(z.shape[0], bool)
             if self.pf.initialized:
                 lik = self.pf.predictive_likelihood(z, cfg.gate_sigma)
                 ok = lik >= cfg.gate_min
+                # A blob a known distractor is in may be the two merged: it holds the target anywhere in it.
+                radius = np.where(est, np.sqrt(areas / np.pi), 0.0)
+                lik_blob = self.pf.predictive_likelihood(z, cfg.gate_sigma, radius)
+                ok |= est & (lik_blob >= cfg.gate_min)
                 if ok.any():
-                    # A gated detection that an established distractor explains better stays the distractor's,
-                    # unless every gated detection is such a one (then the blobs have merged: shared below).
+                    # A gated detection that an established distractor explains better stays the distractor's.
+                    # If every gated detection is such a one, the target either merged with the distractor
+                    # (the blob is clearly bigger than the distractor alone: shared below) or it vanished
+                    # next to it (then nothing is associated and the filter predicts).
                     main_cost = -2.0 * np.log(np.maximum(lik, 1e-300))
                     claimed = est & ((dist / cfg.gate_sigma) ** 2 < main_cost)
-                    pick = ok & ~claimed if (ok & ~claimed).any() else ok
-                    chosen = int(np.argmax(np.where(pick, lik * scores, -1.0)))
+                    pick = ok & ~claimed & (lik >= cfg.gate_min)
+                    if not pick.any():
+                        own_area = np.append(self.distractors.area, np.inf)[owner]
+                        pick = ok & (areas > cfg.merge_area_ratio * own_area)
+                    if pick.any():
+                        chosen = int(np.argmax(np.where(pick, np.maximum(lik, lik_blob) * scores, -1.0)))
             if chosen < 0:
                 lost = t - self.last_support if np.isfinite(self.last_support) else np.inf
-                free = np.flatnonzero(~est)
+                # Not a known distractor, nor a piece next to one (a split or partly hidden blob).
+                near = self.distractors.near_established(z, cfg.distractor_gate)
+                free = np.flatnonzero(~est & ~near)
                 if free.size and (not self.pf.initialized or lost >= cfg.reacquire_after):
                     chosen = int(free[np.argmax(scores[free])])
                     self.pf.initialize(z[chosen])
                     self.reinitialized = True
-            shared = -1
+            # Merged: a known distractor is at the chosen blob, and the blob is clearly bigger than the target
+            # usually is (or the distractor explained it better, see above).
+            d_area = np.append(self.distractors.area, 0.0)[owner]
+            merged = chosen >= 0 and bool(claimed[chosen] or (
+                est[chosen] and self.area > 0 and areas[chosen] > cfg.merge_area_ratio * self.area
+                and d_area[chosen] > (cfg.merge_area_ratio - 1.0) * self.area))
             if chosen >= 0:
-                j = int(owner[chosen])
-                sigma = float(sigmas[chosen])
-                if j >= 0 and self.distractors.established[j]:
-                    # The blob is also where a known distractor is (they merged, or one hides the other):
-                    # a weak update, so the filter coasts on its own motion until they separate.
-                    shared = j
-                    sigma = max(sigma, cfg.shared_sigma)
-                elif j >= 0:
-                    # A not-established track was this target all along (seen while the target was lost).
-                    self.distractors.remove(j)
-                    owner = np.where(owner > j, owner - 1, owner)
-                owner[chosen] = -1
-                self.pf.update(z[chosen], sigma)
+                # A blob a known distractor also explains (they merged): the filter coasts on its own
+                # motion until they separate; a merge that lasts gets weak updates so the belief stays near.
+                if not merged:
+                    self.pf.update(z[chosen], float(sigmas[chosen]))
+                    self.area = float(areas[chosen]) if self.area <= 0 else 0.7 * self.area + 0.3 * float(areas[chosen])
+                    self.merged_since = np.inf
+                else:
+                    # Merged with a distractor: coast on the target's own motion (the best cue to tell the two
+                    # apart when they separate); a merge that lasts keeps the particles inside the blob
+                    # (flat likelihood over it) without pulling them to its centroid.
+                    self.merged_since = min(self.merged_since, t)
+                    if t - self.merged_since >= cfg.merge_coast:
+                        self.pf.update(z[chosen], float(sigmas[chosen]),
+                                       radius=float(np.sqrt(areas[chosen] / np.pi)))
                 self.last_support = t
                 self.supported = True
                 self.quality = 0.7 * self.quality + 0.3 * float(scores[chosen])
-            rest = np.arange(z.shape[0]) != chosen
-            self.distractors.update(z[rest], owner[rest], t, dt, self.supported, shared)
+            # Distractor tracks continue with the detections the target did not take.
+            rest = np.flatnonzero(np.arange(z.shape[0]) != chosen)
+            owner_rest, _ = self.distractors.match(z[rest], dt)
+            shared = int(owner[chosen]) if merged and int(owner[chosen]) not in set(owner_rest.tolist()) else -1
+            self.distractors.update(z[rest], areas[rest], owner_rest, t, dt, self.supported, shared)
         else:
-            self.distractors.update(z, np.zeros(0, int), t, dt, False)
+            self.distractors.update(z, np.zeros(0), np.zeros(0, int), t, dt, False)
         return chosen
 
     def hypotheses(self, t: float) -> Hypotheses:
@@ -396,11 +447,11 @@ class CeilingTracker:
             det = detect(image, self.background, cfg.detector, colour_mask=learn)
             self.last_detections = det
             z, sig = self._person_measurements(det)
-            self._person.observe(z, det.person.scores, sig, t, dt)
+            self._person.observe(z, det.person.scores, sig, det.person.areas, t, dt)
             m = det.markers
             z, angles, seps = self._marker_measurements(det)
             sig = np.where(seps > 0, cfg.robot_filter.measurement_sigma, cfg.lone_half_sigma)
-            k = self._robot.observe(z, m.scores, sig, t, dt)
+            k = self._robot.observe(z, m.scores, sig, m.areas, t, dt)
             if self._robot.reinitialized:
                 self._heading.reset()
             if k >= 0 and seps[k] > 0:
