@@ -206,14 +206,16 @@ def test_object_photo_unknown_name(fresh: World) -> None:
 
 
 def test_grasp_within_reach_and_release(fresh: World) -> None:
-    """A grasp command next to the bottle picks it up; release puts it down; out of reach nothing happens."""
+    """A grasp next to the bottle picks it up (sonars ignore it); release lets go; out of reach nothing happens."""
     bottle = fresh.object_position("bottle")
     fresh.teleport_robot(bottle[0], bottle[1] - 1.2, math.pi / 2)
     assert fresh.tick(Command(grasp="bottle")).holding is None
     fresh.teleport_robot(bottle[0], bottle[1] - 0.4, math.pi / 2)
     obs = fresh.tick(Command(grasp="bottle"))
     assert obs.holding == "bottle" and fresh.ground_truth().holding == "bottle"
+    assert fresh.scene.objects["bottle"] in fresh.sonars.ignore_bodies  # the sonars see past the hand
     assert fresh.tick(Command(release=True)).holding is None
+    assert fresh.scene.objects["bottle"] not in fresh.sonars.ignore_bodies
 
 
 def test_gap_open_for_person_closed_for_robot(fresh: World) -> None:
@@ -311,3 +313,13 @@ def test_object_photo_angle_changes_view(fresh: World) -> None:
     b = fresh.render_object_photo("book", distance=0.6, angle_deg=30.0)
     assert np.array_equal(a, fresh.render_object_photo("book", distance=0.6))
     assert np.abs(a.astype(int) - b.astype(int)).mean() > 5.0
+
+
+def test_person_starts_away_from_robot(home_config: WorldConfig) -> None:
+    """For several seeds the person starts at least 1 m from the robot's start."""
+    off = dataclasses.replace(home_config, ceiling=dataclasses.replace(home_config.ceiling, enabled=False),
+                              head=dataclasses.replace(home_config.head, enabled=False))
+    for seed in range(4):
+        with World(off, seed=seed) as w:
+            g = w.ground_truth()
+            assert math.hypot(g.person_x - g.robot_x, g.person_y - g.robot_y) >= 1.0

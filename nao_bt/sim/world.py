@@ -27,6 +27,8 @@ from nao_bt.types import Command, Observation
 STREAMS: dict[str, int] = {"robot": 0, "person": 1, "sonar": 2}
 #: The hand reaches an object whose centre is at most this far (horizontally) from the torso, [m].
 GRASP_REACH: float = 0.45
+#: The walking person starts at least this far from the robot, [m] (if the free floor allows).
+PERSON_START_DISTANCE: float = 1.0
 #: Mass given to graspable objects (Nao.attach holds only movable bodies), [kg].
 GRASPABLE_MASS: float = 0.2
 
@@ -189,7 +191,13 @@ class World:
         self._person_paused: Any = None  # the walking logic while the person stands still
         if cfg.person.enabled:
             pcfg = _as_config(PersonConfig, cfg.person.config, f"{cfg.path}: person")
-            self.person = Person(c, self._grids["person"], pcfg, self._person_rng)
+            start = None
+            if pcfg.trajectory_csv is None:  # start the person away from the robot (they never collide)
+                for _ in range(100):
+                    start = self._grids["person"].random_free_point(self._person_rng)
+                    if math.hypot(start[0] - cfg.robot.x, start[1] - cfg.robot.y) >= PERSON_START_DISTANCE:
+                        break
+            self.person = Person(c, self._grids["person"], pcfg, self._person_rng, start_xy=start)
         self.ceiling = CeilingCamera(c, _as_config(CeilingCameraConfig, cfg.ceiling.config, f"{cfg.path}: cameras.ceiling"),
                                      room)
         self.head = HeadCamera(c, lambda: self.nao.link_pose("CameraTop"),
@@ -229,7 +237,9 @@ class World:
         """
         self._check_open()
         if command.release and self.nao.holding is not None:
+            held = self.nao.holding
             self.nao.detach()
+            self.sonars.ignore_bodies = self.sonars.ignore_bodies - {held}
             self._holding = None
         if command.grasp is not None and self.nao.holding is None:
             self._try_grasp(command.grasp)
@@ -271,7 +281,9 @@ class World:
         x, y, _ = self.nao.pose()
         ox, oy, _ = self.object_position(name)
         if math.hypot(ox - x, oy - y) <= GRASP_REACH:
-            self.nao.attach(self.scene.objects[name])
+            body = self.scene.objects[name]
+            self.nao.attach(body)
+            self.sonars.ignore_bodies = self.sonars.ignore_bodies | {body}  # the chest sonars see past the hand
             self._holding = name
 
     # ------------------------------------------------------------------------------------------ queries
