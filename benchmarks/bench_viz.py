@@ -189,7 +189,8 @@ def main() -> int:
     for work_ms in args.work_ms:
         it = calibrate(work_ms)
         base = run_loop(n, it, None)
-        print(f"\nwork {1000 * base.work / n:.1f} ms CPU per tick (asked {work_ms:.0f}); wall {1000 * base.wall / n:.1f} "
+        print(f"\nwork {1000 * base.work / n:.1f} ms CPU per tick (asked {work_ms:.0f}); "
+              f"wall {1000 * base.wall / n:.1f} "
               f"ms/tick without a viewer")
         with Viewer(None, urdf, realtime=True, out=None) as viewer:
             pid = viewer.server.proc.pid

@@ -52,7 +52,9 @@ def floor_mapping(world: Any) -> tuple[PixelToFloor, str]:
         try:
             from nao_bt.sim.cameras import CeilingCamera, CeilingCameraConfig  # its pure model; no physics client
 
-            cfg = world.ceiling.config if isinstance(world.ceiling.config, CeilingCameraConfig) else CeilingCameraConfig()
+            cfg = world.ceiling.config
+            if not isinstance(cfg, CeilingCameraConfig):
+                cfg = CeilingCameraConfig()
             cam = CeilingCamera(-1, cfg, (world.room.width, world.room.depth))
             return cam.pixel_to_floor, f"pixels placed with the world's ceiling camera ({cfg.model}, {cfg.height} m)"
         except ImportError:
@@ -79,7 +81,8 @@ def map_frame(smap: Any, to_floor: PixelToFloor) -> tuple[Any, int]:
 
     g = smap.graph
     px = np.asarray(g.positions(), float).reshape(-1, 2)
-    xy, edges, _, (c,) = place_on_floor(px, to_floor, g.edges(), edge_values=[np.asarray(g.weights(), float).reshape(-1)])
+    c = np.asarray(g.weights(), float).reshape(-1)
+    xy, edges, _, (c,) = place_on_floor(px, to_floor, g.edges(), edge_values=[c])
     frame = VizFrame(t=0.0, map_nodes_xy=xy, map_edges=edges, map_weights=c, map_version=1)
     return frame, len(px) - len(xy)
 

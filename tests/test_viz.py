@@ -31,7 +31,8 @@ TINY_URDF = """<?xml version="1.0"?>
     <visual><origin xyz="0 0 0.05"/><geometry><box size="0.1 0.15 0.2"/></geometry><material name="grey"/></visual>
   </link>
   <link name="head">
-    <visual><geometry><sphere radius="0.05"/></geometry><material name="white"><color rgba="1 1 1 1"/></material></visual>
+    <visual><geometry><sphere radius="0.05"/></geometry>
+      <material name="white"><color rgba="1 1 1 1"/></material></visual>
   </link>
   <link name="l_thigh">
     <visual><origin xyz="0 0 -0.05"/><geometry><cylinder radius="0.02" length="0.1"/></geometry></visual>
@@ -555,7 +556,7 @@ def fake_session(t: float = 1.0, plan_t: float = 1.0, weights: tuple[float, ...]
 
 
 def test_run_hook_places_the_map_and_the_plan_on_the_floor() -> None:
-    """The hook converts map pixels and hypotheses to metres, O^d and O^p to world yaws, and passes reward and target."""
+    """The hook turns map pixels and hypotheses into metres, O^d and O^p into world yaws, and passes reward, target."""
     from nao_bt.viz.hook import RunViewer
 
     session = fake_session()

@@ -332,7 +332,8 @@ class MemoryCanvas(Canvas):
         return set(self.objects) | set(self.transforms)
 
     def __repr__(self) -> str:
-        return f"MemoryCanvas({len(self.objects)} objects, {len(self.transforms)} transforms, {self.n_commands} commands)"
+        return (f"MemoryCanvas({len(self.objects)} objects, {len(self.transforms)} transforms, "
+                f"{self.n_commands} commands)")
 
 
 class ZmqCanvas(Canvas):

@@ -82,7 +82,8 @@ class DnfLayer:
         out.append(Part("heading/shaft", shaft, transform(x=shaft_len / 2) @ to_x))
         out.append(Part("heading/head", head, transform(x=shaft_len + (s.arrow_length - shaft_len) / 2) @ to_x))
         thin = mg.Mesh(mg.Cylinder(shaft_len, 0.007), material(ESTIMATE_RGB))
-        tip = mg.Mesh(mg.Cylinder(s.arrow_length - shaft_len, radiusTop=0.0, radiusBottom=0.022), material(ESTIMATE_RGB))
+        tip = mg.Mesh(mg.Cylinder(s.arrow_length - shaft_len, radiusTop=0.0, radiusBottom=0.022),
+                      material(ESTIMATE_RGB))
         out.append(Part("orientation/shaft", thin, transform(x=shaft_len / 2) @ to_x))
         out.append(Part("orientation/head", tip, transform(x=shaft_len + (s.arrow_length - shaft_len) / 2) @ to_x))
         return out

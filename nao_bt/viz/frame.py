@@ -156,7 +156,8 @@ class VizFrame:
         put(self, "robot_pose", _pose("robot_pose", self.robot_pose, 3))
         put(self, "person_pose", _pose("person_pose", self.person_pose, 2))
         put(self, "robot_joints", {str(k): float(v) for k, v in dict(self.robot_joints).items()})
-        put(self, "object_positions", {str(k): tuple(float(c) for c in v) for k, v in dict(self.object_positions).items()})
+        put(self, "object_positions",
+            {str(k): tuple(float(c) for c in v) for k, v in dict(self.object_positions).items()})
         for name in ("robot_hyps", "person_hyps", "map_nodes_xy"):
             put(self, name, _array(name, getattr(self, name), 2, 2))
         for name in ("robot_hyp_weights", "person_hyp_weights", "map_weights", "reward", "sonar_m"):
