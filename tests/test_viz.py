@@ -411,8 +411,9 @@ def test_server_rejects_a_malformed_host() -> None:
 # ------------------------------------------------------------------------------------- view CLI
 
 
-def test_view_cli_writes_a_page_of_a_saved_map(tmp_path: Path) -> None:
-    """`python -m nao_bt.view MAP --html OUT` writes a page holding the map's edges."""
+@pytest.fixture(scope="module")
+def saved_map(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int]:
+    """A map learned from a person walking an ellipse, saved; returns (path, neuron count)."""
     from nao_bt.model.persistence import save_map
     from nao_bt.model.sensorimotor_map import SensorimotorMap
 
@@ -420,14 +421,29 @@ def test_view_cli_writes_a_page_of_a_saved_map(tmp_path: Path) -> None:
     t = np.linspace(0.0, 6.0 * np.pi, 600)
     for p in np.column_stack([160 + 80 * np.cos(t), 120 + 60 * np.sin(t)]):
         smap.observe_person(p)
-    save_map(tmp_path / "map.npz", smap)
+    path = tmp_path_factory.mktemp("map") / "map.npz"
+    save_map(path, smap)
+    return path, smap.n_neurons
+
+
+def test_view_cli_writes_a_page_of_a_saved_map(saved_map: tuple[Path, int], tmp_path: Path) -> None:
+    """`python -m nao_bt.view MAP --html OUT` writes a page holding the map's edges."""
+    map_path, n_neurons = saved_map
     out = tmp_path / "map.html"
-    res = subprocess.run([sys.executable, "-m", "nao_bt.view", str(tmp_path / "map.npz"), "--html", str(out)],
+    res = subprocess.run([sys.executable, "-m", "nao_bt.view", str(map_path), "--html", str(out)],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     paths = {c.get("path") for c in decode_page(out.read_text())}
     assert "/meshcat/map/edges/v0" in paths
-    assert f"{smap.n_neurons} neurons" in res.stdout
+    assert f"{n_neurons} neurons" in res.stdout
+
+
+def test_view_cli_serves_the_map_on_loopback(saved_map: tuple[Path, int]) -> None:
+    """Without --html the view CLI serves the page on 127.0.0.1, prints its URL and exits after --seconds."""
+    res = subprocess.run([sys.executable, "-m", "nao_bt.view", str(saved_map[0]), "--seconds", "0"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert re.search(r"open http://127\.0\.0\.1:\d+/static/", res.stdout)
 
 
 def test_view_cli_bad_map_exits_2_without_traceback(tmp_path: Path) -> None:
