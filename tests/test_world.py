@@ -323,3 +323,28 @@ def test_person_starts_away_from_robot(home_config: WorldConfig) -> None:
         with World(off, seed=seed) as w:
             g = w.ground_truth()
             assert math.hypot(g.person_x - g.robot_x, g.person_y - g.robot_y) >= 1.0
+
+
+def test_robot_marker_visible_from_ceiling(fresh: World) -> None:
+    """Wherever the robot can stand (12 random free spots, near walls too), its magenta and cyan marker shows."""
+    grid = fresh.occupancy("robot")
+    rng = np.random.default_rng(1)
+    fresh.set_person_walking(False, at=(-2.0, -2.5))
+    for _ in range(12):
+        x, y = grid.random_free_point(rng)
+        fresh.teleport_robot(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))
+        hsv = cv2.cvtColor(fresh.render_ceiling(), cv2.COLOR_RGB2HSV)
+        u, v = fresh.ceiling.floor_to_pixel(np.array([[x, y]]), z=0.57)[0].astype(int)
+        window = hsv[max(0, v - 10):v + 11, max(0, u - 10):u + 11].reshape(-1, 3)
+        sat = window[:, 1] >= 110
+        magenta = np.sum(sat & (window[:, 0] >= 138) & (window[:, 0] <= 162))
+        cyan = np.sum(sat & (window[:, 0] >= 80) & (window[:, 0] <= 100))
+        assert magenta > 0 and cyan > 0, (x, y)
+
+
+def test_person_in_view_near_walls(fresh: World) -> None:
+    """At 1.0 m (the shirt's lower part) the person is inside the ceiling image on all of its free floor."""
+    grid = fresh.occupancy("person")
+    iy, ix = np.nonzero(grid.free)
+    uv = fresh.ceiling.floor_to_pixel(grid.cell_to_world(np.stack([ix, iy], 1)), z=1.0)
+    assert np.all((uv[:, 0] >= 0) & (uv[:, 0] <= 319) & (uv[:, 1] >= 0) & (uv[:, 1] <= 239))

@@ -64,7 +64,10 @@ cameras:
   ceiling:
     model: fisheye      # equidistant fish-eye like the paper's camera (or pinhole)
     height: 2.7         # above the room centre [m]
-    fov_deg: null       # null: the widest view that still shows the whole floor
+    fov_deg: null       # null: the widest view that still shows the whole floor, with the margin:
+    margin: 0.2         # 20 % of the half-image left around the floor so that what stands near a wall stays
+                        # in view: the robot's head (0.57 m) everywhere, the person's shirt at 1.0 m everywhere
+                        # and at 1.2 m on 98 % of its floor (with 0.02 only the floor fits: shirt 79-85 %)
     rate_hz: 10         # the paper's 10 fps
   head:
     rate_hz: 10
