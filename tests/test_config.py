@@ -253,3 +253,15 @@ def test_named_starts_and_narrow_path(tmp_path: Path) -> None:
     w["starts"] = {"bad": [1.0, 1.0, 0]}
     msg = error_of(tmp_path, w)
     assert "starts.bad" in msg and "crate" in msg
+
+
+def test_trajectory_csv_checked_at_load(tmp_path: Path) -> None:
+    """A trajectory CSV with a point outside the room is rejected when the world loads, naming the CSV's line."""
+    w = minimal()
+    w["person"] = {"trajectory_csv": "walk.csv"}
+    path = write(tmp_path, w)
+    (path.parent / "walk.csv").write_text("t,x,y\n0,0,0\n1,9,0\n", encoding="utf-8")
+    with pytest.raises(ConfigError) as info:
+        load_world(path)
+    msg = str(info.value)
+    assert str(path) in msg and "person.trajectory_csv" in msg and "walk.csv:3" in msg

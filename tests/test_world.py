@@ -348,3 +348,19 @@ def test_person_in_view_near_walls(fresh: World) -> None:
     iy, ix = np.nonzero(grid.free)
     uv = fresh.ceiling.floor_to_pixel(grid.cell_to_world(np.stack([ix, iy], 1)), z=1.0)
     assert np.all((uv[:, 0] >= 0) & (uv[:, 0] <= 319) & (uv[:, 1] >= 0) & (uv[:, 1] <= 239))
+
+
+def test_person_replays_trajectory(tmp_path, home_config: WorldConfig) -> None:
+    """With a trajectory CSV the person is where the CSV says at the CSV's times."""
+    csv = tmp_path / "walk.csv"
+    csv.write_text("t,x,y\n0,0.0,0.0\n2,1.0,0.0\n", encoding="utf-8")
+    off = dataclasses.replace(
+        home_config, ceiling=dataclasses.replace(home_config.ceiling, enabled=False),
+        head=dataclasses.replace(home_config.head, enabled=False),
+        person=dataclasses.replace(home_config.person, trajectory_csv=csv,
+                                   config=dataclasses.replace(home_config.person.config, trajectory_csv=str(csv))))
+    with World(off, seed=0) as w:
+        for _ in range(10):
+            w.tick(Command())
+        g = w.ground_truth()
+    assert (g.person_x, g.person_y) == pytest.approx((0.5, 0.0), abs=1e-6)

@@ -676,8 +676,8 @@ class _Loader:
                 d.pop(k, None)
         return CameraSection(enabled=enabled, rate_hz=rate, config=self.external(which, d, where))
 
-    def person(self, raw: Any) -> PersonSection:
-        """The person section."""
+    def person(self, raw: Any, room: RoomConfig) -> PersonSection:
+        """The person section (a trajectory CSV is read and checked against the room now)."""
         cls = external_config_class("person")
         own = ["enabled", "clearance", "trajectory_csv"]
         theirs = [f.name for f in dataclasses.fields(cls) if f.init] if cls else []
@@ -686,6 +686,8 @@ class _Loader:
         clearance = self.number(d.get("clearance", PersonSection.clearance), "person.clearance", positive=True)
         csv = d.get("trajectory_csv")
         csv_path = None if csv is None else self.file(csv, "person.trajectory_csv", confine=False)
+        if csv_path is not None:
+            self.trajectory(csv_path, room)
         for k in own:
             if k not in theirs:
                 d.pop(k, None)
@@ -695,6 +697,19 @@ class _Loader:
             d["clearance"] = clearance
         return PersonSection(enabled=enabled, clearance=clearance, trajectory_csv=csv_path,
                              config=self.external("person", d, "person"))
+
+    def trajectory(self, path: Path, room: RoomConfig) -> None:
+        """Check a person trajectory CSV with nao_bt.sim.person's reader (when that module is there)."""
+        try:
+            from nao_bt.sim.person import load_trajectory
+        except ImportError:
+            return
+        from nao_bt.errors import TrajectoryError
+
+        try:
+            load_trajectory(path, (room.width, room.depth))
+        except TrajectoryError as exc:
+            self.fail("person.trajectory_csv", str(exc))
 
     def robot(self, raw: Any, room: RoomConfig, furniture: Sequence[FurnitureConfig],
               objects: Sequence[ObjectConfig]) -> RobotSection:
@@ -858,7 +873,7 @@ def load_world(path: str | Path) -> WorldConfig:
     occ = ld.mapping(d.get("occupancy"), "occupancy", ["cell_size"])
     occupancy = OccupancySection(cell_size=ld.number(occ.get("cell_size", OccupancySection.cell_size),
                                                      "occupancy.cell_size", positive=True))
-    person = ld.person(d.get("person"))
+    person = ld.person(d.get("person"), room)
     robot = ld.robot(d.get("robot"), room, furniture, objects)
     return WorldConfig(
         path=path.resolve(),
