@@ -364,3 +364,19 @@ def test_person_replays_trajectory(tmp_path, home_config: WorldConfig) -> None:
             w.tick(Command())
         g = w.ground_truth()
     assert (g.person_x, g.person_y) == pytest.approx((0.5, 0.0), abs=1e-6)
+
+
+def test_released_object_falls_and_rests(fresh: World) -> None:
+    """A released bottle falls to the floor, comes to rest and is a fixed body again."""
+    bottle = fresh.object_position("bottle")
+    fresh.teleport_robot(bottle[0], bottle[1] - 0.4, math.pi / 2)
+    fresh.tick(Command(grasp="bottle"))
+    for _ in range(3):
+        fresh.tick(Command(x=-1.0))  # step back from the table so the bottle drops on the floor
+    fresh.tick(Command(release=True))
+    for _ in range(30):
+        fresh.tick(Command())
+    z = fresh.object_position("bottle")[2]
+    body = fresh.scene.objects["bottle"]
+    assert z < 0.3
+    assert p.getDynamicsInfo(body, -1, physicsClientId=fresh.client)[0] == 0.0

@@ -29,8 +29,10 @@ STREAMS: dict[str, int] = {"robot": 0, "person": 1, "sonar": 2}
 GRASP_REACH: float = 0.45
 #: The walking person starts at least this far from the robot, [m] (if the free floor allows).
 PERSON_START_DISTANCE: float = 1.0
-#: Mass given to graspable objects (Nao.attach holds only movable bodies), [kg].
+#: Mass a grasped object gets (Nao.attach holds only movable bodies; resting objects are fixed), [kg].
 GRASPABLE_MASS: float = 0.2
+#: A released object is fixed again after lying still for this many ticks.
+SETTLE_TICKS: int = 5
 
 
 @dataclass(frozen=True)
@@ -161,10 +163,8 @@ class World:
         self.scene = SceneBuilder(c)
         for piece in cfg.furniture:
             self.scene.build_furniture(piece)
-        for obj in cfg.objects:
+        for obj in cfg.objects:  # objects rest as fixed bodies (cheaper physics); grasping gives them mass
             self.scene.build_object(obj)
-            if obj.graspable:  # Nao.attach holds only movable bodies: give graspable objects a small mass
-                p.changeDynamics(self.scene.objects[obj.name], -1, mass=GRASPABLE_MASS, physicsClientId=c)
         self.scene.build_room(cfg.room)
         self._furniture_start = {n: self._base_xy_yaw(b) for n, b in self.scene.furniture.items()}
 
@@ -209,6 +209,7 @@ class World:
         self._camera_on = {"ceiling": cfg.ceiling.enabled, "head": cfg.head.enabled}
         self._stamp = {"ceiling": math.nan, "head": math.nan}
         self._holding: str | None = None
+        self._falling: dict[int, int] = {}  # released objects not yet at rest -> ticks they have lain still
         graspable = {o.name for o in cfg.objects if o.graspable}
         movable = [b for n, b in self.scene.furniture.items() if not cfg.furniture_named(n).static]
         movable += [b for n, b in self.scene.objects.items() if n in graspable]
@@ -241,6 +242,7 @@ class World:
             self.nao.detach()
             self.sonars.ignore_bodies = self.sonars.ignore_bodies - {held}
             self._holding = None
+            self._falling[held] = 0
         if command.grasp is not None and self.nao.holding is None:
             self._try_grasp(command.grasp)
         self.nao.move_toward(command)
@@ -249,6 +251,8 @@ class World:
             p.stepSimulation(physicsClientId=self.client)
         self._tick += 1
         self.t = self._tick * self._steps * self._dt
+        if self._falling:
+            self._settle_released()
         if self.person is not None:
             self.person.step(self._steps * self._dt)
         ceiling_img = self._frame("ceiling", self._camera_on["ceiling"], self.render_ceiling)
@@ -282,9 +286,22 @@ class World:
         ox, oy, _ = self.object_position(name)
         if math.hypot(ox - x, oy - y) <= GRASP_REACH:
             body = self.scene.objects[name]
+            self._falling.pop(body, None)
+            p.changeDynamics(body, -1, mass=GRASPABLE_MASS, lateralFriction=0.8, rollingFriction=0.002,
+                             spinningFriction=0.002, physicsClientId=self.client)  # attach needs mass; no endless rolling
             self.nao.attach(body)
             self.sonars.ignore_bodies = self.sonars.ignore_bodies | {body}  # the chest sonars see past the hand
             self._holding = name
+
+    def _settle_released(self) -> None:
+        """Fix a released object again once it has lain still for SETTLE_TICKS ticks."""
+        for body in list(self._falling):
+            lin, ang = p.getBaseVelocity(body, physicsClientId=self.client)
+            still = math.hypot(*lin) < 1e-3 and math.hypot(*ang) < 1e-2
+            self._falling[body] = self._falling[body] + 1 if still else 0
+            if self._falling[body] >= SETTLE_TICKS:
+                p.changeDynamics(body, -1, mass=0.0, physicsClientId=self.client)
+                del self._falling[body]
 
     # ------------------------------------------------------------------------------------------ queries
     @property
