@@ -192,7 +192,7 @@ class Protocol:
         cells = np.argwhere(grid.free)
         pts = grid.cell_to_world(cells)
         uv = world.ceiling.floor_to_pixel(pts)
-        pos = smap.positions()
+        pos = smap.graph.positions()
         sigma = smap.config.gwr.sigma
         d2 = ((uv[:, None, :] - pos[None, :, :]) ** 2).sum(-1).min(axis=1) if len(uv) else np.zeros(0)
         return float(np.mean(d2 <= (2.0 * sigma) ** 2)) if len(d2) else 0.0

@@ -148,7 +148,7 @@ def _write_outputs(stage: Path, session: Any, protocol: Any, metrics: dict[str, 
     smap = session.map
     if smap is not None and smap.n_neurons > 0:
         save_map(stage / "map.npz", smap)
-        plot_map(stage / "map.png", session.log.last_ceiling, smap.positions(), smap.edges(), smap.weights())
+        plot_map(stage / "map.png", session.log.last_ceiling, smap.graph.positions(), smap.graph.edges(), smap.graph.weights())
     if protocol is not None and protocol.trajectories:
         plot_trajectories(stage / "trials.png", session.log.last_ceiling, protocol.trajectories, protocol.goals)
         objs = [t for t in protocol.result.trials if t.task.startswith("find_object:")]
@@ -242,6 +242,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if viewer is not None:
             viewer.close()
     except BaseException:
+        if viewer is not None:
+            try:
+                viewer.close()
+            except Exception as exc:  # the run's own error matters more than the replay's
+                print(f"could not finish the viewer: {exc}", file=sys.stderr)
         world.close()
         if any(stage.iterdir()):
             dest = _finish(stage, out, complete=False)

@@ -13,6 +13,7 @@ import py_trees
 from py_trees.common import Status
 
 from nao_bt.bt.blackboard import RunLoopIO
+from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.features import FeatureConfig, FeatureExtractor
 from nao_bt.perception.tracker import CeilingTracker, TrackerConfig, TrackEstimate
 from nao_bt.sim.world import World
@@ -24,6 +25,18 @@ TRAJECTORY_COLUMNS: tuple[str, ...] = (
     "est_robot_yaw", "person_x", "person_y", "est_person_u", "est_person_v", "cmd_x", "cmd_y", "cmd_theta",
     "sonar_left", "sonar_right", "active_leaf",
 )
+
+
+def ceiling_calibration(world: World) -> CeilingCalibration:
+    """The ceiling camera's calibration as an installer would measure it once (model, focal, centre, height).
+
+    This is knowledge about the sensor, not about the agents: it lets the tracker move the shirt and the
+    head marker, seen at different heights, to the pixel of the floor point below them.
+    """
+    cam = world.ceiling
+    centre = cam.floor_to_pixel(np.zeros((1, 2)))[0]
+    return CeilingCalibration(model=cam.config.model, focal=float(cam.focal),
+                              centre=(float(centre[0]), float(centre[1])), height=float(cam.config.height))
 
 
 def image_angle_to_yaw(angle: float) -> float:
@@ -84,7 +97,8 @@ class Session:
         self.world = world
         seq = np.random.SeedSequence(seed, spawn_key=(100,))
         tracker_seq, exp_seq = seq.spawn(2)
-        self.tracker = CeilingTracker(TrackerConfig(), world.render_empty_ceiling(), np.random.default_rng(tracker_seq))
+        self.tracker = CeilingTracker(TrackerConfig(calibration=ceiling_calibration(world)),
+                                      world.render_empty_ceiling(), np.random.default_rng(tracker_seq))
         self.extractor = FeatureExtractor(features or FeatureConfig())
         self.rng = np.random.default_rng(exp_seq)
         self.io = RunLoopIO()
