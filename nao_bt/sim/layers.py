@@ -89,10 +89,8 @@ class LayeredCeiling:
         world: the world whose ceiling camera this renders.
     """
 
-    #: Half-size of the box around the robot's torso that holds the whole robot, [m].
-    ROBOT_HALF: float = 0.3
-    #: Height of that box, [m].
-    ROBOT_TOP: float = 0.7
+    #: Margin added around a moving body's collision boxes, [m].
+    PAD_M: float = 0.05
     #: Pixels added around every window, [px].
     PAD: int = 2
     #: A movable body counts as moved once its position or quaternion differs by more than this
@@ -148,18 +146,18 @@ class LayeredCeiling:
         return self._bg
 
     def _boxes(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        """World-axis boxes (low (3,), high (3,)) holding every moving body, [m]."""
+        """World-axis boxes (low (3,), high (3,)) holding every moving body, [m].
+
+        Each is the union of the body's links' collision boxes, padded by PAD_M (visual shapes may
+        reach a little past the collision shapes).
+        """
         w = self.world
-        x, y, _ = w.nao.pose()
-        r = self.ROBOT_HALF
-        boxes = [(np.array([x - r, y - r, 0.0]), np.array([x + r, y + r, self.ROBOT_TOP]))]
-        if w.person is not None:
-            px, py, _ = w.person.pose()
-            pr = 0.5 * w.person.config.shoulder_width + 0.15
-            boxes.append((np.array([px - pr, py - pr, 0.0]), np.array([px + pr, py + pr, w.person.config.height + 0.1])))
-        for b in sorted(self._moving):
-            lo, hi = p.getAABB(b, physicsClientId=w.client)
-            boxes.append((np.asarray(lo), np.asarray(hi)))
+        bodies = [w.nao.body_id] + ([w.person.body_id] if w.person is not None else []) + sorted(self._moving)
+        boxes = []
+        for b in bodies:
+            links = range(-1, p.getNumJoints(b, physicsClientId=w.client))
+            aabbs = np.array([p.getAABB(b, k, physicsClientId=w.client) for k in links], float)  # (n, 2, 3)
+            boxes.append((aabbs[:, 0].min(axis=0) - self.PAD_M, aabbs[:, 1].max(axis=0) + self.PAD_M))
         return boxes
 
     def windows(self) -> list[tuple[int, int, int, int]]:
