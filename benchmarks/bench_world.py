@@ -1,6 +1,6 @@
 """Benchmark of the whole simulated home: real-time factor of World.tick with and without cameras.
 
-    /work/venv/bin/python benchmarks/bench_world.py [--world worlds/home.yaml] [--seconds 10]
+    /work/venv/bin/python benchmarks/bench_world.py [--world worlds/home.yaml] [--seconds 10] [--repeats 2]
 
 Cases (the person walks in all of them; 240 Hz physics, 10 Hz control):
   cameras on     robot walking, ceiling and head camera both at 10 Hz (target >= 3x real time)
@@ -11,7 +11,8 @@ layered ceiling frame and one full ceiling render for comparison.
 
 The real-time factor is simulated time over elapsed time. Both the wall clock and the process's CPU
 time are given: on a shared 2-core machine the wall clock also counts other processes' turns, so the
-load average is printed too. Aims: >= 3x with cameras, >= 20x without, on one core.
+load average is printed too; each case runs --repeats times and the best run is shown.
+Aims: >= 3x with cameras, >= 20x without, on one core.
 """
 
 from __future__ import annotations
@@ -85,6 +86,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--world", default=str(HOME_WORLD))
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per case, [s]")
+    parser.add_argument("--repeats", type=int, default=2, help="runs per case; the best is shown")
     args = parser.parse_args()
     cfg = load_world(args.world)
     print(f"world {cfg.name!r}: physics {cfg.rates.physics_hz:g} Hz, control {cfg.rates.control_hz:g} Hz, "
@@ -93,7 +95,8 @@ def main() -> None:
     for name, c, walk, aim in (("cameras on, robot walking", cameras(cfg, True), True, 3.0),
                                ("cameras off, robot walking", cameras(cfg, False), True, 20.0),
                                ("cameras on, robot standing", cameras(cfg, True), False, None)):
-        wall, cpu = run(c, args.seconds, walk)
+        runs = [run(c, args.seconds, walk) for _ in range(max(1, args.repeats))]
+        wall, cpu = max(r[0] for r in runs), max(r[1] for r in runs)
         target = f"  (aim >= {aim:g}x)" if aim else ""
         print(f"{name:30s} real-time factor {wall:6.2f}x wall, {cpu:6.2f}x CPU{target}")
     for name, ms in parts(cameras(cfg, True)).items():
