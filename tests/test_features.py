@@ -226,3 +226,69 @@ def test_feature_set_type_is_the_models() -> None:
     """The extractor returns the model's FeatureSet, so the memory accepts it directly."""
     fs = FeatureExtractor().extract(_texture(5))
     assert isinstance(fs, FeatureSet)
+
+
+# ------------------------------------------------------------------------------------ rendered world
+# Poses in front of each object (x, y [m], yaw [deg]) from which the head camera sees it.
+OBJECT_VIEWS = {
+    "book": [(-0.85, 0.85, 90), (-1.05, 0.9, 75)],
+    "bottle": [(-0.3, 0.85, 90), (-0.1, 0.9, 105)],
+    "cup": [(1.0, 2.55, 0), (1.05, 2.3, 25)],
+    "plant": [(1.5, 2.3, 20), (1.6, 2.0, 45)],
+    "picture": [(1.8, 0.3, 0), (1.8, 0.0, 20)],
+    "docking_station": [(1.6, -1.2, 0), (1.7, -0.9, -25)],
+}
+
+
+@pytest.fixture(scope="module")
+def world_views() -> dict:
+    """Head-camera views next to every object, a photo of the book from a new viewpoint, a blank-wall view."""
+    pytest.importorskip("pybullet")
+    import math
+    from dataclasses import replace
+
+    from nao_bt.paths import WORLDS_DIR
+    from nao_bt.sim.config import load_world
+    from nao_bt.sim.world import World
+    from nao_bt.types import STOP
+
+    cfg = load_world(WORLDS_DIR / "home.yaml")
+    cfg = replace(cfg, person=replace(cfg.person, enabled=False), ceiling=replace(cfg.ceiling, enabled=False))
+    world = World(cfg, seed=0)
+    try:
+        def view(x: float, y: float, yaw: float) -> np.ndarray:
+            world.teleport_robot(x, y, math.radians(yaw))
+            world.tick(STOP)
+            return world.head.render()
+
+        views = {name: [view(*p) for p in poses] for name, poses in OBJECT_VIEWS.items()}
+        # 25 deg around the book from its front, closer than the robot stood, higher than its head camera.
+        photo = world.render_object_photo("book", distance=0.5, angle_deg=25.0, height=0.6)
+        wall = view(0.0, -2.6, -90)  # facing the plain south wall from 0.4 m
+    finally:
+        world.close()
+    return {"views": views, "photo": photo, "wall": wall}
+
+
+def test_book_photo_matches_the_neuron_recorded_next_to_the_book(world_views: dict) -> None:
+    """Features recorded next to the book match a rendered photo of the book best among all objects."""
+    ext = FeatureExtractor()
+    names = list(OBJECT_VIEWS)
+    mem = AppearanceMemory()
+    for i, name in enumerate(names):
+        for img in world_views["views"][name]:
+            mem.add(i, ext.extract(img))
+    result = score_memory(mem, ext.extract(world_views["photo"]), len(names))
+    assert not result.no_match
+    assert names[result.best()] == "book"
+
+
+def test_plain_wall_query_is_no_match(world_views: dict) -> None:
+    """A head-camera image of a plain wall has no keypoints and gives an explicit no match."""
+    ext = FeatureExtractor()
+    mem = AppearanceMemory()
+    for i, name in enumerate(OBJECT_VIEWS):
+        for img in world_views["views"][name]:
+            mem.add(i, ext.extract(img))
+    result = score_memory(mem, ext.extract(world_views["wall"]), len(OBJECT_VIEWS))
+    assert result.no_match and result.best() == -1 and not result.scores.any()
