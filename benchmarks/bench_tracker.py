@@ -124,8 +124,9 @@ def record(model: str, seconds: float, seed: int, kidnap_every: float = 25.0,
             rows["rv"].append(bool(inside_r) and _visible(world, np.r_[marker[:2], marker[2] - 0.01],
                                                           world.nao.body_id))
             frames.append(obs.ceiling_image)
-        cal = CeilingCalibration(model, float(cam.focal), (float(cam._c[0]), float(cam._c[1])),
-                                 float(cam.position[2]))
+        centre = cam.floor_to_pixel(np.zeros((1, 2)))[0]  # the optical axis, as an installer would measure it
+        cal = CeilingCalibration(model, float(cam.focal), (float(centre[0]), float(centre[1])),
+                                 float(cam.config.height))
     finally:
         world.close()
     t = np.asarray(rows["t"])
