@@ -222,6 +222,45 @@ def _edge_lengths(
     return rows, cols, length
 
 
+def _symmetric_csr(
+    n_nodes: int,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    length: np.ndarray,
+    source_to: np.ndarray | None = None,
+    source_length: np.ndarray | None = None,
+) -> sp.csr_array:
+    """Directed CSR matrix holding each undirected edge in both directions (built without COO sorting).
+
+    Args:
+        n_nodes: number of neurons m.
+        rows, cols: edge ends, shape (E,) each.
+        length: edge lengths, shape (E,), > 0.
+        source_to: if given, an extra node m (the virtual source) with edges to these nodes.
+        source_length: lengths of the virtual source's edges, shape like source_to, > 0.
+
+    Returns:
+        A (m, m) matrix, or (m + 1, m + 1) with the virtual source as its last row.
+    """
+    src = np.concatenate([rows, cols])
+    dst = np.concatenate([cols, rows])
+    val = np.concatenate([length, length])
+    # numpy sorts 16-bit integers with a radix sort: much faster than a comparison sort here.
+    key = src.astype(np.uint16) if n_nodes <= np.iinfo(np.uint16).max else src
+    order = np.argsort(key, kind="stable")
+    counts = np.bincount(src, minlength=n_nodes)
+    n = n_nodes
+    indices, data = dst[order], val[order]
+    if source_to is not None:
+        n = n_nodes + 1
+        counts = np.append(counts, source_to.size)
+        indices = np.concatenate([indices, source_to])
+        data = np.concatenate([data, np.asarray(source_length, dtype=float)])
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=indptr[1:])
+    return sp.csr_array((data, indices.astype(np.int32), indptr), shape=(n, n))
+
+
 def spread_reward(
     n_nodes: int,
     edges: np.ndarray,
@@ -261,20 +300,18 @@ def spread_reward(
         return np.zeros(n_nodes)
     rows, cols, length = _edge_lengths(e, w, lam)
     if combine == "sum":
-        g = sp.csr_array((length, (rows, cols)), shape=(n_nodes, n_nodes))
-        dist = dijkstra(g, directed=False, indices=seeds)
+        g = _symmetric_csr(n_nodes, rows, cols, length)
+        dist = dijkstra(g, directed=True, indices=seeds)
         return (r0[seeds, None] * np.exp(-dist.reshape(seeds.size, n_nodes))).sum(axis=0)
     if combine != "max":
         raise ConfigError(f"combine: expected 'max' or 'sum', got {combine!r}")
     top = float(r0[seeds].max())
-    src = n_nodes  # the virtual source
-    rows = np.concatenate([rows, np.full(seeds.size, src)])
-    cols = np.concatenate([cols, seeds])
+    # A virtual source, node n_nodes, with one directed edge to each seed.
     # Offset so no length is 0 (an explicit 0 would be ignored as "no edge"); subtracted again.
     offset = 1.0
-    length = np.concatenate([length, offset - np.log(r0[seeds] / top)])
-    g = sp.csr_array((length, (rows, cols)), shape=(n_nodes + 1, n_nodes + 1))
-    dist = dijkstra(g, directed=False, indices=src)
+    g = _symmetric_csr(n_nodes, rows, cols, length, source_to=seeds,
+                       source_length=offset - np.log(r0[seeds] / top))
+    dist = dijkstra(g, directed=True, indices=n_nodes)
     return top * np.exp(-(dist[:n_nodes] - offset))
 
 
