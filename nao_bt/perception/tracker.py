@@ -186,7 +186,7 @@ class _Distractors:
         return out, dist
 
     def update(self, z: np.ndarray, areas: np.ndarray, owner: np.ndarray, t: float, dt: float,
-               main_supported: bool, shared: int = -1) -> None:
+               main_supported: bool, shared: int = -1, expected: np.ndarray | None = None) -> None:
         """Continue matched tracks, coast unmatched ones, start new ones, forget stale ones.
 
         Args:
@@ -197,6 +197,9 @@ class _Distractors:
             dt: time since the previous frame, [s].
             main_supported: whether the main track had a detection this frame.
             shared: a distractor track that shares the main track's blob (merged): seen, but coasted.
+            expected: for each detection, whether the main track's gate covers it, shape (m,); a new track
+                born next to an established one (a piece of a split or partly hidden distractor) outside
+                the main track's gate is established from birth.
         """
         n_old = self.pos.shape[0]
         matched = np.zeros(n_old, bool)
@@ -219,10 +222,13 @@ class _Distractors:
         new = owner < 0
         if new.any():
             k = int(new.sum())
+            inherit = self.near_established(z[new], 2.0 * self.gate)
+            if expected is not None:
+                inherit &= ~expected[new]
             self.pos = np.vstack([self.pos, z[new]])
             self.vel = np.vstack([self.vel, np.zeros((k, 2))])
             self.last = np.append(self.last, np.full(k, t))
-            self.established = np.append(self.established, np.full(k, main_supported))
+            self.established = np.append(self.established, main_supported | inherit)
             self.area = np.append(self.area, areas[new])
             self.matched = np.append(self.matched, np.full(k, t))
         self._keep((t - self.last) <= self.timeout)
@@ -275,6 +281,7 @@ class _Track:
             owner, dist = self.distractors.match(z, dt)
             est = np.append(self.distractors.established, False)[owner]  # owner -1 -> False
             claimed = np.zeros(z.shape[0], bool)
+            expected = np.zeros(z.shape[0], bool)
             if self.pf.initialized:
                 lik = self.pf.predictive_likelihood(z, cfg.gate_sigma)
                 ok = lik >= cfg.gate_min
@@ -282,6 +289,7 @@ class _Track:
                 radius = np.where(est, np.sqrt(areas / np.pi), 0.0)
                 lik_blob = self.pf.predictive_likelihood(z, cfg.gate_sigma, radius)
                 ok |= est & (lik_blob >= cfg.gate_min)
+                expected = ok | (self.pf.predictive_likelihood(z, 3.0 * cfg.gate_sigma) >= cfg.gate_min)
                 if ok.any():
                     # A gated detection that an established distractor explains better stays the distractor's.
                     # If every gated detection is such a one, the target either merged with the distractor
@@ -332,7 +340,7 @@ class _Track:
             rest = np.flatnonzero(np.arange(z.shape[0]) != chosen)
             owner_rest, _ = self.distractors.match(z[rest], dt)
             shared = int(owner[chosen]) if merged and int(owner[chosen]) not in set(owner_rest.tolist()) else -1
-            self.distractors.update(z[rest], areas[rest], owner_rest, t, dt, self.supported, shared)
+            self.distractors.update(z[rest], areas[rest], owner_rest, t, dt, self.supported, shared, expected[rest])
         else:
             self.distractors.update(z, np.zeros(0), np.zeros(0, int), t, dt, False)
         return chosen
