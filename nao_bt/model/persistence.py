@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import io
 import os
-import tempfile
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from nao_bt.errors import ConfigError, MapFileError
+from nao_bt.io import atomic_write_bytes
 from nao_bt.model.appearance import AppearanceMemory
 from nao_bt.model.config import MapConfig
 from nao_bt.model.graph import Graph
@@ -60,29 +60,7 @@ def map_arrays(smap: SensorimotorMap) -> dict[str, np.ndarray]:
 
 def _atomic_write(path: Path, data: bytes) -> None:
     """Write through a temporary file in the same folder, fsync, then rename over ``path``."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    try:
-        dfd = os.open(path.parent, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(dfd)
-    except OSError:
-        pass
-    finally:
-        os.close(dfd)
+    atomic_write_bytes(path, data)
 
 
 def save_map(path: str | os.PathLike[str], smap: SensorimotorMap) -> Path:
