@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
 
 from nao_bt.conventions import image_angle, wrap_angle
+from nao_bt.perception.association import AssociationConfig, TargetTrack
 from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.detect import BackgroundModel, DetectorConfig, Detections, check_image, detect
-from nao_bt.perception.particle_filter import ParticleFilter, ParticleFilterConfig
+from nao_bt.perception.particle_filter import ParticleFilterConfig
 
 
 @dataclass(frozen=True)
@@ -95,16 +96,7 @@ class TrackerConfig:
         background_rate: blending of the background per frame where no agent is, [1] (0 = fixed background).
         background_every: the background learns on every n-th frame only (with n times the rate), [frames].
         keep_out_radius: radius around each tracked agent the background never learns, [px].
-        gate_sigma: kernel width of the gating likelihood around particles, [px].
-        gate_min: a detection is associated only if its gating likelihood reaches this, [1].
-        reacquire_after: an unexplained detection re-initializes a track not supported for this long, [s].
-        distractor_gate: distance within which a detection continues a distractor track, [px].
-        distractor_timeout: a distractor track unseen for this long is forgotten, [s].
-        merge_coast: while merged with a distractor the target only predicts for this long, then the merged
-            blob keeps it inside (flat likelihood over the blob), [s].
-        merge_area_ratio: a blob a distractor claims counts as merged with the target only if its area exceeds
-            the distractor's usual area by this factor, [1].
-        confidence_tau: time constant with which confidence decays while detections are missing, [s].
+        association: gating, distractors, merges, re-acquisition and confidence (both agents).
         lone_half_sigma: measurement sigma of a marker candidate made of one colour half only, [px].
         centroid_sigma: centroid noise of one marker half, used for the orientation's measurement noise, [px].
         turn_accel_sigma: angular-acceleration noise of the orientation filter, [rad/s^2].
@@ -123,235 +115,13 @@ class TrackerConfig:
     background_rate: float = 0.01  # [1]
     background_every: int = 10  # [frames]
     keep_out_radius: tuple[float, float] = (40.0, 20.0)  # person, robot [px]
-    gate_sigma: float = 8.0  # [px]
-    gate_min: float = 0.05  # [1]
-    reacquire_after: float = 0.15  # [s]
-    distractor_gate: float = 25.0  # [px]
-    distractor_timeout: float = 2.0  # [s]
-    merge_area_ratio: float = 1.3  # [1]
-    merge_coast: float = 1.0  # [s]
-    confidence_tau: float = 1.0  # [s]
+    association: AssociationConfig = field(default_factory=AssociationConfig)
     lone_half_sigma: float = 3.5  # [px]
     centroid_sigma: float = 0.35  # [px]
     turn_accel_sigma: float = 4.0  # [rad/s^2]
     motion_min_speed: float = 5.0  # [px/s]
     motion_sigma: float = 0.5  # [rad]
     orientation_conf_sigma: float = 0.35  # [rad]
-
-
-class _Distractors:
-    """Nearest-neighbour tracks of detections the main track did not take (e.g. a second person).
-
-    A distractor that was seen while the main track was supported is "established": it can never
-    re-initialize the main track. A detection that appears while the main track is lost (a kidnapped
-    robot, a person stepping out from behind furniture) is not, so it can.
-    """
-
-    def __init__(self, gate: float, timeout: float, growth: float) -> None:
-        self.gate = gate
-        self.timeout = timeout
-        self.growth = growth
-        self.now = 0.0
-        self.matched = np.zeros(0)
-        self.pos = np.zeros((0, 2))
-        self.vel = np.zeros((0, 2))
-        self.last = np.zeros(0)
-        self.established = np.zeros(0, bool)
-        self.area = np.zeros(0)
-
-    def match(self, z: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Greedy nearest-neighbour matching of detections to predicted distractor positions.
-
-        Returns:
-            the distractor track each detection continues (-1: none), shape (m,), and the distance to its
-            prediction, shape (m,), [px] (inf when unmatched).
-        """
-        out = np.full(z.shape[0], -1)
-        dist = np.full(z.shape[0], np.inf)
-        if z.shape[0] == 0 or self.pos.shape[0] == 0:
-            return out, dist
-        pred = self.pos + self.vel * dt
-        d = np.linalg.norm(z[:, None, :] - pred[None, :, :], axis=2)
-        # A track that only coasted lately (hidden, or merged with the target) may have drifted.
-        gate = self.gate + np.minimum(self.growth * np.maximum(self.now - self.matched, 0.0), self.gate)
-        d = np.where(d <= gate[None, :], d, np.inf)
-        taken = np.zeros(self.pos.shape[0], bool)
-        for flat in np.argsort(d, axis=None):
-            i, j = np.unravel_index(flat, d.shape)
-            if not np.isfinite(d[i, j]):
-                break
-            if out[i] >= 0 or taken[j]:
-                continue
-            out[i], taken[j], dist[i] = j, True, d[i, j]
-        return out, dist
-
-    def update(self, z: np.ndarray, areas: np.ndarray, owner: np.ndarray, t: float, dt: float,
-               main_supported: bool, shared: int = -1, expected: np.ndarray | None = None) -> None:
-        """Continue matched tracks, coast unmatched ones, start new ones, forget stale ones.
-
-        Args:
-            z: detections the main track did not take, shape (m, 2), [px].
-            areas: their blob areas, shape (m,), [px^2].
-            owner: distractor track each continues (-1: a new one), shape (m,).
-            t: time, [s].
-            dt: time since the previous frame, [s].
-            main_supported: whether the main track had a detection this frame.
-            shared: a distractor track that shares the main track's blob (merged): seen, but coasted.
-            expected: for each detection, whether the main track's gate covers it, shape (m,); a new track
-                born next to an established one (a piece of a split or partly hidden distractor) outside
-                the main track's gate is established from birth.
-        """
-        n_old = self.pos.shape[0]
-        matched = np.zeros(n_old, bool)
-        for i in range(z.shape[0]):
-            j = owner[i]
-            if j >= 0:
-                if dt > 0:
-                    v = (z[i] - self.pos[j]) / dt
-                    self.vel[j] = 0.5 * self.vel[j] + 0.5 * v
-                self.pos[j] = z[i]
-                self.area[j] = 0.7 * self.area[j] + 0.3 * areas[i]
-                self.last[j] = t
-                self.matched[j] = t
-                self.established[j] |= main_supported
-                matched[j] = True
-        coast = ~matched
-        self.pos[coast] += self.vel[coast] * dt
-        if 0 <= shared < n_old:
-            self.last[shared] = t
-        new = owner < 0
-        if new.any():
-            k = int(new.sum())
-            inherit = self.near_established(z[new], 2.0 * self.gate)
-            if expected is not None:
-                inherit &= ~expected[new]
-            self.pos = np.vstack([self.pos, z[new]])
-            self.vel = np.vstack([self.vel, np.zeros((k, 2))])
-            self.last = np.append(self.last, np.full(k, t))
-            self.established = np.append(self.established, main_supported | inherit)
-            self.area = np.append(self.area, areas[new])
-            self.matched = np.append(self.matched, np.full(k, t))
-        self._keep((t - self.last) <= self.timeout)
-
-    def near_established(self, z: np.ndarray, radius: float) -> np.ndarray:
-        """Whether each position lies within radius [px] of an established track, shape (m,)."""
-        known = self.pos[self.established]
-        if known.shape[0] == 0 or z.shape[0] == 0:
-            return np.zeros(z.shape[0], bool)
-        return np.linalg.norm(z[:, None, :] - known[None, :, :], axis=2).min(axis=1) <= radius
-
-    def _keep(self, keep: np.ndarray) -> None:
-        self.pos, self.vel, self.last, self.established, self.area, self.matched = (
-            self.pos[keep], self.vel[keep], self.last[keep], self.established[keep], self.area[keep],
-            self.matched[keep])
-
-    def remove(self, j: int) -> None:
-        """Forget one track (it became the main target)."""
-        self._keep(np.arange(self.pos.shape[0]) != j)
-
-
-class _Track:
-    """One agent: a particle filter fed by gated detections, distractor bookkeeping, confidence."""
-
-    def __init__(self, pf_config: ParticleFilterConfig, config: TrackerConfig, rng: np.random.Generator) -> None:
-        self.pf = ParticleFilter(pf_config, rng)
-        self.cfg = config
-        self.distractors = _Distractors(config.distractor_gate, config.distractor_timeout,
-                                        pf_config.max_speed)
-        self.last_support = -np.inf
-        self.quality = 0.0
-        self.supported = False
-        self.reinitialized = False
-        self.area = 0.0
-        self.merged_since = np.inf
-
-    def predict(self, dt: float, t: float) -> None:
-        lost = t - self.last_support if np.isfinite(self.last_support) else 0.0
-        self.pf.predict(dt, lost_for=lost if lost > 1.5 * max(dt, 1e-3) else 0.0)
-        self.supported = False
-
-    def observe(self, z: np.ndarray, scores: np.ndarray, sigmas: np.ndarray, areas: np.ndarray, t: float,
-                dt: float) -> int:
-        """Associate at most one detection, update the filter; return its index or -1."""
-        cfg = self.cfg
-        chosen = -1
-        self.reinitialized = False
-        self.distractors.now = t
-        if z.shape[0]:
-            owner, dist = self.distractors.match(z, dt)
-            est = np.append(self.distractors.established, False)[owner]  # owner -1 -> False
-            claimed = np.zeros(z.shape[0], bool)
-            expected = np.zeros(z.shape[0], bool)
-            if self.pf.initialized:
-                lik = self.pf.predictive_likelihood(z, cfg.gate_sigma)
-                ok = lik >= cfg.gate_min
-                # A blob a known distractor is in may be the two merged: it holds the target anywhere in it.
-                radius = np.where(est, np.sqrt(areas / np.pi), 0.0)
-                lik_blob = self.pf.predictive_likelihood(z, cfg.gate_sigma, radius)
-                ok |= est & (lik_blob >= cfg.gate_min)
-                expected = ok | (self.pf.predictive_likelihood(z, 3.0 * cfg.gate_sigma) >= cfg.gate_min)
-                if ok.any():
-                    # A gated detection that an established distractor explains better stays the distractor's.
-                    # If every gated detection is such a one, the target either merged with the distractor
-                    # (the blob is clearly bigger than the distractor alone: shared below) or it vanished
-                    # next to it (then nothing is associated and the filter predicts).
-                    main_cost = -2.0 * np.log(np.maximum(lik, 1e-300))
-                    claimed = est & ((dist / cfg.gate_sigma) ** 2 < main_cost)
-                    pick = ok & ~claimed & (lik >= cfg.gate_min)
-                    if not pick.any():
-                        own_area = np.append(self.distractors.area, np.inf)[owner]
-                        pick = ok & (areas > cfg.merge_area_ratio * own_area)
-                    if pick.any():
-                        chosen = int(np.argmax(np.where(pick, np.maximum(lik, lik_blob) * scores, -1.0)))
-            if chosen < 0:
-                lost = t - self.last_support if np.isfinite(self.last_support) else np.inf
-                # Not a known distractor, nor a piece next to one (a split or partly hidden blob).
-                near = self.distractors.near_established(z, cfg.distractor_gate)
-                free = np.flatnonzero(~est & ~near)
-                if free.size and (not self.pf.initialized or lost >= cfg.reacquire_after):
-                    chosen = int(free[np.argmax(scores[free])])
-                    self.pf.initialize(z[chosen])
-                    self.reinitialized = True
-            # Merged: a known distractor is at the chosen blob, and the blob is clearly bigger than the target
-            # usually is (or the distractor explained it better, see above).
-            d_area = np.append(self.distractors.area, 0.0)[owner]
-            merged = chosen >= 0 and bool(claimed[chosen] or (
-                est[chosen] and self.area > 0 and areas[chosen] > cfg.merge_area_ratio * self.area
-                and d_area[chosen] > (cfg.merge_area_ratio - 1.0) * self.area))
-            if chosen >= 0:
-                # A blob a known distractor also explains (they merged): the filter coasts on its own
-                # motion until they separate; a merge that lasts gets weak updates so the belief stays near.
-                if not merged:
-                    self.pf.update(z[chosen], float(sigmas[chosen]))
-                    self.area = float(areas[chosen]) if self.area <= 0 else 0.7 * self.area + 0.3 * float(areas[chosen])
-                    self.merged_since = np.inf
-                else:
-                    # Merged with a distractor: coast on the target's own motion (the best cue to tell the two
-                    # apart when they separate); a merge that lasts keeps the particles inside the blob
-                    # (flat likelihood over it) without pulling them to its centroid.
-                    self.merged_since = min(self.merged_since, t)
-                    if t - self.merged_since >= cfg.merge_coast:
-                        self.pf.update(z[chosen], float(sigmas[chosen]),
-                                       radius=float(np.sqrt(areas[chosen] / np.pi)))
-                self.last_support = t
-                self.supported = True
-                self.quality = 0.7 * self.quality + 0.3 * float(scores[chosen])
-            # Distractor tracks continue with the detections the target did not take.
-            rest = np.flatnonzero(np.arange(z.shape[0]) != chosen)
-            owner_rest, _ = self.distractors.match(z[rest], dt)
-            shared = int(owner[chosen]) if merged and int(owner[chosen]) not in set(owner_rest.tolist()) else -1
-            self.distractors.update(z[rest], areas[rest], owner_rest, t, dt, self.supported, shared, expected[rest])
-        else:
-            self.distractors.update(z, np.zeros(0), np.zeros(0, int), t, dt, False)
-        return chosen
-
-    def hypotheses(self, t: float) -> Hypotheses:
-        pos, w = self.pf.modes()
-        if pos.shape[0] == 0:
-            return Hypotheses(np.zeros((0, 2)), np.zeros(0), 0.0)
-        lost = max(0.0, t - self.last_support)
-        conf = float(np.clip(self.quality * np.exp(-lost / self.cfg.confidence_tau), 0.0, 1.0))
-        return Hypotheses(pos, w, conf)
 
 
 class _OrientationFilter:
@@ -423,8 +193,8 @@ class CeilingTracker:
         bounds = (float(w), float(h))
         pcfg = _with_bounds(config.person_filter, bounds)
         rcfg = _with_bounds(config.robot_filter, bounds)
-        self._person = _Track(pcfg, config, rng)
-        self._robot = _Track(rcfg, config, rng)
+        self._person = TargetTrack(pcfg, config.association, rng)
+        self._robot = TargetTrack(rcfg, config.association, rng)
         self._heading = _OrientationFilter(config.turn_accel_sigma)
         self._t: float | None = None
         self.last_detections: Detections | None = None
@@ -470,8 +240,8 @@ class CeilingTracker:
         self._update_heading(marker_angle, marker_sigma)
         return TrackEstimate(
             t=float(t),
-            person=self._person.hypotheses(t),
-            robot=self._robot.hypotheses(t),
+            person=Hypotheses(*self._person.summary(t)),
+            robot=Hypotheses(*self._robot.summary(t)),
             robot_orientation=float(self._heading.x[0]) if self._heading.initialized else float("nan"),
             orientation_confidence=self._orientation_confidence(t),
         )
@@ -543,6 +313,4 @@ class CeilingTracker:
 
 
 def _with_bounds(c: ParticleFilterConfig, bounds: tuple[float, float]) -> ParticleFilterConfig:
-    from dataclasses import replace
-
     return replace(c, bounds=bounds)
