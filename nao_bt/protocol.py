@@ -257,25 +257,35 @@ class Protocol:
             return
         goal = np.array(trial.person, float)
         world.set_person_walking(False, at=(float(goal[0]), float(goal[1])))
-        times = []
+        times: list[float] = []
+        lowered: list[dict[str, float]] = []  # after each trial: connections "i-j" with c < 0.95
         for _ in range(self.config.narrow_trials):
             world.teleport_robot(*trial.start)
             session.command = STOP
             self._settle()
             row, t0 = len(session.log.rows), world.t
             self._run("go_to_person", self.config.trial_time, "narrow_path", main="GoToPerson")
-            res = self._score("narrow_path", row, goal, GOAL_SUCCESS_M, world.t - t0)
+            res = self._score("narrow_path", row, goal, PERSON_SUCCESS_M, world.t - t0)
             times.append(res.time_to_goal if res.success else math.nan)
+            if session.map is not None:
+                c, e = session.map.graph.weights(), session.map.graph.edges()
+                lowered.append({f"{e[k, 0]}-{e[k, 1]}": round(float(c[k]), 3) for k in np.flatnonzero(c < 0.95)})
         world.teleport_robot(*trial.start)
         self._settle()
         row, t0 = len(session.log.rows), world.t
-        oracle_time = self.oracle(goal, self.config.trial_time)
-        self._score("narrow_path_oracle", row, goal, GOAL_SUCCESS_M, world.t - t0)
-        self.result.extra["narrow_path"] = {"trial_times_s": times, "oracle_time_s": oracle_time}
+        oracle_time = self.oracle(goal, self.config.trial_time, PERSON_SUCCESS_M)
+        self._score("narrow_path_oracle", row, goal, PERSON_SUCCESS_M, world.t - t0)
+        self.result.extra["narrow_path"] = {"trial_times_s": times, "oracle_time_s": oracle_time,
+                                            "lowered_weights": lowered}
         world.set_person_walking(True)
 
-    def oracle(self, goal: np.ndarray, max_time: float) -> float:
+    def oracle(self, goal: np.ndarray, max_time: float, success_m: float = GOAL_SUCCESS_M) -> float:
         """Drive along the robot-feasible shortest path with ground truth (the paper's 'manual control').
+
+        Args:
+            goal: goal position, shape (2,), [m].
+            max_time: time budget, [s] simulated.
+            success_m: stop within this distance of the goal, [m].
 
         Returns:
             Time to reach the goal, [s] (nan if not reached within max_time).
@@ -288,7 +298,7 @@ class Protocol:
         k = 0
         while world.t - t0 < max_time and len(path):
             x, y, yaw = world.nao.pose()
-            if math.hypot(goal[0] - x, goal[1] - y) <= GOAL_SUCCESS_M:
+            if math.hypot(goal[0] - x, goal[1] - y) <= success_m:
                 session.command = STOP
                 return world.t - t0
             while k < len(path) - 1 and math.hypot(path[k][0] - x, path[k][1] - y) < 0.25:

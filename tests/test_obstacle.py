@@ -15,6 +15,7 @@ from nao_bt.model.obstacle import (
     adapt_connections,
     blocked_connection,
     obstacle_signal,
+    rate_for,
     recover,
     reflex_active,
     reflex_command,
@@ -155,11 +156,57 @@ def test_recovery_is_slower_than_the_fall():
 
 
 def test_clear_readings_bring_a_blocked_weight_back():
-    """Eq. 39: 200 clear ticks around the robot bring a zero weight back above 0.99."""
+    """Eq. 39: fifteen minutes of clear readings around the robot (in 10 s readings) bring a zero weight above 0.95."""
     c = np.array([1.0, 0.0, 1.0, 1.0])
-    for _ in range(200):
-        c = adapt_connections(c, EDGES, S_R, np.zeros(5), obstacle_signal(1.0, 1.0))
-    assert c[1] > 0.99
+    for _ in range(90):
+        c = adapt_connections(c, EDGES, S_R, np.zeros(5), obstacle_signal(1.0, 1.0), dt=10.0)
+    assert c[1] > 0.95
+
+
+def test_adaptation_does_not_depend_on_the_control_rate():
+    """Eqs. 38-39 in time: five 0.1 s readings move a weight as far as one 0.5 s walking step."""
+    q_d = np.array([0.0, 0.0, 1.0, 0.0, 0.0])
+    for G in (obstacle_signal(0.1, 0.1), obstacle_signal(1.0, 1.0)):
+        c0 = np.array([1.0, 0.5, 1.0, 0.2])
+        ticks = c0
+        for _ in range(5):
+            ticks = adapt_connections(ticks, EDGES, S_R, q_d, G, dt=0.1)
+        step = adapt_connections(c0, EDGES, S_R, q_d, G, dt=None)
+        assert np.allclose(ticks, step)
+        assert not np.allclose(step, c0)
+
+
+def test_alternating_reflex_and_navigation_keeps_the_gap_blocked():
+    """Eqs. 38-39 at 10 Hz: 1.5 s of reflex, then 4 s clear near the gap, five times: the weight is under 0.5 when navigation resumes."""
+    q_d = np.array([0.0, 0.0, 1.0, 0.0, 0.0])  # travelling along connection 1 (0 -> 2)
+    blocked, clear = obstacle_signal(0.15, 0.15), obstacle_signal(1.0, 1.0)
+    c = np.ones(4)
+    for _ in range(5):
+        for _ in range(15):
+            c = adapt_connections(c, EDGES, S_R, q_d, blocked, dt=0.1)
+        for _ in range(40):
+            c = adapt_connections(c, EDGES, S_R, q_d, clear, dt=0.1)
+    assert c[1] < 0.5
+
+
+def test_recovery_outlasts_a_trial():
+    """Eq. 39 is slow: ten seconds of clear readings beside a blocked connection undo less than a quarter of the block."""
+    c = np.array([1.0, 0.0, 1.0, 1.0])
+    for _ in range(100):
+        c = adapt_connections(c, EDGES, S_R, np.zeros(5), obstacle_signal(1.0, 1.0), dt=0.1)
+    assert 0.0 < c[1] < 0.25
+
+
+def test_rate_for_rejects_negative_time():
+    """rate_for: a negative dt raises ConfigError naming dt."""
+    with pytest.raises(ConfigError, match="dt"):
+        rate_for(0.3, -0.1, 0.5)
+
+
+def test_config_rejects_zero_step_period():
+    """ObstacleConfig: a step period of 0 s is refused with ConfigError naming the field."""
+    with pytest.raises(ConfigError, match="step_period"):
+        ObstacleConfig(step_period=0.0)
 
 
 def test_config_rejects_tau_out_of_range():

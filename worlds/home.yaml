@@ -97,7 +97,8 @@ starts:
   centre: [0.0, 0.3, 90]        # the open floor in the middle, facing north
 
 # The paper's Fig. 7 trial: the robot starts east of the sofa/tea-table gap, the person stands west of it.
-# Through the gap the way is 1.6 m (the person's route); around the tea table it is about 3 m.
+# Through the gap the way is 2.3 m (the person's route); around the tea table it is 3.0 m. The start
+# is in the open (both sonars read > 0.5 m facing west), so the reflex fires only at the gap itself.
 narrow_path:
-  start: [0.15, 1.9, 180]       # 0.175 m from the sofa front, 0.25 m east of the tea table, facing west
+  start: [0.8, 1.6, 180]        # 0.9 m east of the tea table, between it and the armchair, facing west
   person: [-1.4, 1.95]          # 0.3 m west of the tea table, in front of the sofa

@@ -20,8 +20,12 @@ class ObstacleConfig:
         gamma: G under which the reflex fires and the blocked connection is lowered, [1].
         c_o: reflex turn rate (Eq. 36), normalized moveToward theta, [1].
         e: robot activity s^r above which a connection's weight recovers (Eq. 39), [1].
-        tau_1: learning rate of the blocked connection (Eq. 38; not in the paper's Table A3), [1].
-        tau_2: recovery learning rate, smaller than tau_1 (Eq. 39; not in Table A3), [1].
+        tau_1: learning rate of the blocked connection per walking step (Eq. 38; not in the paper's
+            Table A3), [1 per step].
+        tau_2: recovery learning rate per walking step, much smaller than tau_1 (Eq. 39; not in
+            Table A3), [1 per step].
+        step_period: duration of the paper's "step" (one Nao walking step) over which tau_1 and
+            tau_2 are defined; a call covering dt seconds applies 1 - (1 - tau)^(dt / step_period), [s].
         backward_fraction: G / gamma under which the robot also walks backwards (paper: 0.8), [1].
         backward_speed: forward speed fraction while backing off (negative = backwards; not in the
             paper, "slowly"), normalized moveToward x, [1].
@@ -33,8 +37,9 @@ class ObstacleConfig:
     gamma: float = 0.45  # [1] Table A3
     c_o: float = 0.25  # [1] Table A3, normalized turn rate
     e: float = 0.3  # [1] Table A3, threshold on s^r
-    tau_1: float = 0.3  # [1] our choice
-    tau_2: float = 0.05  # [1] our choice, < tau_1
+    tau_1: float = 0.8  # [1 per step] our choice: one step against an obstacle takes c 80 % of the way to G
+    tau_2: float = 0.003  # [1 per step] our choice: about 6 minutes of clear readings to recover from 0 to 0.9
+    step_period: float = 0.5  # [s] one walking step (the sim's gait: 1 Hz cycle, two steps)
     backward_fraction: float = 0.8  # [1] paper, Section 5.1
     backward_speed: float = -0.2  # [1] our choice
 
@@ -47,6 +52,7 @@ class ObstacleConfig:
             ("e", 0.0 <= self.e < 1.0, "in [0, 1)"),
             ("tau_1", 0.0 < self.tau_1 <= 1.0, "in (0, 1]"),
             ("tau_2", 0.0 < self.tau_2 <= 1.0, "in (0, 1]"),
+            ("step_period", self.step_period > 0.0, "> 0 s"),
             ("backward_fraction", 0.0 <= self.backward_fraction <= 1.0, "in [0, 1]"),
             ("backward_speed", -1.0 <= self.backward_speed <= 0.0, "in [-1, 0]"),
         ]
@@ -222,6 +228,30 @@ def recover(
     return np.clip(w, 0.0, 1.0)
 
 
+def rate_for(tau: float, dt: float | None, step_period: float) -> float:
+    """A learning rate per walking step as the rate of one call covering dt seconds.
+
+    Applying c += r (G - c) n times with r = 1 - (1 - tau)^(1/n) moves c as far as one step of tau,
+    so the adaptation depends on time, not on how often the control loop runs.
+
+    Args:
+        tau: learning rate per step, [1] in (0, 1].
+        dt: time covered by the call, [s]; None: one step (tau itself).
+        step_period: duration of one step, [s].
+
+    Returns:
+        The rate for the call, [1] in [0, 1].
+    """
+    if dt is None:
+        return float(tau)
+    t = float(dt)
+    if not (np.isfinite(t) and t >= 0.0):
+        raise ConfigError(f"dt: expected a finite time >= 0 s, got {dt!r}")
+    if tau >= 1.0:
+        return 1.0 if t > 0.0 else 0.0
+    return float(-np.expm1(np.log1p(-tau) * t / step_period))
+
+
 def adapt_connections(
     c: np.ndarray,
     edges: np.ndarray,
@@ -229,8 +259,9 @@ def adapt_connections(
     q_d: np.ndarray,
     G: float,
     config: ObstacleConfig | None = None,
+    dt: float | None = None,
 ) -> np.ndarray:
-    """One tick of connection-weight adaptation: Eqs. 37-38 when G < gamma, Eq. 39 when G > gamma.
+    """One reading's connection-weight adaptation: Eqs. 37-38 when G < gamma, Eq. 39 when G > gamma.
 
     Args:
         c: connection weights, shape (E,), in [0, 1].
@@ -239,13 +270,17 @@ def adapt_connections(
         q_d: desired next state (Eq. 34), shape (m,).
         G: the sonar signal of Eq. 35, [1].
         config: parameters (Table A3 defaults if None).
+        dt: time the reading stands for (the control period), [s]; None: one walking step, so
+            tau_1 and tau_2 apply unscaled.
 
     Returns:
         The new weights, shape (E,), in [0, 1] (a new array; unchanged copy when G == gamma).
     """
     cfg = config or ObstacleConfig()
     if G < cfg.gamma:
-        return adapt_blocked(c, blocked_connection(edges, s_r, q_d), G, cfg.tau_1)
+        rate = rate_for(cfg.tau_1, dt, cfg.step_period)
+        return adapt_blocked(c, blocked_connection(edges, s_r, q_d), G, rate)
     if G > cfg.gamma:
-        return recover(c, edges, s_r, G, cfg.e, cfg.tau_2)
+        rate = rate_for(cfg.tau_2, dt, cfg.step_period)
+        return recover(c, edges, s_r, G, cfg.e, rate)
     return np.clip(_weights(c), 0.0, 1.0)

@@ -309,13 +309,16 @@ class SensorimotorMap:
         return PlanResult(s_r, m, r0, r, q_d, inp, u, o_d, turn, at)
 
     # ------------------------------------------------------------ obstacles
-    def interact(self, sonar: np.ndarray, s_r: np.ndarray, q_d: np.ndarray) -> ObstacleStep:
+    def interact(self, sonar: np.ndarray, s_r: np.ndarray, q_d: np.ndarray,
+                 dt: float | None = None) -> ObstacleStep:
         """One tick of obstacle interaction: G (Eq. 35), reflex (Eq. 36), weight adaptation (Eqs. 37-39).
 
         Args:
             sonar: normalized left and right readings (s1, s2), shape (2,), in [0, 1].
             s_r: robot activity of this tick, shape (m,).
             q_d: desired next state of this tick, shape (m,).
+            dt: time this reading stands for (the control period), [s]; None: one walking step
+                (ObstacleConfig.step_period), so tau_1 and tau_2 apply unscaled.
 
         Returns:
             The reflex command and what was adapted.
@@ -331,7 +334,7 @@ class SensorimotorMap:
             edges = g.edge_ends[:e]
             if G < oc.gamma:
                 blocked = obs.blocked_connection(edges, s_r, q_d)
-            new_c = obs.adapt_connections(g.edge_c[:e], edges, s_r, q_d, G, oc)
+            new_c = obs.adapt_connections(g.edge_c[:e], edges, s_r, q_d, G, oc, dt)
             g.set_weights(np.arange(e), new_c)
         return ObstacleStep(G, obs.reflex_active(G, oc), forward, turn, blocked)
 
