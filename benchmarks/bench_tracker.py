@@ -285,20 +285,23 @@ def main() -> None:
         print(f"\n== {model}: {len(rec.frames)} frames ({args.seconds:.0f} s simulated, recorded in "
               f"{time.perf_counter() - t0:.0f} s); person visible {rec.person_visible.mean():.0%}, robot visible "
               f"{rec.robot_visible.mean():.0%}; {len(rec.kidnaps)} kidnaps, {len(rec.occlusions)} staged occlusions")
-        d_run = track(rec, True, with_distractor(rec))
+        d_frames = with_distractor(rec)
+        d_runs = [track(rec, True, d_frames, seed=s) for s in range(args.seed, args.seed + 3)]
         results = {
-            "seen": score(rec, track(rec, False), False),
-            "floor": score(rec, track(rec, True), True),
-            "floor+distractor": score(rec, d_run, True),
+            "seen": score(rec, track(rec, False, seed=args.seed), False),
+            "floor": score(rec, track(rec, True, seed=args.seed), True),
+            "floor+distractor": score(rec, d_runs[0], True),
         }
-        cap = captures(rec, d_run)
+        caps = [captures(rec, r) for r in d_runs]
         print(f"{'metric':28s}" + "".join(f"{name:>18s}" for name in results))
         for key, unit in zip(keys, units):
             print(f"{key + ' [' + unit + ']':28s}" + "".join(f"{r[key]:18.2f}" for r in results.values()))
         r = results["seen"]
         print(f"{'reappearances scored':28s}{r['n_reappearances']:18d}")
-        print(f"distractor (from t = 37 s): track on it instead of the person in {cap['captured_fraction']:.1%} "
-              f"of the frames both are visible; longest such stretch {cap['longest_capture']:.1f} s")
+        frac = ", ".join(f"{c['captured_fraction']:.0%}" for c in caps)
+        longest = ", ".join(f"{c['longest_capture']:.1f}" for c in caps)
+        print(f"distractor (from t = 37 s), tracker seeds {args.seed}..{args.seed + 2}: track on it instead of the "
+              f"person in {frac} of the frames both are visible; longest such stretch {longest} s")
         print(f"(ms = wall time per frame, cpu_ms = the tracking thread's CPU time; load average "
               f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
 

@@ -115,10 +115,12 @@ class DistractorTracks:
         for i in range(z.shape[0]):
             j = owner[i]
             if j >= 0:
+                # Alpha-beta filter on the predicted position: smooth velocities despite blob jitter.
+                pred = self.pos[j] + self.vel[j] * dt
+                r = z[i] - pred
+                self.pos[j] = pred + 0.7 * r
                 if dt > 0:
-                    v = (z[i] - self.pos[j]) / dt
-                    self.vel[j] = 0.5 * self.vel[j] + 0.5 * v
-                self.pos[j] = z[i]
+                    self.vel[j] += 0.2 * r / dt
                 self.area[j] = 0.7 * self.area[j] + 0.3 * areas[i]
                 self.last[j] = t
                 self.matched[j] = t
@@ -126,6 +128,7 @@ class DistractorTracks:
                 matched[j] = True
         coast = ~matched
         self.pos[coast] += self.vel[coast] * dt
+        self.vel[coast] *= np.exp(-dt / 0.3)  # an unseen (hidden or merged) distractor is assumed to slow down
         if 0 <= shared < n_old:
             self.last[shared] = t
         new = owner < 0
@@ -141,6 +144,15 @@ class DistractorTracks:
             self.area = np.append(self.area, areas[new])
             self.matched = np.append(self.matched, np.full(k, t))
         self._keep((t - self.last) <= self.timeout)
+
+    def nearest_established(self, zc: np.ndarray, dt: float) -> tuple[int, float]:
+        """The established track whose prediction is nearest to a position: (index, distance [px]); (-1, inf)."""
+        idx = np.flatnonzero(self.established)
+        if idx.size == 0:
+            return -1, float("inf")
+        d = np.linalg.norm(self.pos[idx] + self.vel[idx] * dt - zc, axis=1)
+        k = int(np.argmin(d))
+        return int(idx[k]), float(d[k])
 
     def near_established(self, z: np.ndarray, radius: float) -> np.ndarray:
         """Whether each position lies within radius [px] of an established track, shape (m,)."""
@@ -219,6 +231,7 @@ class TargetTrack:
             est = np.append(self.distractors.established, False)[owner]  # owner -1 -> False
             claimed = np.zeros(z.shape[0], bool)
             expected = np.zeros(z.shape[0], bool)
+            ok = np.zeros(z.shape[0], bool)
             if self.pf.initialized:
                 lik = self.pf.predictive_likelihood(z, cfg.gate_sigma)
                 ok = lik >= cfg.gate_min
@@ -251,10 +264,15 @@ class TargetTrack:
                     self.reinitialized = True
             # Merged: a known distractor is at the chosen blob, and the blob is clearly bigger than the target
             # usually is (or the distractor explained it better, see above).
-            d_area = np.append(self.distractors.area, 0.0)[owner]
-            merged = chosen >= 0 and bool(claimed[chosen] or (
-                est[chosen] and self.area > 0 and areas[chosen] > cfg.merge_area_ratio * self.area
-                and d_area[chosen] > (cfg.merge_area_ratio - 1.0) * self.area))
+            merged, j = False, -1
+            if chosen >= 0:
+                j, gap = self.distractors.nearest_established(z[chosen], dt)
+                near = j >= 0 and gap <= 2.0 * cfg.distractor_gate
+                merged = bool(claimed[chosen] or (
+                    near and self.area > 0 and areas[chosen] > cfg.merge_area_ratio * self.area
+                    and self.distractors.area[j] > (cfg.merge_area_ratio - 1.0) * self.area))
+                # Once merged, the blob stays merged until it splits (two gated blobs) or the distractor leaves.
+                merged |= bool(np.isfinite(self.merged_since) and near and int(ok.sum()) == 1)
             if chosen >= 0:
                 # A blob a known distractor also explains (they merged): the filter coasts on its own
                 # motion until they separate; a merge that lasts gets weak updates so the belief stays near.
@@ -276,7 +294,10 @@ class TargetTrack:
             # Distractor tracks continue with the detections the target did not take.
             rest = np.flatnonzero(np.arange(z.shape[0]) != chosen)
             owner_rest, _ = self.distractors.match(z[rest], dt)
-            shared = int(owner[chosen]) if merged and int(owner[chosen]) not in set(owner_rest.tolist()) else -1
+            # The distractor inside a merged blob is seen (kept alive) but coasts.
+            if merged and owner[chosen] >= 0 and bool(est[chosen]):
+                j = int(owner[chosen])
+            shared = j if merged and j >= 0 and j not in set(owner_rest.tolist()) else -1
             self.distractors.update(z[rest], areas[rest], owner_rest, t, dt, self.supported, shared, expected[rest])
         else:
             self.distractors.update(z, np.zeros(0), np.zeros(0, int), t, dt, False)

@@ -67,7 +67,7 @@ class TrackEstimate:
 
 
 def _person_filter() -> ParticleFilterConfig:
-    return ParticleFilterConfig(measurement_sigma=3.0, accel_sigma=150.0, max_speed=150.0, lost_diffusion=15.0)
+    return ParticleFilterConfig(measurement_sigma=3.0, accel_sigma=80.0, max_speed=150.0, lost_diffusion=15.0)
 
 
 def _robot_filter() -> ParticleFilterConfig:
