@@ -257,6 +257,7 @@ class Protocol:
             return
         goal = np.array(trial.person, float)
         world.set_person_walking(False, at=(float(goal[0]), float(goal[1])))
+        world.set_camera_enabled("head", False)  # go_to_person uses no head image
         times: list[float] = []
         lowered: list[dict[str, float]] = []  # after each trial: connections "i-j" with c < 0.95
         for _ in range(self.config.narrow_trials):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,10 @@ class ObstacleConfig:
             Table A3), [1 per step].
         step_period: duration of the paper's "step" (one Nao walking step) over which tau_1 and
             tau_2 are defined; a call covering dt seconds applies 1 - (1 - tau)^(dt / step_period), [s].
+        winner_only: Eq. 37 looks only at the connections of the robot's most active neuron (see
+            ``blocked_connection``; False: the product over every connection, as printed).
+        view_half_angle: Eq. 37 lowers only a connection pointing within this angle of the robot's
+            heading, when the heading is known (the sonars' field of view), [rad].
         backward_fraction: G / gamma under which the robot also walks backwards (paper: 0.8), [1].
         backward_speed: forward speed fraction while backing off (negative = backwards; not in the
             paper, "slowly"), normalized moveToward x, [1].
@@ -40,6 +45,8 @@ class ObstacleConfig:
     tau_1: float = 0.8  # [1 per step] our choice: one step against an obstacle takes c 80 % of the way to G
     tau_2: float = 0.003  # [1 per step] our choice: about 6 minutes of clear readings to recover from 0 to 0.9
     step_period: float = 0.5  # [s] one walking step (the sim's gait: 1 Hz cycle, two steps)
+    winner_only: bool = True  # Eq. 37 from the robot's most active neuron only (our choice)
+    view_half_angle: float = 1.0  # [rad] about 57 deg: two 60 deg cones aimed 20-25 deg out (our choice)
     backward_fraction: float = 0.8  # [1] paper, Section 5.1
     backward_speed: float = -0.2  # [1] our choice
 
@@ -53,6 +60,7 @@ class ObstacleConfig:
             ("tau_1", 0.0 < self.tau_1 <= 1.0, "in (0, 1]"),
             ("tau_2", 0.0 < self.tau_2 <= 1.0, "in (0, 1]"),
             ("step_period", self.step_period > 0.0, "> 0 s"),
+            ("view_half_angle", 0.0 < self.view_half_angle <= math.pi, "in (0, pi] rad"),
             ("backward_fraction", 0.0 <= self.backward_fraction <= 1.0, "in [0, 1]"),
             ("backward_speed", -1.0 <= self.backward_speed <= 0.0, "in [-1, 0]"),
         ]
@@ -146,16 +154,34 @@ def _weights(c: np.ndarray, n_edges: int | None = None) -> np.ndarray:
     return w
 
 
-def blocked_connection(edges: np.ndarray, s_r: np.ndarray, q_d: np.ndarray) -> int:
+def blocked_connection(
+    edges: np.ndarray,
+    s_r: np.ndarray,
+    q_d: np.ndarray,
+    winner_only: bool = True,
+    positions: np.ndarray | None = None,
+    heading: float = math.nan,
+    half_angle: float = math.pi,
+) -> int:
     """The connection along the current travelling direction (Eq. 37).
 
     (i1, i2*) = argmax over directed connections of s^r_i1 q^d_i2, both directions of every
-    undirected connection considered.
+    undirected connection considered. With ``winner_only``, i1 is the robot's most active neuron
+    only (s^r sharpened to its winner): where neurons lie closer together than the width of s^r,
+    the plain product picks connections several neurons away, on any route, because q^d is
+    largest near the goal. With ``positions`` and a finite ``heading``, only connections i1 -> i2
+    pointing within ``half_angle`` of the robot's heading count: the sonars report what is in front
+    of the robot, not a connection to its side or behind it.
 
     Args:
         edges: undirected connections, shape (E, 2), int node indices.
         s_r: robot activity (Eq. 1), shape (m,).
         q_d: desired next state (Eq. 34), shape (m,).
+        winner_only: consider only connections of the neuron with the largest s^r (False: Eq. 37 as
+            printed, every directed connection).
+        positions: neuron positions, shape (m, 2), [px]; None: no direction test.
+        heading: the robot's orientation O^p, image angle (Eq. 15 convention), [rad]; nan: no test.
+        half_angle: largest angle between a connection i1 -> i2 and the heading, [rad].
 
     Returns:
         The index of that connection in ``edges``, or -1 when every product is 0 (no travelling
@@ -168,8 +194,19 @@ def blocked_connection(edges: np.ndarray, s_r: np.ndarray, q_d: np.ndarray) -> i
     e = _edges(edges, s.shape[0])
     if e.shape[0] == 0:
         return -1
+    if winner_only and s.size:
+        s = np.where(np.arange(s.shape[0]) == int(np.argmax(s)), s, 0.0)
     fwd = s[e[:, 0]] * q[e[:, 1]]
     bwd = s[e[:, 1]] * q[e[:, 0]]
+    if positions is not None and math.isfinite(heading):
+        pos = np.asarray(positions, dtype=np.float64)
+        if pos.shape != (s.shape[0], 2):
+            raise ConfigError(f"positions: expected shape ({s.shape[0]}, 2) in px, got {pos.shape}")
+        d = pos[e[:, 1]] - pos[e[:, 0]]
+        ang = np.arctan2(d[:, 0], d[:, 1])  # i1 -> i2 (Eq. 15); i2 -> i1 is ang + pi
+        cos_lim = math.cos(half_angle)
+        fwd = np.where(np.cos(ang - heading) >= cos_lim, fwd, 0.0)
+        bwd = np.where(np.cos(ang + math.pi - heading) >= cos_lim, bwd, 0.0)
     score = np.maximum(fwd, bwd)
     k = int(np.argmax(score))
     return k if score[k] > 0.0 else -1
@@ -260,6 +297,8 @@ def adapt_connections(
     G: float,
     config: ObstacleConfig | None = None,
     dt: float | None = None,
+    positions: np.ndarray | None = None,
+    heading: float = math.nan,
 ) -> np.ndarray:
     """One reading's connection-weight adaptation: Eqs. 37-38 when G < gamma, Eq. 39 when G > gamma.
 
@@ -272,6 +311,8 @@ def adapt_connections(
         config: parameters (Table A3 defaults if None).
         dt: time the reading stands for (the control period), [s]; None: one walking step, so
             tau_1 and tau_2 apply unscaled.
+        positions: neuron positions, shape (m, 2), [px], for Eq. 37's direction test (None: none).
+        heading: the robot's orientation O^p, image angle, [rad] (nan: no direction test).
 
     Returns:
         The new weights, shape (E,), in [0, 1] (a new array; unchanged copy when G == gamma).
@@ -279,7 +320,8 @@ def adapt_connections(
     cfg = config or ObstacleConfig()
     if G < cfg.gamma:
         rate = rate_for(cfg.tau_1, dt, cfg.step_period)
-        return adapt_blocked(c, blocked_connection(edges, s_r, q_d), G, rate)
+        edge = blocked_connection(edges, s_r, q_d, cfg.winner_only, positions, heading, cfg.view_half_angle)
+        return adapt_blocked(c, edge, G, rate)
     if G > cfg.gamma:
         rate = rate_for(cfg.tau_2, dt, cfg.step_period)
         return recover(c, edges, s_r, G, cfg.e, rate)

@@ -310,7 +310,7 @@ class SensorimotorMap:
 
     # ------------------------------------------------------------ obstacles
     def interact(self, sonar: np.ndarray, s_r: np.ndarray, q_d: np.ndarray,
-                 dt: float | None = None) -> ObstacleStep:
+                 dt: float | None = None, robot_orientation: float = math.nan) -> ObstacleStep:
         """One tick of obstacle interaction: G (Eq. 35), reflex (Eq. 36), weight adaptation (Eqs. 37-39).
 
         Args:
@@ -319,6 +319,8 @@ class SensorimotorMap:
             q_d: desired next state of this tick, shape (m,).
             dt: time this reading stands for (the control period), [s]; None: one walking step
                 (ObstacleConfig.step_period), so tau_1 and tau_2 apply unscaled.
+            robot_orientation: O^p, image angle, [rad]: Eq. 37 then lowers only a connection in the
+                sonars' view (ObstacleConfig.view_half_angle); nan: any direction.
 
         Returns:
             The reflex command and what was adapted.
@@ -332,9 +334,11 @@ class SensorimotorMap:
         blocked = -1
         if e:
             edges = g.edge_ends[:e]
+            pos = g.positions()
             if G < oc.gamma:
-                blocked = obs.blocked_connection(edges, s_r, q_d)
-            new_c = obs.adapt_connections(g.edge_c[:e], edges, s_r, q_d, G, oc, dt)
+                blocked = obs.blocked_connection(edges, s_r, q_d, oc.winner_only, pos, robot_orientation,
+                                                 oc.view_half_angle)
+            new_c = obs.adapt_connections(g.edge_c[:e], edges, s_r, q_d, G, oc, dt, pos, robot_orientation)
             g.set_weights(np.arange(e), new_c)
         return ObstacleStep(G, obs.reflex_active(G, oc), forward, turn, blocked)
 

@@ -12,6 +12,7 @@ from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.registry import Port, register
 from nao_bt.model import obstacle as obstacle_model
+from nao_bt.model import reward as reward_model
 from nao_bt.model.config import MapConfig
 from nao_bt.types import Command
 
@@ -36,8 +37,8 @@ class SonarReflex(NaoLeaf):
     Put it first under a ReactiveFallback, above the navigation: it is then evaluated every
     tick, and on the tick it fires the Selector stops (terminates) the running navigation.
     Each tick it also adapts the map (with ``adapt``): when G < gamma the connection along the
-    travelling direction (Eq. 37: the robot activity now times the q^d navigation had when the
-    reflex fired) moves towards G (Eq. 38); when G > gamma the connections around the robot
+    travelling direction (Eq. 37: the robot activity now times q^d from the reward of the last
+    navigation Plan, taken when the reflex fired) moves towards G (Eq. 38); when G > gamma the connections around the robot
     recover towards G (Eq. 39). Both scale their rates to the control period (ObstacleConfig.
     step_period). So no separate always-running obstacle-memory leaf is needed: being first under
     the ReactiveFallback, this leaf is ticked on every tick of the arbitration.
@@ -50,8 +51,8 @@ class SonarReflex(NaoLeaf):
         active_since: simulated time the reflex fired, or None while clear.
         n_lowered: Eq. 38 updates made during the current activation.
         last_G: the sonar signal of the last tick, [1].
-        travel_q_d: q^d of the navigation step just before the reflex fired (Eq. 37), shape (m,), or
-            None (clear, or no fresh navigation step: nothing is lowered).
+        travel_q_d: q^d (Eq. 34) when the reflex fired, for Eq. 37, shape (m,), or None (clear, or
+            no navigation step just before: nothing is lowered).
     """
 
     READS = NaoLeaf.READS + (bbk.PLAN,)
@@ -81,11 +82,11 @@ class SonarReflex(NaoLeaf):
             s_r = smap.robot_activity(est.robot)
             if obstacle_model.reflex_active(obstacle_model.obstacle_signal(s1, s2, cfg), cfg):
                 if self.active_since is None:
-                    self.travel_q_d = self._fresh_q_d(s_r.shape)
+                    self.travel_q_d = self._onset_q_d(smap, s_r)
                 q_d = self.travel_q_d if self.travel_q_d is not None else np.zeros_like(s_r)
             else:
                 q_d = np.zeros_like(s_r)  # Eq. 39 needs no travelling direction
-            step = smap.interact(sonar, s_r, q_d, self.context.control_period)
+            step = smap.interact(sonar, s_r, q_d, self.context.control_period, float(est.robot_orientation))
             G, firing, forward, turn = step.G, step.reflex, step.forward, step.turn
             if firing and step.blocked_edge >= 0:
                 self.n_lowered += 1
@@ -110,11 +111,15 @@ class SonarReflex(NaoLeaf):
         self.feedback_message = f"clear (G={G:.2f})"
         return Status.FAILURE
 
-    def _fresh_q_d(self, shape: tuple[int, ...]) -> np.ndarray | None:
-        """q^d of the last navigation step if it ran on this tick or the one before, else None."""
+    def _onset_q_d(self, smap: Any, s_r: np.ndarray) -> np.ndarray | None:
+        """q^d (Eq. 34) now, from the reward of the last navigation step, or None if navigation did not
+        run on this tick or the one before (no travelling direction)."""
         plan = self.get(bbk.PLAN)
-        if plan is None or plan.q_d.shape != shape:
+        if plan is None or plan.reward.shape != s_r.shape:
             return None
         if self.now() - plan.t > 2.0 * self.context.control_period + 1e-9:
             return None
-        return np.array(plan.q_d, dtype=float)
+        g = smap.graph
+        return reward_model.desired_next_state(
+            g.edges(), g.weights(), s_r, plan.reward, smap.config.planning.active_threshold
+        )
