@@ -22,4 +22,18 @@
     </ReactiveFallback>
   </BehaviorTree>
 
+  <!-- Walk to the person (/nao/target) until the robot is within goal_m metres of them on the floor
+       (GoalReached through the ceiling calibration), or until the sonars see the person just ahead
+       (TargetInSonarRange: the ceiling estimate of a person near the fish-eye's edge can be
+       0.1-0.2 m off, the sonar is not). Both are checked first on every tick: the person's legs are
+       a sonar obstacle and the reflex fires at 0.52-0.63 m from the person's centre, so the robot
+       must stop before that or it backs away from its goal. -->
+  <BehaviorTree ID="ApproachPerson">
+    <ReactiveFallback name="ApproachPerson">
+      <GoalReached distance_m="{goal_m}"/>
+      <TargetInSonarRange sonar_m="0.47" max_distance_m="0.9"/>
+      <SubTree ID="SafeNavigation" goal_px="0"/>
+    </ReactiveFallback>
+  </BehaviorTree>
+
 </root>

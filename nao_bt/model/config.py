@@ -131,6 +131,9 @@ class DNFConfig:
             enters Eq. 21 (0 disables scaling), [1].
         d: dead band of Eq. 26, [rad].
         c_o: turn-rate command of Eq. 26 (normalized moveToward theta), [1].
+        proportional: inside the dead band turn at c_o (O^d - O^p) / d instead of 0, so the heading
+            error does not stay up to d while walking (continuous at the band's edge; outside it
+            Eq. 26 as printed); False: Eq. 26 as printed everywhere.
     """
 
     n: int = 36  # [1]
@@ -143,6 +146,7 @@ class DNFConfig:
     input_peak: float = 8.0  # [1]
     d: float = 0.3  # [rad]
     c_o: float = 0.3  # [1]
+    proportional: bool = True
 
     def __post_init__(self) -> None:
         n = type(self).__name__
@@ -156,6 +160,8 @@ class DNFConfig:
         _check(n, "input_peak", self.input_peak, 0.0)
         _check(n, "d", self.d, 0.0, math.pi)
         _check(n, "c_o", self.c_o, 0.0, 1.0)
+        if not isinstance(self.proportional, bool):
+            raise ConfigError(f"{n}.proportional: expected true or false, got {self.proportional!r}")
 
 
 _SECTIONS: dict[str, type] = {}

@@ -50,18 +50,20 @@ def vector_average(u: np.ndarray, theta: np.ndarray) -> tuple[float, float]:
     return math.atan2(vx, vy), math.hypot(vx, vy)
 
 
-def heading_command(o_d: float, o_p: float, d: float, c_o: float) -> float:
+def heading_command(o_d: float, o_p: float, d: float, c_o: float, proportional: bool = False) -> float:
     """Differential heading command of Eq. 26, turning towards O^d.
 
     theta = +c_o when wrap(O^d - O^p) > d, -c_o when it is < -d, else 0; a positive command
     turns counter-clockwise, which increases the image angle (docs/interfaces.md). The paper's
-    Eq. 26 has the opposite signs for its own angle convention.
+    Eq. 26 has the opposite signs for its own angle convention. With ``proportional`` the dead
+    band turns at c_o wrap(O^d - O^p) / d (equal to Eq. 26 at its edges).
 
     Args:
         o_d: desired orientation, image angle, [rad]; nan gives 0.
         o_p: the robot's orientation, image angle, [rad].
         d: dead band, [rad].
         c_o: turn rate, normalized moveToward theta, [1].
+        proportional: turn proportionally inside the dead band instead of not at all.
 
     Returns:
         The turn-rate command, [1].
@@ -73,6 +75,8 @@ def heading_command(o_d: float, o_p: float, d: float, c_o: float) -> float:
         return c_o
     if diff < -d:
         return -c_o
+    if proportional and d > 0.0:
+        return c_o * diff / d
     return 0.0
 
 
@@ -166,4 +170,5 @@ class DNF:
 
     def heading_command(self, o_p: float) -> float:
         """Eq. 26 for the robot's orientation o_p (image angle, [rad]); 0 without a bump."""
-        return heading_command(self.desired_orientation(), o_p, self.config.d, self.config.c_o)
+        c = self.config
+        return heading_command(self.desired_orientation(), o_p, c.d, c.c_o, c.proportional)

@@ -23,7 +23,7 @@ from nao_bt.types import STOP, Command
         Port(
             "speed",
             "float",
-            0.6,
+            1.0,
             description="forward speed while heading roughly right (moveToward x)",
             minimum=0.0,
             maximum=1.0,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +14,7 @@ from nao_bt.bt.blackboard import Query, Target
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.registry import BlackboardRef, Port, register
+from nao_bt.conventions import image_angle, wrap_angle
 from nao_bt.errors import ImageError, TreeError
 from nao_bt.model import reward as reward_model
 from nao_bt.model.sensorimotor_map import ObjectTarget, PersonTarget
@@ -23,6 +25,42 @@ def robot_position(estimate: Any) -> np.ndarray | None:
     if estimate is None:
         return None
     return estimate.robot.best()
+
+
+#: TreeContext.params key of the ceiling camera's calibration (nao_bt.perception.calibration.CeilingCalibration).
+CALIBRATION_PARAM = "ceiling_calibration"
+
+
+def floor_offset(uv: np.ndarray, calibration: Any) -> np.ndarray:
+    """Floor position, relative to the camera's foot point, of floor points seen at uv.
+
+    Uses only the sensor's calibration (model, focal, centre, height): a floor point seen at the
+    image radius r lies at rho = height tan(r / focal) (equidistant fish-eye) or height r / focal
+    (pinhole) from the foot point, in the direction of its pixel. The axes are the image's, so
+    distances are true floor distances.
+
+    Args:
+        uv: floor-point pixels, shape (n, 2) or (2,), [px].
+        calibration: object with model ("fisheye" or "pinhole"), focal, centre (cx, cy), height [m].
+
+    Returns:
+        Floor offsets, same shape, [m].
+    """
+    q = np.asarray(uv, dtype=float) - np.asarray(calibration.centre, dtype=float)
+    r = np.hypot(q[..., 0], q[..., 1])[..., None]
+    h, f = float(calibration.height), float(calibration.focal)
+    if calibration.model == "fisheye":
+        rho = h * np.tan(np.minimum(r / f, 1.55))
+    else:
+        rho = h * r / f
+    return q * np.where(r > 1e-12, rho / np.maximum(r, 1e-12), h / f)
+
+
+def floor_distance(uv_a: np.ndarray, uv_b: np.ndarray, calibration: Any) -> float:
+    """Floor distance between two floor-point pixels through the ceiling camera's calibration, [m]."""
+    a, b = floor_offset(np.asarray(uv_a, float).reshape(2), calibration), floor_offset(
+        np.asarray(uv_b, float).reshape(2), calibration)
+    return float(np.hypot(*(a - b)))
 
 
 class TargetLeaf(NaoLeaf):
@@ -224,14 +262,36 @@ class SetTargetObject(TargetLeaf):
             "distance_px",
             "float",
             30.0,
-            description="success radius around the target position",
+            description="success radius around the target position (when distance_m is 0)",
             minimum=0.0,
             unit="px",
+        ),
+        Port(
+            "distance_m",
+            "float",
+            0.0,
+            description="success radius on the floor, through the ceiling calibration; 0: use distance_px",
+            minimum=0.0,
+            unit="m",
+        ),
+        Port(
+            "px_per_m",
+            "float",
+            42.0,
+            description="image scale used for distance_m when the tree's context has no ceiling calibration",
+            minimum=1e-3,
+            unit="px/m",
         ),
     ),
 )
 class GoalReached(NaoLeaf):
-    """SUCCESS when the robot's best position hypothesis is within distance_px of the target, else FAILURE."""
+    """SUCCESS when the robot's best position hypothesis is within the success radius of the target, else FAILURE.
+
+    With ``distance_m`` > 0 the radius is a floor distance: both pixels are turned into floor
+    positions with the ceiling camera's calibration (TreeContext.params["ceiling_calibration"]),
+    so the radius means the same near the fish-eye's edge (about 25-35 px/m) as at its centre
+    (about 42 px/m). Without a calibration it falls back to ``distance_m * px_per_m`` pixels.
+    """
 
     def update(self) -> Status:
         """Compare the robot estimate with the target."""
@@ -240,9 +300,93 @@ class GoalReached(NaoLeaf):
         if target is None or xy is None:
             self.feedback_message = "no target" if target is None else "robot not localized"
             return Status.FAILURE
+        radius_m = self.port("distance_m")
+        calibration = self.context.params.get(CALIBRATION_PARAM)
+        if radius_m > 0.0 and calibration is not None:
+            d = floor_distance(xy, target.position, calibration)
+            self.feedback_message = f"{d:.2f} m from {target.kind}"
+            return Status.SUCCESS if d <= radius_m else Status.FAILURE
+        radius = radius_m * self.port("px_per_m") if radius_m > 0.0 else self.port("distance_px")
         d = float(np.hypot(*(xy - target.position)))
         self.feedback_message = f"{d:.0f} px from {target.kind}"
-        if d <= self.port("distance_px"):
+        if d <= radius:
+            return Status.SUCCESS
+        return Status.FAILURE
+
+
+@register(
+    "TargetInSonarRange",
+    kind="condition",
+    ports=(
+        Port(
+            "sonar_m",
+            "float",
+            0.47,
+            description="SUCCESS when the nearer sonar reads under this (the reflex fires at a mean of about 0.42 m)",
+            minimum=0.0,
+            unit="m",
+        ),
+        Port(
+            "max_distance_m",
+            "float",
+            0.9,
+            description="... and the target is at most this far by the ceiling estimate",
+            minimum=0.0,
+            unit="m",
+        ),
+        Port(
+            "max_bearing",
+            "float",
+            0.6,
+            description="... and lies at most this far either side of the robot's heading O^p",
+            minimum=0.0,
+            maximum=3.1416,
+            unit="rad",
+        ),
+        Port(
+            "px_per_m",
+            "float",
+            42.0,
+            description="image scale used for max_distance_m when the tree's context has no ceiling calibration",
+            minimum=1e-3,
+            unit="px/m",
+        ),
+    ),
+)
+class TargetInSonarRange(NaoLeaf):
+    """SUCCESS when the sonars see the target just ahead: the arrival test for a target that is a body (a person).
+
+    The ceiling estimate of a person near the fish-eye's edge can be 0.1-0.2 m off; the sonars
+    measure the distance to the person's legs directly. So once the target is near by the
+    ceiling estimate (``max_distance_m``) and ahead (``max_bearing``), a sonar reading under
+    ``sonar_m`` is taken as having arrived, a few centimetres before the reflex would fire
+    and push the robot away from its goal. FAILURE otherwise (also without a target or an
+    estimate).
+    """
+
+    def update(self) -> Status:
+        """Check distance, bearing and sonar."""
+        target = self.get(bbk.TARGET)
+        est = self.get(bbk.ESTIMATE)
+        obs = self.get(bbk.OBSERVATION)
+        xy = robot_position(est)
+        if target is None or xy is None or obs is None:
+            self.feedback_message = "no target, estimate or sonar"
+            return Status.FAILURE
+        o_p = float(est.robot_orientation)
+        if not math.isfinite(o_p):
+            self.feedback_message = "no orientation"
+            return Status.FAILURE
+        calibration = self.context.params.get(CALIBRATION_PARAM)
+        if calibration is not None:
+            d = floor_distance(xy, target.position, calibration)
+        else:
+            d = float(np.hypot(*(xy - target.position))) / self.port("px_per_m")
+        dx, dy = (float(v) for v in (np.asarray(target.position, float) - xy))
+        bearing = abs(float(wrap_angle(image_angle(dx, dy) - o_p)))
+        sonar = float(np.min(np.asarray(obs.sonar_m, dtype=float)))
+        self.feedback_message = f"{d:.2f} m, {math.degrees(bearing):.0f} deg, sonar {sonar:.2f} m"
+        if d <= self.port("max_distance_m") and bearing <= self.port("max_bearing") and sonar < self.port("sonar_m"):
             return Status.SUCCESS
         return Status.FAILURE
 
