@@ -1,6 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Walk to the map neurons that have no appearance yet, nearest first, storing head-camera views
-     at the robot's neuron on the way (Eq. 13); stop when 90 % of the neurons have a view. -->
+<!-- Learn what the room looks like (Eq. 13): look around on the spot (one whole turn), walk to the
+     nearest part of the map not seen from close by yet (viewpoints about 40 px = 1 m apart, nearest
+     along the map's connections), look around again, until every neuron was seen. Meanwhile
+     LearnAppearance stores a head-camera view every 20 deg of turn or 0.25 m of walk at the neuron the
+     robot looks at, 40 px ahead (assign="robot" is the paper's: at the robot's own neuron). -->
 <root BTCPP_format="4" main_tree_to_execute="Explore">
   <include path="common.xml"/>
   <include path="learn_map.xml"/>
@@ -12,14 +15,15 @@
       <ForceSuccess>
         <Timeout msec="900000">
           <Parallel name="WalkAndLook" success_count="1" failure_count="1">
-            <LearnAppearance min_confidence="0.3"/>
-            <ForceSuccess name="UntilCovered">
+            <LearnAppearance min_confidence="0.3" assign="gaze" gaze_px="40" min_turn_deg="20" min_move_m="0.25"/>
+            <ForceSuccess name="UntilSeen">
               <KeepRunningUntilFailure>
-                <Sequence name="VisitNext">
-                  <Explore coverage="0.9"/>
+                <Sequence name="LookThenGo">
+                  <LookAround angle_deg="360" turn="1.0"/>
+                  <Explore spacing_px="40" coverage="1.0" metric="path"/>
                   <ForceSuccess>
-                    <Timeout msec="60000">
-                      <SubTree ID="Approach" goal_px="25"/>
+                    <Timeout msec="40000">
+                      <SubTree ID="Approach" goal_px="15"/>
                     </Timeout>
                   </ForceSuccess>
                 </Sequence>

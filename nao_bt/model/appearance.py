@@ -117,6 +117,8 @@ class AppearanceConfig:
             are evicted beyond it (keeps matching within budget), [1].
         dedup_fraction: a new set is not stored when at least this fraction of its descriptors
             match one set already stored at the neuron (that set is refreshed instead), [1].
+        place_radius: ``place_match_scores``: neurons closer than this are one place for Lowe's
+            test (2 sigma of Eq. 1), [px].
     """
 
     capacity: int = 64  # [sets] paper, Section 4.1.2
@@ -125,6 +127,7 @@ class AppearanceConfig:
     max_features_per_set: int = 64  # [1]
     max_descriptors_per_neuron: int = 640  # [1]
     dedup_fraction: float = 0.5  # [1]
+    place_radius: float = 40.0  # [px]
 
     def __post_init__(self) -> None:
         checks = [
@@ -138,6 +141,7 @@ class AppearanceConfig:
                 ">= max_features_per_set",
             ),
             ("dedup_fraction", 0.0 < self.dedup_fraction <= 1.0, "in (0, 1] (1 = only exact repeats)"),
+            ("place_radius", self.place_radius >= 0.0, ">= 0 px"),
         ]
         for name, ok, want in checks:
             if not ok:
@@ -210,11 +214,42 @@ def numpy_matcher(
     Returns:
         counts, shape (S,), int64.
     """
+    n_sets = sets.shape[0]
+    if query.shape[0] == 0 or n_sets == 0 or int(np.max(lengths)) < 2:
+        return np.zeros(n_sets, np.int64)  # no set can have a second nearest neighbour
+    b1, b2 = set_best_two(query, sets, lengths, norms, chunk)
+    thresh = np.float32(ratio if query.dtype == np.uint8 else ratio * ratio)  # Hamming, or squared L2
+    return np.count_nonzero(b1 < thresh * b2, axis=1).astype(np.int64)
+
+
+def set_best_two(
+    query: np.ndarray,
+    sets: np.ndarray,
+    lengths: np.ndarray,
+    norms: np.ndarray | None = None,
+    chunk: int = 8192,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest and second-nearest distance of every query descriptor within every stored set.
+
+    Distances are squared L2 for float descriptors and Hamming distances for packed bits
+    (the kernel of ``numpy_matcher``). A set with one row has an infinite second distance.
+
+    Args:
+        query: query descriptors, shape (q, d), float32 or uint8.
+        sets: stored sets, shape (S, K, d), same dtype, rows past ``lengths`` are padding.
+        lengths: valid rows of each set, shape (S,).
+        norms: ``descriptor_norms(sets, lengths)`` if already known.
+        chunk: stored descriptors per matrix product (memory bound), [1].
+
+    Returns:
+        (b1, b2), each shape (S, q), float32, [squared px-free descriptor units or bits].
+    """
     n_sets, k_max, dim = sets.shape
     nq = query.shape[0]
-    counts = np.zeros(n_sets, np.int64)
+    b1_all = np.full((n_sets, nq), np.inf, np.float32)
+    b2_all = np.full((n_sets, nq), np.inf, np.float32)
     if nq == 0 or n_sets == 0:
-        return counts
+        return b1_all, b2_all
     if query.dtype != sets.dtype or query.shape[1] != dim:
         raise ConfigError(
             f"query: expected {sets.dtype} descriptors of length {dim} like the stored sets, "
@@ -226,18 +261,15 @@ def numpy_matcher(
         sets = sets[:, :k_used]
         norms = None if norms is None else norms[:, :k_used]
         k_max = k_used
-    if k_max < 2:
-        return counts  # no set can have a second nearest neighbour
+    if k_max < 1:
+        return b1_all, b2_all
     binary = query.dtype == np.uint8
     q = _unpack(query) if binary else np.ascontiguousarray(query, np.float32)
     qn = q.sum(axis=1) if binary else np.einsum("ij,ij->i", q, q)
     q_t = np.ascontiguousarray((-2.0 * q).T, np.float32)  # (d', q): s @ q_t = -2 a.b
     bn = descriptor_norms(sets, lengths) if norms is None else norms
-    thresh = np.float32(ratio if binary else ratio * ratio)  # Hamming, or squared L2
     step = max(1, chunk // k_max)
     buf = np.empty((step * k_max, nq), np.float32)
-    m1 = np.empty((step, nq), np.float32)
-    m2 = np.empty((step, nq), np.float32)
     tmp = np.empty((step, nq), np.float32)
     for a in range(0, n_sets, step):
         b = min(n_sets, a + step)
@@ -248,9 +280,12 @@ def numpy_matcher(
         np.matmul(s, q_t, out=dist)
         dist += bn[a:b].reshape(-1, 1)
         d3 = dist.reshape(w, k_max, nq)
-        b1, b2, t = m1[:w], m2[:w], tmp[:w]
-        np.minimum(d3[:, 0, :], d3[:, 1, :], out=b1)
-        np.maximum(d3[:, 0, :], d3[:, 1, :], out=b2)
+        b1, b2, t = b1_all[a:b], b2_all[a:b], tmp[:w]
+        if k_max == 1:
+            b1[...] = d3[:, 0, :]
+        else:
+            np.minimum(d3[:, 0, :], d3[:, 1, :], out=b1)
+            np.maximum(d3[:, 0, :], d3[:, 1, :], out=b2)
         for k in range(2, k_max):
             x = d3[:, k, :]
             np.maximum(b1, x, out=t)
@@ -259,9 +294,7 @@ def numpy_matcher(
         b1 += qn[None, :]
         np.maximum(b1, 0.0, out=b1)
         b2 += qn[None, :]
-        b2 *= thresh
-        counts[a:b] = np.count_nonzero(b1 < b2, axis=1)
-    return counts
+    return b1_all, b2_all
 
 
 # ----------------------------------------------------------------------------- memory
@@ -666,3 +699,76 @@ def match_scores(
     best = np.zeros(n, np.int64)
     np.maximum.at(best, owner[inside], np.asarray(counts, np.int64)[inside])
     return best / float(len(query))
+
+
+def place_match_scores(
+    memory: AppearanceMemory,
+    query: FeatureSet,
+    positions: np.ndarray,
+    place_radius: float = 40.0,
+    ratio: float = 0.75,
+) -> np.ndarray:
+    """Goodness of match of every neuron with a query (Eq. 28), Lowe's test taken across places.
+
+    A query descriptor matches neuron i when its nearest descriptor stored at i (over all of i's
+    sets) is closer than ``ratio`` times its nearest descriptor stored at any neuron farther than
+    ``place_radius`` from i. This is Lowe's (2004) rule of comparing with the nearest neighbour
+    from a *different object*, with "object" read as "place": what is seen everywhere (floor,
+    walls, a patterned sofa, the walking person) is ambiguous and does not count, and views of
+    one object stored at neighbouring neurons do not reject each other. A neuron with no stored
+    set farther than ``place_radius`` (a memory confined to one place) falls back to the
+    per-set test of ``match_scores``. m_i = matched query descriptors / query descriptors.
+
+    Args:
+        memory: the appearance memory.
+        query: features of the target object's image.
+        positions: neuron positions v^c, shape (m, 2), [px].
+        place_radius: neurons closer than this count as the same place, [px].
+        ratio: Lowe's ratio.
+
+    Returns:
+        m, shape (m,), in [0, 1]; all zeros for an empty query or an empty memory.
+    """
+    if not isinstance(query, FeatureSet):
+        raise ConfigError(f"query: expected a FeatureSet, got {type(query).__name__}")
+    pos = np.asarray(positions, dtype=float)
+    if pos.ndim != 2 or pos.shape[1] != 2:
+        raise ConfigError(f"positions: expected shape (m, 2), got {pos.shape}")
+    if not place_radius >= 0.0:
+        raise ConfigError(f"place_radius: expected >= 0 px, got {place_radius!r}")
+    n = pos.shape[0]
+    scores = np.zeros(n)
+    if len(query) == 0 or memory.n_sets == 0 or n == 0:
+        return scores
+    if query.kind != memory.kind or query.dim != memory._dim:
+        raise ConfigError(
+            f"query: expected kind {memory.kind!r} with {memory._dim}-long descriptors like the memory, "
+            f"got {query.kind!r} with {query.dim}"
+        )
+    sets, lengths, owner, norms = memory._arrays_for_matching()
+    inside = owner < n
+    if not np.any(inside):
+        return scores
+    sets, lengths, owner, norms = sets[inside], lengths[inside], owner[inside], norms[inside]
+    b1, b2 = set_best_two(query.descriptors, sets, lengths, norms)  # (S, q) each
+    binary = query.metric == "hamming"
+    thresh = np.float32(ratio if binary else ratio * ratio)
+    nq = len(query)
+    have = np.unique(owner)
+    col = np.searchsorted(have, owner)
+    near = np.full((have.size, nq), np.inf, np.float32)  # nearest stored descriptor per (place, query)
+    np.minimum.at(near, col, b1)
+    per_set = np.zeros(have.size, np.int64)  # fallback: best per-set ratio-test count of each place
+    np.maximum.at(per_set, col, np.count_nonzero(b1 < thresh * b2, axis=1) * (lengths >= 2))
+    p = pos[have]
+    far = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1]) > place_radius  # (a, a)
+    counts = np.zeros(have.size, np.int64)
+    step = max(1, 2_000_000 // max(1, have.size * nq))
+    for a in range(0, have.size, step):
+        b = min(have.size, a + step)
+        ref = np.where(far[a:b, :, None], near[None, :, :], np.inf).min(axis=1)  # (chunk, q)
+        counts[a:b] = np.count_nonzero(near[a:b] < thresh * ref, axis=1)
+    alone = ~far.any(axis=1)
+    counts[alone] = per_set[alone]
+    scores[have] = counts / float(nq)
+    return scores

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -130,20 +131,64 @@ class ObservePerson(NaoLeaf):
             minimum=0.0,
             maximum=1.0,
         ),
+        Port(
+            "assign",
+            "enum",
+            "robot",
+            choices=("robot", "gaze"),
+            description="store a view at the robot's neuron (Eq. 13) or at the neuron it looks at",
+        ),
+        Port(
+            "gaze_px",
+            "float",
+            40.0,
+            description="with assign=gaze: distance ahead of the robot of the point looked at",
+            minimum=0.0,
+            unit="px",
+        ),
+        Port(
+            "min_turn_deg",
+            "float",
+            0.0,
+            description="a new view only after the heading changed this much (or the robot moved)",
+            minimum=0.0,
+            unit="deg",
+        ),
+        Port(
+            "min_move_m",
+            "float",
+            0.0,
+            description="a new view only after the robot walked this far (or turned); 0 and 0: every image",
+            minimum=0.0,
+            unit="m",
+        ),
     ),
 )
 class LearnAppearance(NaoLeaf):
-    """Stores each new head-camera feature set at the robot's current neuron (Eq. 13); always RUNNING.
+    """Stores head-camera feature sets in the appearance memory while the robot walks (Eq. 13); always RUNNING.
 
     Run it beside the walking behaviour under a Parallel (success_count="1"): it never finishes
     by itself and does not command the body. Features come from /nao/features (the run loop
     extracts them when a head image is new) or, if that is None and the context has an
     extractor, from the observation's head image.
 
+    Where a view goes (``assign``): "robot" is Eq. 13, the neuron nearest the robot's position.
+    "gaze" (our extension) is the neuron nearest the point ``gaze_px`` ahead of the robot along
+    its heading O^p from the ceiling tracker: what fills the head camera's view lies ahead of the
+    robot, not under it, so an object's features are anchored near the object. The view is
+    skipped while O^p is unknown.
+
+    Which images become views: a new head image (new stamp) is taken only once the odometry says
+    the robot turned at least ``min_turn_deg`` or walked ``min_move_m`` since the last view taken
+    (both 0: every image), so a robot turning on the spot stores one view per step of heading and
+    the feature extraction runs only then; the memory's own repeat check (AppearanceConfig.
+    dedup_fraction) drops views that repeat one stored at the same neuron.
+
     Attributes:
         stored: feature sets stored since the start.
-        offered: feature sets offered since the start.
-        last_stamp: time stamp of the last head image used, [s].
+        offered: feature sets offered to the memory since the start.
+        last_stamp: time stamp of the last head image looked at, [s].
+        last_pose: odometry (x [m], y [m], theta [rad]) of the last view taken, or None.
     """
 
     def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
@@ -151,11 +196,36 @@ class LearnAppearance(NaoLeaf):
         self.stored = 0
         self.offered = 0
         self.last_stamp = float("nan")
+        self.last_pose: tuple[float, float, float] | None = None
 
     def initialise(self) -> None:
         """Reset the counters."""
         self.stored = 0
         self.offered = 0
+        self.last_pose = None
+
+    def _view_is_new(self, obs: Any) -> bool:
+        """True when the robot turned or walked enough since the last view (odometry)."""
+        if self.last_pose is None:
+            return True
+        odo = obs.odometry
+        x0, y0, th0 = self.last_pose
+        turned = abs(math.degrees(math.remainder(odo.theta - th0, 2.0 * math.pi)))
+        moved = math.hypot(odo.x - x0, odo.y - y0)
+        turn, move = self.port("min_turn_deg"), self.port("min_move_m")
+        if turn <= 0.0 and move <= 0.0:
+            return True
+        return (turn > 0.0 and turned >= turn) or (move > 0.0 and moved >= move)
+
+    def _where(self, est: Any) -> Any:
+        """The hypotheses whose winner neuron receives the view, or None to skip it."""
+        if self.port("assign") == "robot":
+            return est.robot
+        heading = float(est.robot_orientation)
+        if not math.isfinite(heading):
+            return None
+        gaze = est.robot.best() + self.port("gaze_px") * np.array([math.sin(heading), math.cos(heading)])
+        return gaze.reshape(1, 2), np.ones(1)
 
     def update(self) -> Status:
         """Store this tick's view, if there is a new one."""
@@ -167,17 +237,22 @@ class LearnAppearance(NaoLeaf):
         stamp = float(obs.head_stamp)
         if stamp == self.last_stamp:
             return Status.RUNNING
+        robot = est.robot
+        if len(robot) == 0 or robot.confidence < self.port("min_confidence") or not self._view_is_new(obs):
+            return Status.RUNNING
+        where = self._where(est)
+        if where is None:
+            return Status.RUNNING
         features = self.get(bbk.FEATURES)
         if features is None and obs.head_image is not None and self.context.extractor is not None:
             features = self.context.extractor.extract(obs.head_image)
         if features is None:
             return Status.RUNNING
         self.last_stamp = stamp
-        robot = est.robot
-        if len(robot) == 0 or robot.confidence < self.port("min_confidence"):
-            return Status.RUNNING
+        odo = obs.odometry
+        self.last_pose = (float(odo.x), float(odo.y), float(odo.theta))
         self.offered += 1
-        if smap.observe_appearance(robot, features) >= 0:
+        if smap.observe_appearance(where, features) >= 0:
             self.stored += 1
         self.feedback_message = f"stored {self.stored} of {self.offered} views"
         return Status.RUNNING
@@ -185,7 +260,9 @@ class LearnAppearance(NaoLeaf):
     def terminate(self, new_status: Status) -> None:
         """Report how many views were stored."""
         if self.offered:
-            self.event("appearance_learned", stored=self.stored, offered=self.offered)
+            smap = self.get(bbk.MAP)
+            have = 0 if smap is None else int(smap.appearance.neurons_with_appearance(smap.n_neurons).sum())
+            self.event("appearance_learned", stored=self.stored, offered=self.offered, neurons_with_appearance=have)
             self.offered = 0
 
 

@@ -1,0 +1,113 @@
+"""Tests of exploring for appearance: Explore's viewpoints, LookAround, LearnAppearance's gaze and view gate."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from py_trees.common import Status
+
+from bt_fakes import Harness, corridor_map, estimate, observation, write_tree
+from nao_bt.bt.leaves.explore import path_distances
+from nao_bt.model.appearance import FeatureSet
+from nao_bt.types import Observation, Odometry
+
+
+def leaf(tmp_path, xml, smap=None):
+    """A harness whose main tree is the single node ``xml``."""
+    return Harness(write_tree(tmp_path, xml), smap)
+
+
+def features(seed: int, n: int = 60) -> FeatureSet:
+    """Random SIFT-like features (distinct seeds give sets that do not match each other)."""
+    rng = np.random.default_rng(seed)
+    return FeatureSet(rng.random((n, 2)).astype(np.float32) * 300.0, rng.random((n, 128), dtype=np.float32) * 100.0)
+
+
+def odo_obs(t: float, theta: float = 0.0, x: float = 0.0, head_stamp: float = math.nan) -> Observation:
+    """An observation with the given odometry heading and forward position."""
+    base = observation(t, head_stamp=head_stamp)
+    return Observation(base.t, None, base.ceiling_stamp, None, base.head_stamp, base.sonar_m, base.sonar_norm,
+                       odometry=Odometry(x=x, y=0.0, theta=theta))
+
+
+def test_path_distances_follow_the_connections():
+    """path_distances sums connection lengths and does not walk a blocked (c = 0) connection."""
+    pos = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
+    edges = np.array([[0, 1], [1, 2], [2, 3], [3, 0]])
+    d = path_distances(pos, edges, np.array([1.0, 1.0, 1.0, 0.0]), 0)
+    assert np.allclose(d, [0.0, 10.0, 20.0, 30.0])
+
+
+def test_viewpoints_skip_neurons_near_where_the_robot_stood(tmp_path):
+    """With spacing_px, neurons near the robot count as seen and the next target lies beyond the spacing."""
+    m = corridor_map()
+    h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
+    h.tick(observation(0.0), estimate((100, 120), 0.0))
+    target = m.graph.positions()[h.io.target.node]
+    assert h.tree.root.status == Status.SUCCESS and 40.0 < np.hypot(*(target - (100, 120))) < 60.0
+
+
+def test_viewpoints_end_when_every_neuron_was_seen(tmp_path):
+    """Explore in viewpoint mode fails (done) once the robot has stood near every neuron."""
+    m = corridor_map()
+    h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
+    statuses = []
+    for k, x in enumerate(range(20, 320, 30)):
+        h.tick(observation(float(k)), estimate((x, 120), 0.0))
+        statuses.append(h.tree.root.status)
+    assert statuses[0] == Status.SUCCESS and statuses[-1] == Status.FAILURE
+
+
+def test_path_metric_does_not_choose_an_unreachable_neuron(tmp_path):
+    """With metric="path" a neuron the map's connections do not reach is never a target."""
+    m = corridor_map()
+    g = m.graph
+    pos = g.positions()
+    cut = np.flatnonzero(np.any(pos[g.edges()][:, :, 0] > 200.0, axis=1) & np.any(pos[g.edges()][:, :, 0] <= 200.0,
+                                                                                   axis=1))
+    g.set_weights(cut, np.zeros(cut.size))
+    h = leaf(tmp_path, '<Explore metric="path" spacing_px="30" coverage="1.0"/>', m)
+    chosen = []
+    for k in range(40):
+        h.tick(observation(float(k)), estimate((60, 120), 0.0))
+        if h.tree.root.status != Status.SUCCESS:
+            break
+        chosen.append(h.io.target.node)
+    assert chosen and np.all(pos[chosen, 0] <= 200.0)
+
+
+def test_look_around_turns_until_the_odometry_says_a_whole_turn(tmp_path):
+    """LookAround commands a turn until the odometry heading has changed by angle_deg, then succeeds."""
+    h = leaf(tmp_path, '<LookAround angle_deg="90" turn="0.5"/>')
+    theta, statuses, turns = 0.0, [], []
+    for k in range(30):
+        cmd = h.tick(odo_obs(0.1 * k, theta=math.remainder(theta, 2 * math.pi)), estimate((0, 0), 0.0))
+        statuses.append(h.tree.root.status)
+        turns.append(cmd.theta)
+        theta += 0.1  # [rad] per tick
+    done = statuses.index(Status.SUCCESS)
+    assert turns[0] == 0.5 and 15 <= done <= 17
+
+
+def test_gaze_assignment_stores_the_view_ahead_of_the_robot(tmp_path):
+    """assign="gaze" stores the view at the neuron gaze_px ahead along the robot's heading, not under it."""
+    m = corridor_map()
+    h = leaf(tmp_path, '<LearnAppearance assign="gaze" gaze_px="60"/>', m)
+    heading = math.pi / 2  # image angle: towards +x
+    h.io.begin_tick(observation(0.0, head_stamp=0.0), estimate((100, 120), heading), features(3))
+    h.tree.tick()
+    pos = m.graph.positions()
+    ahead = int(np.argmin(np.hypot(*(pos - (160, 120)).T)))
+    assert m.appearance.count(ahead) == 1 and m.appearance.n_sets == 1
+
+
+def test_view_gate_waits_for_a_turn(tmp_path):
+    """With min_turn_deg, new head images are skipped until the odometry heading has turned that much."""
+    m = corridor_map()
+    h = leaf(tmp_path, '<LearnAppearance min_turn_deg="20" min_move_m="0.25"/>', m)
+    for k, deg in enumerate([0, 5, 10, 15, 25]):
+        h.io.begin_tick(odo_obs(0.1 * k, theta=math.radians(deg), head_stamp=0.1 * k), estimate((150, 120), 0.0),
+                        features(10 + k))
+        h.tree.tick()
+    assert m.appearance.n_sets == 2
