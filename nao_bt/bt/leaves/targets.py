@@ -17,7 +17,8 @@ from nao_bt.bt.registry import BlackboardRef, Port, register
 from nao_bt.conventions import image_angle, wrap_angle
 from nao_bt.errors import ImageError, TreeError
 from nao_bt.model import reward as reward_model
-from nao_bt.model.sensorimotor_map import ObjectTarget, PersonTarget
+from nao_bt.model.appearance import place_match_scores
+from nao_bt.model.sensorimotor_map import PersonTarget
 
 
 def robot_position(estimate: Any) -> np.ndarray | None:
@@ -191,8 +192,12 @@ class SetTargetPixel(TargetLeaf):
 class SetTargetObject(TargetLeaf):
     """Marks where the appearance memory best matches a query image as the goal (Eqs. 28-30).
 
-    The goal position is the target node, the neuron with the highest initial reward (the
-    paper's object-finding criterion). Fails when no stored feature matches the query.
+    Eq. 28 is ``appearance.place_match_scores``: Lowe's ratio test of each query keypoint
+    against the nearest one stored at another place (farther than AppearanceConfig.place_radius),
+    so what the robot saw everywhere does not count. The goal position is the target node, the
+    neuron with the highest initial reward (the paper's object-finding criterion). Fails, with
+    an ``object_not_found`` event, for a query with fewer than AppearanceConfig.min_features
+    keypoints (featureless) and when no stored feature matches the query.
 
     Attributes:
         image_features: FeatureSet extracted from the ``image`` port at load time, or None.
@@ -246,12 +251,21 @@ class SetTargetObject(TargetLeaf):
         if features is None:
             self.feedback_message = "no query"
             return Status.FAILURE
-        match = smap.goodness(ObjectTarget(features))
+        cfg = smap.config.appearance
+        if len(features) < cfg.min_features:
+            self.feedback_message = f"featureless query {label!r}: {len(features)} keypoints"
+            self.event("object_not_found", label=label, reason="featureless query", keypoints=len(features))
+            return Status.FAILURE
+        match = place_match_scores(smap.appearance, features, smap.graph.positions(), cfg.place_radius, cfg.ratio)
         if not np.any(match > 0.0):
             self.feedback_message = f"no stored feature matches {label!r}"
-            self.event("object_not_found", label=label)
+            self.event("object_not_found", label=label, reason="no stored feature matches")
             return Status.FAILURE
-        return self.post("object", label, match, None)
+        status = self.post("object", label, reward_model.goodness_from_appearance(match), None)
+        if status == Status.SUCCESS:
+            self.event("object_match", label=label, node=int(self.get(bbk.TARGET).node),
+                       score=round(float(match.max()), 3), keypoints=len(features))
+        return status
 
 
 @register(
