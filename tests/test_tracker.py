@@ -227,9 +227,6 @@ def test_rendered_kidnapped_robot_is_reacquired(rendered: tuple) -> None:
 
 def test_calibration_agrees_with_the_rendering_camera(rendered: tuple) -> None:
     """The tracker's calibration moves a point seen at 1.2 m to exactly where the camera shows its floor point."""
-    pytest.importorskip("pybullet")
-    from nao_bt.sim.cameras import CeilingCamera  # noqa: F401  (the World built rec.calibration from it)
-
     rec, _, _ = rendered
     bench = _bench()
     world = bench._world(rec.model, seed=0)

@@ -105,7 +105,7 @@ class DistractorTracks:
             t: time, [s].
             dt: time since the previous frame, [s].
             main_supported: whether the main track had a detection this frame.
-            shared: a distractor track that shares the main track's blob (merged): seen, but coasted.
+            shared: a distractor track that shares the main track's blob (merged); it coasts like an unseen one.
             expected: for each detection, whether the main track's gate covers it, shape (m,); a new track
                 born next to an established one (a piece of a split or partly hidden distractor) outside
                 the main track's gate is established from birth.
@@ -129,8 +129,8 @@ class DistractorTracks:
         coast = ~matched
         self.pos[coast] += self.vel[coast] * dt
         self.vel[coast] *= np.exp(-dt / 0.3)  # an unseen (hidden or merged) distractor is assumed to slow down
-        if 0 <= shared < n_old:
-            self.last[shared] = t
+        # A track inside a merged blob ("shared") only coasts: with no detection of its own it is forgotten
+        # after the timeout like any other, so a stale one cannot keep a merge alive.
         new = owner < 0
         if new.any():
             k = int(new.sum())
@@ -267,12 +267,14 @@ class TargetTrack:
             merged, j = False, -1
             if chosen >= 0:
                 j, gap = self.distractors.nearest_established(z[chosen], dt)
-                near = j >= 0 and gap <= 2.0 * cfg.distractor_gate
-                merged = bool(claimed[chosen] or (
-                    near and self.area > 0 and areas[chosen] > cfg.merge_area_ratio * self.area
-                    and self.distractors.area[j] > (cfg.merge_area_ratio - 1.0) * self.area))
-                # Once merged, the blob stays merged until it splits (two gated blobs) or the distractor leaves.
-                merged |= bool(np.isfinite(self.merged_since) and near and int(ok.sum()) == 1)
+                # A distractor big enough to matter is next to the chosen blob.
+                near = bool(j >= 0 and gap <= 2.0 * cfg.distractor_gate and self.area > 0
+                            and self.distractors.area[j] > (cfg.merge_area_ratio - 1.0) * self.area)
+                merged = bool(claimed[chosen] or (near and areas[chosen] > cfg.merge_area_ratio * self.area))
+                # Once merged, the blob stays merged while it is bigger than the target alone and has not
+                # split (one gated blob).
+                merged |= bool(np.isfinite(self.merged_since) and near and areas[chosen] > self.area
+                               and int(ok.sum()) == 1)
             if chosen >= 0:
                 # A blob a known distractor also explains (they merged): the filter coasts on its own
                 # motion until they separate; a merge that lasts gets weak updates so the belief stays near.
