@@ -86,6 +86,11 @@ def target_error(m: np.ndarray, positions: np.ndarray, obj_px: np.ndarray, plann
     return float(np.hypot(*(positions[node] - obj_px))), float(m.max()), best_near
 
 
+def events_of(session: Session) -> list[dict[str, Any]]:
+    """The run's events so far (a copy)."""
+    return list(session.log.events)
+
+
 def run_seed(seed: int, args: argparse.Namespace) -> dict[str, Any]:
     """Explore on one seed, then score every memory variant on photos of every object."""
     world = World(load_world(args.world), seed=seed)
@@ -106,8 +111,11 @@ def run_seed(seed: int, args: argparse.Namespace) -> dict[str, Any]:
         mems = {"tree": smap.appearance, "robot": build_memory(rec.views, pos, 0.0, cfg)}
         for g in GAZES:
             mems[f"gaze{g:.0f}"] = build_memory(rec.views, pos, g, cfg)
-        events = session.log.events
-        looked = sum(1 for e in events if e.get("event") == "looked_around")
+        looked = sum(1 for e in session.log.events if e.get("event") == "looked_around")
+        rows = session.log.rows
+        path = [[round(r[0], 1), round(r[2], 3), round(r[3], 3)] for r in rows[::10]]
+        kinds = ("target", "looked_around", "explore_done", "reflex_on", "appearance_learned")
+        explore_events = [e for e in events_of(session) if e.get("event") in kinds]
         explore = {"sim_s": round(world.t - t0, 1), "wall_s": round(wall, 1), "views_extracted": len(rec.views),
                    "look_arounds": looked,
                    "sets": {k: v.n_sets for k, v in mems.items()},
@@ -126,7 +134,7 @@ def run_seed(seed: int, args: argparse.Namespace) -> dict[str, Any]:
                     res.setdefault(k, {}).setdefault(name, []).append(target_error(m, pos, obj_px, planning))
                 m = match_scores(smap.appearance, q, len(pos), cfg.ratio)
                 res.setdefault("tree/per-set", {}).setdefault(name, []).append(target_error(m, pos, obj_px, planning))
-        return {"seed": seed, "explore": explore, "results": res}
+        return {"seed": seed, "explore": explore, "results": res, "path": path, "events": explore_events}
     finally:
         world.close()
 
@@ -147,6 +155,8 @@ def main() -> None:
         r = run_seed(seed, args)
         runs.append(r)
         print(f"seed {seed}: explore {json.dumps(r['explore'])}", flush=True)
+        if args.out is not None:
+            (args.out / f"seed{seed}.json").write_text(json.dumps(r, default=float))
     names = list(runs[0]["results"]["tree"])
     print(f"\nsuccess (target node within {OBJECT_NODE_RADIUS_PX:.0f} px), {len(runs)} seed(s) x {args.photos} photos")
     print(f"{'memory':13s} " + " ".join(f"{n[:10]:>10s}" for n in names) + "      all")
