@@ -93,6 +93,7 @@ class Markers:
         scores: plausibility of each candidate, shape (n,), in [0, 1] (pairs score higher than lone halves).
         fronts: magenta centroids, shape (n, 2), [px]; nan where the candidate has no magenta half.
         backs: cyan centroids, shape (n, 2), [px]; nan where the candidate has no cyan half.
+        areas: summed area of the candidate's halves, shape (n,), [px^2].
     """
 
     centres: np.ndarray
@@ -101,6 +102,7 @@ class Markers:
     scores: np.ndarray
     fronts: np.ndarray
     backs: np.ndarray
+    areas: np.ndarray
 
     def __len__(self) -> int:
         return int(self.centres.shape[0])
@@ -221,6 +223,11 @@ def _empty_blobs() -> Blobs:
     return Blobs(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0, bool))
 
 
+def _empty_markers() -> Markers:
+    z2, z1 = np.zeros((0, 2)), np.zeros(0)
+    return Markers(z2, z1, z1, z1, z2, z2, z1)
+
+
 def _colour_mask(hsv: np.ndarray, band: HueBand) -> np.ndarray:
     """Pixels in a colour band, shape (h, w), uint8 (255 inside)."""
     return cv2.inRange(hsv, (band.hue_lo, band.sat_min, band.val_min), (band.hue_hi, 255, 255))
@@ -270,6 +277,7 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
     angles: list[float] = []
     seps: list[float] = []
     scores: list[float] = []
+    areas: list[float] = []
     used_c = np.zeros(len(cyan), bool)
     used_m = np.zeros(len(magenta), bool)
     if len(magenta) and len(cyan):
@@ -287,6 +295,7 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
             centres.append(0.5 * (m + c))
             fronts.append(m)
             backs.append(c)
+            areas.append(float(magenta.areas[i] + cyan.areas[j]))
             angles.append(float(image_angle(m[0] - c[0], m[1] - c[1])))
             seps.append(float(d[i, j]))
             balance = min(magenta.areas[i], cyan.areas[j]) / max(magenta.areas[i], cyan.areas[j])
@@ -297,11 +306,12 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
             centres.append(blobs.centroids[i])
             fronts.append(blobs.centroids[i] if is_front else nan2)
             backs.append(nan2 if is_front else blobs.centroids[i])
+            areas.append(float(blobs.areas[i]))
             angles.append(float("nan"))
             seps.append(0.0)
             scores.append(0.4 * float(blobs.scores[i]))
     if not centres:
-        return Markers(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)))
+        return _empty_markers()
     order = np.argsort(-np.asarray(scores), kind="stable")
     return Markers(
         np.asarray(centres, float)[order],
@@ -310,6 +320,7 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
         np.asarray(scores, float)[order],
         np.asarray(fronts, float).reshape(-1, 2)[order],
         np.asarray(backs, float).reshape(-1, 2)[order],
+        np.asarray(areas, float)[order],
     )
 
 
@@ -346,8 +357,7 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
     # Colour work only inside the foreground's bounding box.
     x, y, w, h = cv2.boundingRect(fg)
     if w == 0 or h == 0:
-        none = Markers(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)))
-        return Detections(_empty_blobs(), _empty_blobs(), _empty_blobs(), none, fg > 0, any_colour)
+        return Detections(_empty_blobs(), _empty_blobs(), _empty_blobs(), _empty_markers(), fg > 0, any_colour)
     win = (slice(y, y + h), slice(x, x + w))
     hsv = cv2.cvtColor(image[win], cv2.COLOR_RGB2HSV)
     sat = hsv[..., 1]
