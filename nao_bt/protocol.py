@@ -32,6 +32,9 @@ PERSON_SUCCESS_M: float = 0.75
 #: go_to_person: the person stands at least this far from furniture and walls (open floor), [m]. In a
 #: corner the robot's sonar reflex (0.42 m to anything) keeps it out of PERSON_SUCCESS_M.
 PERSON_MIN_CLEARANCE_M: float = 0.5
+#: go_to_person: the robot starts at least this far from furniture and walls, [m] (its reflex, at a mean
+#: sonar reading of 0.42 m, does not fire at the start; in a niche it can turn between reflex and plan).
+START_MIN_CLEARANCE_M: float = 0.45
 #: Success distance to a pixel goal, [m].
 GOAL_SUCCESS_M: float = 0.4
 #: Phases of the default protocol, in order.
@@ -215,14 +218,19 @@ class Protocol:
         self.result.extra["explore"] = {"neurons_with_appearance": n,
                                         "neurons": 0 if smap is None else int(smap.n_neurons)}
 
-    def _person_spot(self) -> np.ndarray:
-        """A random spot on open floor for the standing person (PERSON_MIN_CLEARANCE_M from furniture and walls)."""
+    def _open_spot(self, min_clearance: float, away_from: np.ndarray | None = None) -> np.ndarray:
+        """A random free spot at least min_clearance [m] from furniture and walls (and, with away_from,
+        at least min_start_distance from that point and connected to it); any free spot after 200 draws."""
         grid = self.session.world.occupancy("robot")
         clearance = grid.distance_field
         xy = grid.random_free_point(self.session.rng)
         for _ in range(200):
             ix, iy = grid.world_to_cell(np.asarray(xy, float).reshape(1, 2))[0]
-            if clearance[iy, ix] >= PERSON_MIN_CLEARANCE_M:
+            ok = clearance[iy, ix] >= min_clearance
+            if ok and away_from is not None:
+                ok = (math.hypot(xy[0] - away_from[0], xy[1] - away_from[1]) >= self.config.min_start_distance
+                      and math.isfinite(grid.path_length(tuple(xy), tuple(away_from))))
+            if ok:
                 break
             xy = grid.random_free_point(self.session.rng)
         return np.asarray(xy, float)
@@ -230,16 +238,20 @@ class Protocol:
     def go_to_person(self) -> None:
         """Navigate to the standing person from random starts.
 
-        The person stands at a random spot of open floor (``_person_spot``); the robot starts at a
-        random free pose at least min_start_distance away. A trial succeeds when the tree ends it
+        The person stands at a random spot of open floor (PERSON_MIN_CLEARANCE_M from furniture and
+        walls); the robot starts at a random spot START_MIN_CLEARANCE_M from them (its sonar reflex
+        does not fire at the start) at least min_start_distance from the person, facing a random
+        direction. A trial succeeds when the tree ends it
         (GoalReached or TargetInSonarRange) with the robot within PERSON_SUCCESS_M of the person;
         a timed-out trial fails wherever it ends (Habitat's success needs the stop).
         """
         world = self.session.world
         for _ in range(self.config.person_trials):
-            px, py = self._person_spot()
+            px, py = self._open_spot(PERSON_MIN_CLEARANCE_M)
             world.set_person_walking(False, at=(float(px), float(py)))
-            self._random_start(np.array([px, py]))
+            sx, sy = self._open_spot(START_MIN_CLEARANCE_M, away_from=np.array([px, py]))
+            world.teleport_robot(float(sx), float(sy), float(self.session.rng.uniform(-math.pi, math.pi)))
+            self.session.command = STOP
             self._settle()
             row, t0 = len(self.session.log.rows), world.t
             status = self._run("go_to_person", self.config.trial_time, "go_to_person", main="GoToPerson")

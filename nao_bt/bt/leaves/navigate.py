@@ -54,6 +54,22 @@ from nao_bt.types import STOP, Command
             maximum=1.0,
         ),
         Port(
+            "lost_backoff",
+            "float",
+            0.5,
+            description="walk backwards at this speed while the robot estimate is lost after having been good",
+            minimum=0.0,
+            maximum=1.0,
+        ),
+        Port(
+            "lost_backoff_seconds",
+            "float",
+            6.0,
+            description="longest backing-off per loss of the robot estimate (then stand still)",
+            minimum=0.0,
+            unit="s",
+        ),
+        Port(
             "no_route_seconds",
             "float",
             3.0,
@@ -71,6 +87,10 @@ class NavigateDNF(NaoLeaf):
     of Eq. 26. It walks forward at ``speed`` while the field has a bump and the heading error
     is under ``turn_in_place`` (turning on the spot otherwise), and leaves a Plan on the
     blackboard for the reflex (Eq. 37) and the viewer.
+    When the robot estimate becomes unconfident after it had been good (the ceiling camera lost
+    the robot, typically under a table top that its forward sonars do not see), it walks
+    backwards at ``lost_backoff`` for at most ``lost_backoff_seconds``, retracing its way into
+    view (a back-up recovery as in Nav2); otherwise it stands still while the estimate is poor.
     RUNNING until the robot is within ``goal_distance`` of the target (SUCCESS); FAILURE without
     a map or a target, or when q^d stays zero (no route). terminate() resets the field, so a
     pre-empted navigation starts from rest when it resumes; it writes no command, because the
@@ -78,6 +98,8 @@ class NavigateDNF(NaoLeaf):
 
     Attributes:
         no_route_since: simulated time since which q^d has been zero, or None.
+        lost_since: simulated time since which the robot estimate has been unconfident, or None.
+        was_localized: the robot estimate was confident at some tick of this navigation.
     """
 
     WRITES = (bbk.PLAN,)
@@ -85,6 +107,8 @@ class NavigateDNF(NaoLeaf):
     def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
         super().__init__(name, ports, context)
         self.no_route_since: float | None = None
+        self.lost_since: float | None = None
+        self.was_localized = False
         self._map: Any = None
 
     def initialise(self) -> None:
@@ -93,6 +117,8 @@ class NavigateDNF(NaoLeaf):
         if self._map is not None:
             self._map.dnf.reset()
         self.no_route_since = None
+        self.lost_since = None
+        self.was_localized = False
         self.event("nav_start")
 
     def fail(self, reason: str) -> Status:
@@ -115,9 +141,18 @@ class NavigateDNF(NaoLeaf):
         robot = None if est is None else est.robot
         o_p = math.nan if est is None else float(est.robot_orientation)
         if robot is None or len(robot) == 0 or robot.confidence < self.port("min_confidence") or not math.isfinite(o_p):
-            self.act(STOP)
-            self.feedback_message = "waiting for the robot estimate"
+            now = self.now()
+            if self.lost_since is None:
+                self.lost_since = now
+            if self.was_localized and now - self.lost_since < self.port("lost_backoff_seconds"):
+                self.act(Command(x=-self.port("lost_backoff"), y=0.0, theta=0.0))
+                self.feedback_message = "robot estimate lost: backing off"
+            else:
+                self.act(STOP)
+                self.feedback_message = "waiting for the robot estimate"
             return Status.RUNNING
+        self.lost_since = None
+        self.was_localized = True
         goal = self.port("goal_distance")
         if goal > 0.0 and float(np.hypot(*(robot.best() - target.position))) <= goal:
             self.act(STOP)

@@ -296,6 +296,14 @@ class SetTargetObject(TargetLeaf):
             minimum=1e-3,
             unit="px/m",
         ),
+        Port(
+            "min_confidence",
+            "float",
+            0.3,
+            description="FAILURE while the robot estimate is less confident (e.g. hidden under a table)",
+            minimum=0.0,
+            maximum=1.0,
+        ),
     ),
 )
 class GoalReached(NaoLeaf):
@@ -305,13 +313,16 @@ class GoalReached(NaoLeaf):
     positions with the ceiling camera's calibration (TreeContext.params["ceiling_calibration"]),
     so the radius means the same near the fish-eye's edge (about 25-35 px/m) as at its centre
     (about 42 px/m). Without a calibration it falls back to ``distance_m * px_per_m`` pixels.
+    FAILURE while the robot estimate is unconfident: a robot hidden from the ceiling camera (under
+    a table) gets estimates that jump around and may land on the goal.
     """
 
     def update(self) -> Status:
         """Compare the robot estimate with the target."""
         target = self.get(bbk.TARGET)
-        xy = robot_position(self.get(bbk.ESTIMATE))
-        if target is None or xy is None:
+        est = self.get(bbk.ESTIMATE)
+        xy = robot_position(est)
+        if target is None or xy is None or est.robot.confidence < self.port("min_confidence"):
             self.feedback_message = "no target" if target is None else "robot not localized"
             return Status.FAILURE
         radius_m = self.port("distance_m")
@@ -365,6 +376,14 @@ class GoalReached(NaoLeaf):
             minimum=1e-3,
             unit="px/m",
         ),
+        Port(
+            "min_confidence",
+            "float",
+            0.3,
+            description="FAILURE while the robot estimate is less confident (e.g. hidden under a table)",
+            minimum=0.0,
+            maximum=1.0,
+        ),
     ),
 )
 class TargetInSonarRange(NaoLeaf):
@@ -384,8 +403,8 @@ class TargetInSonarRange(NaoLeaf):
         est = self.get(bbk.ESTIMATE)
         obs = self.get(bbk.OBSERVATION)
         xy = robot_position(est)
-        if target is None or xy is None or obs is None:
-            self.feedback_message = "no target, estimate or sonar"
+        if target is None or xy is None or obs is None or est.robot.confidence < self.port("min_confidence"):
+            self.feedback_message = "no target, sonar or confident robot estimate"
             return Status.FAILURE
         o_p = float(est.robot_orientation)
         if not math.isfinite(o_p):
