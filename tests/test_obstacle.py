@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -95,6 +97,30 @@ def test_blocked_connection_considers_reverse_direction():
     s_r = np.array([1.0, 0.0, 0.0])
     q_d = np.array([0.0, 0.0, 1.0])
     assert blocked_connection(edges, s_r, q_d) == 1
+
+
+# Neuron positions for the direction test: 0 at the origin, 1 along +y (image angle 0), 2 along +x (pi/2).
+POS = np.array([[0.0, 0.0], [0.0, 20.0], [20.0, 0.0], [-20.0, 0.0], [-40.0, 0.0]])
+
+
+def test_blocked_connection_must_lie_in_the_sonars_view():
+    """Eq. 37 with a heading: the most desired connection behind the robot is skipped for the one in front."""
+    q_d = np.array([0.0, 0.5, 1.0, 0.0, 0.0])  # 0 -> 2 (pi/2) is more desired than 0 -> 1 (0)
+    assert blocked_connection(EDGES, S_R, q_d) == 1
+    assert blocked_connection(EDGES, S_R, q_d, positions=POS, heading=0.0, half_angle=1.0) == 0
+
+
+def test_nothing_in_view_lowers_nothing():
+    """Eq. 37 with a heading: when no desired connection points within the view, none is chosen (-1)."""
+    q_d = np.array([0.0, 0.5, 1.0, 0.0, 0.0])
+    assert blocked_connection(EDGES, S_R, q_d, positions=POS, heading=math.pi, half_angle=1.0) == -1
+
+
+def test_winner_only_ignores_connections_of_other_neurons():
+    """Eq. 37 with winner_only: a strongly desired connection of a less active neuron is not chosen."""
+    q_d = np.array([0.0, 0.1, 0.0, 0.0, 1.0])  # 3 -> 4 scores 0.2 x 1.0 > 0 -> 1 at 1.0 x 0.1
+    assert blocked_connection(EDGES, S_R, q_d) == 3
+    assert blocked_connection(EDGES, S_R, q_d, winner_only=True) == 0
 
 
 def test_no_desire_means_no_blocked_connection():
@@ -201,6 +227,12 @@ def test_rate_for_rejects_negative_time():
     """rate_for: a negative dt raises ConfigError naming dt."""
     with pytest.raises(ConfigError, match="dt"):
         rate_for(0.3, -0.1, 0.5)
+
+
+def test_config_rejects_release_below_gamma():
+    """ObstacleConfig: a reflex release level under gamma is refused with ConfigError naming the field."""
+    with pytest.raises(ConfigError, match="release"):
+        ObstacleConfig(release=0.3)
 
 
 def test_config_rejects_zero_step_period():

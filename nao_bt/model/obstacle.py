@@ -27,10 +27,12 @@ class ObstacleConfig:
             Table A3), [1 per step].
         step_period: duration of the paper's "step" (one Nao walking step) over which tau_1 and
             tau_2 are defined; a call covering dt seconds applies 1 - (1 - tau)^(dt / step_period), [s].
-        winner_only: Eq. 37 looks only at the connections of the robot's most active neuron (see
-            ``blocked_connection``; False: the product over every connection, as printed).
+        winner_only: Eq. 37 looks only at the connections of the robot's most active neuron (False:
+            the product over every connection, as printed; see ``blocked_connection``).
         view_half_angle: Eq. 37 lowers only a connection pointing within this angle of the robot's
             heading, when the heading is known (the sonars' field of view), [rad].
+        release: G above which a reflex that has fired hands control back (hysteresis: it fires at
+            G < gamma and keeps turning until G > release), [1].
         backward_fraction: G / gamma under which the robot also walks backwards (paper: 0.8), [1].
         backward_speed: forward speed fraction while backing off (negative = backwards; not in the
             paper, "slowly"), normalized moveToward x, [1].
@@ -45,8 +47,9 @@ class ObstacleConfig:
     tau_1: float = 0.8  # [1 per step] our choice: one step against an obstacle takes c 80 % of the way to G
     tau_2: float = 0.003  # [1 per step] our choice: about 6 minutes of clear readings to recover from 0 to 0.9
     step_period: float = 0.5  # [s] one walking step (the sim's gait: 1 Hz cycle, two steps)
-    winner_only: bool = True  # Eq. 37 from the robot's most active neuron only (our choice)
+    winner_only: bool = False  # True: Eq. 37 from the robot's most active neuron only
     view_half_angle: float = 1.0  # [rad] about 57 deg: two 60 deg cones aimed 20-25 deg out (our choice)
+    release: float = 0.8  # [1] a firing reflex hands back control once G > release (our choice)
     backward_fraction: float = 0.8  # [1] paper, Section 5.1
     backward_speed: float = -0.2  # [1] our choice
 
@@ -61,6 +64,7 @@ class ObstacleConfig:
             ("tau_2", 0.0 < self.tau_2 <= 1.0, "in (0, 1]"),
             ("step_period", self.step_period > 0.0, "> 0 s"),
             ("view_half_angle", 0.0 < self.view_half_angle <= math.pi, "in (0, pi] rad"),
+            ("release", self.gamma <= self.release < self.a, "in [gamma, a)"),
             ("backward_fraction", 0.0 <= self.backward_fraction <= 1.0, "in [0, 1]"),
             ("backward_speed", -1.0 <= self.backward_speed <= 0.0, "in [-1, 0]"),
         ]
@@ -158,7 +162,7 @@ def blocked_connection(
     edges: np.ndarray,
     s_r: np.ndarray,
     q_d: np.ndarray,
-    winner_only: bool = True,
+    winner_only: bool = False,
     positions: np.ndarray | None = None,
     heading: float = math.nan,
     half_angle: float = math.pi,
@@ -166,12 +170,13 @@ def blocked_connection(
     """The connection along the current travelling direction (Eq. 37).
 
     (i1, i2*) = argmax over directed connections of s^r_i1 q^d_i2, both directions of every
-    undirected connection considered. With ``winner_only``, i1 is the robot's most active neuron
-    only (s^r sharpened to its winner): where neurons lie closer together than the width of s^r,
-    the plain product picks connections several neurons away, on any route, because q^d is
-    largest near the goal. With ``positions`` and a finite ``heading``, only connections i1 -> i2
-    pointing within ``half_angle`` of the robot's heading count: the sonars report what is in front
-    of the robot, not a connection to its side or behind it.
+    undirected connection considered. This is the connection that feeds the action layer most
+    (Eq. 14 sums s^r_i1 q^d_i2 over the same pairs), so lowering it turns the robot away. With
+    ``positions`` and a finite ``heading``, only connections i1 -> i2 pointing within
+    ``half_angle`` of the robot's heading count: the sonars report what is in front of the robot;
+    without the test, where neurons lie closer together than the width of s^r, the product also
+    picked connections of the way round the obstacle (to the robot's side, near the goal, so with a
+    large q^d). ``winner_only`` restricts i1 to the robot's most active neuron.
 
     Args:
         edges: undirected connections, shape (E, 2), int node indices.

@@ -43,6 +43,12 @@ class SonarReflex(NaoLeaf):
     step_period). So no separate always-running obstacle-memory leaf is needed: being first under
     the ReactiveFallback, this leaf is ticked on every tick of the arbitration.
 
+    Once fired, the reflex keeps control until G rises above ``ObstacleConfig.release`` (0.8;
+    hysteresis: released at gamma, the robot hovered at the 0.42 m threshold, the reflex and the
+    navigation taking turns every tick or two), turning the whole time to the side chosen when it
+    fired (Eq. 36; a tie of the normalized readings is broken by the raw distances), walking
+    backwards only while G < 0.8 gamma. Eqs. 38-39 follow G itself: Eq. 38 while G < gamma.
+
     The travelling direction is held for the whole activation: q^d recomputed with the lowered
     weight would point Eq. 37 at the next-best connection on the following tick, and the reflex
     would lower the way around the obstacle as well.
@@ -53,6 +59,7 @@ class SonarReflex(NaoLeaf):
         last_G: the sonar signal of the last tick, [1].
         travel_q_d: q^d (Eq. 34) when the reflex fired, for Eq. 37, shape (m,), or None (clear, or
             no navigation step just before: nothing is lowered).
+        turn_sign: side of the current activation's turn, +1 left, -1 right (0 before the first).
     """
 
     READS = NaoLeaf.READS + (bbk.PLAN,)
@@ -63,6 +70,7 @@ class SonarReflex(NaoLeaf):
         self.n_lowered = 0
         self.last_G = float("nan")
         self.travel_q_d: np.ndarray | None = None
+        self.turn_sign = 0.0
 
     def update(self) -> Status:
         """Fire or stand aside; adapt the map."""
@@ -96,12 +104,14 @@ class SonarReflex(NaoLeaf):
             forward, turn = obstacle_model.reflex_command(s1, s2, G, cfg)
         self.last_G = G
         now = self.now()
-        if firing:
+        holding = self.active_since is not None and G < cfg.release
+        if firing or holding:
             if self.active_since is None:
                 self.active_since = now
+                self.turn_sign = self._turn_sign(s1, s2, np.asarray(obs.sonar_m, dtype=float).reshape(2))
                 self.event("reflex_on", G=G, s1=s1, s2=s2)
-            self.act(Command(x=forward, y=0.0, theta=turn))
-            self.feedback_message = f"G={G:.2f} < gamma={cfg.gamma:.2f}"
+            self.act(Command(x=forward if firing else 0.0, y=0.0, theta=self.turn_sign * cfg.c_o))
+            self.feedback_message = f"G={G:.2f} < {cfg.gamma if firing else cfg.release:.2f}"
             return Status.RUNNING
         if self.active_since is not None:
             self.event("reflex_off", duration=now - self.active_since, lowered=self.n_lowered, G=G)
@@ -110,6 +120,14 @@ class SonarReflex(NaoLeaf):
         self.travel_q_d = None
         self.feedback_message = f"clear (G={G:.2f})"
         return Status.FAILURE
+
+    @staticmethod
+    def _turn_sign(s1: float, s2: float, metres: np.ndarray) -> float:
+        """Eq. 36's side, +1 (left, counter-clockwise) or -1: the freer sonar; on a tie of the normalized
+        readings (both under 0.3 m or both beyond 0.8 m) the raw distances decide, right if equal."""
+        if s1 != s2:
+            return 1.0 if s1 > s2 else -1.0
+        return 1.0 if float(metres[0]) > float(metres[1]) else -1.0
 
     def _onset_q_d(self, smap: Any, s_r: np.ndarray) -> np.ndarray | None:
         """q^d (Eq. 34) now, from the reward of the last navigation step, or None if navigation did not
