@@ -203,7 +203,7 @@ def test_adaptation_does_not_depend_on_the_control_rate():
 
 
 def test_alternating_reflex_and_navigation_keeps_the_gap_blocked():
-    """Eqs. 38-39 at 10 Hz: 1.5 s of reflex, then 4 s clear near the gap, five times: the weight is under 0.5 when navigation resumes."""
+    """Eqs. 38-39 at 10 Hz: five rounds of 1.5 s reflex and 4 s clear beside the gap leave its weight under 0.5."""
     q_d = np.array([0.0, 0.0, 1.0, 0.0, 0.0])  # travelling along connection 1 (0 -> 2)
     blocked, clear = obstacle_signal(0.15, 0.15), obstacle_signal(1.0, 1.0)
     c = np.ones(4)
@@ -216,7 +216,7 @@ def test_alternating_reflex_and_navigation_keeps_the_gap_blocked():
 
 
 def test_recovery_outlasts_a_trial():
-    """Eq. 39 is slow: ten seconds of clear readings beside a blocked connection undo less than a quarter of the block."""
+    """Eq. 39 is slow: ten seconds of clear readings beside a blocked connection undo under a quarter of the block."""
     c = np.array([1.0, 0.0, 1.0, 1.0])
     for _ in range(100):
         c = adapt_connections(c, EDGES, S_R, np.zeros(5), obstacle_signal(1.0, 1.0), dt=0.1)

@@ -38,9 +38,9 @@ class SonarReflex(NaoLeaf):
     tick, and on the tick it fires the Selector stops (terminates) the running navigation.
     Each tick it also adapts the map (with ``adapt``): when G < gamma the connection along the
     travelling direction (Eq. 37: the robot activity now times q^d from the reward of the last
-    navigation Plan, taken when the reflex fired) moves towards G (Eq. 38); when G > gamma the connections around the robot
-    recover towards G (Eq. 39). Both scale their rates to the control period (ObstacleConfig.
-    step_period). So no separate always-running obstacle-memory leaf is needed: being first under
+    navigation Plan, taken when the reflex fired; only connections in the sonars' view) moves
+    towards G (Eq. 38); when G > gamma the connections around the robot recover towards G
+    (Eq. 39). Both scale their rates to the control period (ObstacleConfig.step_period). So no separate always-running obstacle-memory leaf is needed: being first under
     the ReactiveFallback, this leaf is ticked on every tick of the arbitration.
 
     Once fired, the reflex keeps control until G rises above ``ObstacleConfig.release`` (0.8;
