@@ -35,6 +35,8 @@ PERSON_MIN_CLEARANCE_M: float = 0.5
 #: go_to_person: the robot starts at least this far from furniture and walls, [m] (its reflex, at a mean
 #: sonar reading of 0.42 m, does not fire at the start; in a niche it can turn between reflex and plan).
 START_MIN_CLEARANCE_M: float = 0.45
+#: find_object: longest walk towards the target node, [s] simulated (success is the target node, not the walk).
+OBJECT_APPROACH_TIME_S: float = 60.0
 #: Success distance to a pixel goal, [m].
 GOAL_SUCCESS_M: float = 0.4
 #: Phases of the default protocol, in order.
@@ -211,12 +213,18 @@ class Protocol:
         """Walk to the parts of the map with no appearance yet, learning what they look like."""
         world = self.session.world
         world.set_camera_enabled("head", True)
-        self._run("explore", self.config.explore_time, "explore")
+        t0, n_ev = world.t, len(self.session.log.events)
+        status = self._run("explore", self.config.explore_time, "explore")
         world.set_camera_enabled("head", False)
         smap = self.session.map
         n = 0 if smap is None else int(np.count_nonzero(smap.appearance.neurons_with_appearance(smap.n_neurons)))
-        self.result.extra["explore"] = {"neurons_with_appearance": n,
-                                        "neurons": 0 if smap is None else int(smap.n_neurons)}
+        events = self.session.log.events[n_ev:]
+        self.result.extra["explore"] = {
+            "neurons_with_appearance": n, "neurons": 0 if smap is None else int(smap.n_neurons),
+            "sets": 0 if smap is None else int(smap.appearance.n_sets), "time_s": round(world.t - t0, 1),
+            "look_arounds": sum(1 for e in events if e.get("event") == "looked_around"),
+            "finished": status != Status.RUNNING,
+        }
 
     def _open_spot(self, min_clearance: float, away_from: np.ndarray | None = None) -> np.ndarray:
         """A random free spot at least min_clearance [m] from furniture and walls (and, with away_from,
@@ -261,9 +269,18 @@ class Protocol:
         world.set_person_walking(True)
 
     def find_object(self) -> None:
-        """Show a photo of each object from a new viewpoint; the robot finds and approaches it."""
+        """Show a photo of each object from a new viewpoint; the robot finds and approaches it (Figure 6B).
+
+        Per trial: a photo (World.render_object_photo, 0.5-1.0 m away, -40..40 deg off the object's
+        front), the robot placed at a random start at least min_start_distance from the object, the
+        target cleared, then trees/find_object.xml's FindObject (SetTargetObject, Approach) for at
+        most OBJECT_APPROACH_TIME_S. Success is the paper's: the target node (Eqs. 28-30) lies
+        within OBJECT_NODE_RADIUS_PX of the object's floor point in the ceiling image; the walk
+        itself does not count (``reached`` records whether the robot got to the target node).
+        """
         world, session = self.session.world, self.session
         per: dict[str, list[float]] = {}
+        details: list[dict[str, Any]] = []
         for name in world.object_names:
             for _ in range(self.config.object_trials):
                 photo = world.render_object_photo(name, distance=float(session.rng.uniform(0.5, 1.0)),
@@ -273,16 +290,28 @@ class Protocol:
                 goal = np.array(world.object_position(name)[:2])
                 self._random_start(goal)
                 self._settle()
-                row, t0 = len(session.log.rows), world.t
+                row, t0, n_ev = len(session.log.rows), world.t, len(session.log.events)
+                session.io.client.set("target", None)  # a failed search must not leave the last target
                 session.io.client.set("query", Query(name, feats))
-                self._run("find_object", self.config.trial_time, "find_object", main="FindObject")
+                status = self._run("find_object", min(self.config.trial_time, OBJECT_APPROACH_TIME_S),
+                                   "find_object", main="FindObject")
                 target = session.io.target
+                if target is not None and target.kind != "object":
+                    target = None
                 obj_px = world.ceiling.floor_to_pixel(goal.reshape(1, 2))[0]
                 err = math.inf if target is None else float(np.linalg.norm(np.asarray(target.position) - obj_px))
                 per.setdefault(name, []).append(err)
+                found = [e for e in session.log.events[n_ev:] if e.get("event") == "object_match"]
+                details.append({"object": name, "error_px": round(err, 1), "keypoints": len(feats),
+                                "score": found[-1]["score"] if found else 0.0, "reached": status == Status.SUCCESS,
+                                "time_s": round(world.t - t0, 1)})
                 self._score(f"find_object:{name}", row, goal, GOAL_SUCCESS_M + 0.3, world.t - t0,
                             success=err <= OBJECT_NODE_RADIUS_PX)
         self.result.extra["object_node_error_px"] = {k: [round(e, 1) for e in v] for k, v in per.items()}
+        self.result.extra["find_object"] = {
+            "success_rate": {k: sum(e <= OBJECT_NODE_RADIUS_PX for e in v) / len(v) for k, v in per.items()},
+            "trials": details,
+        }
 
     def narrow_path(self) -> None:
         """Repeat the trial whose learned route runs through the 25 cm gap until the map has adapted."""

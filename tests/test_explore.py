@@ -49,14 +49,28 @@ def test_viewpoints_skip_neurons_near_where_the_robot_stood(tmp_path):
 
 
 def test_viewpoints_end_when_every_neuron_was_seen(tmp_path):
-    """Explore in viewpoint mode fails (done) once the robot has stood near every neuron."""
+    """Explore in viewpoint mode fails (done) once the robot has stood at the viewpoints it chose."""
     m = corridor_map()
     h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
-    statuses = []
-    for k, x in enumerate(range(20, 320, 30)):
-        h.tick(observation(float(k)), estimate((x, 120), 0.0))
+    here, statuses = np.array([20.0, 120.0]), []
+    for k in range(30):
+        h.tick(observation(float(k)), estimate(tuple(here), 0.0))
         statuses.append(h.tree.root.status)
-    assert statuses[0] == Status.SUCCESS and statuses[-1] == Status.FAILURE
+        if statuses[-1] != Status.SUCCESS:
+            break
+        here = np.asarray(h.io.target.position, float)  # the robot walks to the viewpoint
+    assert statuses[-1] == Status.FAILURE and 4 <= len(statuses) <= 12
+
+
+def test_a_viewpoint_not_reached_is_skipped_with_its_surroundings(tmp_path):
+    """When the robot did not get to the last viewpoint, neurons near that viewpoint are not chosen again."""
+    m = corridor_map()
+    h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
+    h.tick(observation(0.0), estimate((25, 120), 0.0))  # at the corridor's west end: all targets lie east
+    first = np.asarray(h.io.target.position, float)
+    h.tick(observation(1.0), estimate((25, 120), 0.0))  # still where it was: the walk was given up
+    second = np.asarray(h.io.target.position, float)
+    assert np.hypot(*(second - first)) > 20.0
 
 
 def test_path_metric_does_not_choose_an_unreachable_neuron(tmp_path):

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Learn what the room looks like (Eq. 13): look around on the spot (one whole turn), walk to the
-     nearest part of the map not seen from close by yet (viewpoints about 40 px = 1 m apart, nearest
+     nearest part of the map not seen from close by yet (viewpoints about 55 px = 1.3 m apart, nearest
      along the map's connections), look around again, until every neuron was seen. Meanwhile
      LearnAppearance stores a head-camera view every 20 deg of turn or 0.25 m of walk at the neuron the
      robot looks at, 40 px ahead (assign="robot" is the paper's: at the robot's own neuron). -->
@@ -16,19 +16,25 @@
         <Timeout msec="900000">
           <Parallel name="WalkAndLook" success_count="1" failure_count="1">
             <LearnAppearance min_confidence="0.3" assign="gaze" gaze_px="40" min_turn_deg="20" min_move_m="0.25"/>
-            <ForceSuccess name="UntilSeen">
-              <KeepRunningUntilFailure>
-                <Sequence name="LookThenGo">
-                  <LookAround angle_deg="360" turn="1.0"/>
-                  <Explore spacing_px="40" coverage="1.0" metric="path"/>
-                  <ForceSuccess>
-                    <Timeout msec="40000">
-                      <SubTree ID="Approach" goal_px="15"/>
-                    </Timeout>
-                  </ForceSuccess>
-                </Sequence>
-              </KeepRunningUntilFailure>
-            </ForceSuccess>
+            <Sequence name="Tour">
+              <LookAround angle_deg="360" turn="1.0"/>
+              <ForceSuccess name="UntilSeen">
+                <KeepRunningUntilFailure>
+                  <Sequence name="NextViewpoint">
+                    <Explore spacing_px="55" coverage="1.0" metric="path"/>
+                    <!-- a viewpoint not reached in 30 s is given up (no turn there) -->
+                    <ForceSuccess>
+                      <Sequence name="GoAndLook">
+                        <Timeout msec="30000">
+                          <SubTree ID="Approach" goal_px="15"/>
+                        </Timeout>
+                        <LookAround angle_deg="360" turn="1.0"/>
+                      </Sequence>
+                    </ForceSuccess>
+                  </Sequence>
+                </KeepRunningUntilFailure>
+              </ForceSuccess>
+            </Sequence>
           </Parallel>
         </Timeout>
       </ForceSuccess>

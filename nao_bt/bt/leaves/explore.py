@@ -22,6 +22,9 @@ from nao_bt.types import Command
 def path_distances(positions: np.ndarray, edges: np.ndarray, weights: np.ndarray, source: int) -> np.ndarray:
     """Walking distance along the map's connections from one neuron to every neuron.
 
+    A connection of length l and weight c counts as l / c, so one the robot found hard (Eq. 38
+    lowered c) is avoided as the reward spreading of Eq. 31 avoids it.
+
     Args:
         positions: neuron positions, shape (m, 2), [px].
         edges: connections (i, j), shape (E, 2), int.
@@ -29,12 +32,13 @@ def path_distances(positions: np.ndarray, edges: np.ndarray, weights: np.ndarray
         source: the start neuron.
 
     Returns:
-        Distances, shape (m,), [px]; inf for neurons the connections do not reach.
+        Distances, shape (m,), [px] (weighted); inf for neurons the connections do not reach.
     """
     m = positions.shape[0]
-    keep = np.asarray(weights) > 0.0
+    c = np.asarray(weights, dtype=float)
+    keep = c > 0.0
     e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)[keep]
-    length = np.hypot(*(positions[e[:, 0]] - positions[e[:, 1]]).T) + 1e-9  # 0 would drop the edge
+    length = np.hypot(*(positions[e[:, 0]] - positions[e[:, 1]]).T) / c[keep] + 1e-9  # 0 would drop the edge
     graph = csr_matrix((length, (e[:, 0], e[:, 1])), shape=(m, m))
     return dijkstra(graph, directed=False, indices=int(source))
 
@@ -73,9 +77,12 @@ class Explore(TargetLeaf):
 
     Two modes. With ``spacing_px`` = 0 a neuron is still to visit while it has no stored
     appearance. With ``spacing_px`` > 0 (viewpoint mode, for a robot that looks around where it
-    stops, see LookAround) every tick first marks the neurons within ``spacing_px`` of the robot
-    as seen, and a neuron is still to visit while it is not seen: the targets become viewpoints
-    about ``spacing_px`` apart instead of every neuron. "Nearest" is measured from the robot's
+    stops, see LookAround) a tick first marks the neurons within ``spacing_px`` of the robot as
+    seen if the robot got to the previous target (within ``spacing_px`` / 2) or on the first
+    tick; if it did not (the walk was given up), the neurons within ``spacing_px`` / 2 of that
+    target count as tried, so a pocket the robot cannot enter is not tried again neuron by neuron.
+    A neuron is still to visit while it is not seen: the targets become viewpoints about
+    ``spacing_px`` apart instead of every neuron. "Nearest" is measured from the robot's
     best position hypothesis, as a straight line in the ceiling image or (``metric="path"``) along
     the map's connections from the robot's neuron, so the tour does not jump across furniture;
     a neuron the connections do not reach is never chosen in that case. FAILURE (exploring is
@@ -89,6 +96,7 @@ class Explore(TargetLeaf):
         chosen: number of targets chosen.
         seen: viewpoint mode: which neurons were within spacing_px of a place the robot stood,
             shape (m,), bool (grows with the map).
+        last_target: position of the previous target, shape (2,), [px], or None.
     """
 
     def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
@@ -96,6 +104,7 @@ class Explore(TargetLeaf):
         self.tried: set[int] = set()
         self.chosen = 0
         self.seen = np.zeros(0, dtype=bool)
+        self.last_target: np.ndarray | None = None
 
     def _done_mask(self, smap: Any, here: np.ndarray) -> np.ndarray:
         """Which neurons need no visit: with appearance, or seen (viewpoint mode)."""
@@ -108,7 +117,11 @@ class Explore(TargetLeaf):
             self.seen = np.zeros(n, dtype=bool)
             self.seen[: min(n, old.size)] = old[:n]
         pos = smap.graph.positions()
-        self.seen |= np.hypot(*(pos - here).T) <= spacing
+        last = self.last_target
+        if last is None or np.hypot(*(here - last)) <= 0.5 * spacing:
+            self.seen |= np.hypot(*(pos - here).T) <= spacing
+        else:  # the previous target was not reached: skip its surroundings
+            self.tried.update(int(i) for i in np.flatnonzero(np.hypot(*(pos - last).T) <= 0.5 * spacing))
         return self.seen.copy()
 
     def _distances(self, smap: Any, here: np.ndarray) -> np.ndarray:
@@ -143,6 +156,7 @@ class Explore(TargetLeaf):
         self.tried.add(node)
         self.chosen += 1
         xy = smap.graph.positions()[node]
+        self.last_target = xy.copy()
         match = smap.goodness(PersonTarget(xy.reshape(1, 2), np.ones(1)))
         status = self.post("explore", f"neuron {node}", match, xy)
         self.feedback_message = f"neuron {node} ({100 * frac:.0f} % covered)"
