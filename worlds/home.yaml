@@ -97,8 +97,9 @@ starts:
   centre: [0.0, 0.3, 90]        # the open floor in the middle, facing north
 
 # The paper's Fig. 7 trial: the robot starts east of the sofa/tea-table gap, the person stands west of it.
-# Through the gap the way is 2.3 m (the person's route); around the tea table it is 3.0 m. The start
-# is in the open (both sonars read > 0.5 m facing west), so the reflex fires only at the gap itself.
+# Through the gap the way is 1.9 m (the person's route); around the tea table it is 2.9 m. The start
+# faces south-west past the table's corner (sonars 0.56 and 0.49 m: G = 0.98, no reflex at the start);
+# turned west to the gap, the sonars read 0.49 and 0.36 m and the reflex is about to fire.
 narrow_path:
-  start: [0.8, 1.6, 180]        # 0.9 m east of the tea table, between it and the armchair, facing west
+  start: [0.45, 1.8, -150]      # 0.55 m east of the tea table, 0.05 m east of the sofa's end
   person: [-1.4, 1.95]          # 0.3 m west of the tea table, in front of the sofa
