@@ -167,7 +167,7 @@ class Protocol:
             shortest = float(np.linalg.norm(walked[0] - goal_xy))
         events = self.session.log.events
         t0 = self.session.log.rows[start_row][0] if start_row < len(self.session.log.rows) else 0.0
-        reflex = sum(1 for e in events if e.get("event") == "reflex_start" and e.get("t", 0.0) >= t0)
+        reflex = sum(1 for e in events if e.get("event") == "reflex_on" and e.get("t", 0.0) >= t0)
         res = score_trial(task, walked, goal_xy, shortest, success_m, duration,
                           collisions=0, reflex_activations=reflex, success=success)
         self.result.trials.append(res)
