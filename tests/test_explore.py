@@ -125,3 +125,40 @@ def test_view_gate_waits_for_a_turn(tmp_path):
                         features(10 + k))
         h.tree.tick()
     assert m.appearance.n_sets == 2
+
+
+def test_tour_sees_every_neuron_and_walks_the_line_once():
+    """plan_tour's viewpoints see every neuron still to visit and, on a line, come in walking order."""
+    from nao_bt.bt.leaves.explore import plan_tour
+
+    pos = np.stack([np.arange(0.0, 310.0, 10.0), np.zeros(31)], axis=1)
+    edges = np.stack([np.arange(30), np.arange(1, 31)], axis=1)
+    todo = np.ones(31, dtype=bool)
+    tour = plan_tour(pos, lambda src: path_distances(pos, edges, np.ones(30), list(src)), 0, todo, 40.0)
+    seen = np.any(np.abs(pos[:, 0][:, None] - pos[tour, 0][None, :]) <= 40.0, axis=1)
+    assert seen.all() and np.all(np.diff(pos[tour, 0]) > 0) and len(tour) <= 5
+
+
+def test_tour_order_ends_after_its_viewpoints(tmp_path):
+    """Explore with order="tour" gives viewpoints until the robot has stood at them, then fails (done)."""
+    m = corridor_map()
+    h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0" order="tour" metric="path"/>', m)
+    here, statuses = np.array([20.0, 120.0]), []
+    for k in range(30):
+        h.tick(observation(float(k)), estimate(tuple(here), 0.0))
+        statuses.append(h.tree.root.status)
+        if statuses[-1] != Status.SUCCESS:
+            break
+        here = np.asarray(h.io.target.position, float)
+    assert statuses[-1] == Status.FAILURE and 3 <= len(statuses) <= 8
+
+
+def test_open_sectors_tell_open_floor_from_a_corner():
+    """A neuron inside a grid of neurons has neighbours in all 8 directions; one at the grid's corner in 3 or fewer."""
+    from nao_bt.bt.leaves.explore import open_sectors
+
+    xs, ys = np.meshgrid(np.arange(0.0, 100.0, 10.0), np.arange(0.0, 100.0, 10.0))
+    pos = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    sec = open_sectors(pos, 25.0)
+    centre = int(np.argmin(np.hypot(*(pos - (50, 50)).T)))
+    assert sec[centre] == 8 and sec[0] <= 3

@@ -21,16 +21,17 @@
               <ForceSuccess name="UntilSeen">
                 <KeepRunningUntilFailure>
                   <Sequence name="NextViewpoint">
-                    <Explore spacing_px="55" coverage="1.0" metric="path"/>
-                    <!-- a viewpoint not reached in 30 s is given up (no turn there) -->
-                    <ForceSuccess>
+                    <Explore spacing_px="50" coverage="1.0" metric="path" order="tour"/>
+                    <!-- a viewpoint not reached in 30 s is given up: turn away from what blocked the walk -->
+                    <Fallback name="GoAndLookOrTurnAway">
                       <Sequence name="GoAndLook">
                         <Timeout msec="30000">
                           <SubTree ID="Approach" goal_px="15"/>
                         </Timeout>
                         <LookAround angle_deg="360" turn="1.0"/>
                       </Sequence>
-                    </ForceSuccess>
+                      <LookAround name="TurnAway" angle_deg="180" turn="1.0"/>
+                    </Fallback>
                   </Sequence>
                 </KeepRunningUntilFailure>
               </ForceSuccess>

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -19,8 +20,9 @@ from nao_bt.model.sensorimotor_map import PersonTarget
 from nao_bt.types import Command
 
 
-def path_distances(positions: np.ndarray, edges: np.ndarray, weights: np.ndarray, source: int) -> np.ndarray:
-    """Walking distance along the map's connections from one neuron to every neuron.
+def path_distances(positions: np.ndarray, edges: np.ndarray, weights: np.ndarray,
+                   source: int | Sequence[int]) -> np.ndarray:
+    """Walking distance along the map's connections from one neuron (or several) to every neuron.
 
     A connection of length l and weight c counts as l / c, so one the robot found hard (Eq. 38
     lowered c) is avoided as the reward spreading of Eq. 31 avoids it.
@@ -29,10 +31,11 @@ def path_distances(positions: np.ndarray, edges: np.ndarray, weights: np.ndarray
         positions: neuron positions, shape (m, 2), [px].
         edges: connections (i, j), shape (E, 2), int.
         weights: connection weights c, shape (E,); connections with c = 0 (blocked) are not walked.
-        source: the start neuron.
+        source: the start neuron, or a sequence of k start neurons.
 
     Returns:
-        Distances, shape (m,), [px] (weighted); inf for neurons the connections do not reach.
+        Distances, shape (m,) for one source or (k, m), [px] (weighted); inf where the
+        connections do not reach.
     """
     m = positions.shape[0]
     c = np.asarray(weights, dtype=float)
@@ -40,7 +43,95 @@ def path_distances(positions: np.ndarray, edges: np.ndarray, weights: np.ndarray
     e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)[keep]
     length = np.hypot(*(positions[e[:, 0]] - positions[e[:, 1]]).T) / c[keep] + 1e-9  # 0 would drop the edge
     graph = csr_matrix((length, (e[:, 0], e[:, 1])), shape=(m, m))
-    return dijkstra(graph, directed=False, indices=int(source))
+    if isinstance(source, (int, np.integer)):
+        return dijkstra(graph, directed=False, indices=int(source))
+    return dijkstra(graph, directed=False, indices=np.asarray(source, dtype=np.int64)).reshape(len(source), m)
+
+
+def open_sectors(positions: np.ndarray, radius: float, sectors: int = 8) -> np.ndarray:
+    """How many of ``sectors`` equal directions around each neuron hold another neuron within ``radius``.
+
+    A neuron the person walked all around (open floor) has neighbours in every direction; one at
+    a wall, beside furniture or in a narrow passage has empty directions.
+
+    Args:
+        positions: neuron positions, shape (m, 2), [px].
+        radius: how far to look, [px].
+        sectors: number of directions, [1].
+
+    Returns:
+        Occupied sectors per neuron, shape (m,), int, in [0, sectors].
+    """
+    dx = positions[None, :, 0] - positions[:, None, 0]
+    dy = positions[None, :, 1] - positions[:, None, 1]
+    close = (np.hypot(dx, dy) <= radius) & ~np.eye(positions.shape[0], dtype=bool)
+    k = (np.floor((np.arctan2(dx, dy) + np.pi) / (2.0 * np.pi) * sectors).astype(np.int64)) % sectors
+    occupied = np.zeros((positions.shape[0], sectors), dtype=bool)
+    rows, cols = np.nonzero(close)
+    occupied[rows, k[rows, cols]] = True
+    return occupied.sum(axis=1)
+
+
+def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, radius: float,
+              min_open: int = 7) -> list[int]:
+    """Viewpoints that see every neuron still to visit, in a short walking order from the start.
+
+    Viewpoints: greedy set cover, repeatedly the reachable neuron with the most uncovered neurons
+    within ``radius`` (straight line, as a look-around sees them), taken among neurons in open
+    floor (``open_sectors`` >= ``min_open`` of 8 within ``radius``: room to turn on the spot, and
+    not a pocket between chairs) while they can still see something new, then among all.
+    Order: nearest neighbour by walking distance from ``start``, improved by 2-opt moves of the
+    open path.
+
+    Args:
+        positions: neuron positions, shape (m, 2), [px].
+        walk: ``walk(sources)`` -> walking distances of shape (len(sources), m), [px].
+        start: the neuron the robot stands at.
+        todo: which neurons still need to be seen, shape (m,), bool.
+        radius: what a look-around sees, [px].
+        min_open: occupied directions (of 8) a preferred viewpoint needs, [1].
+
+    Returns:
+        Viewpoint neurons in walking order (empty if nothing is left).
+    """
+    reach = np.isfinite(walk([start])[0])
+    need = np.asarray(todo, dtype=bool) & reach
+    near = np.hypot(positions[:, None, 0] - positions[None, :, 0],
+                    positions[:, None, 1] - positions[None, :, 1]) <= radius  # (m, m)
+    roomy = reach & (open_sectors(positions, radius) >= min_open)
+    views: list[int] = []
+    while need.any():
+        gain = (near & need[None, :]).sum(axis=1)
+        pick = roomy if np.any(gain[roomy] > 0) else reach
+        gain = np.where(pick, gain, -1)
+        best = int(np.argmax(gain))
+        if gain[best] <= 0:
+            break
+        views.append(best)
+        need &= ~near[best]
+    if len(views) < 2:
+        return views
+    nodes = [start, *views]
+    d = walk(nodes)[:, nodes]  # (k + 1, k + 1)
+    d = np.minimum(d, d.T)
+    order, left = [0], set(range(1, len(nodes)))
+    while left:
+        nxt = min(left, key=lambda j: (d[order[-1], j], j))
+        order.append(nxt)
+        left.remove(nxt)
+    improved = True
+    while improved:  # 2-opt on the open path (the start stays first, the end is free)
+        improved = False
+        for i in range(1, len(order) - 1):
+            for j in range(i + 1, len(order)):
+                a, b = order[i - 1], order[i]
+                c_, e_ = order[j], order[j + 1] if j + 1 < len(order) else None
+                old = d[a, b] + (d[c_, e_] if e_ is not None else 0.0)
+                new = d[a, c_] + (d[b, e_] if e_ is not None else 0.0)
+                if new < old - 1e-9:
+                    order[i : j + 1] = order[i : j + 1][::-1]
+                    improved = True
+    return [nodes[k] for k in order[1:]]
 
 
 @register(
@@ -70,6 +161,13 @@ def path_distances(positions: np.ndarray, edges: np.ndarray, weights: np.ndarray
             choices=("straight", "path"),
             description="nearest by straight line in the image or by walking along the map's connections",
         ),
+        Port(
+            "order",
+            "enum",
+            "nearest",
+            choices=("nearest", "tour"),
+            description="viewpoint mode: the nearest neuron still to visit, or a tour planned once (plan_tour)",
+        ),
     ),
 )
 class Explore(TargetLeaf):
@@ -82,7 +180,10 @@ class Explore(TargetLeaf):
     tick; if it did not (the walk was given up), the neurons within ``spacing_px`` / 2 of that
     target count as tried, so a pocket the robot cannot enter is not tried again neuron by neuron.
     A neuron is still to visit while it is not seen: the targets become viewpoints about
-    ``spacing_px`` apart instead of every neuron. "Nearest" is measured from the robot's
+    ``spacing_px`` apart instead of every neuron. With ``order="tour"`` the viewpoints are planned
+    once (``plan_tour``: a greedy cover of the neurons still to see, ordered for a short walk) and
+    visited in that order, a viewpoint being skipped once nothing within ``spacing_px`` of it is
+    left to see; the tour is planned again when it runs out. "Nearest" is measured from the robot's
     best position hypothesis, as a straight line in the ceiling image or (``metric="path"``) along
     the map's connections from the robot's neuron, so the tour does not jump across furniture;
     a neuron the connections do not reach is never chosen in that case. FAILURE (exploring is
@@ -97,6 +198,7 @@ class Explore(TargetLeaf):
         seen: viewpoint mode: which neurons were within spacing_px of a place the robot stood,
             shape (m,), bool (grows with the map).
         last_target: position of the previous target, shape (2,), [px], or None.
+        tour: viewpoints still ahead in the planned tour (order="tour").
     """
 
     def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
@@ -105,6 +207,7 @@ class Explore(TargetLeaf):
         self.chosen = 0
         self.seen = np.zeros(0, dtype=bool)
         self.last_target: np.ndarray | None = None
+        self.tour: list[int] = []
 
     def _done_mask(self, smap: Any, here: np.ndarray) -> np.ndarray:
         """Which neurons need no visit: with appearance, or seen (viewpoint mode)."""
@@ -124,6 +227,16 @@ class Explore(TargetLeaf):
             self.tried.update(int(i) for i in np.flatnonzero(np.hypot(*(pos - last).T) <= 0.5 * spacing))
         return self.seen.copy()
 
+    def _walk(self, smap: Any) -> Any:
+        """walk(sources) -> distances (k, m) by the port's metric."""
+        pos = smap.graph.positions()
+        if self.port("metric") == "straight":
+            return lambda src: np.hypot(pos[np.asarray(src)][:, None, 0] - pos[None, :, 0],
+                                        pos[np.asarray(src)][:, None, 1] - pos[None, :, 1])
+        g = smap.graph
+        edges, weights = g.edges(), g.weights()
+        return lambda src: path_distances(pos, edges, weights, list(src))
+
     def _distances(self, smap: Any, here: np.ndarray) -> np.ndarray:
         pos = smap.graph.positions()
         straight = np.hypot(*(pos - here).T)
@@ -131,6 +244,24 @@ class Explore(TargetLeaf):
             return straight
         g = smap.graph
         return path_distances(pos, g.edges(), g.weights(), int(np.argmin(straight)))
+
+    def _next_on_tour(self, smap: Any, here: np.ndarray, need: np.ndarray) -> int | None:
+        """The next planned viewpoint that still sees something to see (planning again if none)."""
+        pos = smap.graph.positions()
+        radius = self.port("spacing_px")
+        for attempt in range(2):
+            while self.tour:
+                v = self.tour.pop(0)
+                if v < pos.shape[0] and v not in self.tried and np.any(need & (np.hypot(*(pos - pos[v]).T) <= radius)):
+                    return v
+            if attempt == 0:
+                start = int(np.argmin(np.hypot(*(pos - here).T)))
+                self.tour = [v for v in plan_tour(pos, self._walk(smap), start, need, radius) if v not in self.tried]
+                if not self.tour:  # the robot's neuron is cut off (blocked connections): plan by straight lines
+                    line = lambda src: np.hypot(pos[np.asarray(src)][:, None, 0] - pos[None, :, 0],  # noqa: E731
+                                                pos[np.asarray(src)][:, None, 1] - pos[None, :, 1])
+                    self.tour = [v for v in plan_tour(pos, line, start, need, radius) if v not in self.tried]
+        return None
 
     def update(self) -> Status:
         """Choose the next neuron to visit."""
@@ -144,15 +275,23 @@ class Explore(TargetLeaf):
         done = self._done_mask(smap, here)
         frac = float(done.mean()) if n else 0.0
         limit = self.port("max_targets")
+        tried = np.fromiter(self.tried, dtype=np.int64, count=len(self.tried))
         todo = np.flatnonzero(~done)
-        todo = todo[~np.isin(todo, np.fromiter(self.tried, dtype=np.int64, count=len(self.tried)))]
-        d = self._distances(smap, here)[todo]
-        todo, d = todo[np.isfinite(d)], d[np.isfinite(d)]
-        if frac >= self.port("coverage") or todo.size == 0 or (limit >= 0 and self.chosen >= limit):
+        todo = todo[~np.isin(todo, tried)]
+        node: int | None = None
+        if todo.size and self.port("order") == "tour" and self.port("spacing_px") > 0.0:
+            need = np.zeros(n, dtype=bool)
+            need[todo] = True
+            node = self._next_on_tour(smap, here, need)
+            todo = todo[:0] if node is None else todo
+        elif todo.size:
+            d = self._distances(smap, here)[todo]
+            todo, d = todo[np.isfinite(d)], d[np.isfinite(d)]
+            node = int(todo[int(np.argmin(d))]) if todo.size else None
+        if frac >= self.port("coverage") or node is None or (limit >= 0 and self.chosen >= limit):
             self.event("explore_done", coverage=frac, targets=self.chosen)
             self.feedback_message = f"done: {100 * frac:.0f} % of neurons covered"
             return Status.FAILURE
-        node = int(todo[int(np.argmin(d))])
         self.tried.add(node)
         self.chosen += 1
         xy = smap.graph.positions()[node]
