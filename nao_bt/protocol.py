@@ -168,8 +168,10 @@ class Protocol:
         events = self.session.log.events
         t0 = self.session.log.rows[start_row][0] if start_row < len(self.session.log.rows) else 0.0
         reflex = sum(1 for e in events if e.get("event") == "reflex_on" and e.get("t", 0.0) >= t0)
+        touching = self.session.log.column("touching", start_row)
+        collisions = int(np.count_nonzero(np.diff(np.concatenate([[0.0], touching])) > 0))  # contact onsets
         res = score_trial(task, walked, goal_xy, shortest, success_m, duration,
-                          collisions=0, reflex_activations=reflex, success=success)
+                          collisions=collisions, reflex_activations=reflex, success=success)
         self.result.trials.append(res)
         pix = world.ceiling.floor_to_pixel(walked) if len(walked) else np.zeros((0, 2))
         name = f"{task} #{sum(1 for t in self.result.trials if t.task == task)}"

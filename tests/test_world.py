@@ -380,3 +380,22 @@ def test_released_object_falls_and_rests(fresh: World) -> None:
     body = fresh.scene.objects["bottle"]
     assert z < 0.3
     assert p.getDynamicsInfo(body, -1, physicsClientId=fresh.client)[0] == 0.0
+
+
+def test_robot_touching_reports_contact_with_a_wall() -> None:
+    """robot_touching is False in the open and True once the robot is driven into a wall."""
+    from nao_bt.paths import HOME_WORLD
+    from nao_bt.sim.config import load_world
+    from nao_bt.sim.world import World
+    from nao_bt.types import Command
+
+    with World(load_world(HOME_WORLD), seed=3) as world:
+        world.set_camera_enabled("ceiling", False)
+        world.set_camera_enabled("head", False)
+        hw = world.config.room.width / 2
+        world.teleport_robot(hw - 0.6, -0.4, 0.0)  # open floor by the east wall, facing it
+        world.tick(Command())
+        assert not world.robot_touching()
+        for _ in range(80):  # 8 s at full speed: 0.8 m, more than the 0.45 m to the wall
+            world.tick(Command(x=1.0))
+        assert world.robot_touching()

@@ -335,6 +335,15 @@ class World:
             raise ConfigError(f"occupancy kind: expected 'robot' or 'person', got {kind!r}")
         return self._grids[kind]
 
+    def robot_touching(self) -> bool:
+        """True if the robot's body touches furniture, a wall or an object (ground truth, for the collision metric)."""
+        obstacles = set(self.scene.furniture.values()) | set(self.scene.walls) | set(self.scene.objects.values())
+        held = self.scene.objects.get(self._holding) if self._holding is not None else None
+        for contact in p.getContactPoints(bodyA=self.nao.body_id, physicsClientId=self.client):
+            if contact[2] in obstacles and contact[2] != held:
+                return True
+        return False
+
     def furniture_moved(self) -> float:
         """Largest displacement of any piece of furniture since the start, [m] (yaw change counted at 1 m/rad)."""
         worst = 0.0
