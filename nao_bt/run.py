@@ -199,6 +199,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    stage.chmod(0o777 & ~umask)  # mkdtemp makes it 0700; the results folder gets the usual permissions
 
     pcfg = ProtocolConfig()
     if args.quick:
