@@ -14,6 +14,7 @@ from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import wrap_angle
+from nao_bt.model import obstacle as obstacle_model
 from nao_bt.types import STOP, Command
 
 
@@ -57,14 +58,14 @@ from nao_bt.types import STOP, Command
             "lost_backoff",
             "float",
             0.5,
-            description="walk backwards at this speed while the robot estimate is lost after having been good",
+            description="back towards the last place the ceiling camera saw the robot at this speed (odometry)",
             minimum=0.0,
             maximum=1.0,
         ),
         Port(
             "lost_backoff_seconds",
             "float",
-            6.0,
+            10.0,
             description="longest backing-off per loss of the robot estimate (then stand still)",
             minimum=0.0,
             unit="s",
@@ -89,8 +90,13 @@ class NavigateDNF(NaoLeaf):
     blackboard for the reflex (Eq. 37) and the viewer.
     When the robot estimate becomes unconfident after it had been good (the ceiling camera lost
     the robot, typically under a table top that its forward sonars do not see), it walks
-    backwards at ``lost_backoff`` for at most ``lost_backoff_seconds``, retracing its way into
-    view (a back-up recovery as in Nav2); otherwise it stands still while the estimate is poor.
+    backwards at ``lost_backoff``, steering by odometry so that its back points at the odometry
+    pose of the last tick with a confident estimate (then straight back), for at most
+    ``lost_backoff_seconds`` (a back-up recovery as in Nav2); otherwise it stands still while the
+    estimate is poor. Losing the robot this way is a "difficulty walking further" (Section 4.1):
+    once per loss the connection it was travelling (Eq. 37, from the last Plan) is lowered by
+    Eq. 38 with G = 0, so the plan turns away from the place under the furniture. The loss
+    bookkeeping survives a pre-emption by the reflex (the leaf lives as long as its tree).
     RUNNING until the robot is within ``goal_distance`` of the target (SUCCESS); FAILURE without
     a map or a target, or when q^d stays zero (no route). terminate() resets the field, so a
     pre-empted navigation starts from rest when it resumes; it writes no command, because the
@@ -100,7 +106,11 @@ class NavigateDNF(NaoLeaf):
         no_route_since: simulated time since which q^d has been zero, or None.
         lost_since: simulated time since which the robot estimate has been unconfident, or None.
         was_localized: the robot estimate was confident at some tick of this navigation.
+        seen_odometry: odometry (x, y) [m] at the last tick with a confident estimate, or None.
     """
+
+    #: robot-estimate confidence at which the odometry pose is remembered as "seen here".
+    SEEN_CONFIDENCE = 0.5
 
     WRITES = (bbk.PLAN,)
 
@@ -109,6 +119,8 @@ class NavigateDNF(NaoLeaf):
         self.no_route_since: float | None = None
         self.lost_since: float | None = None
         self.was_localized = False
+        self.seen_odometry: tuple[float, float] | None = None
+        self._last_o_p = math.nan
         self._map: Any = None
 
     def initialise(self) -> None:
@@ -117,8 +129,6 @@ class NavigateDNF(NaoLeaf):
         if self._map is not None:
             self._map.dnf.reset()
         self.no_route_since = None
-        self.lost_since = None
-        self.was_localized = False
         self.event("nav_start")
 
     def fail(self, reason: str) -> Status:
@@ -144,8 +154,11 @@ class NavigateDNF(NaoLeaf):
             now = self.now()
             if self.lost_since is None:
                 self.lost_since = now
-            if self.was_localized and now - self.lost_since < self.port("lost_backoff_seconds"):
-                self.act(Command(x=-self.port("lost_backoff"), y=0.0, theta=0.0))
+                if self.was_localized:
+                    self.lower_travelled_connection(smap)
+            back = self.back_off_command()
+            if back is not None and now - self.lost_since < self.port("lost_backoff_seconds"):
+                self.act(back)
                 self.feedback_message = "robot estimate lost: backing off"
             else:
                 self.act(STOP)
@@ -153,6 +166,10 @@ class NavigateDNF(NaoLeaf):
             return Status.RUNNING
         self.lost_since = None
         self.was_localized = True
+        self._last_o_p = o_p
+        obs = self.get(bbk.OBSERVATION)
+        if obs is not None and robot.confidence >= self.SEEN_CONFIDENCE:
+            self.seen_odometry = (float(obs.odometry.x), float(obs.odometry.y))
         goal = self.port("goal_distance")
         if goal > 0.0 and float(np.hypot(*(robot.best() - target.position))) <= goal:
             self.act(STOP)
@@ -178,6 +195,37 @@ class NavigateDNF(NaoLeaf):
         self.bb.set(bbk.PLAN, Plan(now, result.s_r, result.r, result.q_d, result.u, o_d, cmd))
         self.feedback_message = "no bump yet" if not math.isfinite(o_d) else f"O^d {math.degrees(o_d):.0f} deg"
         return Status.RUNNING
+
+    def lower_travelled_connection(self, smap: Any) -> int:
+        """Eq. 38 with G = 0 on the connection of the last Plan's travelling direction (Eq. 37); returns it or -1."""
+        plan = self.get(bbk.PLAN)
+        g = smap.graph
+        e = g.n_edges
+        if plan is None or e == 0 or plan.s_r.shape != (smap.n_neurons,):
+            return -1
+        edge = obstacle_model.blocked_connection(g.edges(), plan.s_r, plan.q_d, positions=g.positions(),
+                                                 heading=self._last_o_p, half_angle=math.pi / 2)
+        if edge >= 0:
+            c = obstacle_model.adapt_blocked(g.weights(), edge, 0.0, smap.config.obstacle.tau_1)
+            g.set_weights(np.arange(e), c)
+            i, j = (int(v) for v in g.edges()[edge])
+            self.event("nav_lost_lowered", edge=f"{i}-{j}", c=float(c[edge]))
+        return edge
+
+    def back_off_command(self) -> Command | None:
+        """Walk backwards towards the last odometry pose with a confident estimate (straight back once
+        there: a robot half under a table edge may still be unseen); None when never localized."""
+        obs = self.get(bbk.OBSERVATION)
+        if not self.was_localized or self.seen_odometry is None or obs is None:
+            return None
+        odo = obs.odometry
+        dx, dy = self.seen_odometry[0] - float(odo.x), self.seen_odometry[1] - float(odo.y)
+        if math.hypot(dx, dy) < 0.03:
+            return Command(x=-self.port("lost_backoff"), y=0.0, theta=0.0)
+        # Angle of the goal from the robot's back, counter-clockwise positive.
+        err = float(wrap_angle(math.atan2(dy, dx) - float(odo.theta) - math.pi))
+        turn = max(-1.0, min(1.0, err / 0.5)) * 0.5
+        return Command(x=-self.port("lost_backoff") * max(0.0, math.cos(err)), y=0.0, theta=turn)
 
     def terminate(self, new_status: Status) -> None:
         """Reset the field; record a cancellation (INVALID while running: reflex, goal check or timeout)."""
