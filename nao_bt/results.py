@@ -19,6 +19,7 @@ from nao_bt.cli import run_main
 from nao_bt.errors import ConfigError
 from nao_bt.io import atomic_write_text
 from nao_bt.paths import HOME_WORLD, ROOT
+from nao_bt.protocol import PERSON_SUCCESS_M
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -78,12 +79,14 @@ def summarize(runs: dict[int, dict[str, Any]]) -> str:
 
     gp = group("go_to_person")
     out += ["", "## go_to_person", "",
-            f"{len(gp)} trials from random starts; success = stopped within 0.5 m of the person.", "",
-            "| trials | success | mean SPL | mean SoftSPL | mean time [s] | reflex activations |",
-            "|---|---|---|---|---|---|",
+            f"{len(gp)} trials from random starts; success = stopped with the torso centre within "
+            f"{PERSON_SUCCESS_M} m of the person's centre (0.5 m from the person's body edge, counted as a "
+            "0.25 m radius: the sonar reflex keeps the robot about 0.55 m from the person's centre).", "",
+            "| trials | success | mean SPL | mean SoftSPL | mean time [s] | reflex activations | collisions |",
+            "|---|---|---|---|---|---|---|",
             f"| {len(gp)} | {100 * _mean([t['success'] for t in gp]):.0f} % | {_fmt(_mean([t['spl'] for t in gp]))} "
             f"| {_fmt(_mean([t['soft_spl'] for t in gp]))} | {_fmt(_mean([t['time_to_goal'] for t in gp]), '.1f')} "
-            f"| {sum(t['reflex_activations'] for t in gp)} |"]
+            f"| {sum(t['reflex_activations'] for t in gp)} | {sum(t['collisions'] for t in gp)} |"]
     fo = group("find_object")
     names = sorted({t["task"].split(":", 1)[1] for t in fo})
     out += ["", "## find_object (the paper's Figure 6B)", "",

@@ -1,0 +1,30 @@
+"""Tests for nao_bt.results: seed parsing and the summary page."""
+
+from __future__ import annotations
+
+import pytest
+
+from nao_bt.errors import ConfigError
+from nao_bt.results import parse_seeds, summarize
+
+
+def test_parse_seeds_reads_ranges_and_lists() -> None:
+    """"1-3" and "4,6" give the seeds they name."""
+    assert parse_seeds("1-3") == [1, 2, 3] and parse_seeds("4,6") == [4, 6]
+
+
+def test_parse_seeds_rejects_words() -> None:
+    """A non-numeric seed list is a ConfigError naming --seeds."""
+    with pytest.raises(ConfigError, match="--seeds"):
+        parse_seeds("one-five")
+
+
+def test_summary_pools_go_to_person_trials_over_seeds() -> None:
+    """Two seeds with one success in two trials give a 50 % row."""
+    def trial(ok: bool) -> dict[str, object]:
+        return {"task": "go_to_person", "success": ok, "spl": 1.0 if ok else 0.0, "soft_spl": 0.5,
+                "time_to_goal": 10.0, "reflex_activations": 1, "collisions": 0}
+
+    runs = {1: {"world": "w", "map": {}, "trials": [trial(True)]}, 2: {"world": "w", "map": {}, "trials": [trial(False)]}}
+    text = summarize(runs)
+    assert "| 2 | 50 % | 0.50 |" in text
