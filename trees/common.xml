@@ -31,7 +31,7 @@
   <BehaviorTree ID="ApproachPerson">
     <ReactiveFallback name="ApproachPerson">
       <GoalReached distance_m="{goal_m}"/>
-      <TargetInSonarRange sonar_m="0.47" max_distance_m="0.9"/>
+      <TargetInSonarRange sonar_m="0.47" max_distance_m="0.8"/>
       <SubTree ID="SafeNavigation" goal_px="0"/>
     </ReactiveFallback>
   </BehaviorTree>

@@ -24,7 +24,7 @@
               <ReactiveSequence name="CloseEnough">
                 <ReactiveFallback name="Near">
                   <GoalReached distance_m="0.9"/>
-                  <TargetInSonarRange sonar_m="0.47" max_distance_m="1.2"/>
+                  <TargetInSonarRange sonar_m="0.47" max_distance_m="1.0"/>
                 </ReactiveFallback>
                 <StandStill/>
               </ReactiveSequence>

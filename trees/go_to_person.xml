@@ -12,14 +12,20 @@
     </Sequence>
   </BehaviorTree>
 
-  <!-- One trial: fails after 120 s of simulated time. -->
+  <!-- One trial: fails after 120 s of simulated time. The robot first waits (standing, at most
+       3 s) until the tracker sees the person, then tracks and approaches. -->
   <BehaviorTree ID="GoToPerson">
     <Trial label="go_to_person">
       <Timeout msec="120000">
-        <ReactiveSequence name="TrackAndApproach">
-          <SetTargetPerson min_confidence="0.2" hold_seconds="2"/>
-          <SubTree ID="ApproachPerson" goal_m="0.6"/>
-        </ReactiveSequence>
+        <Sequence name="FindAndApproach">
+          <RetryUntilSuccessful num_attempts="30">
+            <SetTargetPerson min_confidence="0.2" hold_seconds="2"/>
+          </RetryUntilSuccessful>
+          <ReactiveSequence name="TrackAndApproach">
+            <SetTargetPerson min_confidence="0.2" hold_seconds="2"/>
+            <SubTree ID="ApproachPerson" goal_m="0.6"/>
+          </ReactiveSequence>
+        </Sequence>
       </Timeout>
     </Trial>
   </BehaviorTree>

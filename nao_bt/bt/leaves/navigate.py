@@ -14,7 +14,6 @@ from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import wrap_angle
-from nao_bt.model import obstacle as obstacle_model
 from nao_bt.types import STOP, Command
 
 
@@ -93,10 +92,9 @@ class NavigateDNF(NaoLeaf):
     backwards at ``lost_backoff``, steering by odometry so that its back points at the odometry
     pose of the last tick with a confident estimate (then straight back), for at most
     ``lost_backoff_seconds`` (a back-up recovery as in Nav2); otherwise it stands still while the
-    estimate is poor. Losing the robot this way is a "difficulty walking further" (Section 4.1):
-    once per loss the connection it was travelling (Eq. 37, from the last Plan) is lowered by
-    Eq. 38 with G = 0, so the plan turns away from the place under the furniture. The loss
-    bookkeeping survives a pre-emption by the reflex (the leaf lives as long as its tree).
+    estimate is poor. The loss bookkeeping survives a pre-emption by the reflex (the leaf lives as
+    long as its tree). (The map is not adapted on a loss: the person the robot approaches also
+    hides it from the ceiling camera, and that is no difficulty of the way.)
     RUNNING until the robot is within ``goal_distance`` of the target (SUCCESS); FAILURE without
     a map or a target, or when q^d stays zero (no route). terminate() resets the field, so a
     pre-empted navigation starts from rest when it resumes; it writes no command, because the
@@ -154,8 +152,6 @@ class NavigateDNF(NaoLeaf):
             now = self.now()
             if self.lost_since is None:
                 self.lost_since = now
-                if self.was_localized:
-                    self.lower_travelled_connection(smap)
             back = self.back_off_command()
             if back is not None and now - self.lost_since < self.port("lost_backoff_seconds"):
                 self.act(back)
@@ -195,22 +191,6 @@ class NavigateDNF(NaoLeaf):
         self.bb.set(bbk.PLAN, Plan(now, result.s_r, result.r, result.q_d, result.u, o_d, cmd))
         self.feedback_message = "no bump yet" if not math.isfinite(o_d) else f"O^d {math.degrees(o_d):.0f} deg"
         return Status.RUNNING
-
-    def lower_travelled_connection(self, smap: Any) -> int:
-        """Eq. 38 with G = 0 on the connection of the last Plan's travelling direction (Eq. 37); returns it or -1."""
-        plan = self.get(bbk.PLAN)
-        g = smap.graph
-        e = g.n_edges
-        if plan is None or e == 0 or plan.s_r.shape != (smap.n_neurons,):
-            return -1
-        edge = obstacle_model.blocked_connection(g.edges(), plan.s_r, plan.q_d, positions=g.positions(),
-                                                 heading=self._last_o_p, half_angle=math.pi / 2)
-        if edge >= 0:
-            c = obstacle_model.adapt_blocked(g.weights(), edge, 0.0, smap.config.obstacle.tau_1)
-            g.set_weights(np.arange(e), c)
-            i, j = (int(v) for v in g.edges()[edge])
-            self.event("nav_lost_lowered", edge=f"{i}-{j}", c=float(c[edge]))
-        return edge
 
     def back_off_command(self) -> Command | None:
         """Walk backwards towards the last odometry pose with a confident estimate (straight back once

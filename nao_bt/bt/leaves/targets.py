@@ -347,14 +347,14 @@ class GoalReached(NaoLeaf):
             "sonar_m",
             "float",
             0.47,
-            description="SUCCESS when the nearer sonar reads under this (the reflex fires at a mean of about 0.42 m)",
+            description="SUCCESS when the mean of both sonars reads under this (the reflex fires at about 0.42 m)",
             minimum=0.0,
             unit="m",
         ),
         Port(
             "max_distance_m",
             "float",
-            0.9,
+            0.8,
             description="... and the target is at most this far by the ceiling estimate",
             minimum=0.0,
             unit="m",
@@ -391,8 +391,9 @@ class TargetInSonarRange(NaoLeaf):
 
     The ceiling estimate of a person near the fish-eye's edge can be 0.1-0.2 m off; the sonars
     measure the distance to the person's legs directly. So once the target is near by the
-    ceiling estimate (``max_distance_m``) and ahead (``max_bearing``), a sonar reading under
-    ``sonar_m`` is taken as having arrived, a few centimetres before the reflex would fire
+    ceiling estimate (``max_distance_m``) and ahead (``max_bearing``), a mean reading of both
+    sonars under ``sonar_m`` (both see the body in front, not a chair to one side) is taken as
+    having arrived, a few centimetres before the reflex would fire
     and push the robot away from its goal. FAILURE otherwise (also without a target or an
     estimate).
     """
@@ -417,7 +418,7 @@ class TargetInSonarRange(NaoLeaf):
             d = float(np.hypot(*(xy - target.position))) / self.port("px_per_m")
         dx, dy = (float(v) for v in (np.asarray(target.position, float) - xy))
         bearing = abs(float(wrap_angle(image_angle(dx, dy) - o_p)))
-        sonar = float(np.min(np.asarray(obs.sonar_m, dtype=float)))
+        sonar = float(np.mean(np.asarray(obs.sonar_m, dtype=float)))
         self.feedback_message = f"{d:.2f} m, {math.degrees(bearing):.0f} deg, sonar {sonar:.2f} m"
         if d <= self.port("max_distance_m") and bearing <= self.port("max_bearing") and sonar < self.port("sonar_m"):
             return Status.SUCCESS
