@@ -22,10 +22,10 @@
                 <KeepRunningUntilFailure>
                   <Sequence name="NextViewpoint">
                     <Explore spacing_px="50" coverage="1.0" metric="path" order="tour"/>
-                    <!-- a viewpoint not reached in 30 s is given up: turn away from what blocked the walk -->
+                    <!-- a viewpoint not reached in 60 s is given up: turn away from what blocked the walk -->
                     <Fallback name="GoAndLookOrTurnAway">
                       <Sequence name="GoAndLook">
-                        <Timeout msec="30000">
+                        <Timeout msec="60000">
                           <SubTree ID="Approach" goal_px="15"/>
                         </Timeout>
                         <LookAround angle_deg="360" turn="1.0"/>

@@ -73,7 +73,7 @@ def open_sectors(positions: np.ndarray, radius: float, sectors: int = 8) -> np.n
 
 
 def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, radius: float,
-              min_open: int = 7) -> list[int]:
+              min_open: int = 7, allowed: np.ndarray | None = None) -> list[int]:
     """Viewpoints that see every neuron still to visit, in a short walking order from the start.
 
     Viewpoints: greedy set cover, repeatedly the reachable neuron with the most uncovered neurons
@@ -90,12 +90,15 @@ def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, ra
         todo: which neurons still need to be seen, shape (m,), bool.
         radius: what a look-around sees, [px].
         min_open: occupied directions (of 8) a preferred viewpoint needs, [1].
+        allowed: which neurons may be viewpoints, shape (m,), bool (None: all).
 
     Returns:
         Viewpoint neurons in walking order (empty if nothing is left).
     """
     reach = np.isfinite(walk([start])[0])
     need = np.asarray(todo, dtype=bool) & reach
+    if allowed is not None:
+        reach = reach & np.asarray(allowed, dtype=bool)
     near = np.hypot(positions[:, None, 0] - positions[None, :, 0],
                     positions[:, None, 1] - positions[None, :, 1]) <= radius  # (m, m)
     roomy = reach & (open_sectors(positions, radius) >= min_open)
@@ -256,11 +259,13 @@ class Explore(TargetLeaf):
                     return v
             if attempt == 0:
                 start = int(np.argmin(np.hypot(*(pos - here).T)))
-                self.tour = [v for v in plan_tour(pos, self._walk(smap), start, need, radius) if v not in self.tried]
+                allowed = np.ones(pos.shape[0], dtype=bool)
+                allowed[[i for i in self.tried if i < pos.shape[0]]] = False
+                self.tour = plan_tour(pos, self._walk(smap), start, need, radius, allowed=allowed)
                 if not self.tour:  # the robot's neuron is cut off (blocked connections): plan by straight lines
                     line = lambda src: np.hypot(pos[np.asarray(src)][:, None, 0] - pos[None, :, 0],  # noqa: E731
                                                 pos[np.asarray(src)][:, None, 1] - pos[None, :, 1])
-                    self.tour = [v for v in plan_tour(pos, line, start, need, radius) if v not in self.tried]
+                    self.tour = plan_tour(pos, line, start, need, radius, allowed=allowed)
         return None
 
     def update(self) -> Status:
