@@ -119,7 +119,8 @@ def run_seed(seed: int, args: argparse.Namespace) -> dict[str, Any]:
         explore = {"sim_s": round(world.t - t0, 1), "wall_s": round(wall, 1), "views_extracted": len(rec.views),
                    "look_arounds": looked,
                    "sets": {k: v.n_sets for k, v in mems.items()},
-                   "neurons_with_appearance": {k: int(v.neurons_with_appearance(len(pos)).sum()) for k, v in mems.items()},
+                   "neurons_with_appearance": {k: int(v.neurons_with_appearance(len(pos)).sum())
+                                               for k, v in mems.items()},
                    "neurons": len(pos)}
         rng = np.random.default_rng(1000 + seed)
         res: dict[str, dict[str, list]] = {}

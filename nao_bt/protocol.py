@@ -59,7 +59,7 @@ class ProtocolConfig:
     """
 
     learn_time: float = 240.0  # [s]
-    explore_time: float = 300.0  # [s] (a tour of about 7 look-arounds in the home; the tree ends it when every neuron was seen)
+    explore_time: float = 300.0  # [s] (about 7 look-arounds in the home; the tree ends it when all is seen)
     person_trials: int = 5
     object_trials: int = 1
     narrow_trials: int = 3

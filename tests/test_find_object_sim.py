@@ -9,7 +9,6 @@ book's photo from a new viewpoint must select a target node within the paper's 3
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
