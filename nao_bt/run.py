@@ -206,7 +206,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     pcfg = ProtocolConfig()
     if args.quick:
         pcfg = ProtocolConfig(learn_time=150.0, explore_time=240.0, person_trials=2, narrow_trials=2,
-                              trial_time=60.0, follow_time=30.0)
+                              trial_time=120.0, follow_time=30.0)
     if args.person_trials is not None:
         import dataclasses
 

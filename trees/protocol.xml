@@ -36,7 +36,7 @@
             <Timeout msec="180000">
               <ReactiveSequence name="TrackAndApproach">
                 <SetTargetPerson min_confidence="0.2" hold_seconds="2"/>
-                <SubTree ID="Approach" goal_px="40"/>
+                <SubTree ID="ApproachPerson" goal_m="0.6"/>
               </ReactiveSequence>
             </Timeout>
           </Trial>
