@@ -653,6 +653,15 @@ class AppearanceMemory:
         )
 
 
+def _check_query_like_memory(query: FeatureSet, memory: AppearanceMemory) -> None:
+    """Raise ConfigError unless the query's descriptors have the memory's kind and length."""
+    if query.kind != memory.kind or query.dim != memory._dim:
+        raise ConfigError(
+            f"query: expected kind {memory.kind!r} with {memory._dim}-long descriptors like the memory, "
+            f"got {query.kind!r} with {query.dim}"
+        )
+
+
 def match_scores(
     memory: AppearanceMemory,
     query: FeatureSet,
@@ -685,11 +694,7 @@ def match_scores(
     scores = np.zeros(n)
     if len(query) == 0 or memory.n_sets == 0 or n == 0:
         return scores
-    if query.kind != memory.kind or query.dim != memory._dim:
-        raise ConfigError(
-            f"query: expected kind {memory.kind!r} with {memory._dim}-long descriptors like the memory, "
-            f"got {query.kind!r} with {query.dim}"
-        )
+    _check_query_like_memory(query, memory)
     sets, lengths, owner, norms = memory._arrays_for_matching()
     inside = owner < n
     if matcher is None:
@@ -740,11 +745,7 @@ def place_match_scores(
     scores = np.zeros(n)
     if len(query) == 0 or memory.n_sets == 0 or n == 0:
         return scores
-    if query.kind != memory.kind or query.dim != memory._dim:
-        raise ConfigError(
-            f"query: expected kind {memory.kind!r} with {memory._dim}-long descriptors like the memory, "
-            f"got {query.kind!r} with {query.dim}"
-        )
+    _check_query_like_memory(query, memory)
     sets, lengths, owner, norms = memory._arrays_for_matching()
     inside = owner < n
     if not np.any(inside):

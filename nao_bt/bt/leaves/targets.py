@@ -106,6 +106,17 @@ class TargetLeaf(NaoLeaf):
         return smap
 
 
+#: The goal checks' shared port: they fail while the robot estimate is too uncertain.
+_ROBOT_CONFIDENCE_PORT = Port(
+    "min_confidence",
+    "float",
+    0.3,
+    description="FAILURE while the robot estimate is less confident (e.g. hidden under a table)",
+    minimum=0.0,
+    maximum=1.0,
+)
+
+
 @register(
     "SetTargetPerson",
     ports=(
@@ -296,14 +307,7 @@ class SetTargetObject(TargetLeaf):
             minimum=1e-3,
             unit="px/m",
         ),
-        Port(
-            "min_confidence",
-            "float",
-            0.3,
-            description="FAILURE while the robot estimate is less confident (e.g. hidden under a table)",
-            minimum=0.0,
-            maximum=1.0,
-        ),
+        _ROBOT_CONFIDENCE_PORT,
     ),
 )
 class GoalReached(NaoLeaf):
@@ -376,14 +380,7 @@ class GoalReached(NaoLeaf):
             minimum=1e-3,
             unit="px/m",
         ),
-        Port(
-            "min_confidence",
-            "float",
-            0.3,
-            description="FAILURE while the robot estimate is less confident (e.g. hidden under a table)",
-            minimum=0.0,
-            maximum=1.0,
-        ),
+        _ROBOT_CONFIDENCE_PORT,
     ),
 )
 class TargetInSonarRange(NaoLeaf):
