@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import subprocess
 import sys
 import time
@@ -53,19 +54,32 @@ def _fmt(x: float, spec: str = ".2f") -> str:
     return "n/a" if x is None or not math.isfinite(x) else format(x, spec)
 
 
-def summarize(runs: dict[int, dict[str, Any]]) -> str:
+def _world_name(path: Any) -> str:
+    """A world path as the reader would type it: relative to the repository when it lies in a checkout."""
+    p = Path(str(path))
+    parts = p.parts
+    return str(Path(*parts[parts.index("worlds"):])) if "worlds" in parts else str(path)
+
+
+def summarize(runs: dict[int, dict[str, Any]], walls: dict[int, float] | None = None,
+              provenance: str | None = None) -> str:
     """docs/results.md's text from each seed's metrics.json.
 
     Args:
         runs: seed -> parsed metrics.json.
+        walls: seed -> wall time of that seed's whole protocol run, [s]; None leaves the table out.
+        provenance: a line saying when, at which commit and how the runs were made; None leaves it out.
 
     Returns:
         Markdown.
     """
     seeds = sorted(runs)
     out = ["# Results", "",
-           f"The paper's protocol on `{runs[seeds[0]].get('world')}`, seeds {', '.join(map(str, seeds))}. "
-           "Written by `python -m nao_bt.results` (see the end of this page for the exact command).", ""]
+           f"The paper's protocol on `{_world_name(runs[seeds[0]].get('world'))}`, seeds "
+           f"{', '.join(map(str, seeds))}. Written by `python -m nao_bt.results` (see the end of this page for "
+           "the exact command).", ""]
+    if provenance:
+        out += [provenance, ""]
     out += ["## Map learning (watching the person)", "",
             "| seed | neurons | edges | coverage of the free floor | watch time [s] |", "|---|---|---|---|---|"]
     for s in seeds:
@@ -87,6 +101,14 @@ def summarize(runs: dict[int, dict[str, Any]]) -> str:
             f"| {len(gp)} | {100 * _mean([t['success'] for t in gp]):.0f} % | {_fmt(_mean([t['spl'] for t in gp]))} "
             f"| {_fmt(_mean([t['soft_spl'] for t in gp]))} | {_fmt(_mean([t['time_to_goal'] for t in gp]), '.1f')} "
             f"| {sum(t['reflex_activations'] for t in gp)} | {sum(t['collisions'] for t in gp)} |"]
+    if len(seeds) > 1 and gp:
+        out += ["", "Per seed (each seed learns its own map):", "", "| seed | trials | success | mean SPL |",
+                "|---|---|---|---|"]
+        for s in seeds:
+            ts = [t for t in runs[s].get("trials", []) if t["task"] == "go_to_person"]
+            if ts:
+                out.append(f"| {s} | {len(ts)} | {sum(bool(t['success']) for t in ts)}/{len(ts)} "
+                           f"| {_fmt(_mean([t['spl'] for t in ts]))} |")
     fo = group("find_object")
     names = sorted({t["task"].split(":", 1)[1] for t in fo})
     out += ["", "## find_object (the paper's Figure 6B)", "",
@@ -111,7 +133,26 @@ def summarize(runs: dict[int, dict[str, Any]]) -> str:
         if f:
             out.append(f"| {s} | {_fmt(f.get('mean_distance_m', math.nan))} | {_fmt(f.get('max_distance_m', math.nan))} "
                        f"| {_fmt(f.get('duration_s', math.nan), '.0f')} |")
+    if walls:
+        out += ["", "## Run time", "",
+                "Wall time of each seed's whole default protocol (learn, explore, go_to_person, find_object, "
+                "narrow path, follow_person), with the simulated time it covered.", "",
+                "| seed | wall [min] | simulated [min] |", "|---|---|---|"]
+        for s in seeds:
+            if s in walls:
+                out.append(f"| {s} | {walls[s] / 60:.1f} | {_fmt(runs[s].get('sim_time_s', math.nan) / 60, '.1f')} |")
     return "\n".join(out) + "\n"
+
+
+def _provenance(jobs: int) -> str:
+    """When and at which commit the runs were made, and how many ran at once."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                                text=True, timeout=10).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        commit = "unknown"
+    return (f"Measured on {time.strftime('%Y-%m-%d')} at commit {commit}, {jobs} seed(s) at a time on a machine "
+            f"with {os.cpu_count()} CPU cores.")
 
 
 def _run_seed(world: Path, seed: int, out: Path, extra: list[str]) -> tuple[int, float, int]:
@@ -138,10 +179,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.world.is_file():
         raise ConfigError(f"--world: {args.world} does not exist")
     extra = ["--person-trials", str(args.person_trials)]
+    info_file = args.runs / "info.json"  # wall times and provenance, so --summarize-only can still show them
+    walls: dict[int, float] = {}
+    provenance = None
+    if info_file.is_file():
+        info = json.loads(info_file.read_text())
+        walls = {int(k): float(v) for k, v in info.get("walls", {}).items()}
+        provenance = info.get("provenance")
     if not args.summarize_only:
+        provenance = _provenance(args.jobs)
         with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
             for seed, wall, rc in pool.map(lambda s: _run_seed(args.world, s, args.runs / f"seed{s}", extra), seeds):
                 print(f"seed {seed}: exit {rc}, {wall:.0f} s wall")
+                if rc == 0:
+                    walls[seed] = wall
+        args.runs.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(info_file, json.dumps({"provenance": provenance,
+                                                 "walls": {str(k): v for k, v in sorted(walls.items())}}, indent=1))
     runs = {}
     for s in seeds:
         f = args.runs / f"seed{s}" / "metrics.json"
@@ -150,7 +204,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not runs:
         raise ConfigError(f"no metrics.json under {args.runs}")
     cmd = (f"python -m nao_bt.results --seeds {args.seeds} --person-trials {args.person_trials}")
-    text = summarize(runs) + f"\nCommand: `{cmd}`\n"
+    text = summarize(runs, walls, provenance) + f"\nCommand: `{cmd}`\n"
     atomic_write_text(args.out, text)
     print(f"wrote {args.out}")
     return 0

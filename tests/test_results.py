@@ -28,3 +28,22 @@ def test_summary_pools_go_to_person_trials_over_seeds() -> None:
     runs = {1: {"world": "w", "map": {}, "trials": [trial(True)]}, 2: {"world": "w", "map": {}, "trials": [trial(False)]}}
     text = summarize(runs)
     assert "| 2 | 50 % | 0.50 |" in text
+
+
+def test_summary_lists_go_to_person_per_seed() -> None:
+    """Each seed gets its own go_to_person row with successes out of trials."""
+    def trial(ok: bool) -> dict[str, object]:
+        return {"task": "go_to_person", "success": ok, "spl": 1.0 if ok else 0.0, "soft_spl": 0.5,
+                "time_to_goal": 10.0, "reflex_activations": 1, "collisions": 0}
+
+    runs = {1: {"world": "w", "map": {}, "trials": [trial(True), trial(True)]},
+            2: {"world": "w", "map": {}, "trials": [trial(False), trial(True)]}}
+    text = summarize(runs)
+    assert "| 1 | 2 | 2/2 |" in text and "| 2 | 2 | 1/2 |" in text
+
+
+def test_summary_shows_wall_time_in_minutes() -> None:
+    """A seed's 600 s wall time is shown as 10.0 min next to its simulated time."""
+    runs = {3: {"world": "/tmp/x/worlds/home.yaml", "map": {}, "trials": [], "sim_time_s": 1200.0}}
+    text = summarize(runs, walls={3: 600.0}, provenance="Measured today.")
+    assert "| 3 | 10.0 | 20.0 |" in text and "Measured today." in text and "`worlds/home.yaml`" in text
