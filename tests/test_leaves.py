@@ -16,7 +16,7 @@ from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.errors import ImageError, TreeError
 from nao_bt.model.appearance import FeatureSet
-from nao_bt.model.sensorimotor_map import SensorimotorMap
+from nao_bt.model.sensorimotor_map import ObjectTarget, SensorimotorMap
 from nao_bt.types import STOP
 
 
@@ -148,6 +148,16 @@ def test_set_target_object_finds_the_neuron_that_saw_it(tmp_path):
     t = h.io.target
     assert t.kind == "object" and t.label == "book" and t.node == node
     assert np.allclose(t.position, m.graph.positions()[node])
+
+
+def test_set_target_object_posts_the_maps_object_goodness(tmp_path):
+    """The match SetTargetObject posts is the map's goodness of an ObjectTarget for the same query."""
+    m, _ = appearance_map()
+    m.observe_appearance(estimate((60, 120), 0.0).robot, features(3))
+    h = leaf(tmp_path, '<SetTargetObject features="{query}"/>', m)
+    py_trees.blackboard.Blackboard.set("/nao/query", Query("book", features(1)))
+    h.tick(observation(0.0), estimate((40, 120), 0.0))
+    assert np.array_equal(h.io.target.match, m.goodness(ObjectTarget(features(1))))
 
 
 def test_set_target_object_fails_when_nothing_matches(tmp_path):

@@ -194,6 +194,30 @@ def test_appearance_is_stored_at_the_robots_neuron_and_found_by_an_object_query(
     assert int(np.argmax(m)) == 5 and m[5] > 0.9
 
 
+def test_object_goodness_ignores_what_was_seen_at_far_apart_places():
+    """goodness(ObjectTarget) is the place-aware test: a view stored at two distant neurons matches neither."""
+    smap = grid_map(6, 2)  # neurons 0 and 5 lie 150 px apart, beyond the 40 px place radius
+    rng = np.random.default_rng(7)
+    everywhere, book = features(rng), features(rng)
+    smap.appearance.add(0, everywhere)
+    smap.appearance.add(5, everywhere)
+    smap.appearance.add(8, book)
+    m = smap.goodness(ObjectTarget(everywhere))
+    assert m[0] == 0.0 and m[5] == 0.0
+    assert smap.goodness(ObjectTarget(book))[8] > 0.9
+
+
+def test_object_match_is_the_goodness_of_an_object_target():
+    """object_match (what SetTargetObject uses) and goodness(ObjectTarget) give the same vector."""
+    smap = grid_map(4, 2)
+    rng = np.random.default_rng(8)
+    for k in (1, 6):
+        smap.appearance.add(k, features(rng))
+    query = features(rng)
+    smap.appearance.add(3, query)
+    assert np.array_equal(smap.object_match(query), smap.goodness(ObjectTarget(query)))
+
+
 def test_removed_neurons_carry_their_appearance_and_person_track_along():
     """When GWR removes a neuron, the appearance sets and the previous winner move to the new indices."""
     g = Graph(36, 8)

@@ -12,7 +12,7 @@ import numpy as np
 from nao_bt.model import obstacle as obs
 from nao_bt.model import reward
 from nao_bt.model.action_memory import ActionMemory
-from nao_bt.model.appearance import AppearanceMemory, FeatureSet, match_scores
+from nao_bt.model.appearance import AppearanceMemory, FeatureSet, place_match_scores
 from nao_bt.model.config import MapConfig
 from nao_bt.model.dnf import DNF
 from nao_bt.model.graph import Graph
@@ -256,11 +256,29 @@ class SensorimotorMap:
         pos, w = _hyps(robot, weights)
         return weighted_activity(self.graph, pos, w, self.config.gwr.sigma)
 
+    def object_match(self, features: FeatureSet) -> np.ndarray:
+        """Eq. 28's match of every neuron's appearance with a query image's features.
+
+        The place-aware test of ``appearance.place_match_scores`` (Lowe's ratio against the nearest
+        descriptor stored farther than AppearanceConfig.place_radius away) with this map's
+        neuron positions and AppearanceConfig.ratio; the one code path behind goodness(ObjectTarget)
+        and the SetTargetObject leaf.
+
+        Args:
+            features: the query's keypoints and descriptors.
+
+        Returns:
+            Match scores, shape (m,), in [0, 1] (matched query descriptors / query descriptors).
+        """
+        cfg = self.config.appearance
+        return place_match_scores(self.appearance, features, self.graph.positions(), cfg.place_radius, cfg.ratio)
+
     def goodness(self, target: Target) -> np.ndarray:
         """Goodness of match m of every neuron with a target (Eq. 27 for a person, Eq. 28 for an object).
 
         Eq. 27 is Eq. 1 summed over the target's weighted hypotheses, computed by
-        gwr.weighted_activity (equal to reward.goodness_from_hypotheses, faster on large maps).
+        gwr.weighted_activity (equal to reward.goodness_from_hypotheses, faster on large maps);
+        Eq. 28 is object_match (the place-aware feature test).
 
         Args:
             target: PersonTarget, ObjectTarget, or a precomputed m of shape (m,).
@@ -271,9 +289,7 @@ class SensorimotorMap:
         if isinstance(target, PersonTarget):
             return weighted_activity(self.graph, target.positions, target.weights, self.config.planning.sigma)
         if isinstance(target, ObjectTarget):
-            scores = match_scores(self.appearance, target.features, self.graph.n_neurons,
-                                  self.config.appearance.ratio)
-            return reward.goodness_from_appearance(scores)
+            return reward.goodness_from_appearance(self.object_match(target.features))
         m = np.asarray(target, dtype=float)
         if m.shape != (self.graph.n_neurons,):
             raise ValueError(f"goodness: expected m of shape ({self.graph.n_neurons},), got {m.shape}")

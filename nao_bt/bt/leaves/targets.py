@@ -17,7 +17,6 @@ from nao_bt.bt.registry import BlackboardRef, Port, register
 from nao_bt.conventions import image_angle, wrap_angle
 from nao_bt.errors import ImageError, TreeError
 from nao_bt.model import reward as reward_model
-from nao_bt.model.appearance import place_match_scores
 from nao_bt.model.sensorimotor_map import PersonTarget
 
 
@@ -203,7 +202,7 @@ class SetTargetPixel(TargetLeaf):
 class SetTargetObject(TargetLeaf):
     """Marks where the appearance memory best matches a query image as the goal (Eqs. 28-30).
 
-    Eq. 28 is ``appearance.place_match_scores``: Lowe's ratio test of each query keypoint
+    Eq. 28 is ``SensorimotorMap.object_match`` (appearance.place_match_scores): Lowe's ratio test of each query keypoint
     against the nearest one stored at another place (farther than AppearanceConfig.place_radius),
     so what the robot saw everywhere does not count. The goal position is the target node, the
     neuron with the highest initial reward (the paper's object-finding criterion). Fails, with
@@ -267,7 +266,7 @@ class SetTargetObject(TargetLeaf):
             self.feedback_message = f"featureless query {label!r}: {len(features)} keypoints"
             self.event("object_not_found", label=label, reason="featureless query", keypoints=len(features))
             return Status.FAILURE
-        match = place_match_scores(smap.appearance, features, smap.graph.positions(), cfg.place_radius, cfg.ratio)
+        match = smap.object_match(features)
         if not np.any(match > 0.0):
             self.feedback_message = f"no stored feature matches {label!r}"
             self.event("object_not_found", label=label, reason="no stored feature matches")
