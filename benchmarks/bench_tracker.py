@@ -8,8 +8,10 @@ staged by painting the background over the person. The frames are recorded once 
            the shirt's / marker's height);
   floor    with the camera calibration: the pixel of the floor point below each agent (scored against
            floor_to_pixel at z = 0);
-  + distractor  the "floor" tracker on frames with a second person pasted in (the same mannequin cut
-           from a frame 37 s earlier, so it walks its own path).
+  + distractor  the "floor" tracker on a second recording in worlds/home_distractor.yaml: a second
+           person-like walker (same orange shirt, other trousers, dark hair; person.distractor) walks in at
+           t = 5 s on its own random stream. Scored as above, plus how often and how long the person's
+           track sat on the distractor instead of the person (captures()).
 Errors count only frames where the agent is visible: its reference point lies inside the image (15 px
 margin for the person, 4 px for the marker) and a ray from the camera reaches it unobstructed.
 Orientation is scored against the image direction of a small step along the robot's true heading.
@@ -17,6 +19,7 @@ Orientation is scored against the image direction of a small step along the robo
 Ground truth is used here for scoring only; the tracker sees images and times.
 
 Run: /work/venv/bin/python benchmarks/bench_tracker.py [--seconds 150] [--models fisheye pinhole] [--seed 0]
+     [--distractor-only]   (--seconds 60 for a brief run)
 """
 
 from __future__ import annotations
@@ -27,7 +30,6 @@ import os
 import time
 from dataclasses import dataclass, replace
 
-import cv2
 import numpy as np
 import pybullet as p
 
@@ -63,10 +65,12 @@ class Recording:
     kidnaps: list[float]
     occlusions: list[tuple[float, float]]
     calibration: CeilingCalibration
+    distractor_floor: np.ndarray | None = None  # (n, 2) px at z = 0; nan before it entered
+    distractor_visible: np.ndarray | None = None  # (n,) bool
 
 
-def _world(model: str, seed: int) -> World:
-    cfg = load_world(WORLDS_DIR / "home.yaml")
+def _world(model: str, seed: int, distractor: bool = False) -> World:
+    cfg = load_world(WORLDS_DIR / ("home_distractor.yaml" if distractor else "home.yaml"))
     ceiling = replace(cfg.ceiling, config=replace(cfg.ceiling.config, model=model))
     cfg = replace(cfg, ceiling=ceiling, head=replace(cfg.head, enabled=False))
     return World(cfg, seed=seed)
@@ -84,15 +88,15 @@ def _heading_px(cam, xy: np.ndarray, yaw: float, z: float) -> float:
 
 
 def record(model: str, seconds: float, seed: int, kidnap_every: float = 25.0,
-           occlude_every: float = 20.0) -> Recording:
-    """Run the world and keep every ceiling frame with the ground truth beside it."""
-    world = _world(model, seed)
+           occlude_every: float = 20.0, distractor: bool = False) -> Recording:
+    """Run the world (with the distractor: worlds/home_distractor.yaml) and keep every ceiling frame with the ground truth."""
+    world = _world(model, seed, distractor)
     rng = np.random.default_rng(seed + 100)
     cam = world.ceiling
     try:
         bg = world.render_empty_ceiling()
         grid = world.occupancy("robot")
-        rows: dict[str, list] = {k: [] for k in ("t", "ps", "pf", "rs", "rf", "hs", "hf", "pv", "rv")}
+        rows: dict[str, list] = {k: [] for k in ("t", "ps", "pf", "rs", "rf", "hs", "hf", "pv", "rv", "df", "dv")}
         frames: list[np.ndarray] = []
         kidnaps: list[float] = []
         cmd = Command(x=0.8)
@@ -123,6 +127,15 @@ def record(model: str, seconds: float, seed: int, kidnap_every: float = 25.0,
             rows["pv"].append(bool(inside_p) and _visible(world, np.r_[pxy, SHIRT_TOP], world.person.body_id))
             rows["rv"].append(bool(inside_r) and _visible(world, np.r_[marker[:2], marker[2] - 0.01],
                                                           world.nao.body_id))
+            d = world.distractor_pose()
+            if d is None:
+                rows["df"].append(np.full(2, np.nan))
+                rows["dv"].append(False)
+            else:
+                ds = cam.floor_to_pixel(np.array([d[:2]]), PERSON_Z)[0]
+                rows["df"].append(cam.floor_to_pixel(np.array([d[:2]]), 0.0)[0])
+                inside_d = np.all((ds >= 15) & (ds <= [w - 16, h - 16]))
+                rows["dv"].append(bool(inside_d) and _visible(world, np.r_[d[:2], SHIRT_TOP], world.distractor.body_id))
             frames.append(obs.ceiling_image)
         centre = cam.floor_to_pixel(np.zeros((1, 2)))[0]  # the optical axis, as an installer would measure it
         cal = CeilingCalibration(model, float(cam.focal), (float(centre[0]), float(centre[1])),
@@ -131,7 +144,9 @@ def record(model: str, seconds: float, seed: int, kidnap_every: float = 25.0,
         world.close()
     t = np.asarray(rows["t"])
     rec = Recording(model, bg, frames, t, *(np.asarray(rows[k]) for k in ("ps", "pf", "rs", "rf", "hs", "hf")),
-                    np.asarray(rows["pv"]), np.asarray(rows["rv"]), kidnaps, [], cal)
+                    np.asarray(rows["pv"]), np.asarray(rows["rv"]), kidnaps, [], cal,
+                    np.asarray(rows["df"]).reshape(-1, 2) if distractor else None,
+                    np.asarray(rows["dv"], bool) if distractor else None)
     # Stage 2 s occlusions: paint the background over the person (an occluder that looks like the room).
     for start in np.arange(occlude_every / 2, seconds - 3.0, occlude_every):
         idx = np.flatnonzero((t >= start) & (t < start + 2.0))
@@ -147,31 +162,6 @@ def record(model: str, seconds: float, seed: int, kidnap_every: float = 25.0,
             frames[i] = f
         rec.person_visible[idx] = False
     return rec
-
-
-def with_distractor(rec: Recording, lag: int = 370) -> list[np.ndarray]:
-    """Frames with a second person from frame ``lag`` on: the person's pixels ``lag`` frames earlier pasted in.
-
-    Before that the person is alone, so the track starts on the right one; the pasted pixels are the
-    source frame's foreground within 45 px of its person, without the robot's marker colours.
-    """
-    out = []
-    yy, xx = np.ogrid[: rec.background.shape[0], : rec.background.shape[1]]
-    for i, f in enumerate(rec.frames):
-        if i < lag:
-            out.append(f)
-            continue
-        j = i - lag
-        src = rec.frames[j]
-        diff = np.abs(src.astype(np.int16) - rec.background.astype(np.int16)).max(axis=2) > 25
-        hue = cv2.cvtColor(src, cv2.COLOR_RGB2HSV)[..., 0]
-        marker = (hue >= 75) & (hue <= 165)  # cyan .. magenta
-        px, py = rec.person_seen[j]
-        paste = diff & ~marker & ((xx - px) ** 2 + (yy - py) ** 2 <= 45**2)
-        g = f.copy()
-        g[paste] = src[paste]
-        out.append(g)
-    return out
 
 
 def track(rec: Recording, calibrated: bool, frames: list[np.ndarray] | None = None, seed: int = 0) -> dict:
@@ -193,26 +183,29 @@ def _best(h) -> np.ndarray:
     return np.full(2, np.nan) if b is None else b
 
 
-def captures(rec: Recording, run: dict, lag: int = 370) -> dict:
-    """How often and how long the person's track sat on the pasted distractor instead of the person.
+def captures(rec: Recording, run: dict) -> dict:
+    """How often and how long the person's track sat on the distractor instead of the person.
 
     A frame counts as captured when the best hypothesis is within 10 px of the distractor and more than
-    20 px from the person (floor pixels), among frames where both are visible.
+    20 px from the person (floor pixels). The fraction is over the frames where both are visible; a
+    stretch is a run of consecutive captured frames (whether or not the person is visible then).
+
+    Returns:
+        captured_fraction [1], longest_capture [s], both_visible (frames), captured (frames).
     """
+    assert rec.distractor_floor is not None and rec.distractor_visible is not None
     pp = np.array([_best(e.person) for e in run["est"]])
-    n = len(rec.t)
-    dist = np.full((n, 2), np.nan)
-    dist[lag:] = rec.person_floor[: n - lag]
-    both = np.zeros(n, bool)
-    both[lag:] = rec.person_visible[lag:] & rec.person_visible[: n - lag]
-    on_d = (np.linalg.norm(pp - dist, axis=1) < 10.0) & (np.linalg.norm(pp - rec.person_floor, axis=1) > 20.0)
+    both = rec.person_visible & rec.distractor_visible
+    with np.errstate(invalid="ignore"):
+        on_d = (np.linalg.norm(pp - rec.distractor_floor, axis=1) < 10.0) & (
+            np.linalg.norm(pp - rec.person_floor, axis=1) > 20.0)
     cap = on_d & both
-    runs, cur = [], 0
-    for c in on_d[lag:]:
+    longest, cur = 0, 0
+    for c in on_d:
         cur = cur + 1 if c else 0
-        runs.append(cur)
-    return {"captured_fraction": float(cap.sum() / max(both.sum(), 1)),
-            "longest_capture": 0.1 * (max(runs) if runs else 0)}
+        longest = max(longest, cur)
+    return {"captured_fraction": float(cap.sum() / max(both.sum(), 1)), "longest_capture": 0.1 * longest,
+            "both_visible": int(both.sum()), "captured": int(cap.sum())}
 
 
 def score(rec: Recording, run: dict, calibrated: bool) -> dict:
@@ -275,32 +268,39 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=150.0)
     ap.add_argument("--models", nargs="+", default=["fisheye", "pinhole"])
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--distractor-only", action="store_true", help="skip the recording without the distractor")
     args = ap.parse_args()
     keys = ["person_median", "person_p95", "robot_median", "robot_p95", "orient_median", "orient_p95",
-            "kidnap_reacquire_max", "occlusion_reacquire_max", "reappear_reacquire_max", "ms_median", "ms_p95", "cpu_ms_median", "cpu_ms_p95"]
+            "kidnap_reacquire_max", "occlusion_reacquire_max", "reappear_reacquire_max", "ms_median", "ms_p95",
+            "cpu_ms_median", "cpu_ms_p95"]
     units = ["px", "px", "px", "px", "deg", "deg", "s", "s", "s", "ms", "ms", "ms", "ms"]
     for model in args.models:
-        t0 = time.perf_counter()
-        rec = record(model, args.seconds, args.seed)
-        print(f"\n== {model}: {len(rec.frames)} frames ({args.seconds:.0f} s simulated, recorded in "
-              f"{time.perf_counter() - t0:.0f} s); person visible {rec.person_visible.mean():.0%}, robot visible "
-              f"{rec.robot_visible.mean():.0%}; {len(rec.kidnaps)} kidnaps, {len(rec.occlusions)} staged occlusions")
-        d_frames = with_distractor(rec)
-        d_runs = [track(rec, True, d_frames, seed=s) for s in range(args.seed, args.seed + 3)]
-        results = {
-            "seen": score(rec, track(rec, False, seed=args.seed), False),
-            "floor": score(rec, track(rec, True, seed=args.seed), True),
-            "floor+distractor": score(rec, d_runs[0], True),
-        }
-        caps = [captures(rec, r) for r in d_runs]
-        print(f"{'metric':28s}" + "".join(f"{name:>18s}" for name in results))
+        results = {}
+        for distractor in ([True] if args.distractor_only else [False, True]):
+            t0 = time.perf_counter()
+            rec = record(model, args.seconds, args.seed, distractor=distractor)
+            extra = ""
+            if distractor:
+                extra = (f"; distractor visible {rec.distractor_visible.mean():.0%}, both "
+                         f"{(rec.distractor_visible & rec.person_visible).mean():.0%}")
+            print(f"\n== {model}{' + distractor' if distractor else ''}: {len(rec.frames)} frames "
+                  f"({args.seconds:.0f} s simulated, recorded in {time.perf_counter() - t0:.0f} s); person visible "
+                  f"{rec.person_visible.mean():.0%}, robot visible {rec.robot_visible.mean():.0%}{extra}; "
+                  f"{len(rec.kidnaps)} kidnaps, {len(rec.occlusions)} staged occlusions")
+            if not distractor:
+                results["seen"] = score(rec, track(rec, False, seed=args.seed), False)
+                results["floor"] = score(rec, track(rec, True, seed=args.seed), True)
+                continue
+            d_runs = [track(rec, True, seed=s) for s in range(args.seed, args.seed + 3)]
+            results["seen+distractor"] = score(rec, track(rec, False, seed=args.seed), False)
+            results["floor+distractor"] = score(rec, d_runs[0], True)
+            caps = [captures(rec, r) for r in d_runs]
+        print(f"\n{model}: {'metric':28s}" + "".join(f"{name:>18s}" for name in results))
         for key, unit in zip(keys, units):
-            print(f"{key + ' [' + unit + ']':28s}" + "".join(f"{r[key]:18.2f}" for r in results.values()))
-        r = results["seen"]
-        print(f"{'reappearances scored':28s}{r['n_reappearances']:18d}")
-        frac = ", ".join(f"{c['captured_fraction']:.0%}" for c in caps)
+            print(f"{'':{len(model) + 2}s}{key + ' [' + unit + ']':28s}" + "".join(f"{r[key]:18.2f}" for r in results.values()))
+        frac = ", ".join(f"{c['captured_fraction']:.1%} ({c['captured']}/{c['both_visible']})" for c in caps)
         longest = ", ".join(f"{c['longest_capture']:.1f}" for c in caps)
-        print(f"distractor (from t = 37 s), tracker seeds {args.seed}..{args.seed + 2}: track on it instead of the "
+        print(f"distractor, tracker seeds {args.seed}..{args.seed + 2}: the person's track on it instead of the "
               f"person in {frac} of the frames both are visible; longest such stretch {longest} s")
         print(f"(ms = wall time per frame, cpu_ms = the tracking thread's CPU time; load average "
               f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")

@@ -27,13 +27,19 @@ class Hide:
 
     def __enter__(self) -> None:
         self.shift.__enter__()
-        if self.world.person is not None:
-            self.world.person.set_hidden(True)
+        self.was_hidden = [(q, q.hidden) for q in _people(self.world)]
+        for q, _ in self.was_hidden:
+            q.set_hidden(True)
 
     def __exit__(self, *exc: object) -> None:
         self.shift.__exit__(*exc)
-        if self.world.person is not None:
-            self.world.person.set_hidden(False)
+        for q, was in self.was_hidden:  # a distractor that has not entered yet stays hidden
+            q.set_hidden(was)
+
+
+def _people(world: "World") -> list[Any]:
+    """The world's person and distractor (whichever exist)."""
+    return [q for q in (world.person, getattr(world, "distractor", None)) if q is not None]
 
 
 def _pose(client: int, body: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -152,7 +158,7 @@ class LayeredCeiling:
         reach a little past the collision shapes).
         """
         w = self.world
-        bodies = [w.nao.body_id] + ([w.person.body_id] if w.person is not None else []) + sorted(self._moving)
+        bodies = [w.nao.body_id] + [q.body_id for q in _people(w) if not q.hidden] + sorted(self._moving)
         boxes = []
         for b in bodies:
             links = range(-1, p.getNumJoints(b, physicsClientId=w.client))
@@ -255,10 +261,11 @@ class HeadFrameCache:
         return np.asarray(pos, float), rot, key
 
     def person_in_view(self, eye: np.ndarray, rot: np.ndarray) -> bool:
-        """Whether any point of the person's bounding cylinder lies in the (widened) view frustum."""
-        person = self.world.person
-        if person is None:
-            return False
+        """Whether any point of the person's (or the distractor's) bounding cylinder lies in the widened view frustum."""
+        return any(self._one_in_view(q, eye, rot) for q in _people(self.world) if not q.hidden)
+
+    def _one_in_view(self, person: Any, eye: np.ndarray, rot: np.ndarray) -> bool:
+        """Whether one mannequin's bounding cylinder reaches into the widened view frustum."""
         x, y, _ = person.pose()
         r = 0.5 * person.config.shoulder_width + 0.1
         a = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Iterable
 
@@ -17,6 +17,90 @@ from nao_bt.sim.occupancy import PERSON_CLEARANCE, OccupancyGrid
 
 #: Shirt colour the ceiling tracker looks for (docs/interfaces.md), RGB in [0, 1].
 SHIRT_RGB: tuple[float, float, float] = (1.0, 0.45, 0.0)
+
+
+def _check_colour(value: object, where: str) -> None:
+    """Raise ConfigError unless value is three numbers in [0, 1]."""
+    ok = isinstance(value, (tuple, list)) and len(value) == 3 and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and 0.0 <= float(v) <= 1.0 for v in value)
+    if not ok:
+        raise ConfigError(f"{where}: expected three numbers in [0, 1], got {value!r}")
+
+
+@dataclass(frozen=True)
+class DistractorConfig:
+    """A second person-like walker (a visitor) that the ceiling tracker must not mistake for the person.
+
+    It is the same mannequin with the same orange shirt by default (so the person detector sees it as a
+    candidate), but other trousers and dark hair: a different person, as a real visitor would be. It walks
+    at random (never replays the person's CSV) on its own random stream.
+
+    Attributes:
+        enabled: put the distractor in the room.
+        shirt_color: torso and sleeve colour, RGB in [0, 1] (default: the tracker's orange).
+        trousers_color: leg colour, RGB in [0, 1].
+        skin_color: forearm (and face) colour, RGB in [0, 1].
+        hair_color: colour of the head seen from above, RGB in [0, 1]; None: the skin colour.
+        speed_min: slowest walking speed of a leg, [m/s]; None: the person's.
+        speed_max: fastest walking speed of a leg, [m/s]; None: the person's.
+        enter_time: the distractor walks in (appears at a free spot) at this time, [s] (0: from the start).
+        min_start_distance: it appears at least this far from the person and the robot (if the floor allows), [m].
+    """
+
+    enabled: bool = False
+    shirt_color: tuple[float, float, float] = SHIRT_RGB  # RGB [1]
+    trousers_color: tuple[float, float, float] = (0.55, 0.52, 0.45)  # RGB [1] (khaki)
+    skin_color: tuple[float, float, float] = (0.62, 0.45, 0.33)  # RGB [1]
+    hair_color: tuple[float, float, float] | None = (0.12, 0.09, 0.07)  # RGB [1] (dark brown)
+    speed_min: float | None = None  # [m/s]
+    speed_max: float | None = None  # [m/s]
+    enter_time: float = 5.0  # [s]
+    min_start_distance: float = 1.5  # [m]
+
+    def __post_init__(self) -> None:
+        for name in ("shirt_color", "trousers_color", "skin_color", "hair_color"):
+            value = getattr(self, name)
+            if value is not None or name != "hair_color":
+                _check_colour(value, f"person.distractor.{name}")
+        for name in ("speed_min", "speed_max"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0):
+                raise ConfigError(f"person.distractor.{name}: expected a number > 0 (m/s) or null, got {v!r}")
+        if self.speed_min is not None and self.speed_max is not None and not self.speed_max >= self.speed_min:
+            raise ConfigError(f"person.distractor.speed_max: expected >= speed_min {self.speed_min}, "
+                              f"got {self.speed_max}")
+        for name in ("enter_time", "min_start_distance"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"person.distractor.{name}: expected a number >= 0, got {v!r}")
+
+    def person_config(self, person: "PersonConfig") -> "PersonConfig":
+        """The distractor's own PersonConfig: the person's walk with this look and speed, walking at random.
+
+        Args:
+            person: the person's configuration.
+
+        Returns:
+            A PersonConfig for the distractor (no trajectory replay, no distractor of its own).
+
+        Raises:
+            ConfigError: when the resulting speed range is empty (e.g. only speed_max given, below the person's
+                speed_min).
+        """
+        lo = person.speed_min if self.speed_min is None else float(self.speed_min)
+        hi = person.speed_max if self.speed_max is None else float(self.speed_max)
+        if self.speed_min is not None and self.speed_max is None:
+            hi = max(hi, lo)
+        if self.speed_max is not None and self.speed_min is None:
+            lo = min(lo, hi)
+        try:
+            return replace(person, shirt_color=tuple(self.shirt_color), trousers_color=tuple(self.trousers_color),
+                           skin_color=tuple(self.skin_color),
+                           hair_color=None if self.hair_color is None else tuple(self.hair_color),
+                           speed_min=lo, speed_max=hi, trajectory_csv=None, replay_loop=False,
+                           distractor=DistractorConfig())
+        except ConfigError as exc:
+            raise ConfigError(f"person.distractor: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -42,8 +126,10 @@ class PersonConfig:
         shirt_color: torso and sleeve colour, RGB in [0, 1].
         trousers_color: leg colour, RGB in [0, 1].
         skin_color: head and forearm colour, RGB in [0, 1].
+        hair_color: colour of the head (seen from above), RGB in [0, 1]; None: the skin colour.
         trajectory_csv: replay this CSV (columns t, x, y in s and m) instead of walking at random; None walks.
         replay_loop: restart the replay at its end (otherwise the person stays at the last point).
+        distractor: a second person-like walker in the room (off by default).
     """
 
     speed_min: float = 0.6  # [m/s]
@@ -64,8 +150,10 @@ class PersonConfig:
     shirt_color: tuple[float, float, float] = SHIRT_RGB  # RGB [1]
     trousers_color: tuple[float, float, float] = (0.13, 0.16, 0.30)  # RGB [1]
     skin_color: tuple[float, float, float] = (0.86, 0.67, 0.54)  # RGB [1]
+    hair_color: tuple[float, float, float] | None = None  # RGB [1]
     trajectory_csv: str | None = None  # path
     replay_loop: bool = False
+    distractor: DistractorConfig = field(default_factory=DistractorConfig)
 
     def __post_init__(self) -> None:
         positive = ("speed_min", "accel", "turn_rate_max", "lookahead", "arrive_tolerance", "height",
@@ -83,10 +171,11 @@ class PersonConfig:
         if not 0.0 <= self.pause_probability <= 1.0:
             raise ConfigError(f"person.pause_probability: expected a number in [0, 1], got {self.pause_probability}")
         for f in fields(self):
-            if f.name.endswith("_color"):
-                c = getattr(self, f.name)
-                if len(c) != 3 or not all(0.0 <= float(v) <= 1.0 for v in c):
-                    raise ConfigError(f"person.{f.name}: expected three numbers in [0, 1], got {c!r}")
+            if f.name.endswith("_color") and not (f.name == "hair_color" and self.hair_color is None):
+                _check_colour(getattr(self, f.name), f"person.{f.name}")
+        if not isinstance(self.distractor, DistractorConfig):
+            raise ConfigError(f"person.distractor: expected a mapping of DistractorConfig fields, "
+                              f"got {self.distractor!r}")
 
 
 # ---------------------------------------------------------------------------------------- walking logic
@@ -405,7 +494,7 @@ def _links(cfg: PersonConfig) -> list[tuple]:
         ("arm_r", 0, (0.0, -arm_y, _SHOULDER_Z), p.JOINT_REVOLUTE, ("cyl", 0.055, 0.30), (0, 0, -0.15), "shirt"),
         ("forearm_l", 3, (0.0, 0.0, -0.30), p.JOINT_FIXED, ("cyl", 0.045, 0.30), (0, 0, -0.15), "skin"),
         ("forearm_r", 4, (0.0, 0.0, -0.30), p.JOINT_FIXED, ("cyl", 0.045, 0.30), (0, 0, -0.15), "skin"),
-        ("head", 0, (0.0, 0.0, 1.59), p.JOINT_FIXED, ("sph", 0.11), (0, 0, 0), "skin"),
+        ("head", 0, (0.0, 0.0, 1.59), p.JOINT_FIXED, ("sph", 0.11), (0, 0, 0), "hair"),
     ]
 
 
@@ -446,7 +535,8 @@ def build_mannequin(client: int, config: PersonConfig) -> int:
     """
     s = config.height / 1.70
     colours = {"shirt": tuple(config.shirt_color), "trousers": tuple(config.trousers_color),
-               "skin": tuple(config.skin_color)}
+               "skin": tuple(config.skin_color),
+               "hair": tuple(config.skin_color if config.hair_color is None else config.hair_color)}
     torso_half = (0.12, 0.5 * config.shoulder_width - 0.11, 0.29)
     base_col, base_vis = _shapes(client, ("box", torso_half), (0.0, 0.0, 1.18), s, colours["shirt"])
     links = _links(config)
@@ -548,6 +638,11 @@ class Person:
         """
         self.logic.step(dt)
         self._sync()
+
+    @property
+    def hidden(self) -> bool:
+        """Whether the mannequin is hidden under the floor."""
+        return self._hidden
 
     def set_hidden(self, hidden: bool) -> None:
         """Move the mannequin far under the floor (for background renders) or back to its pose.

@@ -24,7 +24,7 @@ from nao_bt.sim.sonar import Sonars, SonarConfig
 from nao_bt.types import Command, Observation
 
 #: Index of each component's random stream (SeedSequence spawn key); never renumber, only append.
-STREAMS: dict[str, int] = {"robot": 0, "person": 1, "sonar": 2}
+STREAMS: dict[str, int] = {"robot": 0, "person": 1, "sonar": 2, "distractor": 3}
 #: The hand reaches an object whose centre is at most this far (horizontally) from the torso, [m].
 GRASP_REACH: float = 0.45
 #: The walking person starts at least this far from the robot, [m] (if the free floor allows).
@@ -47,6 +47,7 @@ class GroundTruth:
         person_yaw: person heading, [rad] (nan without a person).
         objects: object name -> centre (x, y, z), [m].
         holding: name of the object in the robot's hand, or None.
+        distractor_x, distractor_y: the distractor's position, [m] (nan without one or before it entered).
     """
 
     t: float
@@ -58,6 +59,8 @@ class GroundTruth:
     person_yaw: float
     objects: Mapping[str, tuple[float, float, float]]
     holding: str | None
+    distractor_x: float = math.nan
+    distractor_y: float = math.nan
 
 
 class StandingPerson:
@@ -122,6 +125,7 @@ class World:
         client: the PyBullet client id.
         nao: the robot.
         person: the person, or None when disabled.
+        distractor: the second person-like walker (person.distractor), or None when disabled.
         ceiling: the ceiling camera.
         head: the head camera.
         sonars: the left and right sonar cones.
@@ -198,6 +202,10 @@ class World:
                     if math.hypot(start[0] - cfg.robot.x, start[1] - cfg.robot.y) >= PERSON_START_DISTANCE:
                         break
             self.person = Person(c, self._grids["person"], pcfg, self._person_rng, start_xy=start)
+        self.distractor: Person | None = None
+        self._distractor_in = False
+        if cfg.person.enabled and pcfg.distractor.enabled:
+            self._build_distractor(pcfg)
         self.ceiling = CeilingCamera(c, _as_config(CeilingCameraConfig, cfg.ceiling.config, f"{cfg.path}: cameras.ceiling"),
                                      room)
         self.head = HeadCamera(c, lambda: self.nao.link_pose("CameraTop"),
@@ -219,6 +227,38 @@ class World:
         self.static_bodies, self.movable_bodies = static, movable
         self._ceiling_layers = LayeredCeiling(self) if LayeredCeiling.supported(self.ceiling) else None
         self._head_cache = HeadFrameCache(self)
+
+    def _build_distractor(self, pcfg: PersonConfig) -> None:
+        """The second walker: its own random stream, start away from the person and the robot, hidden until it enters."""
+        d = pcfg.distractor
+        rng = component_rng(self.seed, "distractor")
+        grid = self._grids["person"]
+        others = [np.array([self.config.robot.x, self.config.robot.y])]
+        if self.person is not None:
+            others.append(np.array(self.person.pose()[:2]))
+        start = grid.random_free_point(rng)
+        for _ in range(100):
+            if min(math.dist(start, o) for o in others) >= d.min_start_distance:
+                break
+            start = grid.random_free_point(rng)
+        self.distractor = Person(self.client, grid, d.person_config(pcfg), rng, start_xy=start)
+        self._distractor_enter = float(d.enter_time)
+        self._distractor_in = d.enter_time <= 0.0
+        self.distractor.set_hidden(not self._distractor_in)
+
+    @property
+    def people(self) -> list[Person]:
+        """The person and the distractor, those that exist (renders hide and draw them all)."""
+        return [q for q in (self.person, self.distractor) if q is not None]
+
+    def distractor_pose(self) -> tuple[float, float, float] | None:
+        """Ground-truth pose of the distractor (x [m], y [m], yaw [rad]) while it is in the room, else None.
+
+        For scoring and drawing only; the robot never sees it.
+        """
+        if self.distractor is None or not self._distractor_in:
+            return None
+        return self.distractor.pose()
 
     def __repr__(self) -> str:
         x, y, yaw = self.nao.pose()
@@ -255,6 +295,8 @@ class World:
             self._settle_released()
         if self.person is not None:
             self.person.step(self._steps * self._dt)
+        if self.distractor is not None:
+            self._step_distractor()
         ceiling_img = self._frame("ceiling", self._camera_on["ceiling"], self.render_ceiling)
         head_img = self._frame("head", self._camera_on["head"], self._head_cache.render)
         metres, norm = self.read_sonars()
@@ -271,6 +313,16 @@ class World:
             self._next_frame[which] += period
         self._stamp[which] = self.t
         return render()
+
+    def _step_distractor(self) -> None:
+        """Walk the distractor; it stays hidden under the floor (not walking) until its enter_time."""
+        assert self.distractor is not None
+        if not self._distractor_in:
+            if self.t + 1e-9 < self._distractor_enter:
+                return
+            self._distractor_in = True
+            self.distractor.set_hidden(False)
+        self.distractor.step(self._steps * self._dt)
 
     def read_sonars(self) -> tuple[np.ndarray, np.ndarray]:
         """Left and right sonar readings now: metres (2,) and normalized (2,)."""
@@ -326,8 +378,10 @@ class World:
         x, y, yaw = self.nao.pose()
         px, py, pyaw = self.person.pose() if self.person is not None else (math.nan,) * 3
         objects = types.MappingProxyType({n: self.object_position(n) for n in self.object_names})
+        d = self.distractor_pose()
+        dx, dy = (math.nan, math.nan) if d is None else (float(d[0]), float(d[1]))
         return GroundTruth(self.t, float(x), float(y), float(yaw), float(px), float(py), float(pyaw), objects,
-                           self._holding)
+                           self._holding, dx, dy)
 
     def occupancy(self, kind: Literal["robot", "person"]) -> OccupancyGrid:
         """The occupancy grid of the furniture inflated by the robot's or the person's clearance."""
