@@ -24,6 +24,10 @@ class AssociationConfig:
         merge_coast: while merged with a distractor the target only predicts for this long, then the merged
             blob keeps it inside (flat likelihood over the blob), [s].
         confidence_tau: time constant with which confidence decays while detections are missing, [s].
+        appearance_margin: a detection whose appearance score (distance to the target's signature minus the
+            distance to the others', see signature.py) exceeds this looks like someone else and is never given
+            to the target; one below minus this looks like the target: no distractor track may claim it,
+            and a lost target re-acquires it even next to a known distractor, [1].
     """
 
     gate_sigma: float = 8.0  # [px]
@@ -34,6 +38,7 @@ class AssociationConfig:
     merge_area_ratio: float = 1.3  # [1]
     merge_coast: float = 1.0  # [s]
     confidence_tau: float = 1.0  # [s]
+    appearance_margin: float = 0.15  # [1]
 
 
 class DistractorTracks:
@@ -183,6 +188,7 @@ class TargetTrack:
         supported: whether the last observed frame gave the filter a detection.
         reinitialized: whether the last observed frame re-initialized the filter.
         area: smoothed blob area of the target, [px^2].
+        merged: whether the last observed frame's detection was the target merged with a distractor.
     """
 
     def __init__(self, pf_config: ParticleFilterConfig, config: AssociationConfig, rng: np.random.Generator) -> None:
@@ -197,6 +203,7 @@ class TargetTrack:
         self.reinitialized = False
         self.area = 0.0
         self.merged_since = np.inf
+        self.merged = False
 
     def __repr__(self) -> str:
         return f"TargetTrack({self.pf!r}, distractors={self.distractors.pos.shape[0]})"
@@ -208,7 +215,7 @@ class TargetTrack:
         self.supported = False
 
     def observe(self, z: np.ndarray, scores: np.ndarray, sigmas: np.ndarray, areas: np.ndarray, t: float,
-                dt: float) -> int:
+                dt: float, appearance: np.ndarray | None = None) -> int:
         """Associate at most one detection with the target, update the filter and the distractor tracks.
 
         Args:
@@ -218,6 +225,9 @@ class TargetTrack:
             areas: their blob areas, shape (m,), [px^2].
             t: time, [s].
             dt: time since the previous frame, [s].
+            appearance: how unlike the target each detection looks (negative: like the target, positive: like
+                someone else; see AssociationConfig.appearance_margin), shape (m,), [1]; nan where unknown;
+                None: no appearance cue (motion only).
 
         Returns:
             The index of the detection given to the target, or -1.
@@ -225,8 +235,21 @@ class TargetTrack:
         cfg = self.cfg
         chosen = -1
         self.reinitialized = False
+        self.merged = False
         self.distractors.now = t
         if z.shape[0]:
+            app = np.full(z.shape[0], np.nan) if appearance is None else np.asarray(appearance, float)
+            with np.errstate(invalid="ignore"):
+                looks_wrong = app > cfg.appearance_margin
+                # Like the target, and clearly more so than every other detection (two alike: motion decides).
+                known = np.where(np.isfinite(app), app, np.inf)
+                others_best = np.array([np.min(np.delete(known, i), initial=np.inf) for i in range(z.shape[0])])
+                looks_right = (app < -cfg.appearance_margin) & (app < others_best - cfg.appearance_margin)
+            # A blob much bigger than the target may be the target merged with someone: its colours are mixed.
+            if self.area > 0:
+                big = areas > cfg.merge_area_ratio * self.area
+                looks_wrong &= ~big
+                looks_right &= ~big
             owner, dist = self.distractors.match(z, dt)
             est = np.append(self.distractors.established, False)[owner]  # owner -1 -> False
             claimed = np.zeros(z.shape[0], bool)
@@ -240,13 +263,15 @@ class TargetTrack:
                 lik_blob = self.pf.predictive_likelihood(z, cfg.gate_sigma, radius)
                 ok |= est & (lik_blob >= cfg.gate_min)
                 expected = ok | (self.pf.predictive_likelihood(z, 3.0 * cfg.gate_sigma) >= cfg.gate_min)
+                ok &= ~looks_wrong  # someone else, however well placed
                 if ok.any():
-                    # A gated detection that an established distractor explains better stays the distractor's.
+                    # A gated detection that an established distractor explains better stays the distractor's,
+                    # unless it looks like the target.
                     # If every gated detection is such a one, the target either merged with the distractor
                     # (the blob is clearly bigger than the distractor alone: shared below) or it vanished
                     # next to it (then nothing is associated and the filter predicts).
                     main_cost = -2.0 * np.log(np.maximum(lik, 1e-300))
-                    claimed = est & ((dist / cfg.gate_sigma) ** 2 < main_cost)
+                    claimed = est & ((dist / cfg.gate_sigma) ** 2 < main_cost) & ~looks_right
                     pick = ok & ~claimed & (lik >= cfg.gate_min)
                     if not pick.any():
                         own_area = np.append(self.distractors.area, np.inf)[owner]
@@ -257,7 +282,13 @@ class TargetTrack:
                 lost = t - self.last_support if np.isfinite(self.last_support) else np.inf
                 # Not a known distractor, nor a piece next to one (a split or partly hidden blob).
                 near = self.distractors.near_established(z, cfg.distractor_gate)
-                free = np.flatnonzero(~est & ~near)
+                # One that looks like the target is taken first, wherever it is; one that looks like someone
+                # else never.
+                free = np.flatnonzero(looks_right)
+                if free.size:
+                    free = free[[int(np.argmin(app[free]))]]
+                else:
+                    free = np.flatnonzero(~est & ~near & ~looks_wrong)
                 if free.size and (not self.pf.initialized or lost >= cfg.reacquire_after):
                     chosen = int(free[np.argmax(scores[free])])
                     self.pf.initialize(z[chosen])
@@ -275,6 +306,11 @@ class TargetTrack:
                 # split (one gated blob).
                 merged |= bool(np.isfinite(self.merged_since) and near and areas[chosen] > self.area
                                and int(ok.sum()) == 1)
+            self.merged = merged
+            if chosen >= 0 and looks_right[chosen] and owner[chosen] >= 0:
+                # A distractor track was following the target (after a swap): let it go.
+                self.distractors.established[owner[chosen]] = False
+                self.distractors.last[owner[chosen]] = -np.inf
             if chosen >= 0:
                 # A blob a known distractor also explains (they merged): the filter coasts on its own
                 # motion until they separate; a merge that lasts gets weak updates so the belief stays near.

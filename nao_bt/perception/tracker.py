@@ -12,6 +12,7 @@ from nao_bt.perception.association import AssociationConfig, TargetTrack
 from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.detect import BackgroundModel, DetectorConfig, Detections, check_image, detect
 from nao_bt.perception.particle_filter import ParticleFilterConfig
+from nao_bt.perception.signature import SignatureConfig, SignatureModel, blob_signatures, isolated
 
 
 @dataclass(frozen=True)
@@ -103,6 +104,9 @@ class TrackerConfig:
         motion_min_speed: the motion direction refines the orientation only above this speed, [px/s].
         motion_sigma: measurement noise of the motion direction as a heading cue, [rad].
         orientation_conf_sigma: orientation std at which the orientation confidence is exp(-1/2), [rad].
+        signature: colour signatures of person blobs (telling the person from a second person); None: motion only.
+        solo_reference: while no one else has been seen apart from the person, a signature's distance to the
+            person's model is compared with this instead of its distance to the others' model, [1].
     """
 
     detector: DetectorConfig = field(default_factory=DetectorConfig)
@@ -122,6 +126,8 @@ class TrackerConfig:
     motion_min_speed: float = 5.0  # [px/s]
     motion_sigma: float = 0.5  # [rad]
     orientation_conf_sigma: float = 0.35  # [rad]
+    signature: SignatureConfig | None = field(default_factory=SignatureConfig)
+    solo_reference: float = 0.5  # [1]
 
 
 class _OrientationFilter:
@@ -174,6 +180,9 @@ class CeilingTracker:
         config: the tracker's parameters.
         background: the background model (empty room, slowly adapted).
         last_detections: detections of the most recent frame (None before the first frame).
+        person_signature: colour signature of the tracked person (None without signatures).
+        others_signature: colour signature of the other person-like candidates seen apart from the person.
+        last_appearance: appearance score of each person blob of the last frame (see _appearance), shape (n,).
     """
 
     def __init__(self, config: TrackerConfig, background: np.ndarray, rng: np.random.Generator) -> None:
@@ -196,6 +205,9 @@ class CeilingTracker:
         self._person = TargetTrack(pcfg, config.association, rng)
         self._robot = TargetTrack(rcfg, config.association, rng)
         self._heading = _OrientationFilter(config.turn_accel_sigma)
+        sig = config.signature
+        self.person_signature = None if sig is None else SignatureModel(sig)
+        self.others_signature = None if sig is None else SignatureModel(sig)
         self._t: float | None = None
         self.last_detections: Detections | None = None
 
@@ -225,7 +237,9 @@ class CeilingTracker:
             det = detect(image, self.background, cfg.detector, colour_mask=learn)
             self.last_detections = det
             z, sig = self._person_measurements(det)
-            self._person.observe(z, det.person.scores, sig, det.person.areas, t, dt)
+            hists, known, app = self._appearance(image, det)
+            k = self._person.observe(z, det.person.scores, sig, det.person.areas, t, dt, app)
+            self._learn_signatures(det, hists, known, app, k)
             m = det.markers
             z, angles, seps = self._marker_measurements(det)
             sig = np.where(seps > 0, cfg.robot_filter.measurement_sigma, cfg.lone_half_sigma)
@@ -245,6 +259,49 @@ class CeilingTracker:
             robot_orientation=float(self._heading.x[0]) if self._heading.initialized else float("nan"),
             orientation_confidence=self._orientation_confidence(t),
         )
+
+    def _appearance(self, image: np.ndarray, det: Detections) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Signatures of the person blobs and how unlike the person each looks.
+
+        The score is the Bhattacharyya distance to the person's model minus the distance to the others' model
+        (or minus solo_reference while no one else was seen): negative looks like the person.
+
+        Returns:
+            histograms, shape (n, k); known, shape (n,), bool; scores, shape (n,), nan where unknown, or None
+            without signatures.
+        """
+        m, o = self.person_signature, self.others_signature
+        if m is None or o is None or self.config.signature is None:
+            self.last_appearance = np.full(len(det.person), np.nan)
+            return np.zeros((len(det.person), 0)), np.zeros(len(det.person), bool), None
+        hists, known = blob_signatures(image, det, self.config.signature)
+        d_self = m.distances(hists, known)
+        d_other = o.distances(hists, known) if o.ready else np.full(len(known), self.config.solo_reference)
+        app = d_self - d_other
+        self.last_appearance = app
+        return hists, known, app
+
+    def _learn_signatures(self, det: Detections, hists: np.ndarray, known: np.ndarray, app: np.ndarray | None,
+                          k: int) -> None:
+        """Learn the person's signature from its blob, and the others' from other blobs, when unambiguous.
+
+        Only while the person's blob stands apart from every other (no merge) and does not look like someone
+        else; another blob is learnt as "others" only then and only if it does not look like the person.
+        """
+        m, o, cfg = self.person_signature, self.others_signature, self.config.signature
+        if m is None or o is None or cfg is None or app is None or k < 0 or self._person.merged:
+            return
+        if not self._person.supported:
+            return
+        iso = isolated(det, cfg)
+        big = det.person.areas[k] > self.config.association.merge_area_ratio * self._person.area
+        if not (iso[k] and known[k]) or big or (m.ready and not app[k] <= 0.0):
+            return
+        m.learn(hists[k])
+        margin = self.config.association.appearance_margin
+        for j in np.flatnonzero(iso & known):
+            if j != k and not app[j] < -margin:
+                o.learn(hists[j])
 
     def _person_measurements(self, det: Detections) -> tuple[np.ndarray, np.ndarray]:
         """Shirt centroids (moved to the floor when calibrated) and their measurement sigmas."""

@@ -1,0 +1,166 @@
+"""Colour signatures of person blobs in ceiling images: what a person looks like around the shirt, to tell two apart."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from nao_bt.perception.detect import Detections
+
+
+@dataclass(frozen=True)
+class SignatureConfig:
+    """How a person blob's colour signature is taken and how the tracked person's model learns.
+
+    The shirt colour is what every candidate shares, so the signature leaves it out and keeps what else
+    the ceiling sees of the person: the head (skin or hair, right in the middle of the shirt from above),
+    the forearms and, off-axis, the trousers.
+
+    Attributes:
+        bins: histogram bins per RGB channel, [1] (bins^3 cells).
+        radius_factor: the signature's disc has this many times the radius of a disc of the blob's area, [1].
+        radius_min: smallest disc radius, [px].
+        min_pixels: a signature needs at least this many non-shirt foreground pixels, else it is unknown, [px].
+        learn_rate: blending of a new signature into the model once it is ready, [1].
+        ready_after: the model is used once it has learned from this many unambiguous frames, [frames].
+        isolation: a blob counts as unambiguous when no other shirt blob is nearer than this many disc radii
+            (both discs' radii added), [1].
+    """
+
+    bins: int = 4  # [1]
+    radius_factor: float = 1.6  # [1]
+    radius_min: float = 6.0  # [px]
+    min_pixels: int = 12  # [px]
+    learn_rate: float = 0.03  # [1]
+    ready_after: int = 10  # [frames]
+    isolation: float = 1.2  # [1]
+
+
+def bhattacharyya(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Bhattacharyya distance sqrt(1 - sum sqrt(p q)) between normalized histograms.
+
+    Args:
+        p: histograms, shape (..., k), each summing to 1.
+        q: a histogram, shape (k,), summing to 1.
+
+    Returns:
+        Distances in [0, 1], shape (...,) (0: identical, 1: no overlap).
+    """
+    bc = np.sqrt(np.maximum(p, 0.0) * np.maximum(q, 0.0)).sum(axis=-1)
+    return np.sqrt(np.clip(1.0 - bc, 0.0, 1.0))
+
+
+def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Colour histograms of the non-shirt foreground around each person blob.
+
+    Each blob's pixels are the foreground pixels within its disc that are nearer to its centroid than to any
+    other person blob's (so a neighbour does not leak in) and are not of an agent colour (shirt, marker).
+
+    Args:
+        image: the ceiling frame, shape (h, w, 3), uint8 RGB.
+        det: its detections (person blobs and foreground mask).
+        config: signature parameters.
+
+    Returns:
+        histograms, shape (n, bins^3), each summing to 1 (zeros when unknown); and whether each is known
+        (enough pixels), shape (n,), bool.
+    """
+    blobs = det.person
+    n, k = len(blobs), config.bins**3
+    hists = np.zeros((n, k))
+    known = np.zeros(n, bool)
+    if n == 0:
+        return hists, known
+    h, w = image.shape[:2]
+    radii = np.maximum(config.radius_factor * np.sqrt(blobs.areas / np.pi), config.radius_min)
+    step = 256 // config.bins
+    for i in range(n):
+        cx, cy = blobs.centroids[i]
+        r = radii[i]
+        x0, x1 = max(int(cx - r), 0), min(int(cx + r) + 1, w)
+        y0, y1 = max(int(cy - r), 0), min(int(cy + r) + 1, h)
+        if x1 <= x0 or y1 <= y0:
+            continue
+        yy, xx = np.mgrid[y0:y1, x0:x1]
+        d2 = (xx - cx) ** 2 + (yy - cy) ** 2
+        mask = det.foreground[y0:y1, x0:x1] & (d2 <= r * r)
+        for j in range(n):
+            if j != i:
+                ox, oy = blobs.centroids[j]
+                mask &= d2 < (xx - ox) ** 2 + (yy - oy) ** 2
+        win = image[y0:y1, x0:x1]
+        hsv = cv2.cvtColor(win, cv2.COLOR_RGB2HSV)
+        # Agent colours (saturated orange, magenta, cyan) are left out: shared by every candidate, or the robot.
+        agent = (hsv[..., 1] >= 110) & (hsv[..., 2] >= 40) & (
+            (hsv[..., 0] <= 24) | ((hsv[..., 0] >= 78) & (hsv[..., 0] <= 102)) | (hsv[..., 0] >= 136))
+        mask &= ~agent
+        px = win[mask]
+        if px.shape[0] < config.min_pixels:
+            continue
+        q = (px // step).astype(np.int64)
+        idx = (q[:, 0] * config.bins + q[:, 1]) * config.bins + q[:, 2]
+        hist = np.bincount(idx, minlength=k).astype(np.float64)
+        hists[i] = hist / hist.sum()
+        known[i] = True
+    return hists, known
+
+
+class SignatureModel:
+    """The tracked person's colour signature, learned while the person is unambiguous.
+
+    Attributes:
+        config: signature parameters.
+        histogram: the model, shape (bins^3,), summing to 1 once anything was learned.
+        samples: how many signatures it learned from.
+    """
+
+    def __init__(self, config: SignatureConfig) -> None:
+        """Args: config: signature parameters."""
+        self.config = config
+        self.histogram = np.zeros(config.bins**3)
+        self.samples = 0
+
+    def __repr__(self) -> str:
+        return f"SignatureModel(samples={self.samples}, ready={self.ready})"
+
+    @property
+    def ready(self) -> bool:
+        """Whether the model has seen enough unambiguous frames to be used."""
+        return self.samples >= self.config.ready_after
+
+    def distances(self, hists: np.ndarray, known: np.ndarray) -> np.ndarray:
+        """Bhattacharyya distance of each signature to the model, shape (n,); nan when unknown or not ready."""
+        out = np.full(hists.shape[0], np.nan)
+        if self.ready and hists.shape[0]:
+            out[known] = bhattacharyya(hists[known], self.histogram)
+        return out
+
+    def learn(self, hist: np.ndarray) -> None:
+        """Blend one signature in (a running mean until ready, then an exponential average).
+
+        Args:
+            hist: a signature, shape (bins^3,), summing to 1.
+        """
+        self.samples += 1
+        a = max(1.0 / self.samples, self.config.learn_rate)
+        self.histogram = (1.0 - a) * self.histogram + a * hist
+
+    def reset(self) -> None:
+        """Forget the model."""
+        self.histogram[:] = 0.0
+        self.samples = 0
+
+
+def isolated(det: Detections, config: SignatureConfig) -> np.ndarray:
+    """Whether each person blob is far from every other one (its signature is then unambiguous), shape (n,)."""
+    blobs = det.person
+    n = len(blobs)
+    if n <= 1:
+        return np.ones(n, bool)
+    radii = np.maximum(config.radius_factor * np.sqrt(blobs.areas / np.pi), config.radius_min)
+    d = np.linalg.norm(blobs.centroids[:, None, :] - blobs.centroids[None, :, :], axis=2)
+    need = config.isolation * (radii[:, None] + radii[None, :])
+    np.fill_diagonal(d, np.inf)
+    return (d > need).all(axis=1)
