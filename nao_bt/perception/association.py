@@ -245,12 +245,15 @@ class TargetTrack:
                 known = np.where(np.isfinite(app), app, np.inf)
                 others_best = np.array([np.min(np.delete(known, i), initial=np.inf) for i in range(z.shape[0])])
                 looks_right = (app < -cfg.appearance_margin) & (app < others_best - cfg.appearance_margin)
-            # A blob much bigger than the target may be the target merged with someone: its colours are mixed.
+            owner, dist = self.distractors.match(z, dt)
+            # A blob much bigger than the target with a known distractor in it (one no other blob continues) may
+            # be the two merged: its colours are mixed, so appearance says nothing about it.
             if self.area > 0:
                 big = areas > cfg.merge_area_ratio * self.area
+                if big.any():
+                    big &= self._distractor_inside(z, areas, owner, dt)
                 looks_wrong &= ~big
                 looks_right &= ~big
-            owner, dist = self.distractors.match(z, dt)
             est = np.append(self.distractors.established, False)[owner]  # owner -1 -> False
             claimed = np.zeros(z.shape[0], bool)
             expected = np.zeros(z.shape[0], bool)
@@ -278,17 +281,19 @@ class TargetTrack:
                         pick = ok & (areas > cfg.merge_area_ratio * own_area)
                     if pick.any():
                         chosen = int(np.argmax(np.where(pick, np.maximum(lik, lik_blob) * scores, -1.0)))
+            if looks_right.any() and (chosen < 0 or (not looks_right[chosen] and app[chosen] > 0.0)):
+                # The target's own look is elsewhere and what the motion picked looks like someone else (or
+                # nothing was picked): a swap or a miss; go to the one that looks like the target now.
+                chosen = int(np.flatnonzero(looks_right)[0])
+                self.pf.initialize(z[chosen])
+                self.reinitialized = True
             if chosen < 0:
                 lost = t - self.last_support if np.isfinite(self.last_support) else np.inf
                 # Not a known distractor, nor a piece next to one (a split or partly hidden blob).
                 near = self.distractors.near_established(z, cfg.distractor_gate)
                 # One that looks like the target is taken first, wherever it is; one that looks like someone
                 # else never.
-                free = np.flatnonzero(looks_right)
-                if free.size:
-                    free = free[[int(np.argmin(app[free]))]]
-                else:
-                    free = np.flatnonzero(~est & ~near & ~looks_wrong)
+                free = np.flatnonzero(~est & ~near & ~looks_wrong)
                 if free.size and (not self.pf.initialized or lost >= cfg.reacquire_after):
                     chosen = int(free[np.argmax(scores[free])])
                     self.pf.initialize(z[chosen])
@@ -340,6 +345,23 @@ class TargetTrack:
         else:
             self.distractors.update(z, np.zeros(0), np.zeros(0, int), t, dt, False)
         return chosen
+
+    def _distractor_inside(self, z: np.ndarray, areas: np.ndarray, owner: np.ndarray, dt: float) -> np.ndarray:
+        """Whether an established distractor track that no other detection continues lies in each blob, shape (m,)."""
+        d = self.distractors
+        free = d.established.copy()
+        for i, j in enumerate(owner):
+            if j >= 0:
+                free[j] = False
+        out = np.zeros(z.shape[0], bool)
+        if not free.any():
+            return out
+        pred = d.pos[free] + d.vel[free] * dt
+        reach = np.sqrt(areas / np.pi) + self.cfg.distractor_gate
+        dist = np.linalg.norm(z[:, None, :] - pred[None, :, :], axis=2).min(axis=1)
+        # A blob that continues a distractor's own track may hold the target too.
+        own = np.append(d.established, False)[owner]
+        return (dist <= reach) | own
 
     def summary(self, t: float) -> tuple[np.ndarray, np.ndarray, float]:
         """Weighted modes and confidence at time t.

@@ -27,6 +27,8 @@ class SignatureConfig:
         ready_after: the model is used once it has learned from this many unambiguous frames, [frames].
         isolation: a blob counts as unambiguous when no other shirt blob is nearer than this many disc radii
             (both discs' radii added), [1].
+        min_model_distance: the signatures are used only while the person's and the others' models are at
+            least this far apart (Bhattacharyya): two people who look alike are told apart by motion alone, [1].
     """
 
     bins: int = 4  # [1]
@@ -36,6 +38,7 @@ class SignatureConfig:
     learn_rate: float = 0.03  # [1]
     ready_after: int = 10  # [frames]
     isolation: float = 1.2  # [1]
+    min_model_distance: float = 0.35  # [1]
 
 
 def bhattacharyya(p: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ from nao_bt.perception.association import AssociationConfig, TargetTrack
 from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.detect import BackgroundModel, DetectorConfig, Detections, check_image, detect
 from nao_bt.perception.particle_filter import ParticleFilterConfig
-from nao_bt.perception.signature import SignatureConfig, SignatureModel, blob_signatures, isolated
+from nao_bt.perception.signature import SignatureConfig, SignatureModel, bhattacharyya, blob_signatures, isolated
 
 
 @dataclass(frozen=True)
@@ -238,7 +238,8 @@ class CeilingTracker:
             self.last_detections = det
             z, sig = self._person_measurements(det)
             hists, known, app = self._appearance(image, det)
-            k = self._person.observe(z, det.person.scores, sig, det.person.areas, t, dt, app)
+            cue = app if self._signatures_discriminate() else None
+            k = self._person.observe(z, det.person.scores, sig, det.person.areas, t, dt, cue)
             self._learn_signatures(det, hists, known, app, k)
             m = det.markers
             z, angles, seps = self._marker_measurements(det)
@@ -280,6 +281,13 @@ class CeilingTracker:
         app = d_self - d_other
         self.last_appearance = app
         return hists, known, app
+
+    def _signatures_discriminate(self) -> bool:
+        """Whether the person's and the others' signatures differ enough to tell them apart."""
+        m, o, cfg = self.person_signature, self.others_signature, self.config.signature
+        if m is None or o is None or cfg is None or not m.ready:
+            return False
+        return not o.ready or float(bhattacharyya(m.histogram, o.histogram)) >= cfg.min_model_distance
 
     def _learn_signatures(self, det: Detections, hists: np.ndarray, known: np.ndarray, app: np.ndarray | None,
                           k: int) -> None:
