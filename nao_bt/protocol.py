@@ -39,6 +39,8 @@ START_MIN_CLEARANCE_M: float = 0.45
 OBJECT_APPROACH_TIME_S: float = 60.0
 #: Success distance to a pixel goal, [m].
 GOAL_SUCCESS_M: float = 0.4
+#: Tasks run by a Protocol method of the same name that the default protocol leaves out.
+EXTRA_PHASES: tuple[str, ...] = ("fetch_object",)
 #: Phases of the default protocol, in order.
 PHASES: tuple[str, ...] = ("learn_map", "explore", "go_to_person", "find_object", "narrow_path", "follow_person")
 
@@ -55,6 +57,16 @@ class ProtocolConfig:
         narrow_trials: trials of the narrow-path experiment (the paper's Figure 8: 3).
         trial_time: time budget of one navigation trial, [s].
         follow_time: duration of follow_person, [s].
+        fetch_time: time budget of one fetch_object trial (find, grasp, carry), [s].
+        follow_lead: True: during follow_person the person leads at a pace the robot can follow
+            (follow_speed_min..follow_speed_max, pausing follow_pause_min..follow_pause_max after a leg
+            with probability follow_pause_probability); False: the person walks freely as while the
+            map is learned (0.6-1.2 m/s, the world's PersonConfig).
+        follow_speed_min: slowest leading speed of a leg, [m/s].
+        follow_speed_max: fastest leading speed of a leg, [m/s].
+        follow_pause_probability: chance that the leading person stops after a leg, [1].
+        follow_pause_min: shortest stop of the leading person, [s].
+        follow_pause_max: longest stop of the leading person, [s].
         min_start_distance: random starts lie at least this far from the goal, [m].
     """
 
@@ -65,6 +77,13 @@ class ProtocolConfig:
     narrow_trials: int = 3
     trial_time: float = 120.0  # [s] (the robot walks 0.1 m/s; the longest shortest paths are about 5 m)
     follow_time: float = 120.0  # [s]
+    fetch_time: float = 300.0  # [s] (find 180 s at most, approach 2 x 60 s, carry 120 s: rarely all)
+    follow_lead: bool = True  # person leads slowly (False: walks freely at the world's speed)
+    follow_speed_min: float = 0.1  # [m/s] (the Nao walks 0.1 m/s at x = 1)
+    follow_speed_max: float = 0.2  # [m/s] (with the stops the mean pace stays near the robot's)
+    follow_pause_probability: float = 0.7  # [1]
+    follow_pause_min: float = 2.0  # [s]
+    follow_pause_max: float = 8.0  # [s]
     min_start_distance: float = 1.5  # [m]
 
 
@@ -85,6 +104,38 @@ class ProtocolResult:
     follow: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
     interrupted: bool = False
+
+
+def follow_figures(log: Any, row: int, period: float) -> dict[str, Any]:
+    """Distances of a follow_person run from the trajectory log (ground truth).
+
+    Args:
+        log: the session's TrajectoryLog.
+        row: first row of the run.
+        period: control period, [s].
+
+    Returns:
+        mean_distance_m, max_distance_m, standing_baseline_m (mean distance from the robot's first
+        logged position to the person), near_fraction (ticks closer than 0.5 m), person_speed_mps,
+        robot_speed_mps and duration_s.
+    """
+    rx, ry = log.column("robot_x", row), log.column("robot_y", row)
+    px, py = log.column("person_x", row), log.column("person_y", row)
+    if len(rx) == 0:
+        return {"mean_distance_m": math.nan, "max_distance_m": math.nan, "standing_baseline_m": math.nan,
+                "near_fraction": math.nan, "person_speed_mps": math.nan, "robot_speed_mps": math.nan,
+                "duration_s": 0.0}
+    d = np.hypot(rx - px, ry - py)
+    still = np.hypot(rx[0] - px, ry[0] - py)
+    duration = len(d) * period
+
+    def walked(x: np.ndarray, y: np.ndarray) -> float:
+        return float(np.nansum(np.hypot(np.diff(x), np.diff(y))))
+
+    return {"mean_distance_m": float(np.nanmean(d)), "max_distance_m": float(np.nanmax(d)),
+            "standing_baseline_m": float(np.nanmean(still)), "near_fraction": float(np.mean(d < 0.5)),
+            "person_speed_mps": walked(px, py) / duration, "robot_speed_mps": walked(rx, ry) / duration,
+            "duration_s": float(duration)}
 
 
 def tree_path(task: str) -> Path:
@@ -315,6 +366,85 @@ class Protocol:
             "trials": details,
         }
 
+    def fetch_object(self) -> None:
+        """Fetch each graspable object and bring it to the standing person (the paper's demonstration video).
+
+        Per object (object_trials each, world-file order; a fetched object stays where it was put
+        down): a photo as in find_object, the person standing at a random spot of open floor, the
+        robot at a random start at least min_start_distance from the object, then
+        trees/fetch_object.xml's FetchObject for at most fetch_time. Every stage is scored from
+        the events and ground truth: ``found`` (target node within OBJECT_NODE_RADIUS_PX of the
+        object), ``node_reached`` (FindObject's walk ended at the target node), ``seen`` (the head
+        camera matched the query), ``close`` (the approach closed in), ``grasped`` (the hand holds
+        the object), ``at_person`` (the go-to-person trial succeeded within PERSON_SUCCESS_M) and
+        ``delivered`` (put down with the robot within PERSON_SUCCESS_M of the person); ``reach_m``
+        is the robot's distance to the object when the first grasp began.
+        """
+        world, session = self.session.world, self.session
+        world.set_camera_enabled("head", True)
+        names = [o.name for o in world.config.objects if o.graspable]
+        details: list[dict[str, Any]] = []
+        for name in names:
+            for _ in range(self.config.object_trials):
+                photo = world.render_object_photo(name, distance=float(session.rng.uniform(0.5, 1.0)),
+                                                  angle_deg=float(session.rng.uniform(-40.0, 40.0)))
+                query = Query(name, session.extractor.extract(photo))
+                px, py = self._open_spot(PERSON_MIN_CLEARANCE_M)
+                world.set_person_walking(False, at=(float(px), float(py)))
+                goal = np.array(world.object_position(name)[:2])
+                self._random_start(goal)
+                self._settle()
+                row, t0, n_ev = len(session.log.rows), world.t, len(session.log.events)
+                session.io.client.set("target", None)
+                session.io.client.set("query", query)
+                self._run("fetch_object", self.config.fetch_time, "fetch_object", main="FetchObject")
+                details.append(self._fetch_stages(name, goal, row, n_ev, world.t - t0))
+        world.set_person_walking(True)
+        stages = ("found", "node_reached", "seen", "close", "grasped", "at_person", "delivered")
+        self.result.extra["fetch_object"] = {
+            "stage_success": {k: round(float(np.mean([d[k] for d in details])), 3) if details else math.nan
+                              for k in stages},
+            "trials": details,
+        }
+
+    def _fetch_stages(self, name: str, goal: np.ndarray, row: int, n_ev: int, duration: float) -> dict[str, Any]:
+        """Score one fetch trial's stages from its events and the logged ground truth (see fetch_object)."""
+        session, world = self.session, self.session.world
+        events = session.log.events[n_ev:]
+
+        def first(kind: str, **match: Any) -> dict[str, Any] | None:
+            return next((e for e in events if e.get("event") == kind
+                         and all(e.get(k) == v for k, v in match.items())), None)
+
+        smap = session.map
+        match = first("object_match")
+        err = math.inf
+        if match is not None and smap is not None and 0 <= match["node"] < smap.n_neurons:
+            obj_px = world.ceiling.floor_to_pixel(goal.reshape(1, 2))[0]
+            err = float(np.linalg.norm(smap.graph.positions()[match["node"]] - obj_px))
+        find_end = first("trial_end", label="find_object")
+        person_end = first("trial_end", label="go_to_person")
+        times = session.log.column("t", row)
+        grasp = first("grasp_start")
+        reach = math.nan
+        if grasp is not None and len(times):
+            k = row + int(np.searchsorted(times, grasp["t"]))
+            k = min(k, len(session.log.rows) - 1)
+            rx, ry = session.log.column("robot_x", k, k + 1)[0], session.log.column("robot_y", k, k + 1)[0]
+            reach = float(math.hypot(rx - goal[0], ry - goal[1]))
+        gt = world.ground_truth()
+        released = first("released") is not None and first("grasped") is not None
+        at_person = math.hypot(gt.robot_x - gt.person_x, gt.robot_y - gt.person_y)
+        return {
+            "object": name, "node_error_px": round(err, 1), "found": err <= OBJECT_NODE_RADIUS_PX,
+            "node_reached": find_end is not None and find_end["status"] == "SUCCESS",
+            "seen": first("object_seen") is not None, "close": first("object_reached") is not None,
+            "reach_m": round(reach, 3), "grasped": first("grasped") is not None,
+            "at_person": person_end is not None and person_end["status"] == "SUCCESS",
+            "delivered": released and gt.holding is None and at_person <= PERSON_SUCCESS_M,
+            "robot_to_person_m": round(at_person, 2), "time_s": round(duration, 1),
+        }
+
     def narrow_path(self) -> None:
         """Repeat the trial whose learned route runs through the 25 cm gap until the map has adapted."""
         world, session = self.session.world, self.session
@@ -380,26 +510,54 @@ class Protocol:
         session.command = STOP
         return math.nan
 
+    def _leading_config(self, walking: Any) -> Any:
+        """The person's walking parameters while leading the robot (ProtocolConfig.follow_*)."""
+        c = self.config
+        return dataclasses.replace(walking, speed_min=c.follow_speed_min, speed_max=c.follow_speed_max,
+                                   pause_probability=c.follow_pause_probability, pause_min=c.follow_pause_min,
+                                   pause_max=c.follow_pause_max)
+
     def follow_person(self) -> None:
-        """Follow the walking person, re-planning every tick; report the mean distance."""
+        """Follow the walking person for follow_time, re-planning every tick; report the distances.
+
+        With ``follow_lead`` the person leads: it walks random legs at follow_speed_min..max and
+        stops often (the walker's own parameters, swapped for the phase through Person.config and
+        World.set_person_walking, restored afterwards); otherwise it walks as while the map is
+        learned. Reported (ground truth, torso to person centre, every tick): the mean and max
+        distance, the standing-still baseline (the mean distance from the robot's start point to the
+        same walk of the person: the person's walk does not depend on the robot), the share of
+        ticks within 0.5 m (bumping) and the person's mean speed.
+        """
         world, session = self.session.world, self.session
+        world.set_camera_enabled("head", False)  # the follow tree uses no head image
+        person = world.person
+        saved = None
+        if self.config.follow_lead and person is not None and person.config.trajectory_csv is None:
+            saved = person.config
+            person.config = self._leading_config(saved)
+            world.set_person_walking(False)  # the next legs start from where the person stands, at the new pace
         world.set_person_walking(True)
         row = len(session.log.rows)
-        self._run("follow_person", self.config.follow_time, "follow_person")
-        log = session.log
-        d = np.hypot(log.column("robot_x", row) - log.column("person_x", row),
-                     log.column("robot_y", row) - log.column("person_y", row))
-        self.result.follow = {"mean_distance_m": float(np.nanmean(d)) if len(d) else math.nan,
-                              "max_distance_m": float(np.nanmax(d)) if len(d) else math.nan,
-                              "duration_s": float(len(d) * world.config.rates.control_period)}
+        try:
+            self._run("follow_person", self.config.follow_time, "follow_person")
+        finally:
+            if saved is not None:
+                person.config = saved
+                world.set_person_walking(False)
+                world.set_person_walking(True)
+        self.result.follow = follow_figures(session.log, row, world.config.rates.control_period)
+        self.result.follow["person_leads"] = saved is not None
 
-    def run_task(self, task: str, query_image: np.ndarray | None = None, max_time: float | None = None) -> ProtocolResult:
+    def run_task(self, task: str, query_image: np.ndarray | None = None, max_time: float | None = None,
+                 query_label: str = "query") -> ProtocolResult:
         """Run one task: a protocol phase by name, or any tree file (learning a map first if needed).
 
         Args:
             task: a phase name or a tree file path.
             query_image: the picture for find_object/fetch_object (RGB image), or None.
             max_time: time budget, [s] simulated (None: the phase's default).
+            query_label: the query's name; PickUp asks the hand for the object of this name
+                (e.g. the query image's file stem, "book" for book.png).
         """
         session = self.session
         try:
@@ -411,8 +569,8 @@ class Protocol:
             if session.map is None:
                 self.learn_map()
             if query_image is not None:
-                session.io.client.set("query", Query("query", session.extractor.extract(query_image)))
-            if task in PHASES and query_image is None:
+                session.io.client.set("query", Query(query_label, session.extractor.extract(query_image)))
+            if task in PHASES + EXTRA_PHASES and query_image is None:
                 getattr(self, task)()
                 return self.result
             session.world.set_camera_enabled("head", True)

@@ -10,6 +10,7 @@ from nao_bt.model.appearance import (
     AppearanceConfig,
     AppearanceMemory,
     FeatureSet,
+    keypoint_matches,
     match_scores,
     numpy_matcher,
 )
@@ -396,3 +397,33 @@ def test_repr_names_counts():
     mem = AppearanceMemory()
     mem.add(0, sift_set(rng))
     assert "sets=1" in repr(mem) and "'sift'" in repr(mem)
+
+
+def test_keypoint_matches_pair_each_query_descriptor_with_its_copy_in_the_view():
+    """keypoint_matches returns (query index, view index) of descriptors seen again, here a shuffled noisy copy."""
+    rng = np.random.default_rng(21)
+    q = sift_set(rng, 12)
+    view_desc = np.vstack([sift_set(rng, 30).descriptors, q.descriptors[[4, 9]] + 0.5])
+    view = FeatureSet((rng.random((32, 2)) * 300).astype(np.float32), view_desc, "sift")
+    qi, vi = keypoint_matches(q, view)
+    assert sorted(zip(qi.tolist(), vi.tolist())) == [(4, 30), (9, 31)]
+
+
+def test_keypoint_matches_reject_a_descriptor_seen_twice():
+    """A query descriptor stored twice in the view is ambiguous: the ratio test rejects it."""
+    rng = np.random.default_rng(22)
+    q = sift_set(rng, 5)
+    view_desc = np.vstack([q.descriptors[[2, 2]], sift_set(rng, 10).descriptors])
+    view = FeatureSet(np.zeros((12, 2), np.float32), view_desc, "sift")
+    qi, _ = keypoint_matches(q, view)
+    assert 2 not in qi.tolist()
+
+
+def test_keypoint_matches_work_on_binary_descriptors():
+    """ORB-like descriptors are compared by Hamming distance: an exact copy matches."""
+    rng = np.random.default_rng(23)
+    q = orb_set(rng, 8)
+    view = FeatureSet(np.zeros((21, 2), np.float32), np.vstack([orb_set(rng, 20).descriptors, q.descriptors[[3]]]),
+                      "orb")
+    qi, vi = keypoint_matches(q, view)
+    assert (3, 20) in list(zip(qi.tolist(), vi.tolist()))

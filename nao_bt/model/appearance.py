@@ -773,3 +773,42 @@ def place_match_scores(
     counts[alone] = per_set[alone]
     scores[have] = counts / float(nq)
     return scores
+
+
+def keypoint_matches(query: FeatureSet, view: FeatureSet, ratio: float = 0.75) -> tuple[np.ndarray, np.ndarray]:
+    """Which keypoints of a view show the query: Lowe's ratio test of every query descriptor in one image.
+
+    A query descriptor matches the view's nearest descriptor when that is closer than ``ratio``
+    times the second nearest (squared L2 against ratio^2 for float descriptors, Hamming for
+    packed bits; ties fail). Used to find an object in the current head image (where it is
+    seen, not only which neuron saw it).
+
+    Args:
+        query: features of the object's picture.
+        view: features of the current camera image.
+        ratio: Lowe's ratio, in (0, 1].
+
+    Returns:
+        (query_index, view_index), each shape (k,), int64: the k matched pairs (empty when either
+        set has fewer than 2 keypoints or the descriptors differ in kind or length).
+    """
+    if not isinstance(query, FeatureSet) or not isinstance(view, FeatureSet):
+        raise ConfigError("keypoint_matches: expected two FeatureSets")
+    if not 0.0 < ratio <= 1.0:
+        raise ConfigError(f"ratio: expected a number in (0, 1], got {ratio!r}")
+    none = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+    if len(query) == 0 or len(view) < 2 or query.kind != view.kind or query.dim != view.dim:
+        return none
+    binary = query.metric == "hamming"
+    q = _unpack(query.descriptors) if binary else query.descriptors.astype(np.float32)
+    v = _unpack(view.descriptors) if binary else view.descriptors.astype(np.float32)
+    if binary:  # Hamming distance of 0/1 vectors: |a| + |b| - 2 a.b
+        d = q.sum(1)[:, None] + v.sum(1)[None, :] - 2.0 * (q @ v.T)
+    else:  # squared L2
+        d = np.einsum("ij,ij->i", q, q)[:, None] + np.einsum("ij,ij->i", v, v)[None, :] - 2.0 * (q @ v.T)
+        np.maximum(d, 0.0, out=d)
+    two = np.partition(d, 1, axis=1)[:, :2]
+    thresh = ratio if binary else ratio * ratio
+    ok = two[:, 0] < thresh * two[:, 1]
+    qi = np.flatnonzero(ok).astype(np.int64)
+    return qi, np.argmin(d[qi], axis=1).astype(np.int64)

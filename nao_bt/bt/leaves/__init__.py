@@ -1,3 +1,13 @@
 """The project's leaves; importing this package registers every one of them."""
 
-from nao_bt.bt.leaves import explore, grasp, learning, navigate, reflex, targets, trial, wait  # noqa: F401
+from nao_bt.bt.leaves import (  # noqa: F401
+    approach_object,
+    explore,
+    grasp,
+    learning,
+    navigate,
+    reflex,
+    targets,
+    trial,
+    wait,
+)

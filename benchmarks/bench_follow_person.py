@@ -1,0 +1,48 @@
+"""follow_person: mean distance to a slowly leading and to a freely walking person, and the standing-still baseline."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from pathlib import Path
+
+from nao_bt.model.persistence import load_map
+from nao_bt.protocol import Protocol, ProtocolConfig
+from nao_bt.runner import Session
+from nao_bt.sim.config import load_world
+from nao_bt.sim.world import World
+
+
+def main() -> None:
+    """Run follow_person per seed and variant from a saved map and print one line each."""
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--world", type=Path, default=Path("worlds/home.yaml"))
+    ap.add_argument("--map", type=Path, required=True, help="a learned map (.npz)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--time", type=float, default=120.0, help="follow time, [s] simulated")
+    ap.add_argument("--variants", nargs="+", default=["lead", "free"], choices=["lead", "free"])
+    args = ap.parse_args()
+    cfg = load_world(args.world)
+    print(f"{'seed':>4} {'variant':>7} {'mean d [m]':>10} {'max d':>6} {'standing':>8} {'<0.5 m':>7} "
+          f"{'person v':>8} {'robot v':>8} {'wall [s]':>8}")
+    for seed in args.seeds:
+        for variant in args.variants:
+            world = World(cfg, seed=seed)
+            try:
+                session = Session(world, seed=seed, sensorimotor_map=load_map(args.map))
+                pcfg = dataclasses.replace(ProtocolConfig(), follow_time=args.time, follow_lead=variant == "lead")
+                protocol = Protocol(session, pcfg)
+                t0 = time.perf_counter()
+                protocol.follow_person()
+                f = protocol.result.follow
+                print(f"{seed:>4} {variant:>7} {f['mean_distance_m']:>10.2f} {f['max_distance_m']:>6.2f} "
+                      f"{f['standing_baseline_m']:>8.2f} {100 * f['near_fraction']:>6.1f}% "
+                      f"{f['person_speed_mps']:>8.3f} {f['robot_speed_mps']:>8.3f} {time.perf_counter() - t0:>8.0f}",
+                      flush=True)
+            finally:
+                world.close()
+
+
+if __name__ == "__main__":
+    main()
