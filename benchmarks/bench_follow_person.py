@@ -25,7 +25,7 @@ def main() -> None:
     args = ap.parse_args()
     cfg = load_world(args.world)
     print(f"{'seed':>4} {'variant':>7} {'mean d [m]':>10} {'max d':>6} {'standing':>8} {'<0.5 m':>7} "
-          f"{'person v':>8} {'robot v':>8} {'wall [s]':>8}")
+          f"{'stops':>5} {'stop d':>6} {'person v':>8} {'robot v':>8} {'wall [s]':>8}")
     for seed in args.seeds:
         for variant in args.variants:
             world = World(cfg, seed=seed)
@@ -37,7 +37,8 @@ def main() -> None:
                 protocol.follow_person()
                 f = protocol.result.follow
                 print(f"{seed:>4} {variant:>7} {f['mean_distance_m']:>10.2f} {f['max_distance_m']:>6.2f} "
-                      f"{f['standing_baseline_m']:>8.2f} {100 * f['near_fraction']:>6.1f}% "
+                      f"{f['standing_baseline_m']:>8.2f} {100 * f['near_fraction']:>6.1f}% {f['stops']:>5} "
+                      f"{f['stop_distance_m']:>6.2f} "
                       f"{f['person_speed_mps']:>8.3f} {f['robot_speed_mps']:>8.3f} {time.perf_counter() - t0:>8.0f}",
                       flush=True)
             finally:

@@ -19,7 +19,7 @@ from nao_bt.metrics import TrialResult, score_trial
 from nao_bt.model.config import MapConfig
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import TREES_DIR
-from nao_bt.runner import Session
+from nao_bt.runner import TRAJECTORY_COLUMNS, Session
 from nao_bt.types import STOP, Command
 
 #: The paper's object criterion: the target node lies within this of the object, [px].
@@ -116,17 +116,21 @@ def follow_figures(log: Any, row: int, period: float) -> dict[str, Any]:
 
     Returns:
         mean_distance_m, max_distance_m, standing_baseline_m (mean distance from the robot's first
-        logged position to the person), near_fraction (ticks closer than 0.5 m), person_speed_mps,
-        robot_speed_mps and duration_s.
+        logged position to the person), near_fraction (ticks closer than 0.5 m), stops and
+        stop_distance_m (how often the follow tree's StandStill took over, and the median distance
+        then), person_speed_mps, robot_speed_mps and duration_s.
     """
     rx, ry = log.column("robot_x", row), log.column("robot_y", row)
     px, py = log.column("person_x", row), log.column("person_y", row)
     if len(rx) == 0:
         return {"mean_distance_m": math.nan, "max_distance_m": math.nan, "standing_baseline_m": math.nan,
-                "near_fraction": math.nan, "person_speed_mps": math.nan, "robot_speed_mps": math.nan,
+                "near_fraction": math.nan, "stops": 0, "stop_distance_m": math.nan, "person_speed_mps": math.nan, "robot_speed_mps": math.nan,
                 "duration_s": 0.0}
     d = np.hypot(rx - px, ry - py)
     still = np.hypot(rx[0] - px, ry[0] - py)
+    col = TRAJECTORY_COLUMNS.index("active_leaf")
+    standing = np.array([r[col] == "StandStill" for r in log.rows[row:]], dtype=bool)
+    stops = np.flatnonzero(standing[1:] & ~standing[:-1]) + 1  # ticks where the robot stopped near the person
     duration = len(d) * period
 
     def walked(x: np.ndarray, y: np.ndarray) -> float:
@@ -134,6 +138,7 @@ def follow_figures(log: Any, row: int, period: float) -> dict[str, Any]:
 
     return {"mean_distance_m": float(np.nanmean(d)), "max_distance_m": float(np.nanmax(d)),
             "standing_baseline_m": float(np.nanmean(still)), "near_fraction": float(np.mean(d < 0.5)),
+            "stops": int(stops.size), "stop_distance_m": float(np.median(d[stops])) if stops.size else math.nan,
             "person_speed_mps": walked(px, py) / duration, "robot_speed_mps": walked(rx, ry) / duration,
             "duration_s": float(duration)}
 

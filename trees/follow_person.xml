@@ -1,7 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Follow the walking person for two minutes: the target moves, the robot re-plans every tick,
-     stands still while close enough (0.9 m on the floor, or the sonars see the person just ahead)
-     and walks again when the person moves away. -->
+<!-- Follow the walking person for two minutes: the target moves, the robot re-plans every tick
+     (SetTargetPerson and NavigateDNF run on every tick under ReactiveSequence), stands still while
+     close enough (0.75 m on the floor from the ceiling estimate, or the sonars see the person just
+     ahead within 0.8 m) and walks again when the person moves away. The stop comes before the
+     sonar reflex (0.52-0.63 m from the person's centre), so the robot does not back away. -->
 <root BTCPP_format="4" main_tree_to_execute="FollowPersonTask">
   <include path="common.xml"/>
   <include path="learn_map.xml"/>
@@ -23,8 +25,8 @@
             <ReactiveFallback name="KeepClose">
               <ReactiveSequence name="CloseEnough">
                 <ReactiveFallback name="Near">
-                  <GoalReached distance_m="0.9"/>
-                  <TargetInSonarRange sonar_m="0.47" max_distance_m="1.0"/>
+                  <GoalReached distance_m="0.75"/>
+                  <TargetInSonarRange sonar_m="0.47" max_distance_m="0.8"/>
                 </ReactiveFallback>
                 <StandStill/>
               </ReactiveSequence>
