@@ -25,9 +25,11 @@ class AssociationConfig:
             blob keeps it inside (flat likelihood over the blob), [s].
         confidence_tau: time constant with which confidence decays while detections are missing, [s].
         appearance_margin: a detection whose appearance score (distance to the target's signature minus the
-            distance to the others', see signature.py) exceeds this looks like someone else and is never given
-            to the target; one below minus this looks like the target: no distractor track may claim it,
-            and a lost target re-acquires it even next to a known distractor, [1].
+            distance to the others', see signature.py) is below minus this, and below every other detection's
+            score minus this, looks like the target: no distractor track may claim it, and the target goes to
+            it when what motion picked looks like someone else or is unknown, [1].
+        appearance_reject: a detection whose appearance score exceeds this looks like someone else and is never
+            given to the target, [1].
     """
 
     gate_sigma: float = 8.0  # [px]
@@ -39,6 +41,7 @@ class AssociationConfig:
     merge_coast: float = 1.0  # [s]
     confidence_tau: float = 1.0  # [s]
     appearance_margin: float = 0.15  # [1]
+    appearance_reject: float = 0.05  # [1]
 
 
 class DistractorTracks:
@@ -240,7 +243,7 @@ class TargetTrack:
         if z.shape[0]:
             app = np.full(z.shape[0], np.nan) if appearance is None else np.asarray(appearance, float)
             with np.errstate(invalid="ignore"):
-                looks_wrong = app > cfg.appearance_margin
+                looks_wrong = app > cfg.appearance_reject
                 # Like the target, and clearly more so than every other detection (two alike: motion decides).
                 known = np.where(np.isfinite(app), app, np.inf)
                 others_best = np.array([np.min(np.delete(known, i), initial=np.inf) for i in range(z.shape[0])])
@@ -281,7 +284,7 @@ class TargetTrack:
                         pick = ok & (areas > cfg.merge_area_ratio * own_area)
                     if pick.any():
                         chosen = int(np.argmax(np.where(pick, np.maximum(lik, lik_blob) * scores, -1.0)))
-            if looks_right.any() and (chosen < 0 or (not looks_right[chosen] and app[chosen] > 0.0)):
+            if looks_right.any() and (chosen < 0 or (not looks_right[chosen] and not app[chosen] <= 0.0)):
                 # The target's own look is elsewhere and what the motion picked looks like someone else (or
                 # nothing was picked): a swap or a miss; go to the one that looks like the target now.
                 chosen = int(np.flatnonzero(looks_right)[0])
