@@ -125,6 +125,33 @@ def test_reflex_lowers_connection_along_travel_direction(run):
     assert float(g.weights()[row]) < before - 0.3
 
 
+def test_block_of_a_lowered_connection_compounds(run):
+    """A connection already at 0.5 when the reflex fires falls to about G times 0.5, not to G (Eq. 38, compound)."""
+    h, robot, leaves, tick = run
+    for _ in range(40):
+        tick()
+    g = h.io.map.graph
+    g.set_weights(np.arange(g.n_edges), np.full(g.n_edges, 0.5))
+    for _ in range(10):
+        tick(BLOCKED)
+    row = leaves["SonarReflex"].blocked_edge
+    assert row >= 0
+    assert float(g.weights()[row]) == pytest.approx(0.5 * obstacle_signal(*BLOCKED), abs=0.03)
+
+
+def test_one_tick_of_reflex_counts_as_a_walking_step(run):
+    """A reflex that fires for a single 0.1 s tick lowers the blocked connection by one step's tau_1 (0.8) towards G."""
+    h, robot, leaves, tick = run
+    for _ in range(40):
+        tick()
+    g = h.io.map.graph
+    tick(BLOCKED)
+    row = leaves["SonarReflex"].blocked_edge
+    assert row >= 0
+    G = obstacle_signal(*BLOCKED)
+    assert float(g.weights()[row]) == pytest.approx(1.0 + 0.8 * (G - 1.0), abs=0.02)
+
+
 def test_clear_readings_recover_nearby_connections(run):
     """With clear sonars, connection weights around the robot move back towards G (Eq. 39)."""
     h, robot, leaves, tick = run

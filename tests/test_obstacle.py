@@ -13,6 +13,8 @@ from nao_bt.conventions import sonar_normalize
 from nao_bt.errors import ConfigError
 from nao_bt.model.obstacle import (
     ObstacleConfig,
+    activation_target,
+    adapt_activation,
     adapt_blocked,
     adapt_connections,
     blocked_connection,
@@ -163,6 +165,43 @@ def test_recover_moves_only_connections_near_the_robot():
     new = recover(c, EDGES, S_R, 1.0, e=0.3, tau_2=0.05)
     assert np.allclose(new[:3], 0.05)
     assert new[3] == 0.0
+
+
+def test_recovery_never_lowers_a_weight_by_default():
+    """Eq. 39 as a recovery: G between gamma and 1 (a wall nearby) leaves weights above G unchanged."""
+    c = np.array([1.0, 0.9, 0.3, 1.0])
+    new = recover(c, EDGES, S_R, 0.6, e=0.3, tau_2=0.5, up_only=True)
+    assert np.array_equal(new[:2], c[:2])
+    assert new[2] == pytest.approx(0.3 + 0.5 * (0.6 - 0.3))
+
+
+def test_recovery_as_printed_lowers_weights_near_a_wall():
+    """Eq. 39 as printed (up_only off): G = 0.6 pulls a weight of 1 down towards 0.6."""
+    new = recover(np.ones(4), EDGES, S_R, 0.6, e=0.3, tau_2=0.5, up_only=False)
+    assert new[0] == pytest.approx(0.8)
+
+
+def test_activation_target_compounds_repeated_blocks():
+    """Eq. 38 with compound: a connection already lowered to 0.4 is pulled towards G times 0.4."""
+    assert activation_target(0.4, 0.4, CFG) == pytest.approx(0.16)
+    assert activation_target(0.4, 0.4, ObstacleConfig(compound=False)) == pytest.approx(0.4)
+
+
+def test_activation_target_rejects_a_weight_outside_unit_interval():
+    """A blocked connection's onset weight above 1 is reported as a ConfigError."""
+    with pytest.raises(ConfigError, match="onset_weight"):
+        activation_target(0.4, 1.5)
+
+
+def test_three_activations_lower_a_connection_under_a_tenth():
+    """Eq. 38 compounding: three 1 s reflex activations at G = 0.4 on one connection leave it under 0.1."""
+    c = np.ones(4)
+    for _ in range(3):
+        c0 = float(c[1])
+        for _ in range(10):
+            c = adapt_activation(c, EDGES, S_R, 0.4, 1, c0, CFG, dt=0.1)
+    assert c[1] < 0.1
+    assert c[0] == 1.0 and c[2] == 1.0
 
 
 def test_recovery_is_slower_than_the_fall():

@@ -13,19 +13,24 @@
   </BehaviorTree>
 
   <!-- One trial: fails after 120 s of simulated time. The robot first waits (standing, at most
-       3 s) until the tracker sees the person, then tracks and approaches. -->
+       10 s) until the tracker sees the person, then tracks and approaches. When the tracker loses
+       the person for more than 2 s (or navigation fails), it stops and starts over (waits for the
+       person again) until the timeout: a tracker that loses the person just after they were moved
+       must not end the trial. -->
   <BehaviorTree ID="GoToPerson">
     <Trial label="go_to_person">
       <Timeout msec="120000">
-        <Sequence name="FindAndApproach">
-          <RetryUntilSuccessful num_attempts="30">
-            <SetTargetPerson min_confidence="0.2" hold_seconds="2"/>
-          </RetryUntilSuccessful>
-          <ReactiveSequence name="TrackAndApproach">
-            <SetTargetPerson min_confidence="0.2" hold_seconds="2"/>
-            <SubTree ID="ApproachPerson" goal_m="0.6"/>
-          </ReactiveSequence>
-        </Sequence>
+        <RetryUntilSuccessful num_attempts="50">
+          <Sequence name="FindAndApproach">
+            <RetryUntilSuccessful num_attempts="100">
+              <SetTargetPerson min_confidence="0.2" hold_seconds="2"/>
+            </RetryUntilSuccessful>
+            <ReactiveSequence name="TrackAndApproach">
+              <SetTargetPerson min_confidence="0.2" hold_seconds="2"/>
+              <SubTree ID="ApproachPerson" goal_m="0.6"/>
+            </ReactiveSequence>
+          </Sequence>
+        </RetryUntilSuccessful>
       </Timeout>
     </Trial>
   </BehaviorTree>

@@ -36,6 +36,15 @@ class ObstacleConfig:
         backward_fraction: G / gamma under which the robot also walks backwards (paper: 0.8), [1].
         backward_speed: forward speed fraction while backing off (negative = backwards; not in the
             paper, "slowly"), normalized moveToward x, [1].
+        recover_up_only: Eq. 39 only raises weights (c < G), never lowers them (False: as printed,
+            c moves towards G either way, so near a wall, gamma < G < 1, it lowers every connection
+            around the robot alike).
+        compound: Eq. 38's target is G times the blocked connection's weight when the reflex fired
+            (``activation_target``), so repeated blocks of one connection compound (False: G, as
+            printed: with the reflex firing at G of about 0.4, a weight never falls under that).
+        min_block_steps: the tick on which the reflex fires applies Eq. 38 for at least this many
+            walking steps (``step_period``), later ticks of the activation their own duration; an
+            activation is at least one step against the obstacle (0: the tick's duration only), [steps].
     """
 
     a: float = 1.0  # [1] Table A3
@@ -52,6 +61,9 @@ class ObstacleConfig:
     release: float = 0.8  # [1] a firing reflex hands back control once G > release (our choice)
     backward_fraction: float = 0.8  # [1] paper, Section 5.1
     backward_speed: float = -0.2  # [1] our choice
+    recover_up_only: bool = True  # our choice (docs/model.md, Obstacle interaction)
+    compound: bool = True  # our choice (docs/model.md, Obstacle interaction)
+    min_block_steps: float = 1.0  # [steps] our choice (docs/model.md, Obstacle interaction)
 
     def __post_init__(self) -> None:
         checks = [
@@ -67,6 +79,7 @@ class ObstacleConfig:
             ("release", self.gamma <= self.release < self.a, "in [gamma, a)"),
             ("backward_fraction", 0.0 <= self.backward_fraction <= 1.0, "in [0, 1]"),
             ("backward_speed", -1.0 <= self.backward_speed <= 0.0, "in [-1, 0]"),
+            ("min_block_steps", 0.0 <= self.min_block_steps <= 10.0, "in [0, 10] steps"),
         ]
         for name, ok, want in checks:
             if not ok:
@@ -245,11 +258,13 @@ def recover(
     G: float,
     e: float = 0.3,
     tau_2: float = 0.05,
+    up_only: bool = False,
 ) -> np.ndarray:
     """Move the connections around the robot towards G (Eq. 39): c += tau_2 (G - c).
 
     Every connection with an end neuron whose robot activity s^r exceeds e adapts (the
-    connections are undirected, so either end may be the paper's i1).
+    connections are undirected, so either end may be the paper's i1). With ``up_only`` only
+    connections weaker than G change (a recovery, never a lowering).
 
     Args:
         c: connection weights, shape (E,), in [0, 1].
@@ -258,6 +273,7 @@ def recover(
         G: the sonar signal of Eq. 35, [1].
         e: activity threshold, [1].
         tau_2: learning rate, [1].
+        up_only: change only weights below G.
 
     Returns:
         The new weights, shape (E,), clipped to [0, 1] (a new array).
@@ -266,6 +282,8 @@ def recover(
     ed = _edges(edges, s.shape[0])
     w = _weights(c, ed.shape[0])
     near = (s[ed[:, 0]] > e) | (s[ed[:, 1]] > e)
+    if up_only:
+        near &= w < float(G)
     w[near] += tau_2 * (float(G) - w[near])
     return np.clip(w, 0.0, 1.0)
 
@@ -329,5 +347,67 @@ def adapt_connections(
         return adapt_blocked(c, edge, G, rate)
     if G > cfg.gamma:
         rate = rate_for(cfg.tau_2, dt, cfg.step_period)
-        return recover(c, edges, s_r, G, cfg.e, rate)
+        return recover(c, edges, s_r, G, cfg.e, rate, cfg.recover_up_only)
+    return np.clip(_weights(c), 0.0, 1.0)
+
+
+def activation_target(G: float, onset_weight: float, config: ObstacleConfig | None = None) -> float:
+    """The value Eq. 38 moves the blocked connection towards during one reflex activation.
+
+    As printed the target is G. With ``config.compound`` it is G times the connection's weight
+    when this activation began, so each new block of the same connection lowers it further
+    (1 -> G -> G^2 ...): the reflex fires at G of about 0.4, and a connection the robot is blocked
+    on again and again would otherwise stay at about 0.4, not enough to make a detour win.
+
+    Args:
+        G: the sonar signal of Eq. 35, [1].
+        onset_weight: the blocked connection's weight c when the reflex fired, [1] in [0, 1].
+        config: parameters (Table A3 defaults if None).
+
+    Returns:
+        The target weight, [1] in [0, 1].
+    """
+    cfg = config or ObstacleConfig()
+    c0 = float(onset_weight)
+    if not (0.0 <= c0 <= 1.0):
+        raise ConfigError(f"onset_weight: expected a connection weight in [0, 1], got {onset_weight!r}")
+    return float(np.clip(G * c0 if cfg.compound else G, 0.0, 1.0))
+
+
+def adapt_activation(
+    c: np.ndarray,
+    edges: np.ndarray,
+    s_r: np.ndarray,
+    G: float,
+    edge: int,
+    onset_weight: float,
+    config: ObstacleConfig | None = None,
+    dt: float | None = None,
+) -> np.ndarray:
+    """One reading's adaptation when the blocked connection is fixed for the whole reflex activation.
+
+    When G < gamma, Eq. 38 moves connection ``edge`` (chosen by ``blocked_connection`` when the
+    reflex fired) towards ``activation_target``; when G > gamma, Eq. 39 (``recover``) as in
+    ``adapt_connections``.
+
+    Args:
+        c: connection weights, shape (E,), in [0, 1].
+        edges: undirected connections, shape (E, 2), int node indices.
+        s_r: robot activity (Eq. 1), shape (m,).
+        G: the sonar signal of Eq. 35, [1].
+        edge: the blocked connection's index, or -1 (nothing to lower).
+        onset_weight: that connection's weight when the reflex fired, [1].
+        config: parameters (Table A3 defaults if None).
+        dt: time the reading stands for, [s]; None: one walking step.
+
+    Returns:
+        The new weights, shape (E,), in [0, 1] (a new array).
+    """
+    cfg = config or ObstacleConfig()
+    if G < cfg.gamma:
+        rate = rate_for(cfg.tau_1, dt, cfg.step_period)
+        return adapt_blocked(c, edge, activation_target(G, onset_weight, cfg), rate)
+    if G > cfg.gamma:
+        rate = rate_for(cfg.tau_2, dt, cfg.step_period)
+        return recover(c, edges, s_r, G, cfg.e, rate, cfg.recover_up_only)
     return np.clip(_weights(c), 0.0, 1.0)
