@@ -249,14 +249,13 @@ class TargetTrack:
                 others_best = np.array([np.min(np.delete(known, i), initial=np.inf) for i in range(z.shape[0])])
                 looks_right = (app < -cfg.appearance_margin) & (app < others_best - cfg.appearance_margin)
             owner, dist = self.distractors.match(z, dt)
-            # A blob much bigger than the target with a known distractor in it (one no other blob continues) may
-            # be the two merged: its colours are mixed, so appearance says nothing about it.
+            # A blob much bigger than the target may be the target merged with someone: its colours are mixed,
+            # so it is never rejected for its look; nor taken for its look if a known distractor may be in it.
             if self.area > 0:
                 big = areas > cfg.merge_area_ratio * self.area
-                if big.any():
-                    big &= self._distractor_inside(z, areas, owner, dt)
                 looks_wrong &= ~big
-                looks_right &= ~big
+                if big.any():
+                    looks_right &= ~(big & self._distractor_inside(z, areas, owner, dt))
             est = np.append(self.distractors.established, False)[owner]  # owner -1 -> False
             claimed = np.zeros(z.shape[0], bool)
             expected = np.zeros(z.shape[0], bool)
