@@ -379,7 +379,7 @@ class Protocol:
         robot at a random start at least min_start_distance from the object, then
         trees/fetch_object.xml's FetchObject for at most fetch_time. Every stage is scored from
         the events and ground truth: ``found`` (target node within OBJECT_NODE_RADIUS_PX of the
-        object), ``node_reached`` (FindObject's walk ended at the target node), ``seen`` (the head
+        object), ``node_reached`` (the walk ended within 40 px of the target node: fetch_object.xml's NearObject), ``seen`` (the head
         camera matched the query), ``close`` (the approach closed in), ``grasped`` (the hand holds
         the object), ``at_person`` (the go-to-person trial succeeded within PERSON_SUCCESS_M) and
         ``delivered`` (put down with the robot within PERSON_SUCCESS_M of the person); ``reach_m``

@@ -79,7 +79,8 @@ def test_turns_towards_an_object_seen_left_of_centre(tmp_path):
     h = harness(tmp_path)
     q = picture()
     h.io.client.set("query", Query("book", q))
-    cmd = tick(h, view_showing(q, 40.0))
+    tick(h, view_showing(q, 40.0))
+    cmd = tick(h, view_showing(q, 40.0, seed=2))
     assert cmd.theta > 0.0 and h.tree.root.status == Status.RUNNING
 
 
@@ -88,7 +89,8 @@ def test_walks_straight_at_an_object_ahead(tmp_path):
     h = harness(tmp_path)
     q = picture()
     h.io.client.set("query", Query("book", q))
-    cmd = tick(h, view_showing(q, 160.0))
+    tick(h, view_showing(q, 160.0))
+    cmd = tick(h, view_showing(q, 160.0, seed=2))
     assert cmd.x > 0.9 and abs(cmd.theta) < 0.1
 
 
@@ -111,10 +113,21 @@ def test_closes_in_when_the_sonar_sees_the_support_then_succeeds(tmp_path):
     h = harness(tmp_path, 'stop_sonar_m="0.45" creep_seconds="0.5" creep_speed="0.4"')
     q = picture()
     h.io.client.set("query", Query("book", q))
-    first = tick(h, view_showing(q, 160.0), sonar=(0.2, 0.2))  # 0.4 m
+    tick(h, view_showing(q, 160.0), sonar=(0.2, 0.2))  # 0.4 m
+    first = tick(h, view_showing(q, 160.0, seed=2), sonar=(0.2, 0.2))
     statuses = []
     for _ in range(6):
         tick(h, None, sonar=(0.0, 0.0))
         statuses.append(h.tree.root.status)
     assert first.x == pytest.approx(0.4)
     assert statuses[:4] == [Status.RUNNING] * 4 and Status.SUCCESS in statuses[4:]
+
+
+def test_one_sighting_is_not_enough_and_two_far_apart_do_not_agree(tmp_path):
+    """A single sighting, or two sightings at bearings far apart, do not make the leaf walk (it keeps searching)."""
+    h = harness(tmp_path, 'search_turn="0.5"')
+    q = picture()
+    h.io.client.set("query", Query("book", q))
+    once = tick(h, view_showing(q, 160.0))
+    apart = tick(h, view_showing(q, 300.0, seed=2))  # 25 deg to the right of the first sighting
+    assert once.x == 0.0 and apart.x == 0.0 and abs(apart.theta) == pytest.approx(0.5)

@@ -81,6 +81,8 @@ def steer(bearing: float, gain: float, walk_band: float) -> tuple[float, float]:
              maximum=1.0, unit="1"),
         Port("query_height", "float", 240.0, description="query image height", minimum=1.0, unit="px"),
         Port("min_matches", "int", 4, description="ratio-test matches that count as seeing the object", minimum=1),
+        Port("agree_deg", "float", 10.0, description="two sightings agree within this bearing (a first sighting "
+             "needs a second one; a sighting this far off the tracked one needs two)", minimum=0.0, unit="deg"),
         Port("ratio", "float", 0.75, description="Lowe's ratio for matching the head image", minimum=0.0, maximum=1.0),
         Port("hfov_deg", "float", 60.9, description="head camera's horizontal field of view", minimum=1.0,
              maximum=179.0, unit="deg"),
@@ -124,6 +126,7 @@ class ApproachSeenObject(NaoLeaf):
         creep_start: time the close-in began, [s] (nan: not yet).
         span: width of the last sighting's matched keypoints over the image width, [1].
         last_t: time of the previous tick, [s].
+        candidate: latest unconfirmed sighting (bearing in the odometry frame [rad], time [s]), or None.
     """
 
     def initialise(self) -> None:
@@ -134,6 +137,7 @@ class ApproachSeenObject(NaoLeaf):
         self.turned = 0.0
         self.creep_start = math.nan
         self.span = 0.0
+        self.candidate: tuple[float, float] | None = None
         self.last_t = self.now()
 
     def _query(self) -> FeatureSet | None:
@@ -159,14 +163,30 @@ class ApproachSeenObject(NaoLeaf):
         if len(vi) < self.port("min_matches"):
             return len(vi)
         u = view.keypoints[vi, 0]
-        self.bearing = keypoint_bearing(u, self.port("image_width"), math.radians(self.port("hfov_deg")))
-        self.heading_at_sighting = heading
+        bearing = keypoint_bearing(u, self.port("image_width"), math.radians(self.port("hfov_deg")))
+        world = bearing + heading  # in the odometry frame, comparable across ticks while turning
+        agree = math.radians(self.port("agree_deg"))
+        t = self.now()
+        tracking = math.isfinite(self.bearing) and t - self.seen_at <= self.port("memory_seconds")
+        near_tracked = tracking and abs(float(wrap_angle(world - self.bearing - self.heading_at_sighting))) <= agree
+        if not near_tracked and not self._confirmed(world, t, agree):
+            return 0  # one sighting is not enough: chance matches rarely repeat at the same bearing
         lo, hi = np.percentile(u, [10.0, 90.0])
         self.span = float(hi - lo) / self.port("image_width")
+        self.bearing, self.heading_at_sighting = bearing, heading
         if not math.isfinite(self.seen_at):
             self.event("object_seen", matches=len(vi), bearing_deg=round(math.degrees(self.bearing), 1))
-        self.seen_at = self.now()
+        self.seen_at = t
         return len(vi)
+
+    def _confirmed(self, world: float, t: float, agree: float) -> bool:
+        """Remember a sighting at odometry-frame bearing ``world`` [rad] at time ``t`` [s]; True when the previous
+        unconfirmed one, at most a second old, agrees within ``agree`` [rad]."""
+        prev, self.candidate = self.candidate, (world, t)
+        ok = prev is not None and t - prev[1] <= 1.0 and abs(float(wrap_angle(world - prev[0]))) <= agree
+        if ok:
+            self.candidate = None
+        return ok
 
     def update(self) -> Status:
         """RUNNING while searching, walking or closing in; SUCCESS after closing in; FAILURE after a vain search."""
