@@ -124,7 +124,8 @@ def follow_figures(log: Any, row: int, period: float) -> dict[str, Any]:
     px, py = log.column("person_x", row), log.column("person_y", row)
     if len(rx) == 0:
         return {"mean_distance_m": math.nan, "max_distance_m": math.nan, "standing_baseline_m": math.nan,
-                "near_fraction": math.nan, "stops": 0, "stop_distance_m": math.nan, "person_speed_mps": math.nan, "robot_speed_mps": math.nan,
+                "near_fraction": math.nan, "stops": 0, "stop_distance_m": math.nan, "person_speed_mps": math.nan,
+                "robot_speed_mps": math.nan,
                 "duration_s": 0.0}
     d = np.hypot(rx - px, ry - py)
     still = np.hypot(rx[0] - px, ry[0] - py)
@@ -379,11 +380,11 @@ class Protocol:
         robot at a random start at least min_start_distance from the object, then
         trees/fetch_object.xml's FetchObject for at most fetch_time. Every stage is scored from
         the events and ground truth: ``found`` (target node within OBJECT_NODE_RADIUS_PX of the
-        object), ``node_reached`` (the walk ended within 40 px of the target node: fetch_object.xml's NearObject), ``seen`` (the head
-        camera matched the query), ``close`` (the approach closed in), ``grasped`` (the hand holds
-        the object), ``at_person`` (the go-to-person trial succeeded within PERSON_SUCCESS_M) and
-        ``delivered`` (put down with the robot within PERSON_SUCCESS_M of the person); ``reach_m``
-        is the robot's distance to the object when the first grasp began.
+        object), ``node_reached`` (the walk ended within 40 px of the target node: the tree's
+        NearObject), ``seen`` (the head camera matched the query), ``close`` (the approach closed
+        in), ``grasped`` (the hand holds the object), ``at_person`` (the go-to-person trial
+        succeeded) and ``delivered`` (put down with the robot within PERSON_SUCCESS_M of the
+        person); ``reach_m`` is the robot's distance to the object when the first grasp began.
         """
         world, session = self.session.world, self.session
         world.set_camera_enabled("head", True)
