@@ -8,7 +8,7 @@ import numpy as np
 from py_trees.common import Status
 
 from bt_fakes import Harness, corridor_map, estimate, observation, write_tree
-from nao_bt.bt.leaves.explore import path_distances
+from nao_bt.bt.leaves.explore import appearance_coverage, path_distances
 from nao_bt.model.appearance import FeatureSet
 from nao_bt.types import Observation, Odometry
 
@@ -162,3 +162,24 @@ def test_open_sectors_tell_open_floor_from_a_corner():
     sec = open_sectors(pos, 25.0)
     centre = int(np.argmin(np.hypot(*(pos - (50, 50)).T)))
     assert sec[centre] == 8 and sec[0] <= 3
+
+
+def test_appearance_coverage_counts_neurons_near_a_stored_view():
+    """appearance_coverage is the share of neurons within the radius of a neuron that holds a view."""
+    pos = np.array([[0.0, 0.0], [30.0, 0.0], [100.0, 0.0], [200.0, 0.0]])
+    has = np.array([True, False, False, False])
+    assert appearance_coverage(pos, has, 40.0) == 0.5
+    assert appearance_coverage(pos, np.zeros(4, bool), 40.0) == 0.0
+
+
+def test_explore_is_done_when_every_region_has_appearance(tmp_path):
+    """With appearance_px, Explore fails (done) at once when every neuron lies near a stored view."""
+    m = corridor_map()
+    pos = m.graph.positions()
+    for k, x in enumerate(range(20, 320, 30)):
+        m.appearance.add(int(np.argmin(np.hypot(pos[:, 0] - x, pos[:, 1] - 120))), features(k))
+    with_rule = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0" appearance_px="40"/>', m)
+    with_rule.tick(observation(0.0), estimate((100, 120), 0.0))
+    without = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
+    without.tick(observation(0.0), estimate((100, 120), 0.0))
+    assert with_rule.tree.root.status == Status.FAILURE and without.tree.root.status == Status.SUCCESS

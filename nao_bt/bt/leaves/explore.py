@@ -137,6 +137,26 @@ def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, ra
     return [nodes[k] for k in order[1:]]
 
 
+def appearance_coverage(positions: np.ndarray, has_appearance: np.ndarray, radius: float) -> float:
+    """Fraction of neurons within ``radius`` of a neuron with stored appearance (itself included).
+
+    Args:
+        positions: neuron positions, shape (m, 2), [px].
+        has_appearance: which neurons hold a view, shape (m,), bool.
+        radius: how near the view's neuron must be, [px].
+
+    Returns:
+        The fraction in [0, 1] (0 for an empty map).
+    """
+    pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+    has = np.asarray(has_appearance, dtype=bool)
+    if pos.shape[0] == 0 or not has.any():
+        return 0.0
+    src = pos[has]
+    d2 = ((pos[:, None, :] - src[None, :, :]) ** 2).sum(-1)
+    return float(np.mean(d2.min(axis=1) <= radius * radius))
+
+
 @register(
     "Explore",
     ports=(
@@ -149,6 +169,15 @@ def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, ra
             maximum=1.0,
         ),
         Port("max_targets", "int", -1, description="done after choosing this many targets (-1: no limit)", minimum=-1),
+        Port(
+            "appearance_px",
+            "float",
+            0.0,
+            description="also done when the coverage fraction of neurons lies this close to a neuron with stored "
+            "appearance (every region has appearance; 0: off)",
+            minimum=0.0,
+            unit="px",
+        ),
         Port(
             "spacing_px",
             "float",
@@ -191,7 +220,9 @@ class Explore(TargetLeaf):
     the map's connections from the robot's neuron, so the tour does not jump across furniture;
     a neuron the connections do not reach is never chosen in that case. FAILURE (exploring is
     done) when the fraction of neurons with appearance (seen, in viewpoint mode) reaches
-    ``coverage``, when nothing is left to try, or after ``max_targets``. Use it under
+    ``coverage``, with ``appearance_px`` > 0 also when that fraction of neurons lies within
+    ``appearance_px`` of a neuron with a stored view (``appearance_coverage``: every region of the
+    map has appearance), when nothing is left to try, or after ``max_targets``. Use it under
     KeepRunningUntilFailure with the navigation after it; a neuron is tried once, so an
     unreachable one is not chosen again.
 
@@ -293,8 +324,11 @@ class Explore(TargetLeaf):
             d = self._distances(smap, here)[todo]
             todo, d = todo[np.isfinite(d)], d[np.isfinite(d)]
             node = int(todo[int(np.argmin(d))]) if todo.size else None
-        if frac >= self.port("coverage") or node is None or (limit >= 0 and self.chosen >= limit):
-            self.event("explore_done", coverage=frac, targets=self.chosen)
+        radius = self.port("appearance_px")
+        regions = appearance_coverage(smap.graph.positions(), smap.appearance.neurons_with_appearance(n), radius)
+        if (frac >= self.port("coverage") or (radius > 0.0 and regions >= self.port("coverage")) or node is None
+                or (limit >= 0 and self.chosen >= limit)):
+            self.event("explore_done", coverage=frac, appearance_coverage=round(regions, 3), targets=self.chosen)
             self.feedback_message = f"done: {100 * frac:.0f} % of neurons covered"
             return Status.FAILURE
         self.tried.add(node)
