@@ -375,8 +375,8 @@ class Protocol:
     def fetch_object(self) -> None:
         """Fetch each graspable object and bring it to the standing person (the paper's demonstration video).
 
-        Per object (object_trials each, world-file order; a fetched object stays where it was put
-        down): a photo as in find_object, the person standing at a random spot of open floor, the
+        A map without appearance is explored first (explore). Per object (object_trials each,
+        world-file order; a fetched object stays where it was put down): a photo as in find_object, the person standing at a random spot of open floor, the
         robot at a random start at least min_start_distance from the object, then
         trees/fetch_object.xml's FetchObject for at most fetch_time. Every stage is scored from
         the events and ground truth: ``found`` (target node within OBJECT_NODE_RADIUS_PX of the
@@ -387,6 +387,8 @@ class Protocol:
         person); ``reach_m`` is the robot's distance to the object when the first grasp began.
         """
         world, session = self.session.world, self.session
+        if session.map is not None and session.map.appearance.n_sets == 0:
+            self.explore()  # a map from watching the person only: learn what the room looks like first
         world.set_camera_enabled("head", True)
         names = [o.name for o in world.config.objects if o.graspable]
         details: list[dict[str, Any]] = []
