@@ -313,6 +313,11 @@ class TargetTrack:
                 # split (one gated blob).
                 merged |= bool(np.isfinite(self.merged_since) and near and areas[chosen] > self.area
                                and int(ok.sum()) == 1)
+                # Split and told apart by their look: the chosen blob looks like the target, or not unlike it
+                # while another blob looks like someone else.
+                others_wrong = bool(np.delete(looks_wrong, chosen).any())
+                if looks_right[chosen] or (others_wrong and bool(app[chosen] <= 0.0)):
+                    merged = False
             self.merged = merged
             if chosen >= 0 and looks_right[chosen] and owner[chosen] >= 0:
                 # A distractor track was following the target (after a swap): let it go.
