@@ -265,3 +265,46 @@ def test_trajectory_csv_checked_at_load(tmp_path: Path) -> None:
         load_world(path)
     msg = str(info.value)
     assert str(path) in msg and "person.trajectory_csv" in msg and "walk.csv:3" in msg
+
+
+# ---------------------------------------------------------------------------------------- person.distractor
+def test_distractor_option_is_parsed(tmp_path: Path) -> None:
+    """person.distractor loads into the person's DistractorConfig with its colours, speeds and entry time."""
+    w = minimal()
+    w["person"] = {"distractor": {"enabled": True, "trousers_color": [0.2, 0.6, 0.3], "hair_color": None,
+                                  "speed_max": 0.8, "enter_time": 12}}
+    d = load_world(write(tmp_path, w)).person.config.distractor
+    assert d.enabled and d.trousers_color == (0.2, 0.6, 0.3) and d.hair_color is None
+    assert d.speed_max == 0.8 and d.speed_min is None and d.enter_time == 12.0
+
+
+def test_distractor_is_off_unless_asked(tmp_path: Path) -> None:
+    """Without a distractor entry (and in worlds/home.yaml) the distractor is disabled."""
+    assert not load_world(write(tmp_path, minimal())).person.config.distractor.enabled
+    assert not load_world(WORLDS_DIR / "home.yaml").person.config.distractor.enabled
+
+
+@pytest.mark.parametrize("entry, field, expected", [
+    ({"enabled": "yes"}, "person.distractor.enabled", "true or false"),
+    ({"speed_min": -0.5}, "person.distractor.speed_min", "> 0"),
+    ({"speed_min": 1.0, "speed_max": 0.7}, "person.distractor.speed_max", "speed_min"),
+    ({"hair_color": [0.1, 0.2]}, "person.distractor.hair_color", "3 values"),
+    ({"trousers_color": [0.1, 2.0, 0.1]}, "person.distractor.trousers_color", "[0, 1]"),
+    ({"enter_time": -1}, "person.distractor.enter_time", ">= 0"),
+    ({"colour": [0.1, 0.1, 0.1]}, "person.distractor.colour", "unknown key"),
+])
+def test_bad_distractor_values_name_the_field(tmp_path: Path, entry: dict, field: str, expected: str) -> None:
+    """A bad person.distractor value gives a ConfigError naming the file, the field and what was expected."""
+    w = minimal()
+    w["person"] = {"distractor": {"enabled": True, **entry}}
+    msg = error_of(tmp_path, w)
+    assert field in msg and expected in msg
+
+
+def test_home_distractor_is_home_with_the_distractor_on() -> None:
+    """worlds/home_distractor.yaml equals worlds/home.yaml except its name and person.distractor (enabled)."""
+    home = yaml.safe_load((WORLDS_DIR / "home.yaml").read_text(encoding="utf-8"))
+    other = yaml.safe_load((WORLDS_DIR / "home_distractor.yaml").read_text(encoding="utf-8"))
+    assert other["person"].pop("distractor")["enabled"] is True
+    home.pop("name"), other.pop("name")
+    assert other == home

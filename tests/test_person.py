@@ -11,7 +11,8 @@ import pytest
 
 from nao_bt.errors import ConfigError, TrajectoryError
 from nao_bt.sim.occupancy import PERSON_CLEARANCE, OccupancyConfig, OccupancyGrid, RectFootprint
-from nao_bt.sim.person import Person, PersonConfig, PersonWalker, TrajectoryReplay, load_trajectory
+from nao_bt.sim.person import (DistractorConfig, Person, PersonConfig, PersonWalker, TrajectoryReplay, build_mannequin,
+                               load_trajectory)
 
 ROOM = (6.0, 5.0)
 #: A home-like layout: sofa, tea table 25 cm in front of it, armchair, shelf, dining table with chairs.
@@ -245,3 +246,38 @@ def test_hidden_person_is_under_the_floor(client: int, home_grid: OccupancyGrid)
     assert p.getBasePositionAndOrientation(person.body_id, physicsClientId=client)[0][2] < -1.0
     person.set_hidden(False)
     assert p.getBasePositionAndOrientation(person.body_id, physicsClientId=client)[0][2] == pytest.approx(0.0)
+
+
+# ---------------------------------------------------------------------------------------- distractor
+def test_distractor_config_walks_at_random_with_its_own_look() -> None:
+    """The distractor's PersonConfig keeps the person's walk but has its colours, speeds and no replay."""
+    person = PersonConfig(trajectory_csv="walk.csv", replay_loop=True)
+    d = DistractorConfig(enabled=True, trousers_color=(0.3, 0.6, 0.3), speed_min=0.4, speed_max=0.7)
+    cfg = d.person_config(person)
+    assert cfg.trajectory_csv is None and not cfg.replay_loop and not cfg.distractor.enabled
+    assert cfg.trousers_color == (0.3, 0.6, 0.3) and cfg.hair_color == d.hair_color
+    assert (cfg.speed_min, cfg.speed_max) == (0.4, 0.7)
+    assert cfg.shirt_color == person.shirt_color and cfg.stride_length == person.stride_length
+
+
+def test_distractor_with_only_a_slower_top_speed_gets_a_valid_range() -> None:
+    """Only speed_max below the person's speed_min gives the range [speed_max, speed_max]."""
+    cfg = DistractorConfig(speed_max=0.4).person_config(PersonConfig())
+    assert (cfg.speed_min, cfg.speed_max) == (0.4, 0.4)
+
+
+def test_bad_distractor_config_names_the_field() -> None:
+    """A negative entry time or a colour outside [0, 1] raises ConfigError naming the field."""
+    with pytest.raises(ConfigError, match="person.distractor.enter_time"):
+        DistractorConfig(enter_time=-1.0)
+    with pytest.raises(ConfigError, match="person.distractor.hair_color"):
+        DistractorConfig(hair_color=(0.1, 0.1, 1.5))
+
+
+def test_hair_colour_paints_the_head(client: int) -> None:
+    """With hair_color the head link has that colour; without it the head has the skin colour."""
+    hair = (0.1, 0.08, 0.06)
+    for cfg, want in ((PersonConfig(hair_color=hair), hair), (PersonConfig(), PersonConfig().skin_color)):
+        body = build_mannequin(client, cfg)
+        head = [v for v in p.getVisualShapeData(body, physicsClientId=client) if v[1] == 6]
+        assert head and np.allclose(head[0][7][:3], want)

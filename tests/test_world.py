@@ -399,3 +399,81 @@ def test_robot_touching_reports_contact_with_a_wall() -> None:
         for _ in range(80):  # 8 s at full speed: 0.8 m, more than the 0.45 m to the wall
             world.tick(Command(x=1.0))
         assert world.robot_touching()
+
+
+# ------------------------------------------------------------------------------------ person.distractor
+def _quiet(cfg: WorldConfig) -> WorldConfig:
+    """The world with both cameras off (fast ticks)."""
+    return dataclasses.replace(cfg, ceiling=dataclasses.replace(cfg.ceiling, enabled=False),
+                               head=dataclasses.replace(cfg.head, enabled=False))
+
+
+@pytest.fixture(scope="module")
+def with_distractor(home_config: WorldConfig) -> dict:
+    """Seed 5, 12 s in worlds/home.yaml and in worlds/home_distractor.yaml: the person's and distractor's poses."""
+    out: dict = {}
+    for name, cfg in (("plain", home_config), ("distractor", load_world(WORLDS_DIR / "home_distractor.yaml"))):
+        world = World(_quiet(cfg), seed=5)
+        try:
+            person, distractor, gt = [], [], []
+            for _ in range(120):
+                world.tick(Command())
+                person.append(world.person.pose())
+                distractor.append(world.distractor_pose())
+                gt.append(world.ground_truth())
+            out[name] = {"person": np.array(person), "distractor": distractor, "gt": gt,
+                         "body": None if world.distractor is None else world.distractor.body_id,
+                         "enter": cfg.person.config.distractor.enter_time}
+        finally:
+            world.close()
+    return out
+
+
+def test_distractor_does_not_change_the_persons_walk(with_distractor: dict) -> None:
+    """For the same seed the person walks exactly the same path with and without the distractor."""
+    np.testing.assert_array_equal(with_distractor["plain"]["person"], with_distractor["distractor"]["person"])
+
+
+def test_distractor_enters_at_its_time_and_walks_its_own_path(with_distractor: dict) -> None:
+    """No distractor pose before enter_time; afterwards it moves, elsewhere than the person."""
+    run = with_distractor["distractor"]
+    t = 0.1 * np.arange(1, 121)
+    before = [d for d, tt in zip(run["distractor"], t) if tt < run["enter"] - 1e-6]
+    after = np.array([d for d, tt in zip(run["distractor"], t) if tt >= run["enter"] + 1e-6])
+    assert before and all(d is None for d in before)
+    assert np.hypot(*(after[-1, :2] - after[0, :2])) > 0.5
+    person = run["person"][t >= run["enter"] + 1e-6]
+    assert np.hypot(*(after[:, :2] - person[:, :2]).T).mean() > 0.3
+
+
+def test_distractor_in_ground_truth_only_when_there(with_distractor: dict) -> None:
+    """GroundTruth carries the distractor's position (nan without one or before it entered)."""
+    run, plain = with_distractor["distractor"], with_distractor["plain"]
+    assert math.isnan(plain["gt"][-1].distractor_x) and plain["body"] is None
+    assert math.isnan(run["gt"][0].distractor_x)
+    last = run["gt"][-1]
+    assert (last.distractor_x, last.distractor_y) == pytest.approx(run["distractor"][-1][:2])
+
+
+def test_distractor_is_seen_by_the_ceiling_camera_but_not_in_the_background(home_config: WorldConfig) -> None:
+    """Once in, the distractor's shirt is in the ceiling frame; the empty-room background does not show it."""
+    cfg = load_world(WORLDS_DIR / "home_distractor.yaml")
+    pcfg = cfg.person.config
+    pcfg = dataclasses.replace(pcfg, distractor=dataclasses.replace(pcfg.distractor, enter_time=0.0))
+    cfg = dataclasses.replace(cfg, person=dataclasses.replace(cfg.person, enabled=True, config=pcfg),
+                              head=dataclasses.replace(cfg.head, enabled=False))
+    world = World(cfg, seed=2)
+    try:
+        world.set_person_walking(False, at=(-1.4, -0.2))
+        frame = world.tick(Command()).ceiling_image
+        empty = world.render_empty_ceiling()
+        d = world.distractor_pose()
+        u, v = np.round(world.ceiling.floor_to_pixel(np.array([d[:2]]), 1.2)[0]).astype(int)
+        hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)[v - 3:v + 4, u - 3:u + 4]
+        orange = (hsv[..., 0] <= 22) & (hsv[..., 1] >= 110)
+        assert orange.mean() > 0.3
+        hsv_empty = cv2.cvtColor(empty, cv2.COLOR_RGB2HSV)[v - 3:v + 4, u - 3:u + 4]
+        assert ((hsv_empty[..., 0] <= 22) & (hsv_empty[..., 1] >= 110)).mean() == 0.0
+        assert world.distractor_pose() is not None  # still in the room after the empty render
+    finally:
+        world.close()
