@@ -12,11 +12,12 @@ def _track(seed: int = 0) -> TargetTrack:
     return TargetTrack(ParticleFilterConfig(), AssociationConfig(), np.random.default_rng(seed))
 
 
-def _frame(track: TargetTrack, z: list, t: float, area: float = 500.0) -> int:
+def _frame(track: TargetTrack, z: list, t: float, area: float = 500.0, appearance: list | None = None) -> int:
     zz = np.asarray(z, float).reshape(-1, 2)
     n = zz.shape[0]
     track.predict(0.1, t)
-    return track.observe(zz, np.full(n, 0.9), np.full(n, 3.0), np.full(n, area), t, 0.1)
+    app = None if appearance is None else np.asarray(appearance, float)
+    return track.observe(zz, np.full(n, 0.9), np.full(n, 3.0), np.full(n, area), t, 0.1, app)
 
 
 def test_first_detection_initializes_the_target() -> None:
@@ -62,3 +63,33 @@ def test_distractor_tracks_are_forgotten_after_the_timeout() -> None:
     d.update(np.array([[10.0, 10.0]]), np.array([100.0]), np.array([-1]), 0.0, 0.1, True)
     d.update(np.zeros((0, 2)), np.zeros(0), np.zeros(0, int), 2.5, 0.1, True)
     assert d.pos.shape[0] == 0
+
+
+# ---------------------------------------------------------------------------------------- appearance cue
+def test_blob_that_looks_like_someone_else_is_not_taken_even_on_the_track() -> None:
+    """A detection right on the predicted track whose appearance score exceeds appearance_reject is refused."""
+    tr = _track()
+    for k in range(5):
+        _frame(tr, [[100.0 + 3 * k, 100.0]], 0.1 * k, appearance=[-0.3])
+    assert _frame(tr, [[115.0, 100.0]], 0.5, appearance=[0.3]) == -1
+    assert not tr.supported
+
+
+def test_target_jumps_to_the_blob_that_looks_like_it_after_a_swap() -> None:
+    """When the gated blob looks like someone else and another clearly looks like the target, the track goes there."""
+    tr = _track()
+    for k in range(5):
+        _frame(tr, [[100.0 + 3 * k, 100.0], [220.0, 160.0]], 0.1 * k, appearance=[-0.3, 0.3])
+    # Now the blob on the track looks like the other person and the far one like the target.
+    k = _frame(tr, [[115.0, 100.0], [220.0, 160.0]], 0.5, appearance=[0.3, -0.35])
+    assert k == 1 and tr.reinitialized
+    pos, w, _ = tr.summary(0.5)
+    assert np.linalg.norm(pos[int(np.argmax(w))] - (220.0, 160.0)) < 3.0
+
+
+def test_two_blobs_that_look_alike_leave_the_choice_to_motion() -> None:
+    """If both blobs look like the target (scores within the margin) the one on the track is kept."""
+    tr = _track()
+    for k in range(5):
+        _frame(tr, [[100.0 + 3 * k, 100.0], [220.0, 160.0]], 0.1 * k, appearance=[-0.3, -0.25])
+    assert _frame(tr, [[115.0, 100.0], [220.0, 160.0]], 0.5, appearance=[-0.3, -0.35]) == 0

@@ -23,7 +23,7 @@ class SignatureConfig:
         radius_factor: the signature's disc has this many times the radius of a disc of the blob's area, [1].
         radius_min: smallest disc radius, [px].
         min_pixels: a signature needs at least this many non-shirt foreground pixels, else it is unknown, [px].
-        learn_rate: blending of a new signature into the model once it is ready, [1].
+        learn_rate: blending of a new signature into the model once the running mean's weight 1/n falls below it, [1].
         ready_after: the model is used once it has learned from this many unambiguous frames, [frames].
         isolation: a blob counts as unambiguous when no other shirt blob is nearer than this many disc radii
             (both discs' radii added), [1].
@@ -141,7 +141,7 @@ class SignatureModel:
         return out
 
     def learn(self, hist: np.ndarray) -> None:
-        """Blend one signature in (a running mean until ready, then an exponential average).
+        """Blend one signature in: a running mean while 1/samples exceeds learn_rate, then an exponential average.
 
         Args:
             hist: a signature, shape (bins^3,), summing to 1.
