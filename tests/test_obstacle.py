@@ -204,6 +204,13 @@ def test_three_activations_lower_a_connection_under_a_tenth():
     assert c[0] == 1.0 and c[2] == 1.0
 
 
+def test_blocking_never_raises_a_weight_under_its_target():
+    """Eq. 38 in adapt_activation only lowers: a weight of 0.1 stays 0.1 while the reflex fires at G = 0.4."""
+    c = np.array([1.0, 0.1, 1.0, 1.0])
+    new = adapt_activation(c, EDGES, S_R, 0.4, 1, 1.0, CFG, dt=0.5)
+    assert new[1] == pytest.approx(0.1)
+
+
 def test_recovery_is_slower_than_the_fall():
     """Eqs. 38-39: with tau_2 < tau_1, recovering to 0.9 takes more clear ticks than falling to 0.1."""
     q_d = np.array([0.0, 0.0, 1.0, 0.0, 0.0])

@@ -36,9 +36,9 @@ class ObstacleConfig:
         backward_fraction: G / gamma under which the robot also walks backwards (paper: 0.8), [1].
         backward_speed: forward speed fraction while backing off (negative = backwards; not in the
             paper, "slowly"), normalized moveToward x, [1].
-        recover_up_only: Eq. 39 only raises weights (c < G), never lowers them (False: as printed,
-            c moves towards G either way, so near a wall, gamma < G < 1, it lowers every connection
-            around the robot alike).
+        recover_up_only: Eq. 39 only raises weights (c < G), never lowers them, and Eq. 38 in
+            ``adapt_activation`` only lowers (False: as printed, c moves towards G either way, so
+            near a wall, gamma < G < 1, Eq. 39 lowers every connection around the robot alike).
         compound: Eq. 38's target is G times the blocked connection's weight when the reflex fired
             (``activation_target``), so repeated blocks of one connection compound (False: G, as
             printed: with the reflex firing at G of about 0.4, a weight never falls under that).
@@ -387,8 +387,9 @@ def adapt_activation(
     """One reading's adaptation when the blocked connection is fixed for the whole reflex activation.
 
     When G < gamma, Eq. 38 moves connection ``edge`` (chosen by ``blocked_connection`` when the
-    reflex fired) towards ``activation_target``; when G > gamma, Eq. 39 (``recover``) as in
-    ``adapt_connections``.
+    reflex fired) towards ``activation_target`` (never upwards with ``recover_up_only``: a weight
+    already under the target, lowered meanwhile by something else, stays); when G > gamma, Eq. 39
+    (``recover``) as in ``adapt_connections``.
 
     Args:
         c: connection weights, shape (E,), in [0, 1].
@@ -406,7 +407,10 @@ def adapt_activation(
     cfg = config or ObstacleConfig()
     if G < cfg.gamma:
         rate = rate_for(cfg.tau_1, dt, cfg.step_period)
-        return adapt_blocked(c, edge, activation_target(G, onset_weight, cfg), rate)
+        target = activation_target(G, onset_weight, cfg)
+        if cfg.recover_up_only and 0 <= edge < np.asarray(c).shape[0]:
+            target = min(target, float(np.asarray(c, dtype=float)[edge]))  # Eq. 38 only lowers
+        return adapt_blocked(c, edge, target, rate)
     if G > cfg.gamma:
         rate = rate_for(cfg.tau_2, dt, cfg.step_period)
         return recover(c, edges, s_r, G, cfg.e, rate, cfg.recover_up_only)

@@ -14,6 +14,10 @@ from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import wrap_angle
+from nao_bt.model import obstacle as obstacle_model
+from nao_bt.model import reward as reward_model
+from nao_bt.model.gwr import weighted_activity
+from nao_bt.model.sensorimotor_map import PlanResult
 from nao_bt.types import STOP, Command
 
 
@@ -54,6 +58,46 @@ from nao_bt.types import STOP, Command
             maximum=1.0,
         ),
         Port(
+            "follow_reflex_seconds",
+            "float",
+            10.0,
+            description="after a pre-emption during which the robot turned, turn on the spot the same way "
+            "(not back across the obstacle) for this long; 0: off",
+            minimum=0.0,
+            unit="s",
+        ),
+        Port(
+            "robot_sigma",
+            "float",
+            12.0,
+            description="width of the robot activity s^r (Eq. 1) used for planning; 0: the map's GWR sigma",
+            minimum=0.0,
+            unit="px",
+        ),
+        Port(
+            "min_orientation_confidence",
+            "float",
+            0.2,
+            description="treat the robot estimate as lost while the orientation confidence is lower",
+            minimum=0.0,
+            maximum=1.0,
+        ),
+        Port(
+            "adapt_on_loss",
+            "bool",
+            True,
+            description="a loss of the robot estimate while walking, with the person farther than "
+            "loss_person_px, lowers the connection walked (one step of Eq. 38 with G = 0)",
+        ),
+        Port(
+            "loss_person_px",
+            "float",
+            50.0,
+            description="no adaptation on a loss while the tracked person is nearer the robot than this",
+            minimum=0.0,
+            unit="px",
+        ),
+        Port(
             "lost_backoff",
             "float",
             0.5,
@@ -86,9 +130,14 @@ class NavigateDNF(NaoLeaf):
     weighted graph, q^d, the Sigma-Pi input I, one step of the map's DNF and the turn command
     of Eq. 26. It walks forward at ``speed`` while the field has a bump and the heading error
     is under ``turn_in_place`` (turning on the spot otherwise), and leaves a Plan on the
-    blackboard for the reflex (Eq. 37) and the viewer.
+    blackboard for the reflex (Eq. 37) and the viewer. When it resumes after a pre-emption during
+    which the robot turned (the reflex turning away from an obstacle, seen in the odometry), an
+    on-the-spot turn goes on the same way for up to ``follow_reflex_seconds`` instead of Eq. 26's
+    shorter way back across the obstacle (reflex and plan otherwise turn against each other).
     When the robot estimate becomes unconfident after it had been good (the ceiling camera lost
-    the robot, typically under a table top that its forward sonars do not see), it walks
+    the robot, typically under a table top that its forward sonars do not see; also when only the
+    orientation is unconfident, ``min_orientation_confidence``: with the head marker hidden under a
+    table edge the tracker's heading filter drifts at several rad/s while the position stays), it walks
     backwards at ``lost_backoff``, steering by odometry so that its back points at the odometry
     pose of the last tick with a confident estimate (then straight back), for at most
     ``lost_backoff_seconds`` (a back-up recovery as in Nav2); otherwise it stands still while the
@@ -105,10 +154,20 @@ class NavigateDNF(NaoLeaf):
         lost_since: simulated time since which the robot estimate has been unconfident, or None.
         was_localized: the robot estimate was confident at some tick of this navigation.
         seen_odometry: odometry (x, y) [m] at the last tick with a confident estimate, or None.
+        seen_t: simulated time of that tick, [s], or None.
+        backoff_allowed: the current loss began within BACKOFF_WINDOW of seen_t (so it backs off).
+        turn_side: +1 / -1: the side an in-place turn takes (the way the robot turned, by odometry,
+            while a reflex or another branch had pre-empted the navigation); 0: Eq. 26's side.
+        turn_side_until: simulated time until which turn_side applies, [s].
     """
 
     #: robot-estimate confidence at which the odometry pose is remembered as "seen here".
     SEEN_CONFIDENCE = 0.5
+    #: a loss starting later than this after the last "seen here" tick does not back off, [s]
+    #: (e.g. the first ticks of a trial after the robot was placed elsewhere).
+    BACKOFF_WINDOW = 1.0
+    #: odometry turn during a pre-emption from which on the robot keeps turning that way, [rad].
+    MIN_REFLEX_TURN = 0.05
 
     WRITES = (bbk.PLAN,)
 
@@ -118,7 +177,14 @@ class NavigateDNF(NaoLeaf):
         self.lost_since: float | None = None
         self.was_localized = False
         self.seen_odometry: tuple[float, float] | None = None
+        self.seen_t: float | None = None
+        self.backoff_allowed = False
         self._last_o_p = math.nan
+        self._last_plan: tuple[PlanResult, float, np.ndarray, bool] | None = None
+        self._cancel_theta: float | None = None
+        self._cancel_t = -math.inf
+        self.turn_side = 0.0
+        self.turn_side_until = -math.inf
         self._map: Any = None
 
     def initialise(self) -> None:
@@ -127,6 +193,13 @@ class NavigateDNF(NaoLeaf):
         if self._map is not None:
             self._map.dnf.reset()
         self.no_route_since = None
+        obs = self.get(bbk.OBSERVATION)
+        if obs is not None and self._cancel_theta is not None and self.port("follow_reflex_seconds") > 0.0:
+            turned = float(wrap_angle(float(obs.odometry.theta) - self._cancel_theta))
+            if abs(turned) >= self.MIN_REFLEX_TURN and self.now() - self._cancel_t <= self.port("follow_reflex_seconds"):
+                self.turn_side = 1.0 if turned > 0.0 else -1.0
+                self.turn_side_until = self.now() + self.port("follow_reflex_seconds")
+        self._cancel_theta = None
         self.event("nav_start")
 
     def fail(self, reason: str) -> Status:
@@ -148,11 +221,22 @@ class NavigateDNF(NaoLeaf):
         self._map = smap
         robot = None if est is None else est.robot
         o_p = math.nan if est is None else float(est.robot_orientation)
-        if robot is None or len(robot) == 0 or robot.confidence < self.port("min_confidence") or not math.isfinite(o_p):
+        o_conf = 1.0 if est is None else float(getattr(est, "orientation_confidence", 1.0))
+        if (
+            robot is None
+            or len(robot) == 0
+            or robot.confidence < self.port("min_confidence")
+            or not math.isfinite(o_p)
+            or o_conf < self.port("min_orientation_confidence")
+        ):
             now = self.now()
             if self.lost_since is None:
                 self.lost_since = now
-            back = self.back_off_command()
+                # back off only from a loss that follows a good tick (not at a trial's start)
+                self.backoff_allowed = self.seen_t is not None and now - self.seen_t <= self.BACKOFF_WINDOW
+                if self.backoff_allowed:
+                    self.adapt_on_loss(smap, est)
+            back = self.back_off_command() if self.backoff_allowed else None
             if back is not None and now - self.lost_since < self.port("lost_backoff_seconds"):
                 self.act(back)
                 self.feedback_message = "robot estimate lost: backing off"
@@ -166,13 +250,14 @@ class NavigateDNF(NaoLeaf):
         obs = self.get(bbk.OBSERVATION)
         if obs is not None and robot.confidence >= self.SEEN_CONFIDENCE:
             self.seen_odometry = (float(obs.odometry.x), float(obs.odometry.y))
+            self.seen_t = self.now()
         goal = self.port("goal_distance")
         if goal > 0.0 and float(np.hypot(*(robot.best() - target.position))) <= goal:
             self.act(STOP)
             self.event("goal_reached", kind=target.kind, label=target.label)
             self.feedback_message = "goal reached"
             return Status.SUCCESS
-        result = smap.plan(robot, target.match, o_p)
+        result = self.plan(smap, robot, target.match, o_p)
         now = self.now()
         if not np.any(result.q_d > 0.0):
             if self.no_route_since is None:
@@ -182,15 +267,82 @@ class NavigateDNF(NaoLeaf):
         else:
             self.no_route_since = None
         o_d = result.o_d
+        turn = result.turn
         if math.isfinite(o_d) and abs(float(wrap_angle(o_d - o_p))) <= self.port("turn_in_place"):
             forward = self.port("speed")
+            self.turn_side = 0.0  # heading roughly right again: the reflex's side no longer matters
         else:
             forward = 0.0
-        cmd = Command(x=forward, y=0.0, theta=result.turn)
+            if self.turn_side != 0.0 and now < self.turn_side_until and math.isfinite(o_d):
+                turn = self.turn_side * smap.config.dnf.c_o  # on round the way the reflex turned
+        cmd = Command(x=forward, y=0.0, theta=turn)
         self.act(cmd)
+        self._last_plan = (result, o_p, robot.best().copy(), forward > 0.0)
         self.bb.set(bbk.PLAN, Plan(now, result.s_r, result.r, result.q_d, result.u, o_d, cmd))
         self.feedback_message = "no bump yet" if not math.isfinite(o_d) else f"O^d {math.degrees(o_d):.0f} deg"
         return Status.RUNNING
+
+    def plan(self, smap: Any, robot: Any, match: np.ndarray, o_p: float) -> PlanResult:
+        """SensorimotorMap.plan with s^r of width ``robot_sigma`` (the map's own sigma when 0).
+
+        Args:
+            smap: the sensorimotor map.
+            robot: the robot's hypotheses (positions [px] and weights).
+            match: the target's goodness m per neuron, shape (m,).
+            o_p: the robot's orientation, image angle, [rad].
+
+        Returns:
+            The tick's PlanResult (the map's DNF has taken one step).
+        """
+        sigma = self.port("robot_sigma")
+        if sigma <= 0.0:
+            return smap.plan(robot, match, o_p)
+        g = smap.graph
+        pc = smap.config.planning
+        s_r = weighted_activity(g, np.asarray(robot.positions, dtype=float).reshape(-1, 2),
+                                np.asarray(robot.weights, dtype=float), sigma)
+        m = smap.goodness(match)
+        edges, c = g.edge_ends[: g.n_edges], g.edge_c[: g.n_edges]
+        r0 = reward_model.initial_reward(m, pc)
+        r = reward_model.spread_reward(g.n_neurons, edges, c, r0, pc.discount, pc.combine)
+        q_d = reward_model.desired_next_state(edges, c, s_r, r, pc.active_threshold, pc.exclude_alpha)
+        inp = smap.actions.action_input(s_r, q_d, r)
+        u = smap.dnf.step(inp)
+        at = bool(s_r.size and s_r.max() > 0.0 and r0[int(np.argmax(s_r))] > 0.0)
+        return PlanResult(s_r, m, r0, r, q_d, inp, u, smap.dnf.desired_orientation(),
+                          smap.dnf.heading_command(o_p), at)
+
+    def adapt_on_loss(self, smap: Any, est: Any) -> int:
+        """Lower the connection the robot was walking when the ceiling camera lost it.
+
+        The connection is Eq. 37's (the last plan's s^r and q^d, in view of its O^p); it takes one
+        walking step of Eq. 38 towards G = 0: the robot walked under something its sonars do not
+        see. Nothing changes when the last plan did not walk forward, or when the tracked person is
+        within ``loss_person_px`` of the robot (the person hides the robot from the camera: no
+        difficulty of the way).
+
+        Returns:
+            The lowered connection's index, or -1.
+        """
+        if not self.port("adapt_on_loss") or self._last_plan is None:
+            return -1
+        plan, o_p, robot_xy, walking = self._last_plan
+        g = smap.graph
+        if not walking or plan.s_r.shape[0] != g.n_neurons or g.n_edges == 0:
+            return -1
+        person = None if est is None else est.person
+        if person is not None and len(person) > 0:
+            if float(np.hypot(*(np.asarray(person.best(), dtype=float) - robot_xy))) < self.port("loss_person_px"):
+                return -1
+        oc = smap.config.obstacle
+        edges = g.edge_ends[: g.n_edges]
+        edge = obstacle_model.blocked_connection(edges, plan.s_r, plan.q_d, oc.winner_only, g.positions(), o_p,
+                                                 oc.view_half_angle)
+        if edge >= 0:
+            c = g.edge_c[: g.n_edges]
+            g.set_weights(np.arange(g.n_edges), obstacle_model.adapt_blocked(c, edge, 0.0, oc.tau_1))
+            self.event("loss_lowered", edge=edge, c=float(g.edge_c[edge]))
+        return edge
 
     def back_off_command(self) -> Command | None:
         """Walk backwards towards the last odometry pose with a confident estimate (straight back once
@@ -213,3 +365,6 @@ class NavigateDNF(NaoLeaf):
             self._map.dnf.reset()
         if new_status == Status.INVALID and self.status == Status.RUNNING:
             self.event("nav_cancelled")
+            obs = self.get(bbk.OBSERVATION)
+            if obs is not None:
+                self._cancel_theta, self._cancel_t = float(obs.odometry.theta), self.now()
