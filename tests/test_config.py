@@ -308,3 +308,14 @@ def test_home_distractor_is_home_with_the_distractor_on() -> None:
     assert other["person"].pop("distractor")["enabled"] is True
     home.pop("name"), other.pop("name")
     assert other == home
+
+
+def test_person_favourites_are_parsed_and_checked(tmp_path: Path) -> None:
+    """person.favourites loads into Favourite entries; a bad weight names person.favourites."""
+    w = minimal()
+    w["person"] = {"favourites": [{"position": [0.5, -1.0], "weight": 0.2}]}
+    favs = load_world(write(tmp_path, w)).person.config.favourites
+    assert len(favs) == 1 and favs[0].position == (0.5, -1.0) and favs[0].weight == 0.2
+    w["person"] = {"favourites": [{"position": [0.5, -1.0], "weight": 2}]}
+    msg = error_of(tmp_path, w)
+    assert "person.favourites" in msg and "[0, 1]" in msg

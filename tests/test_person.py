@@ -11,7 +11,7 @@ import pytest
 
 from nao_bt.errors import ConfigError, TrajectoryError
 from nao_bt.sim.occupancy import PERSON_CLEARANCE, OccupancyConfig, OccupancyGrid, RectFootprint
-from nao_bt.sim.person import (DistractorConfig, Person, PersonConfig, PersonWalker, TrajectoryReplay, build_mannequin,
+from nao_bt.sim.person import (DistractorConfig, Favourite, Person, PersonConfig, PersonWalker, TrajectoryReplay, build_mannequin,
                                load_trajectory)
 
 ROOM = (6.0, 5.0)
@@ -281,3 +281,42 @@ def test_hair_colour_paints_the_head(client: int) -> None:
         body = build_mannequin(client, cfg)
         head = [v for v in p.getVisualShapeData(body, physicsClientId=client) if v[1] == 6]
         assert head and np.allclose(head[0][7][:3], want)
+
+
+# ---------------------------------------------------------------------------------------- favourites
+GAP = (-1.6, 1.325)  # middle of the test layout's 25 cm sofa/tea-table gap [m]
+
+
+def _gap_visits(poses: np.ndarray) -> int:
+    """Separate visits to within 0.15 m of the gap's middle."""
+    inside = np.hypot(poses[:, 0] - GAP[0], poses[:, 1] - GAP[1]) < 0.15
+    return int(np.sum(inside[1:] & ~inside[:-1]) + inside[0])
+
+
+def test_favourite_place_is_visited_more_often(home_grid: OccupancyGrid) -> None:
+    """With a favourite in the gap (weight 0.3) the walker goes there several times and more often than without."""
+    fav = (Favourite(GAP, 0.3, 0.1),)
+    with_fav = sum(_gap_visits(_walk(home_grid, 120.0, s, favourites=fav)[0]) for s in (0, 1))
+    without = sum(_gap_visits(_walk(home_grid, 120.0, s)[0]) for s in (0, 1))
+    assert with_fav >= 4 and with_fav > without
+
+
+def test_favourite_destinations_lie_near_the_place(home_grid: OccupancyGrid) -> None:
+    """With weight 1 every leg that does not start at the place ends within its radius of it."""
+    w = PersonWalker(home_grid, PersonConfig(favourites=(Favourite((1.0, -2.0), 1.0, 0.2),)),
+                     np.random.default_rng(4))
+    goals = []
+    for _ in range(600):
+        w.step(0.1)
+        if not goals or not np.array_equal(goals[-1], w.goal):
+            goals.append(w.goal.copy())
+    near = [np.hypot(g[0] - 1.0, g[1] + 2.0) <= 0.2 + 1e-9 for g in goals]
+    assert sum(near) >= len(goals) // 2 and len(goals) >= 4
+
+
+def test_favourite_weights_over_one_are_rejected() -> None:
+    """Favourite weights summing to more than 1, or a weight outside [0, 1], raise ConfigError naming favourites."""
+    with pytest.raises(ConfigError, match="person.favourites"):
+        PersonConfig(favourites=(Favourite((0.0, 0.0), 0.6), Favourite((1.0, 0.0), 0.6)))
+    with pytest.raises(ConfigError, match="person.favourites: weight"):
+        Favourite((0.0, 0.0), 1.5)

@@ -77,6 +77,10 @@ cameras:
 person:
   enabled: true
   clearance: 0.09       # passes the 25 cm sofa/tea-table gap
+  # The person likes the sofa: one leg in ten ends in the 25 cm sofa/tea-table gap (entered from either
+  # side), so that the map learnt from watching the person has a way through it (the paper's Fig. 7).
+  favourites:
+    - {position: [-0.6, 1.95], weight: 0.1, radius: 0.1}
   # A second person-like walker (a visitor: same orange shirt, khaki trousers, dark hair) that the
   # ceiling tracker must not mistake for the person; it walks in at t = 5 s. Fields: worlds/README.md.
   distractor:

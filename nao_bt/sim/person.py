@@ -28,6 +28,31 @@ def _check_colour(value: object, where: str) -> None:
 
 
 @dataclass(frozen=True)
+class Favourite:
+    """A place the person likes to walk to: a leg's destination is drawn near it with an extra probability.
+
+    Attributes:
+        position: the place, (x, y), [m].
+        weight: probability that a leg's destination is drawn near this place, [1] (all weights sum to <= 1).
+        radius: the destination is a free cell within this distance of the place, [m].
+    """
+
+    position: tuple[float, float]  # [m]
+    weight: float  # [1]
+    radius: float = 0.2  # [m]
+
+    def __post_init__(self) -> None:
+        ok = isinstance(self.position, (tuple, list)) and len(self.position) == 2 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in self.position)
+        if not ok:
+            raise ConfigError(f"person.favourites: position: expected [x, y] in m, got {self.position!r}")
+        if not (isinstance(self.weight, (int, float)) and 0.0 <= self.weight <= 1.0):
+            raise ConfigError(f"person.favourites: weight: expected a number in [0, 1], got {self.weight!r}")
+        if not (isinstance(self.radius, (int, float)) and self.radius > 0):
+            raise ConfigError(f"person.favourites: radius: expected a number > 0 (m), got {self.radius!r}")
+
+
+@dataclass(frozen=True)
 class DistractorConfig:
     """A second person-like walker (a visitor) that the ceiling tracker must not mistake for the person.
 
@@ -75,7 +100,7 @@ class DistractorConfig:
                 raise ConfigError(f"person.distractor.{name}: expected a number >= 0, got {v!r}")
 
     def person_config(self, person: "PersonConfig") -> "PersonConfig":
-        """The distractor's own PersonConfig: the person's walk with this look and speed, walking at random.
+        """The distractor's own PersonConfig: the person's walk with this look and speed, at random (no favourites).
 
         Args:
             person: the person's configuration.
@@ -98,7 +123,7 @@ class DistractorConfig:
                            skin_color=tuple(self.skin_color),
                            hair_color=None if self.hair_color is None else tuple(self.hair_color),
                            speed_min=lo, speed_max=hi, trajectory_csv=None, replay_loop=False,
-                           distractor=DistractorConfig())
+                           distractor=DistractorConfig(), favourites=())
         except ConfigError as exc:
             raise ConfigError(f"person.distractor: {exc}") from None
 
@@ -130,6 +155,8 @@ class PersonConfig:
         trajectory_csv: replay this CSV (columns t, x, y in s and m) instead of walking at random; None walks.
         replay_loop: restart the replay at its end (otherwise the person stays at the last point).
         distractor: a second person-like walker in the room (off by default).
+        favourites: places a leg's destination is drawn near with an extra probability each (empty: every
+            destination uniform over the reachable floor).
     """
 
     speed_min: float = 0.6  # [m/s]
@@ -154,6 +181,7 @@ class PersonConfig:
     trajectory_csv: str | None = None  # path
     replay_loop: bool = False
     distractor: DistractorConfig = field(default_factory=DistractorConfig)
+    favourites: tuple[Favourite, ...] = ()
 
     def __post_init__(self) -> None:
         positive = ("speed_min", "accel", "turn_rate_max", "lookahead", "arrive_tolerance", "height",
@@ -173,6 +201,12 @@ class PersonConfig:
         for f in fields(self):
             if f.name.endswith("_color") and not (f.name == "hair_color" and self.hair_color is None):
                 _check_colour(getattr(self, f.name), f"person.{f.name}")
+        if not all(isinstance(f, Favourite) for f in self.favourites):
+            raise ConfigError(f"person.favourites: expected a list of {{position: [x, y], weight: w}}, "
+                              f"got {self.favourites!r}")
+        total = sum(f.weight for f in self.favourites)
+        if total > 1.0 + 1e-9:
+            raise ConfigError(f"person.favourites: the weights sum to {total:g}; expected at most 1")
         if not isinstance(self.distractor, DistractorConfig):
             raise ConfigError(f"person.distractor: expected a mapping of DistractorConfig fields, "
                               f"got {self.distractor!r}")
@@ -235,6 +269,10 @@ class PersonWalker:
         reach = grid.reachable_mask(start)
         iy, ix = np.nonzero(reach)
         self._targets = grid.cell_to_world(np.stack([ix, iy], 1))
+        # Reachable cells near each favourite place (possibly none).
+        self._favourite_cells = [
+            np.flatnonzero(np.hypot(*(self._targets - np.asarray(f.position, float)).T) <= f.radius)
+            for f in config.favourites]
         self.x, self.y = float(start[0]), float(start[1])
         self.yaw = float(rng.uniform(-math.pi, math.pi))
         self.speed = 0.0
@@ -258,10 +296,27 @@ class PersonWalker:
         """Ground-truth pose (x [m], y [m], yaw [rad])."""
         return self.x, self.y, self.yaw
 
+    def _favourite_goal(self, pos: np.ndarray) -> np.ndarray | None:
+        """A destination near a favourite place, drawn with the favourites' weights; None: draw uniformly.
+
+        Draws from the generator only when the config has favourites (so a walk without them is unchanged).
+        """
+        favs = self.config.favourites
+        if not favs:
+            return None
+        u = float(self._rng.random())
+        edges = np.cumsum([f.weight for f in favs])
+        k = int(np.searchsorted(edges, u, side="right"))
+        if k >= len(favs) or self._favourite_cells[k].size == 0:
+            return None
+        goal = self._targets[int(self._rng.choice(self._favourite_cells[k]))]
+        return goal if np.hypot(*(goal - pos)) >= self.config.min_leg_length else None
+
     def _new_leg(self) -> None:
         pos = np.array([self.x, self.y])
-        goal = self._targets[int(self._rng.integers(len(self._targets)))]
-        for _ in range(20):
+        fav = self._favourite_goal(pos)
+        goal = fav if fav is not None else self._targets[int(self._rng.integers(len(self._targets)))]
+        for _ in range(0 if fav is not None else 20):
             if np.hypot(*(goal - pos)) >= self.config.min_leg_length:
                 break
             goal = self._targets[int(self._rng.integers(len(self._targets)))]
