@@ -22,16 +22,21 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--time", type=float, default=120.0, help="follow time, [s] simulated")
     ap.add_argument("--variants", nargs="+", default=["lead", "free"], choices=["lead", "free"])
+    ap.add_argument("--wait", type=float, default=0.0, help="ProtocolConfig.follow_wait_m, [m] (0: never waits)")
+    ap.add_argument("--speed", type=float, nargs=2, default=None, help="leading speed range, [m/s]")
     args = ap.parse_args()
     cfg = load_world(args.world)
     print(f"{'seed':>4} {'variant':>7} {'mean d [m]':>10} {'max d':>6} {'standing':>8} {'<0.5 m':>7} "
-          f"{'stops':>5} {'stop d':>6} {'person v':>8} {'robot v':>8} {'wall [s]':>8}")
+          f"{'stops':>5} {'stop d':>6} {'person v':>8} {'robot v':>8} {'waits':>5} {'wall [s]':>8}")
     for seed in args.seeds:
         for variant in args.variants:
             world = World(cfg, seed=seed)
             try:
                 session = Session(world, seed=seed, sensorimotor_map=load_map(args.map))
-                pcfg = dataclasses.replace(ProtocolConfig(), follow_time=args.time, follow_lead=variant == "lead")
+                pcfg = dataclasses.replace(ProtocolConfig(), follow_time=args.time, follow_lead=variant == "lead",
+                                           follow_wait_m=args.wait)
+                if args.speed is not None:
+                    pcfg = dataclasses.replace(pcfg, follow_speed_min=min(args.speed), follow_speed_max=max(args.speed))
                 protocol = Protocol(session, pcfg)
                 t0 = time.perf_counter()
                 protocol.follow_person()
@@ -39,7 +44,8 @@ def main() -> None:
                 print(f"{seed:>4} {variant:>7} {f['mean_distance_m']:>10.2f} {f['max_distance_m']:>6.2f} "
                       f"{f['standing_baseline_m']:>8.2f} {100 * f['near_fraction']:>6.1f}% {f['stops']:>5} "
                       f"{f['stop_distance_m']:>6.2f} "
-                      f"{f['person_speed_mps']:>8.3f} {f['robot_speed_mps']:>8.3f} {time.perf_counter() - t0:>8.0f}",
+                      f"{f['person_speed_mps']:>8.3f} {f['robot_speed_mps']:>8.3f} {f['person_waits']:>5} "
+                      f"{time.perf_counter() - t0:>8.0f}",
                       flush=True)
             finally:
                 world.close()

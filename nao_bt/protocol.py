@@ -67,6 +67,9 @@ class ProtocolConfig:
         follow_pause_probability: chance that the leading person stops after a leg, [1].
         follow_pause_min: shortest stop of the leading person, [s].
         follow_pause_max: longest stop of the leading person, [s].
+        follow_wait_m: the leading person stops and waits while the robot is farther than this
+            behind (ground truth: the person looks back), [m]; 0: never waits.
+        follow_resume_m: ... and walks on once the robot is within this, [m].
         min_start_distance: random starts lie at least this far from the goal, [m].
     """
 
@@ -84,6 +87,9 @@ class ProtocolConfig:
     follow_pause_probability: float = 0.7  # [1]
     follow_pause_min: float = 2.0  # [s]
     follow_pause_max: float = 8.0  # [s]
+    follow_wait_m: float = 0.0  # [m] (off: the walk then does not depend on the robot, so the standing
+    #                                    baseline is the same walk; 1.5 m was measured, docs/model.md)
+    follow_resume_m: float = 1.0  # [m]
     min_start_distance: float = 1.5  # [m]
 
 
@@ -530,8 +536,9 @@ class Protocol:
 
         With ``follow_lead`` the person leads: it walks random legs at follow_speed_min..max and
         stops often (the walker's own parameters, swapped for the phase through Person.config and
-        World.set_person_walking, restored afterwards); otherwise it walks as while the map is
-        learned. Reported (ground truth, torso to person centre, every tick): the mean and max
+        World.set_person_walking, restored afterwards), and it waits while the robot is more than
+        follow_wait_m behind until it is within follow_resume_m (a leading person looks back);
+        otherwise it walks as while the map is learned. Reported (ground truth, torso to person centre, every tick): the mean and max
         distance, the standing-still baseline (the mean distance from the robot's start point to the
         same walk of the person: the person's walk does not depend on the robot), the share of
         ticks within 0.5 m (bumping) and the person's mean speed.
@@ -546,8 +553,13 @@ class Protocol:
             world.set_person_walking(False)  # the next legs start from where the person stands, at the new pace
         world.set_person_walking(True)
         row = len(session.log.rows)
+        waits = [0]
+        on_tick = self.on_tick
+        if saved is not None and self.config.follow_wait_m > 0:
+            on_tick = self._waiting_person(waits)
         try:
-            self._run("follow_person", self.config.follow_time, "follow_person")
+            session.phase = "follow_person"
+            session.run(self._tree("follow_person"), self.config.follow_time, on_tick)
         finally:
             if saved is not None:
                 person.config = saved
@@ -555,6 +567,34 @@ class Protocol:
                 world.set_person_walking(True)
         self.result.follow = follow_figures(session.log, row, world.config.rates.control_period)
         self.result.follow["person_leads"] = saved is not None
+        self.result.follow["person_waits"] = waits[0]
+
+    def _waiting_person(self, waits: list[int]) -> Callable[[Session], None]:
+        """A tick callback with which the leading person waits for a robot more than follow_wait_m behind.
+
+        Args:
+            waits: a one-element counter of the waits, incremented in place.
+
+        Returns:
+            The callback (it also calls the protocol's own on_tick).
+        """
+        world, cfg = self.session.world, self.config
+        state = {"waiting": False}
+
+        def tick(session: Session) -> None:
+            gt = world.ground_truth()
+            d = math.hypot(gt.robot_x - gt.person_x, gt.robot_y - gt.person_y)
+            if not state["waiting"] and d > cfg.follow_wait_m:
+                world.set_person_walking(False)
+                state["waiting"] = True
+                waits[0] += 1
+            elif state["waiting"] and d <= cfg.follow_resume_m:
+                world.set_person_walking(True)  # on along a new leg from where it waited
+                state["waiting"] = False
+            if self.on_tick is not None:
+                self.on_tick(session)
+
+        return tick
 
     def run_task(self, task: str, query_image: np.ndarray | None = None, max_time: float | None = None,
                  query_label: str = "query") -> ProtocolResult:

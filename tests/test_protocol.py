@@ -69,3 +69,32 @@ def test_leading_pace_replaces_only_speed_and_pauses():
 def test_fetch_object_is_a_task_outside_the_default_protocol():
     """fetch_object runs through a Protocol method but is not one of the default phases."""
     assert "fetch_object" in EXTRA_PHASES and hasattr(Protocol, "fetch_object")
+
+
+class FakeWorld:
+    """Ground truth with a movable robot and a record of set_person_walking calls."""
+
+    def __init__(self) -> None:
+        self.robot = (0.0, 0.0)
+        self.calls: list[bool] = []
+
+    def ground_truth(self):
+        return type("GT", (), {"robot_x": self.robot[0], "robot_y": self.robot[1], "person_x": 2.0,
+                               "person_y": 0.0})()
+
+    def set_person_walking(self, walking: bool, at=None) -> None:
+        self.calls.append(walking)
+
+
+def test_leading_person_waits_for_a_robot_left_behind_and_walks_on_when_it_comes():
+    """The person stops once the robot is over follow_wait_m away and walks again within follow_resume_m."""
+    world = FakeWorld()
+    proto = type("P", (), {"session": type("S", (), {"world": world})(), "on_tick": None,
+                           "config": ProtocolConfig(follow_wait_m=1.5, follow_resume_m=1.0)})()
+    waits = [0]
+    tick = Protocol._waiting_person(proto, waits)
+    tick(None)  # robot 2 m behind: wait
+    tick(None)  # still waiting: no second call
+    world.robot = (1.2, 0.0)  # 0.8 m: walk on
+    tick(None)
+    assert world.calls == [False, True] and waits == [1]
