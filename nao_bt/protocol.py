@@ -382,8 +382,8 @@ class Protocol:
         """Fetch each graspable object and bring it to the standing person (the paper's demonstration video).
 
         A map without appearance is explored first (explore). Per object (object_trials each,
-        world-file order; a fetched object stays where it was put down): a photo as in find_object, the person standing at a random spot of open floor, the
-        robot at a random start at least min_start_distance from the object, then
+        world-file order; a fetched object stays where it was put down): a photo as in
+        find_object, the person standing at a random spot of open floor, the robot at a random start at least min_start_distance from the object, then
         trees/fetch_object.xml's FetchObject for at most fetch_time. Every stage is scored from
         the events and ground truth: ``found`` (target node within OBJECT_NODE_RADIUS_PX of the
         object), ``node_reached`` (the walk ended within 40 px of the target node: the tree's
@@ -536,12 +536,13 @@ class Protocol:
 
         With ``follow_lead`` the person leads: it walks random legs at follow_speed_min..max and
         stops often (the walker's own parameters, swapped for the phase through Person.config and
-        World.set_person_walking, restored afterwards), and it waits while the robot is more than
-        follow_wait_m behind until it is within follow_resume_m (a leading person looks back);
-        otherwise it walks as while the map is learned. Reported (ground truth, torso to person centre, every tick): the mean and max
-        distance, the standing-still baseline (the mean distance from the robot's start point to the
-        same walk of the person: the person's walk does not depend on the robot), the share of
-        ticks within 0.5 m (bumping) and the person's mean speed.
+        World.set_person_walking, restored afterwards), and with follow_wait_m > 0 it waits while
+        the robot is more than follow_wait_m behind until it is within follow_resume_m (a leading
+        person looks back); otherwise it walks as while the map is learned. Reported: the figures
+        of follow_figures (ground truth, torso to person centre, every tick: mean and max
+        distance, the standing-still baseline, i.e. the mean distance from the robot's start point
+        to the same walk of the person, which does not depend on the robot unless the person
+        waits; the share of ticks within 0.5 m; the stops and their distance; the speeds).
         """
         world, session = self.session.world, self.session
         world.set_camera_enabled("head", False)  # the follow tree uses no head image
