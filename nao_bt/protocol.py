@@ -384,7 +384,8 @@ class Protocol:
         A map without appearance is explored first (explore). Per object (object_trials each,
         world-file order; a fetched object stays where it was put down): a photo as in
         find_object, the person standing at a random spot of open floor, the robot at a random
-        start at least min_start_distance from the object, then trees/fetch_object.xml's FetchObject for at most fetch_time. Every stage is scored from
+        start at least min_start_distance from the object, then trees/fetch_object.xml's
+        FetchObject for at most fetch_time. Every stage is scored from
         the events and ground truth: ``found`` (target node within OBJECT_NODE_RADIUS_PX of the
         object), ``node_reached`` (the walk ended within 40 px of the target node: the tree's
         NearObject), ``seen`` (the head camera matched the query), ``close`` (the approach closed
