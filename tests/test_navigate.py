@@ -23,12 +23,13 @@ def smap():
 def tick(h, orientation_confidence, odo_x=0.0):
     """One tick with the robot at the corridor's west end facing east, odometry at odo_x metres."""
     obs = dataclasses.replace(observation(h.t), odometry=Odometry(odo_x, 0.0, 0.0))
-    est = dataclasses.replace(estimate((40.0, 120.0), math.pi / 2, t=h.t), orientation_confidence=orientation_confidence)
+    est = estimate((40.0, 120.0), math.pi / 2, t=h.t)
+    est = dataclasses.replace(est, orientation_confidence=orientation_confidence)
     return h.tick(obs, est)
 
 
 def test_unconfident_orientation_after_good_ticks_backs_off(tmp_path, smap):
-    """An orientation confidence that falls under min_orientation_confidence after good ticks makes the robot walk backwards."""
+    """An orientation confidence falling under min_orientation_confidence after good ticks makes the robot back off."""
     h = Harness(write_tree(tmp_path, TREE), smap)
     for k in range(20):
         tick(h, 1.0, odo_x=0.01 * k)
@@ -54,7 +55,7 @@ def test_loss_long_after_the_last_good_tick_does_not_back_off(tmp_path, smap):
 
 
 def lose(h, person_xy, steps=20):
-    """Walk ``steps`` good ticks, then one tick with the robot estimate lost; returns the map's weights before and after."""
+    """Walk ``steps`` good ticks, then one tick with the robot estimate lost; returns the weights before and after."""
     for k in range(steps):
         tick(h, 1.0, odo_x=0.01 * k)
     before = h.io.map.graph.weights().copy()
@@ -66,7 +67,7 @@ def lose(h, person_xy, steps=20):
 
 
 def test_loss_while_walking_lowers_the_connection_walked(tmp_path):
-    """Losing the robot estimate while walking, with no person near, lowers one connection to a fifth (Eq. 38, G = 0)."""
+    """Losing the robot estimate while walking, no person near, lowers one connection to a fifth (Eq. 38, G = 0)."""
     h = Harness(write_tree(tmp_path, TREE), corridor_map())
     before, after = lose(h, None)
     changed = np.flatnonzero(after != before)

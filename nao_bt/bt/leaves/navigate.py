@@ -196,7 +196,8 @@ class NavigateDNF(NaoLeaf):
         obs = self.get(bbk.OBSERVATION)
         if obs is not None and self._cancel_theta is not None and self.port("follow_reflex_seconds") > 0.0:
             turned = float(wrap_angle(float(obs.odometry.theta) - self._cancel_theta))
-            if abs(turned) >= self.MIN_REFLEX_TURN and self.now() - self._cancel_t <= self.port("follow_reflex_seconds"):
+            recent = self.now() - self._cancel_t <= self.port("follow_reflex_seconds")
+            if abs(turned) >= self.MIN_REFLEX_TURN and recent:
                 self.turn_side = 1.0 if turned > 0.0 else -1.0
                 self.turn_side_until = self.now() + self.port("follow_reflex_seconds")
         self._cancel_theta = None

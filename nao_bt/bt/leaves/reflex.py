@@ -44,8 +44,9 @@ class SonarReflex(NaoLeaf):
     connections around the robot recover towards G (Eq. 39, upwards only with
     ``ObstacleConfig.recover_up_only``). Both scale their rates to the control period
     (ObstacleConfig.step_period); the tick on which the reflex fires counts as at least
-    ``ObstacleConfig.min_block_steps`` walking steps for Eq. 38. So no separate always-running obstacle-memory leaf is needed: being first under
-    the ReactiveFallback, this leaf is ticked on every tick of the arbitration.
+    ``ObstacleConfig.min_block_steps`` walking steps for Eq. 38. So no separate always-running
+    obstacle-memory leaf is needed: being first under the ReactiveFallback, this leaf is ticked on
+    every tick of the arbitration.
 
     Once fired, the reflex keeps control until G rises above ``ObstacleConfig.release`` (0.8;
     hysteresis: released at gamma, the robot hovered at the 0.42 m threshold, the reflex and the
