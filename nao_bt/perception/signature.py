@@ -86,7 +86,7 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig)
         y0, y1 = max(int(cy - r), 0), min(int(cy + r) + 1, h)
         if x1 <= x0 or y1 <= y0:
             continue
-        yy, xx = np.mgrid[y0:y1, x0:x1]
+        yy, xx = np.ogrid[y0:y1, x0:x1]
         d2 = (xx - cx) ** 2 + (yy - cy) ** 2
         mask = det.foreground[y0:y1, x0:x1] & (d2 <= r * r)
         for j in range(n):
@@ -96,9 +96,9 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig)
         win = image[y0:y1, x0:x1]
         hsv = cv2.cvtColor(win, cv2.COLOR_RGB2HSV)
         # Agent colours (saturated orange, magenta, cyan) are left out: shared by every candidate, or the robot.
-        agent = (hsv[..., 1] >= 110) & (hsv[..., 2] >= 40) & (
-            (hsv[..., 0] <= 24) | ((hsv[..., 0] >= 78) & (hsv[..., 0] <= 102)) | (hsv[..., 0] >= 136))
-        mask &= ~agent
+        agent = cv2.inRange(hsv, (0, 110, 40), (24, 255, 255)) | cv2.inRange(hsv, (78, 110, 40), (102, 255, 255)) \
+            | cv2.inRange(hsv, (136, 110, 40), (180, 255, 255))
+        mask &= agent == 0
         px = win[mask]
         if px.shape[0] < config.min_pixels:
             continue
