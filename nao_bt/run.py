@@ -229,7 +229,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             if args.task == "protocol":
                 protocol.run()
             else:
-                protocol.run_task(args.task, query_image=query, max_time=args.time)
+                label = args.query_image.stem if args.query_image is not None else "query"
+                protocol.run_task(args.task, query_image=query, max_time=args.time, query_label=label)
             complete = not protocol.result.interrupted
         except KeyboardInterrupt:
             complete = False
