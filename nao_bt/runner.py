@@ -22,7 +22,7 @@ from nao_bt.types import STOP, Command, Observation
 #: Columns of trajectory.csv, in order.
 TRAJECTORY_COLUMNS: tuple[str, ...] = (
     "t", "phase", "robot_x", "robot_y", "robot_yaw", "est_robot_u", "est_robot_v", "est_robot_x", "est_robot_y",
-    "est_robot_yaw", "person_x", "person_y", "est_person_u", "est_person_v", "cmd_x", "cmd_y", "cmd_theta",
+    "est_robot_yaw", "person_x", "person_y", "est_person_u", "est_person_v", "distractor_x", "distractor_y", "cmd_x", "cmd_y", "cmd_theta",
     "sonar_left", "sonar_right", "touching", "active_leaf",
 )
 
@@ -219,6 +219,6 @@ class Session:
         c = self.command
         self.log.rows.append((
             round(obs.t, 4), self.phase, gt.robot_x, gt.robot_y, gt.robot_yaw, ru, rv, rx, ry, ryaw,
-            gt.person_x, gt.person_y, pu, pv, c.x, c.y, c.theta,
+            gt.person_x, gt.person_y, pu, pv, gt.distractor_x, gt.distractor_y, c.x, c.y, c.theta,
             float(obs.sonar_m[0]), float(obs.sonar_m[1]), int(self.world.robot_touching()), self.io.active_leaf,
         ))
