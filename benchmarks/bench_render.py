@@ -18,7 +18,8 @@ import pybullet as p
 
 from nao_bt.sim.cameras import CeilingCamera, CeilingCameraConfig, HeadCamera, HeadCameraConfig
 from nao_bt.sim.occupancy import PERSON_CLEARANCE, ROBOT_CLEARANCE, OccupancyConfig, OccupancyGrid, RectFootprint
-from nao_bt.sim.person import Person, PersonConfig, PersonWalker
+from nao_bt.sim.mannequin import Person
+from nao_bt.sim.person import PersonConfig, PersonWalker
 from nao_bt.sim.sonar import Sonars, SonarConfig
 
 ROOM = (6.0, 5.0)

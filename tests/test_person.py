@@ -1,36 +1,15 @@
-"""Tests for nao_bt.sim.person: the random walker, CSV replay and the pybullet mannequin."""
+"""Tests for nao_bt.sim.person: the random walker, the person and distractor configuration, favourite places."""
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
-import pybullet as p
 import pytest
 
-from nao_bt.errors import ConfigError, TrajectoryError
+from nao_bt.errors import ConfigError
 from nao_bt.sim.occupancy import PERSON_CLEARANCE, OccupancyConfig, OccupancyGrid, RectFootprint
-from nao_bt.sim.person import (DistractorConfig, Favourite, Person, PersonConfig, PersonWalker, TrajectoryReplay, build_mannequin,
-                               load_trajectory)
-
-ROOM = (6.0, 5.0)
-#: A home-like layout: sofa, tea table 25 cm in front of it, armchair, shelf, dining table with chairs.
-HOME = [
-    RectFootprint(-1.6, 1.9, 2.0, 0.9, 0.0),
-    RectFootprint(-1.6, 0.9, 1.2, 0.6, 0.0),
-    RectFootprint(2.3, 1.8, 0.8, 0.8, 0.3),
-    RectFootprint(2.75, -1.0, 0.45, 1.6, 0.0),
-    RectFootprint(-1.0, -1.3, 1.6, 0.9, 0.0),
-    RectFootprint(-1.0, -0.55, 0.45, 0.45, 0.0),
-    RectFootprint(-1.0, -2.05, 0.45, 0.45, 0.0),
-    RectFootprint(-2.1, -1.3, 0.45, 0.45, 0.0),
-]
-
-
-@pytest.fixture(scope="module")
-def home_grid() -> OccupancyGrid:
-    return OccupancyGrid(ROOM, HOME, config=OccupancyConfig(0.05, PERSON_CLEARANCE))
+from nao_bt.sim.person import DistractorConfig, Favourite, PersonConfig, PersonWalker
 
 
 def _walk(
@@ -117,135 +96,6 @@ def test_bad_config_is_rejected() -> None:
         PersonConfig(speed_min=1.0, speed_max=0.5)
 
 
-# ---------------------------------------------------------------------------------------- replay
-def _csv(tmp_path: Path, text: str) -> Path:
-    f = tmp_path / "traj.csv"
-    f.write_text(text, encoding="utf-8")
-    return f
-
-
-def test_replay_interpolates_and_holds_the_end(tmp_path: Path) -> None:
-    """Replay is linear between rows, faces the direction of motion and stays at the last point."""
-    t, xy = load_trajectory(_csv(tmp_path, "t,x,y\n0,0,0\n2,1,0\n4,1,2\n"))
-    r = TrajectoryReplay(t, xy)
-    r.step(1.0)
-    assert r.pose()[:2] == pytest.approx((0.5, 0.0))
-    assert r.pose()[2] == pytest.approx(0.0)
-    r.step(2.0)
-    assert r.pose()[:2] == pytest.approx((1.0, 1.0))
-    assert r.pose()[2] == pytest.approx(math.pi / 2)
-    r.step(10.0)
-    assert r.pose()[:2] == pytest.approx((1.0, 2.0))
-
-
-def test_replay_loops_when_asked(tmp_path: Path) -> None:
-    """With loop on, time past the end starts again from the first row."""
-    t, xy = load_trajectory(_csv(tmp_path, "# recorded\nt,x,y\n0,0,0\n\n2,1,0\n"))
-    r = TrajectoryReplay(t, xy, loop=True)
-    r.step(2.5)
-    assert r.pose()[:2] == pytest.approx((0.25, 0.0))
-
-
-@pytest.mark.parametrize(
-    ("text", "pattern"),
-    [
-        ("", "empty"),
-        ("time,x,y\n0,0,0\n", r":1: expected the header"),
-        ("t,x,y\n", "no data rows"),
-        ("t,x,y\n0,0,0\n1,abc,0\n", r":3: expected numbers"),
-        ("t,x,y\n0,0,0\n1,0\n", r":3: expected 3 values"),
-        ("t,x,y\n0,0,0\n0,1,0\n", r":3: time 0.0 s is not after"),
-        ("t,x,y\n0,0,nan\n", r":2: expected finite"),
-        ("t,x,y\n0,9,0\n", r":2: point .* outside the room"),
-    ],
-)
-def test_bad_trajectory_csv_names_file_and_line(tmp_path: Path, text: str, pattern: str) -> None:
-    """Bad trajectory files raise TrajectoryError naming the file and the offending line."""
-    f = _csv(tmp_path, text)
-    with pytest.raises(TrajectoryError, match=pattern) as info:
-        load_trajectory(f, room_size=ROOM)
-    assert str(f) in str(info.value)
-
-
-def test_missing_trajectory_file_is_reported(tmp_path: Path) -> None:
-    """A trajectory path that does not exist raises TrajectoryError with the path."""
-    with pytest.raises(TrajectoryError, match="nope.csv"):
-        load_trajectory(tmp_path / "nope.csv")
-
-
-# ---------------------------------------------------------------------------------------- pybullet body
-@pytest.fixture()
-def client():
-    cid = p.connect(p.DIRECT)
-    p.setGravity(0, 0, -9.81, physicsClientId=cid)
-    yield cid
-    p.disconnect(cid)
-
-
-def _plane(cid: int) -> int:
-    return p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
-
-
-def test_mannequin_follows_the_walker_and_has_no_mass(client: int, home_grid: OccupancyGrid) -> None:
-    """The body has mass 0 and its base sits at the walker's pose after every step."""
-    person = Person(client, home_grid, PersonConfig(), np.random.default_rng(0))
-    for _ in range(20):
-        person.step(0.1)
-    pos, quat = p.getBasePositionAndOrientation(person.body_id, physicsClientId=client)
-    x, y, yaw = person.pose()
-    assert pos[:2] == pytest.approx((x, y), abs=1e-9)
-    assert p.getEulerFromQuaternion(quat)[2] == pytest.approx(yaw, abs=1e-6)
-    masses = [p.getDynamicsInfo(person.body_id, j, physicsClientId=client)[0] for j in range(-1, 7)]
-    assert masses == [0.0] * 8
-
-
-def test_mannequin_is_about_1_7_m_tall_with_wide_shoulders(client: int, home_grid: OccupancyGrid) -> None:
-    """The mannequin's bounding box is 1.6-1.8 m high and at least 0.45 m across the shoulders."""
-    person = Person(client, home_grid, PersonConfig(), np.random.default_rng(0), np.array([1.0, 0.0]))
-    lo = np.full(3, np.inf)
-    hi = np.full(3, -np.inf)
-    for j in range(-1, p.getNumJoints(person.body_id, physicsClientId=client)):
-        a, b = p.getAABB(person.body_id, j, physicsClientId=client)
-        lo, hi = np.minimum(lo, a), np.maximum(hi, b)
-    assert 1.6 <= hi[2] - lo[2] <= 1.8
-    assert max(hi[0] - lo[0], hi[1] - lo[1]) >= 0.45
-
-
-def test_rays_see_the_person(client: int, home_grid: OccupancyGrid) -> None:
-    """A ray at leg height and one at torso height both hit the mannequin (the sonar can see it)."""
-    person = Person(client, home_grid, PersonConfig(), np.random.default_rng(0), np.array([1.0, 0.0]))
-    x, y, _ = person.pose()
-    for z in (0.4, 1.2):
-        hit = p.rayTest([x - 1.5, y - 0.1, z], [x + 1.5, y - 0.1, z], physicsClientId=client)[0]
-        assert hit[0] == person.body_id
-
-
-def test_person_walks_through_furniture_without_moving_it(client: int, tmp_path: Path) -> None:
-    """A replayed walk straight through a loose 2 kg box leaves the box where it was."""
-    _plane(client)
-    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.2, 0.2, 0.2], physicsClientId=client)
-    box = p.createMultiBody(2.0, col, -1, [0.0, 0.0, 0.2], physicsClientId=client)
-    for _ in range(120):
-        p.stepSimulation(physicsClientId=client)
-    before = np.array(p.getBasePositionAndOrientation(box, physicsClientId=client)[0])
-    csv_path = _csv(tmp_path, "t,x,y\n0,-1.5,0\n3,1.5,0\n")
-    grid = OccupancyGrid((4.0, 4.0), config=OccupancyConfig(0.05, PERSON_CLEARANCE))
-    person = Person(client, grid, PersonConfig(trajectory_csv=str(csv_path)), np.random.default_rng(0))
-    for _ in range(int(3.5 * 240)):
-        person.step(1.0 / 240.0)
-        p.stepSimulation(physicsClientId=client)
-    after = np.array(p.getBasePositionAndOrientation(box, physicsClientId=client)[0])
-    assert person.pose()[0] == pytest.approx(1.5)
-    assert np.linalg.norm(after - before) < 1e-3
-
-
-def test_hidden_person_is_under_the_floor(client: int, home_grid: OccupancyGrid) -> None:
-    """set_hidden(True) moves the mannequin below the floor and set_hidden(False) brings it back."""
-    person = Person(client, home_grid, PersonConfig(), np.random.default_rng(0))
-    person.set_hidden(True)
-    assert p.getBasePositionAndOrientation(person.body_id, physicsClientId=client)[0][2] < -1.0
-    person.set_hidden(False)
-    assert p.getBasePositionAndOrientation(person.body_id, physicsClientId=client)[0][2] == pytest.approx(0.0)
 
 
 # ---------------------------------------------------------------------------------------- distractor
@@ -273,14 +123,6 @@ def test_bad_distractor_config_names_the_field() -> None:
     with pytest.raises(ConfigError, match="person.distractor.hair_color"):
         DistractorConfig(hair_color=(0.1, 0.1, 1.5))
 
-
-def test_hair_colour_paints_the_head(client: int) -> None:
-    """With hair_color the head link has that colour; without it the head has the skin colour."""
-    hair = (0.1, 0.08, 0.06)
-    for cfg, want in ((PersonConfig(hair_color=hair), hair), (PersonConfig(), PersonConfig().skin_color)):
-        body = build_mannequin(client, cfg)
-        head = [v for v in p.getVisualShapeData(body, physicsClientId=client) if v[1] == 6]
-        assert head and np.allclose(head[0][7][:3], want)
 
 
 # ---------------------------------------------------------------------------------------- favourites

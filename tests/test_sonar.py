@@ -11,7 +11,8 @@ import pytest
 
 from nao_bt.errors import ConfigError
 from nao_bt.sim.occupancy import OccupancyConfig, OccupancyGrid
-from nao_bt.sim.person import Person, PersonConfig
+from nao_bt.sim.mannequin import Person
+from nao_bt.sim.person import PersonConfig
 from nao_bt.sim.sonar import Sonars, SonarConfig, ray_directions
 
 #: Sonar frames of a stand-in robot at the origin facing +x: 0.4 m up, 4 cm either side, 20 deg outwards.

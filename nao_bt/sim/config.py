@@ -699,9 +699,9 @@ class _Loader:
                              config=self.external("person", d, "person"))
 
     def trajectory(self, path: Path, room: RoomConfig) -> None:
-        """Check a person trajectory CSV with nao_bt.sim.person's reader (when that module is there)."""
+        """Check a person trajectory CSV with nao_bt.sim.replay's reader (when that module is there)."""
         try:
-            from nao_bt.sim.person import load_trajectory
+            from nao_bt.sim.replay import load_trajectory
         except ImportError:
             return
         from nao_bt.errors import TrajectoryError

@@ -19,7 +19,8 @@ from nao_bt.sim.config import WorldConfig
 from nao_bt.sim.layers import HeadFrameCache, Hide, LayeredCeiling
 from nao_bt.sim.nao import Nao, WalkConfig
 from nao_bt.sim.occupancy import CircleFootprint, OccupancyConfig, OccupancyGrid, RectFootprint
-from nao_bt.sim.person import Person, PersonConfig, PersonWalker
+from nao_bt.sim.mannequin import Person
+from nao_bt.sim.person import PersonConfig, PersonWalker
 from nao_bt.sim.sonar import Sonars, SonarConfig
 from nao_bt.types import Command, Observation
 
