@@ -33,7 +33,7 @@ from nao_bt.perception.features import (
     OpenCVSetMatcher,
     score_memory,
 )
-from nao_bt.sim.config import load_world
+from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
 from nao_bt.types import STOP
 

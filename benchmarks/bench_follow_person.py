@@ -10,7 +10,7 @@ from pathlib import Path
 from nao_bt.model.persistence import load_map
 from nao_bt.protocol import Protocol, ProtocolConfig
 from nao_bt.runner import Session
-from nao_bt.sim.config import load_world
+from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
 
 

@@ -37,7 +37,7 @@ from nao_bt.conventions import image_angle, wrap_angle
 from nao_bt.paths import WORLDS_DIR
 from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.tracker import CeilingTracker, TrackerConfig
-from nao_bt.sim.config import load_world
+from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
 from nao_bt.types import Command
 

@@ -26,7 +26,8 @@ from collections.abc import Callable
 import pybullet as p
 
 from nao_bt.paths import HOME_WORLD
-from nao_bt.sim.config import WorldConfig, load_world
+from nao_bt.sim.config import WorldConfig
+from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
 from nao_bt.types import Command
 

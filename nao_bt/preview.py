@@ -18,7 +18,8 @@ import numpy as np
 from nao_bt.cli import run_main
 from nao_bt.errors import ConfigError
 from nao_bt.io import atomic_write_bytes
-from nao_bt.sim.config import WorldConfig, load_world
+from nao_bt.sim.config import WorldConfig
+from nao_bt.sim.loader import load_world
 from nao_bt.types import Command
 
 #: Colours of the occupancy picture (RGB).

@@ -50,7 +50,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     """Validate every input before anything runs or is written (bad input: NaoBtError)."""
     from nao_bt.protocol import tree_path
-    from nao_bt.sim.config import load_world
+    from nao_bt.sim.loader import load_world
 
     world_cfg = load_world(args.world)
     task = str(args.task)

@@ -112,7 +112,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     smap = load_map(args.map)
     world = None
     if args.world is not None:
-        from nao_bt.sim.config import load_world
+        from nao_bt.sim.loader import load_world
 
         world = load_world(args.world)
     to_floor, note = floor_mapping(world)

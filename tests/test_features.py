@@ -248,7 +248,7 @@ def world_views() -> dict:
     from dataclasses import replace
 
     from nao_bt.paths import WORLDS_DIR
-    from nao_bt.sim.config import load_world
+    from nao_bt.sim.loader import load_world
     from nao_bt.sim.world import World
     from nao_bt.types import STOP
 

@@ -20,7 +20,7 @@ from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import WORLDS_DIR
 from nao_bt.protocol import OBJECT_NODE_RADIUS_PX, Protocol
 from nao_bt.runner import Session
-from nao_bt.sim.config import load_world
+from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
 
 #: Where the robot looks around: (x [m], y [m], yaw [deg]). The first is 0.75 m south of the book,

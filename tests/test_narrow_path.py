@@ -25,7 +25,7 @@ from nao_bt.model.config import MapConfig
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import WORLDS_DIR
 from nao_bt.runner import Session
-from nao_bt.sim.config import load_world
+from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
 from nao_bt.types import STOP
 

@@ -15,7 +15,7 @@ from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import WORLDS_DIR
 from nao_bt.protocol import PERSON_SUCCESS_M, Protocol, ProtocolConfig, tree_path
 from nao_bt.runner import Session, ceiling_calibration
-from nao_bt.sim.config import load_world
+from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
 from nao_bt.types import STOP
 

@@ -13,7 +13,8 @@ import pytest
 
 from nao_bt.errors import ConfigError
 from nao_bt.paths import WORLDS_DIR
-from nao_bt.sim.config import CameraSection, WorldConfig, load_world
+from nao_bt.sim.config import CameraSection, WorldConfig
+from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import STREAMS, World, component_rng
 from nao_bt.types import Command
 
@@ -385,7 +386,7 @@ def test_released_object_falls_and_rests(fresh: World) -> None:
 def test_robot_touching_reports_contact_with_a_wall() -> None:
     """robot_touching is False in the open and True once the robot is driven into a wall."""
     from nao_bt.paths import HOME_WORLD
-    from nao_bt.sim.config import load_world
+    from nao_bt.sim.loader import load_world
     from nao_bt.sim.world import World
     from nao_bt.types import Command
 

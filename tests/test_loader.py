@@ -1,4 +1,4 @@
-"""Tests for nao_bt.sim.config: loading worlds and rejecting bad world files with clear messages."""
+"""Tests for nao_bt.sim.loader (and the footprint helpers of nao_bt.sim.config): loading worlds and rejecting bad world files with clear messages."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ import yaml
 
 from nao_bt.errors import ConfigError
 from nao_bt.paths import WORLDS_DIR
-from nao_bt.sim.config import distance_to_polygon, load_world, reserved_colour_mask
+from nao_bt.sim.config import distance_to_polygon, reserved_colour_mask
+from nao_bt.sim.loader import load_world
 
 TEXTURE = WORLDS_DIR / "textures" / "book_cover.png"
 

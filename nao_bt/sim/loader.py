@@ -1,0 +1,377 @@
+"""Loading a world file: YAML through the safe loader, every section validated into nao_bt.sim.config's dataclasses."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from nao_bt.sim.config import (FURNITURE_KINDS, OBJECT_SHAPES, RESERVED_COLOURS, RESERVED_TEXTURE_SHARE, CameraSection,
+                               FurnitureConfig, NarrowPathTrial, ObjectConfig, OccupancySection, PersonSection,
+                               RatesConfig, RobotSection, RoomConfig, WorldConfig, distance_to_polygon,
+                               reserved_colour_mask)
+from nao_bt.sim.fields import FieldReader, external_config_class, show_value
+
+
+class _Loader(FieldReader):
+    """Validates one world file; every error names the file and the field path."""
+
+    def colour(self, value: Any, where: str) -> tuple[float, float, float]:
+        """Check value is an RGB triple in [0, 1] that does not look like a tracker colour."""
+        rgb = self.numbers(value, where, 3)
+        if any(not 0.0 <= c <= 1.0 for c in rgb):
+            self.fail(where, f"expected 3 numbers in [0, 1] (RGB), got {show_value(value)}")
+        if reserved_colour_mask(np.asarray(rgb)):
+            self.fail(where, f"colour {show_value(value)} is too close to a colour reserved for the trackers "
+                             f"({_reserved_text()}); pick another")
+        return rgb
+
+    def texture(self, value: Any, where: str, colour: Sequence[float]) -> Path | None:
+        """Check a texture path (or null) and that the tinted texture avoids the tracker colours."""
+        if value is None:
+            return None
+        path = self.file(value, where)
+        import cv2  # local: only texture checks need OpenCV
+
+        img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if img is None or img.size == 0:
+            self.fail(where, f"{value!r} is not a readable image (PNG or JPEG expected)")
+        rgb = img[..., ::-1].astype(float) / 255.0 * np.asarray(colour)
+        share = float(np.mean(reserved_colour_mask(rgb)))
+        if share > RESERVED_TEXTURE_SHARE:
+            self.fail(where, f"{share:.1%} of the texture's pixels look like a tracker colour "
+                             f"({_reserved_text()}); at most {RESERVED_TEXTURE_SHARE:.1%} allowed")
+        return path
+
+    # -- sections ------------------------------------------------------------------------------
+
+    def room(self, raw: Any) -> RoomConfig:
+        """The room section."""
+        keys = [f.name for f in dataclasses.fields(RoomConfig)]
+        d = self.mapping(raw, "room", keys)
+        if not d:
+            self.fail("room", "missing: the world needs a room with width and depth")
+        out: dict[str, Any] = {}
+        for k in ("width", "depth", "wall_height", "wall_thickness", "texture_tile"):
+            if k in d:
+                out[k] = self.number(d[k], f"room.{k}", positive=True)
+        for k in ("floor_colour", "wall_colour"):
+            if k in d:
+                out[k] = self.colour(d[k], f"room.{k}")
+        defaults = RoomConfig()
+        out["floor_texture"] = self.texture(d.get("floor_texture"), "room.floor_texture",
+                                            out.get("floor_colour", defaults.floor_colour))
+        out["wall_texture"] = self.texture(d.get("wall_texture"), "room.wall_texture",
+                                           out.get("wall_colour", defaults.wall_colour))
+        return RoomConfig(**out)
+
+    def furniture(self, raw: Any, room: RoomConfig) -> tuple[FurnitureConfig, ...]:
+        """The furniture list."""
+        items = self.listing(raw, "furniture")
+        keys = ["name", "kind", "position", "yaw", "size", "colour", "texture", "static", "mass"]
+        out: list[FurnitureConfig] = []
+        for i, item in enumerate(items):
+            w = f"furniture[{i}]"
+            d = self.mapping(item, w, keys)
+            for req in ("name", "kind", "position", "size"):
+                if req not in d:
+                    self.fail(w, f"missing key '{req}'")
+            name = self.string(d["name"], f"{w}.name")
+            kind = self.string(d["kind"], f"{w}.kind", FURNITURE_KINDS)
+            x, y = self.numbers(d["position"], f"{w}.position", 2)
+            size = self.numbers(d["size"], f"{w}.size", 3, positive=True)
+            if kind == "cylinder" and not math.isclose(size[0], size[1]):
+                self.fail(f"{w}.size", f"a cylinder needs length == depth (its diameter), got {show_value(d['size'])}")
+            colour = self.colour(d["colour"], f"{w}.colour") if "colour" in d else FurnitureConfig.colour
+            piece = FurnitureConfig(
+                name=name, kind=kind, x=x, y=y, yaw=math.radians(self.number(d.get("yaw", 0.0), f"{w}.yaw")),
+                size=size, colour=colour, texture=self.texture(d.get("texture"), f"{w}.texture", colour),
+                static=self.boolean(d.get("static", True), f"{w}.static"),
+                mass=self.number(d.get("mass", FurnitureConfig.mass), f"{w}.mass", positive=True))
+            self.inside_room(piece.footprint(), room, f"{w}.position", f"furniture '{name}'")
+            out.append(piece)
+        self.unique([f.name for f in out], "furniture")
+        return tuple(out)
+
+    def objects(self, raw: Any, room: RoomConfig, furniture: Sequence[FurnitureConfig]) -> tuple[ObjectConfig, ...]:
+        """The object list; z is derived from what each object stands on."""
+        items = self.listing(raw, "objects")
+        keys = ["name", "shape", "size", "position", "yaw", "support", "colour", "texture", "graspable"]
+        by_name = {f.name: f for f in furniture}
+        out: list[ObjectConfig] = []
+        for i, item in enumerate(items):
+            w = f"objects[{i}]"
+            d = self.mapping(item, w, keys)
+            for req in ("name", "shape", "size", "position"):
+                if req not in d:
+                    self.fail(w, f"missing key '{req}'")
+            name = self.string(d["name"], f"{w}.name")
+            shape = self.string(d["shape"], f"{w}.shape", OBJECT_SHAPES)
+            size = self.numbers(d["size"], f"{w}.size", 3, positive=True)
+            if shape == "cylinder" and not math.isclose(size[0], size[1]):
+                self.fail(f"{w}.size", f"a cylinder needs length == depth (its diameter), got {show_value(d['size'])}")
+            on = self.string(d.get("support", "floor"), f"{w}.support", ["floor", "wall", *by_name])
+            yaw = math.radians(self.number(d.get("yaw", 0.0), f"{w}.yaw"))
+            if on == "wall":
+                x, y, z = self.numbers(d["position"], f"{w}.position", 3)
+                x, y, yaw = self.snap_to_wall(x, y, size, room, f"{w}.position")
+                if not size[2] / 2 <= z <= room.wall_height - size[2] / 2:
+                    self.fail(f"{w}.position", f"height {z} m puts the picture outside the wall "
+                                               f"(0 to {room.wall_height} m)")
+            else:
+                x, y = self.numbers(d["position"], f"{w}.position", 2)
+                base = 0.0 if on == "floor" else by_name[on].support_height()
+                z = base + size[2] / 2
+                if on != "floor" and distance_to_polygon((x, y), by_name[on].footprint()) > 0:
+                    self.fail(f"{w}.position", f"({x}, {y}) is not on '{on}' (its footprint spans "
+                                               f"{_show_box(by_name[on].footprint())})")
+            colour = self.colour(d["colour"], f"{w}.colour") if "colour" in d else ObjectConfig.colour
+            obj = ObjectConfig(name=name, shape=shape, size=size, x=x, y=y, z=z, yaw=yaw, support=on, colour=colour,
+                               texture=self.texture(d.get("texture"), f"{w}.texture", colour),
+                               graspable=self.boolean(d.get("graspable", False), f"{w}.graspable"))
+            if on == "floor":
+                self.inside_room(obj.footprint(), room, f"{w}.position", f"object '{name}'")
+            out.append(obj)
+        self.unique([o.name for o in out] + [f.name for f in furniture], "objects")
+        return tuple(out)
+
+    def snap_to_wall(self, x: float, y: float, size: Sequence[float], room: RoomConfig,
+                     where: str) -> tuple[float, float, float]:
+        """Move a wall object flat onto the nearest wall, facing the room; returns (x, y, yaw [rad])."""
+        hw, hd = room.width / 2, room.depth / 2
+        gaps = {"east": hw - x, "west": x + hw, "north": hd - y, "south": y + hd}
+        wall = min(gaps, key=gaps.__getitem__)
+        if gaps[wall] > 0.3:
+            self.fail(where, f"({x}, {y}) is {gaps[wall]:.2f} m from the nearest wall; a wall object "
+                             f"must be within 0.3 m of one")
+        t = size[1] / 2  # the object's local y is its thickness; it faces along local -y
+        if wall == "north":
+            return x, hd - t, 0.0
+        if wall == "south":
+            return x, -hd + t, math.pi
+        if wall == "east":
+            return hw - t, y, -math.pi / 2
+        return -hw + t, y, math.pi / 2
+
+    def cameras(self, raw: Any) -> tuple[CameraSection, CameraSection]:
+        """The cameras section: ceiling and head."""
+        d = self.mapping(raw, "cameras", ["ceiling", "head"])
+        return self.camera(d.get("ceiling"), "ceiling"), self.camera(d.get("head"), "head")
+
+    def camera(self, raw: Any, which: str) -> CameraSection:
+        """One camera: rate_hz and enabled are the world's; the rest goes to the camera's config."""
+        where = f"cameras.{which}"
+        cls = external_config_class(which)
+        own = ["enabled", "rate_hz"]
+        theirs = [f.name for f in dataclasses.fields(cls) if f.init] if cls else []
+        d = self.mapping(raw, where, own + theirs) if cls else dict(self.mapping_any(raw, where))
+        enabled = self.boolean(d.get("enabled", True), f"{where}.enabled")
+        rate = self.number(d.get("rate_hz", CameraSection.rate_hz), f"{where}.rate_hz", positive=True)
+        for k in own:
+            if k not in theirs:
+                d.pop(k, None)
+        return CameraSection(enabled=enabled, rate_hz=rate, config=self.external(which, d, where))
+
+    def person(self, raw: Any, room: RoomConfig) -> PersonSection:
+        """The person section (a trajectory CSV is read and checked against the room now)."""
+        cls = external_config_class("person")
+        own = ["enabled", "clearance", "trajectory_csv"]
+        theirs = [f.name for f in dataclasses.fields(cls) if f.init] if cls else []
+        d = self.mapping(raw, "person", own + theirs) if cls else dict(self.mapping_any(raw, "person"))
+        enabled = self.boolean(d.get("enabled", True), "person.enabled")
+        clearance = self.number(d.get("clearance", PersonSection.clearance), "person.clearance", positive=True)
+        csv = d.get("trajectory_csv")
+        csv_path = None if csv is None else self.file(csv, "person.trajectory_csv", confine=False)
+        if csv_path is not None:
+            self.trajectory(csv_path, room)
+        for k in own:
+            if k not in theirs:
+                d.pop(k, None)
+        if "trajectory_csv" in theirs:
+            d["trajectory_csv"] = None if csv_path is None else str(csv_path)
+        if "clearance" in theirs:
+            d["clearance"] = clearance
+        return PersonSection(enabled=enabled, clearance=clearance, trajectory_csv=csv_path,
+                             config=self.external("person", d, "person"))
+
+    def trajectory(self, path: Path, room: RoomConfig) -> None:
+        """Check a person trajectory CSV with nao_bt.sim.replay's reader (when that module is there)."""
+        try:
+            from nao_bt.sim.replay import load_trajectory
+        except ImportError:
+            return
+        from nao_bt.errors import TrajectoryError
+
+        try:
+            load_trajectory(path, (room.width, room.depth))
+        except TrajectoryError as exc:
+            self.fail("person.trajectory_csv", str(exc))
+
+    def robot(self, raw: Any, room: RoomConfig, furniture: Sequence[FurnitureConfig],
+              objects: Sequence[ObjectConfig]) -> RobotSection:
+        """The robot section; the start pose must be in the room and clear of furniture."""
+        d = self.mapping(raw, "robot", ["x", "y", "yaw", "clearance", "walk"])
+        x = self.number(d.get("x", 0.0), "robot.x")
+        y = self.number(d.get("y", 0.0), "robot.y")
+        yaw = math.radians(self.number(d.get("yaw", 0.0), "robot.yaw"))
+        clearance = self.number(d.get("clearance", RobotSection.clearance), "robot.clearance", positive=True)
+        self.clear_spot(x, y, clearance, room, furniture, objects, "robot", "robot", "start")
+        walk_cfg = self.external("walk", dict(self.mapping_any(d.get("walk"), "robot.walk")), "robot.walk")
+        return RobotSection(x=x, y=y, yaw=yaw, clearance=clearance, walk=walk_cfg)
+
+    def clear_spot(self, x: float, y: float, clearance: float, room: RoomConfig, furniture: Sequence[FurnitureConfig],
+                   objects: Sequence[ObjectConfig], where: str, who: str, what_spot: str) -> None:
+        """Check (x, y) lies in the room and at least `clearance` from walls and footprints."""
+        hw, hd = room.width / 2 - clearance, room.depth / 2 - clearance
+        if not (-hw <= x <= hw and -hd <= y <= hd):
+            field_ = where + (".x" if abs(x) > hw else ".y") if where == "robot" else where
+            self.fail(field_, f"{what_spot} ({x}, {y}) is outside the room or within the {who} clearance "
+                              f"{clearance} m of a wall (x must be in [{-hw:.2f}, {hw:.2f}], y in "
+                              f"[{-hd:.2f}, {hd:.2f}])")
+        obstacles = [(f"furniture '{f.name}'", f.footprint()) for f in furniture]
+        obstacles += [(f"object '{o.name}'", o.footprint()) for o in objects if o.support == "floor"]
+        for what, poly in obstacles:
+            gap = distance_to_polygon((x, y), poly)
+            if gap < clearance:
+                self.fail(where, f"{what_spot} ({x}, {y}) is {'inside' if gap == 0 else f'{gap:.2f} m from'} "
+                                 f"{what}; the {who} needs a clearance of {clearance} m")
+
+    def pose(self, value: Any, where: str) -> tuple[float, float, float]:
+        """A pose [x, y, yaw_deg] -> (x, y, yaw [rad])."""
+        x, y, yaw = self.numbers(value, where, 3)
+        return x, y, math.radians(yaw)
+
+    def starts(self, raw: Any, room: RoomConfig, furniture: Sequence[FurnitureConfig],
+               objects: Sequence[ObjectConfig], robot: RobotSection) -> Mapping[str, tuple[float, float, float]]:
+        """Named robot start poses: name -> [x, y, yaw_deg], each clear like the robot's start."""
+        d = self.mapping_any(raw, "starts")
+        out: dict[str, tuple[float, float, float]] = {}
+        for name, value in d.items():
+            w = f"starts.{name}"
+            pose = self.pose(value, w)
+            self.clear_spot(pose[0], pose[1], robot.clearance, room, furniture, objects, w, "robot", "start")
+            out[str(name)] = pose
+        return types.MappingProxyType(out)
+
+    def narrow_path(self, raw: Any, room: RoomConfig, furniture: Sequence[FurnitureConfig],
+                    objects: Sequence[ObjectConfig], robot: RobotSection,
+                    person: PersonSection) -> NarrowPathTrial | None:
+        """The Fig. 7 trial: start [x, y, yaw_deg] clear for the robot, person [x, y] clear for the person."""
+        if raw is None:
+            return None
+        d = self.mapping(raw, "narrow_path", ["start", "person"])
+        for req in ("start", "person"):
+            if req not in d:
+                self.fail("narrow_path", f"missing key '{req}'")
+        start = self.pose(d["start"], "narrow_path.start")
+        self.clear_spot(start[0], start[1], robot.clearance, room, furniture, objects, "narrow_path.start",
+                        "robot", "start")
+        px, py = self.numbers(d["person"], "narrow_path.person", 2)
+        self.clear_spot(px, py, person.clearance, room, furniture, objects, "narrow_path.person", "person",
+                        "position")
+        return NarrowPathTrial(start=start, person=(px, py))
+
+    def sonar(self, raw: Any) -> Any:
+        """The sonar section, handed whole to nao_bt.sim.sonar's SonarConfig."""
+        cls = external_config_class("sonar")
+        if cls is None:
+            return types.MappingProxyType(dict(self.mapping_any(raw, "sonar")))
+        return self.dataclass_from(cls, self.mapping_any(raw, "sonar"), "sonar")
+
+    def rates(self, raw: Any, ceiling: CameraSection, head: CameraSection) -> RatesConfig:
+        """The rates section; physics must be a whole multiple of control, cameras at most control."""
+        d = self.mapping(raw, "rates", ["physics_hz", "control_hz"])
+        rates = RatesConfig(
+            physics_hz=self.number(d.get("physics_hz", RatesConfig.physics_hz), "rates.physics_hz", positive=True),
+            control_hz=self.number(d.get("control_hz", RatesConfig.control_hz), "rates.control_hz", positive=True))
+        ratio = rates.physics_hz / rates.control_hz
+        if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
+            self.fail("rates.physics_hz", f"expected a whole multiple of control_hz ({rates.control_hz}), "
+                                          f"got {rates.physics_hz}")
+        for cam, name in ((ceiling, "ceiling"), (head, "head")):
+            if cam.rate_hz > rates.control_hz + 1e-9:
+                self.fail(f"cameras.{name}.rate_hz", f"at most one frame per control tick: expected <= "
+                                                     f"rates.control_hz ({rates.control_hz}), got {cam.rate_hz}")
+        return rates
+
+    # -- helpers -------------------------------------------------------------------------------
+
+    def inside_room(self, poly: np.ndarray, room: RoomConfig, where: str, what: str) -> None:
+        """Check a footprint lies on the floor."""
+        hw, hd = room.width / 2 + 1e-6, room.depth / 2 + 1e-6
+        if np.any(np.abs(poly[:, 0]) > hw) or np.any(np.abs(poly[:, 1]) > hd):
+            self.fail(where, f"{what} reaches outside the room (floor spans x in [{-room.width / 2}, "
+                             f"{room.width / 2}], y in [{-room.depth / 2}, {room.depth / 2}] m)")
+
+
+def load_world(path: str | Path) -> WorldConfig:
+    """Read and validate a world file.
+
+    Args:
+        path: the YAML world file (see worlds/README.md for its fields).
+
+    Returns:
+        The validated world.
+
+    Raises:
+        ConfigError: the file is missing or unreadable, is not valid YAML (the message gives the
+            line), or a field is unknown, of the wrong type or out of range (the message names
+            the file and the field path, e.g. ``furniture[2].size``).
+    """
+    path = Path(path)
+    ld = _Loader(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        ld.fail("", "world file not found")
+    except (OSError, UnicodeDecodeError) as exc:
+        ld.fail("", f"cannot read the world file ({exc.__class__.__name__}: {exc})")
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "unknown line"
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        ld.fail(line, f"YAML syntax error: {problem}")
+    if raw is None:
+        ld.fail("", "the file is empty; a world needs at least a room")
+    top = ["name", "seed", "room", "furniture", "objects", "cameras", "person", "robot", "sonar", "rates",
+           "occupancy", "starts", "narrow_path"]
+    d = ld.mapping(raw, "", top)
+    room = ld.room(d.get("room"))
+    furniture = ld.furniture(d.get("furniture"), room)
+    objects = ld.objects(d.get("objects"), room, furniture)
+    ceiling, head = ld.cameras(d.get("cameras"))
+    occ = ld.mapping(d.get("occupancy"), "occupancy", ["cell_size"])
+    occupancy = OccupancySection(cell_size=ld.number(occ.get("cell_size", OccupancySection.cell_size),
+                                                     "occupancy.cell_size", positive=True))
+    person = ld.person(d.get("person"), room)
+    robot = ld.robot(d.get("robot"), room, furniture, objects)
+    return WorldConfig(
+        path=path.resolve(),
+        name=ld.string(d.get("name", path.stem), "name"),
+        seed=ld.integer(d.get("seed", 0), "seed"),
+        room=room, furniture=furniture, objects=objects, ceiling=ceiling, head=head,
+        person=person, robot=robot,
+        sonar=ld.sonar(d.get("sonar")),
+        rates=ld.rates(d.get("rates"), ceiling, head),
+        occupancy=occupancy,
+        starts=ld.starts(d.get("starts"), room, furniture, objects, robot),
+        narrow_path=ld.narrow_path(d.get("narrow_path"), room, furniture, objects, robot, person))
+
+
+def _show_box(poly: np.ndarray) -> str:
+    """'x in [a, b], y in [c, d]' for a polygon, [m]."""
+    lo, hi = poly.min(axis=0), poly.max(axis=0)
+    return f"x in [{lo[0]:.2f}, {hi[0]:.2f}], y in [{lo[1]:.2f}, {hi[1]:.2f}]"
+
+
+def _reserved_text() -> str:
+    """The reserved colours, for messages."""
+    return ", ".join(f"{k} {v}" for k, v in RESERVED_COLOURS.items())
