@@ -18,7 +18,9 @@ import time
 
 import numpy as np
 
-from nao_bt.model.appearance import AppearanceConfig, AppearanceMemory, FeatureSet, match_scores
+from nao_bt.model.appearance import AppearanceConfig, AppearanceMemory
+from nao_bt.model.descriptors import FeatureSet
+from nao_bt.model.matching import match_scores
 
 
 def random_view(rng: np.random.Generator, kind: str, n: int) -> FeatureSet:

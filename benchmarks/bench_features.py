@@ -24,7 +24,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from nao_bt.model.appearance import AppearanceMemory, FeatureSet, numpy_matcher
+from nao_bt.model.appearance import AppearanceMemory
+from nao_bt.model.descriptors import FeatureSet, numpy_matcher
 from nao_bt.paths import WORLDS_DIR
 from nao_bt.perception.features import (
     FeatureConfig,

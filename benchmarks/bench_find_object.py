@@ -10,8 +10,8 @@ as Protocol.find_object shows them) are matched against appearance memories buil
   robot    every view at the robot's own neuron (the paper's Eq. 13);
   gaze20 / gaze40 / gaze60   every view at the neuron 20/40/60 px ahead along O^p (our extension);
 
-each scored with Lowe's test across places (appearance.place_match_scores, what SetTargetObject uses)
-and, for the tree's memory, with the per-set test (appearance.match_scores, the earlier Eq. 28).
+each scored with Lowe's test across places (matching.place_match_scores, what SetTargetObject uses)
+and, for the tree's memory, with the per-set test (matching.match_scores, the earlier Eq. 28).
 The target node is the neuron with the highest initial reward (Eqs. 29-30); success is the paper's:
 the target node lies within 30 px of the object's floor point in the ceiling image. Also printed: the
 best score and the best score of any neuron within 30 px of the object (is the failure in matching
@@ -34,7 +34,9 @@ from typing import Any
 import numpy as np
 import py_trees
 
-from nao_bt.model.appearance import AppearanceMemory, FeatureSet, match_scores, place_match_scores
+from nao_bt.model.appearance import AppearanceMemory
+from nao_bt.model.descriptors import FeatureSet
+from nao_bt.model.matching import match_scores, place_match_scores
 from nao_bt.model.persistence import load_map, save_map
 from nao_bt.model.reward import initial_reward
 from nao_bt.protocol import OBJECT_NODE_RADIUS_PX, Protocol, ProtocolConfig

@@ -11,7 +11,7 @@ from py_trees.common import Status
 from bt_fakes import Harness, estimate, observation, write_tree
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.leaves.approach_object import central_keypoints, keypoint_bearing, steer
-from nao_bt.model.appearance import FeatureSet
+from nao_bt.model.descriptors import FeatureSet
 
 HFOV = math.radians(60.0)
 

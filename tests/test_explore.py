@@ -9,7 +9,7 @@ from py_trees.common import Status
 
 from bt_fakes import Harness, corridor_map, estimate, observation, write_tree
 from nao_bt.bt.leaves.explore import appearance_coverage, path_distances
-from nao_bt.model.appearance import FeatureSet
+from nao_bt.model.descriptors import FeatureSet
 from nao_bt.types import Observation, Odometry
 
 

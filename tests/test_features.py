@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from nao_bt.errors import ConfigError, ImageError
-from nao_bt.model.appearance import AppearanceMemory, FeatureSet, numpy_matcher
+from nao_bt.model.appearance import AppearanceMemory
+from nao_bt.model.descriptors import FeatureSet, numpy_matcher
 from nao_bt.perception.features import (
     FeatureConfig,
     FeatureExtractor,

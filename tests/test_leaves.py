@@ -15,7 +15,7 @@ from nao_bt.bt.blackboard import Query
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.errors import ImageError, TreeError
-from nao_bt.model.appearance import FeatureSet
+from nao_bt.model.descriptors import FeatureSet
 from nao_bt.model.sensorimotor_map import ObjectTarget, SensorimotorMap
 from nao_bt.types import STOP
 

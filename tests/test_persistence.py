@@ -8,7 +8,7 @@ from test_gwr import person_walk
 
 from nao_bt.errors import MapFileError
 from nao_bt.model import persistence
-from nao_bt.model.appearance import FeatureSet
+from nao_bt.model.descriptors import FeatureSet
 from nao_bt.model.config import DNFConfig, MapConfig
 from nao_bt.model.persistence import load_map, map_arrays, save_map
 from nao_bt.model.sensorimotor_map import ObjectTarget, PersonTarget, SensorimotorMap

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nao_bt.model.appearance import FeatureSet
+from nao_bt.model.descriptors import FeatureSet
 from nao_bt.model.config import GWRConfig, MapConfig
 from nao_bt.model.graph import Graph
 from nao_bt.model.sensorimotor_map import ObjectTarget, PersonTarget, SensorimotorMap

@@ -130,7 +130,7 @@ def goodness_from_hypotheses(
 def goodness_from_appearance(scores: np.ndarray) -> np.ndarray:
     """Goodness of match from appearance-memory scores (Eq. 28).
 
-    The feature match itself is ``nao_bt.model.appearance.match_scores``; this only checks and
+    The feature match itself is ``nao_bt.model.matching.match_scores``; this only checks and
     copies its result so that both kinds of target enter Eq. 29 the same way.
 
     Args:

@@ -12,7 +12,9 @@ import numpy as np
 from nao_bt.model import obstacle as obs
 from nao_bt.model import reward
 from nao_bt.model.action_memory import ActionMemory
-from nao_bt.model.appearance import AppearanceMemory, FeatureSet, place_match_scores
+from nao_bt.model.appearance import AppearanceMemory
+from nao_bt.model.descriptors import FeatureSet
+from nao_bt.model.matching import place_match_scores
 from nao_bt.model.config import MapConfig
 from nao_bt.model.dnf import DNF
 from nao_bt.model.graph import Graph
@@ -259,7 +261,7 @@ class SensorimotorMap:
     def object_match(self, features: FeatureSet) -> np.ndarray:
         """Eq. 28's match of every neuron's appearance with a query image's features.
 
-        The place-aware test of ``appearance.place_match_scores`` (Lowe's ratio against the nearest
+        The place-aware test of ``matching.place_match_scores`` (Lowe's ratio against the nearest
         descriptor stored farther than AppearanceConfig.place_radius away) with this map's
         neuron positions and AppearanceConfig.ratio; the one code path behind goodness(ObjectTarget)
         and the SetTargetObject leaf.

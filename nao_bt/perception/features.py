@@ -11,7 +11,9 @@ import cv2
 import numpy as np
 
 from nao_bt.errors import ConfigError, ImageError
-from nao_bt.model.appearance import AppearanceMemory, FeatureSet, match_scores
+from nao_bt.model.appearance import AppearanceMemory
+from nao_bt.model.descriptors import FeatureSet
+from nao_bt.model.matching import match_scores
 
 #: Descriptor length of each kind: SIFT 128 floats, ORB 32 bytes (256 bits).
 DESCRIPTOR_DIM: dict[str, int] = {"sift": 128, "orb": 32}
@@ -343,7 +345,7 @@ def score_memory(
     """Goodness of match of a query's features with every neuron's appearance memory (Eq. 28).
 
     Stage 1 counts ratio-test matches of the query against every stored set
-    (``nao_bt.model.appearance.match_scores`` with the given matcher; a neuron scores its best set divided
+    (``nao_bt.model.matching.match_scores`` with the given matcher; a neuron scores its best set divided
     by the query's keypoints). With ``geometric_verification`` the ``verify_top`` best neurons are
     re-scored by RANSAC-homography inliers of their best set (divided by the query's keypoints), and the
     others get 0.

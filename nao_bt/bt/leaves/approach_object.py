@@ -12,7 +12,7 @@ from nao_bt.bt.blackboard import Query
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import wrap_angle
-from nao_bt.model.appearance import FeatureSet, keypoint_matches
+from nao_bt.model.descriptors import FeatureSet, keypoint_matches
 from nao_bt.types import Command, Observation
 
 #: Turn rate of the walk engine at theta = 1, [rad/s] (docs/interfaces.md: moveToward).
@@ -107,7 +107,7 @@ class ApproachSeenObject(NaoLeaf):
     """Finds the queried object in the head image and walks to it until it is within the hand's reach.
 
     Each new head image is matched with the query's central keypoints (``central_keypoints``:
-    the picture shows the object in its middle) by ``appearance.keypoint_matches``; with at
+    the picture shows the object in its middle) by ``descriptors.keypoint_matches``; with at
     least ``min_matches`` matches the median column of the matched keypoints gives the object's
     bearing (pinhole model). Not seen yet: turn on the spot (FAILURE after ``search_deg``).
     Seen: turn towards it and walk forward when roughly aligned; between sightings (and for

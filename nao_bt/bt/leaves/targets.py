@@ -202,7 +202,7 @@ class SetTargetPixel(TargetLeaf):
 class SetTargetObject(TargetLeaf):
     """Marks where the appearance memory best matches a query image as the goal (Eqs. 28-30).
 
-    Eq. 28 is ``SensorimotorMap.object_match`` (appearance.place_match_scores): Lowe's ratio test of each query keypoint
+    Eq. 28 is ``SensorimotorMap.object_match`` (matching.place_match_scores): Lowe's ratio test of each query keypoint
     against the nearest one stored at another place (farther than AppearanceConfig.place_radius),
     so what the robot saw everywhere does not count. The goal position is the target node, the
     neuron with the highest initial reward (the paper's object-finding criterion). Fails, with

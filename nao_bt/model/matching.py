@@ -1,0 +1,131 @@
+"""Goodness of match of every neuron with a query image (Eq. 28), per stored set and across places."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nao_bt.errors import ConfigError
+from nao_bt.model.appearance import AppearanceMemory
+from nao_bt.model.descriptors import FeatureSet, SetMatcher, numpy_matcher, set_best_two
+
+
+def _check_query_like_memory(query: FeatureSet, memory: AppearanceMemory) -> None:
+    """Raise ConfigError unless the query's descriptors have the memory's kind and length."""
+    if query.kind != memory.kind or query.dim != memory.dim:
+        raise ConfigError(
+            f"query: expected kind {memory.kind!r} with {memory.dim}-long descriptors like the memory, "
+            f"got {query.kind!r} with {query.dim}"
+        )
+
+
+def match_scores(
+    memory: AppearanceMemory,
+    query: FeatureSet,
+    n_neurons: int,
+    ratio: float = 0.75,
+    matcher: SetMatcher | None = None,
+) -> np.ndarray:
+    """Goodness of match between a query's features and every neuron's appearance (Eq. 28).
+
+    For every stored set, the query descriptors passing Lowe's ratio test against that set (one
+    image: nearest < ratio * second nearest) are counted; a neuron scores the best of its sets,
+    divided by the number of query descriptors.
+
+    Args:
+        memory: the appearance memory.
+        query: features of the target object's image.
+        n_neurons: number of neurons m of the spatial memory.
+        ratio: Lowe's ratio.
+        matcher: a SetMatcher (default ``numpy_matcher``).
+
+    Returns:
+        m, shape (n_neurons,), in [0, 1]; all zeros for an empty query or an empty memory
+        (explicit "no match").
+    """
+    if not isinstance(query, FeatureSet):
+        raise ConfigError(f"query: expected a FeatureSet, got {type(query).__name__}")
+    n = int(n_neurons)
+    if n < 0:
+        raise ConfigError(f"n_neurons: expected >= 0, got {n_neurons}")
+    scores = np.zeros(n)
+    if len(query) == 0 or memory.n_sets == 0 or n == 0:
+        return scores
+    _check_query_like_memory(query, memory)
+    sets, lengths, owner, norms = memory.matching_arrays()
+    inside = owner < n
+    if matcher is None:
+        counts = numpy_matcher(query.descriptors, sets, lengths, float(ratio), norms)
+    else:
+        counts = matcher(query.descriptors, sets, lengths, float(ratio))
+    best = np.zeros(n, np.int64)
+    np.maximum.at(best, owner[inside], np.asarray(counts, np.int64)[inside])
+    return best / float(len(query))
+
+
+def place_match_scores(
+    memory: AppearanceMemory,
+    query: FeatureSet,
+    positions: np.ndarray,
+    place_radius: float = 40.0,
+    ratio: float = 0.75,
+) -> np.ndarray:
+    """Goodness of match of every neuron with a query (Eq. 28), Lowe's test taken across places.
+
+    A query descriptor matches neuron i when its nearest descriptor stored at i (over all of i's
+    sets) is closer than ``ratio`` times its nearest descriptor stored at any neuron farther than
+    ``place_radius`` from i. This is Lowe's (2004) rule of comparing with the nearest neighbour
+    from a *different object*, with "object" read as "place": what is seen everywhere (floor,
+    walls, a patterned sofa, the walking person) is ambiguous and does not count, and views of
+    one object stored at neighbouring neurons do not reject each other. A neuron with no stored
+    set farther than ``place_radius`` (a memory confined to one place) falls back to the
+    per-set test of ``match_scores``. m_i = matched query descriptors / query descriptors.
+
+    Args:
+        memory: the appearance memory.
+        query: features of the target object's image.
+        positions: neuron positions v^c, shape (m, 2), [px].
+        place_radius: neurons closer than this count as the same place, [px].
+        ratio: Lowe's ratio.
+
+    Returns:
+        m, shape (m,), in [0, 1]; all zeros for an empty query or an empty memory.
+    """
+    if not isinstance(query, FeatureSet):
+        raise ConfigError(f"query: expected a FeatureSet, got {type(query).__name__}")
+    pos = np.asarray(positions, dtype=float)
+    if pos.ndim != 2 or pos.shape[1] != 2:
+        raise ConfigError(f"positions: expected shape (m, 2), got {pos.shape}")
+    if not place_radius >= 0.0:
+        raise ConfigError(f"place_radius: expected >= 0 px, got {place_radius!r}")
+    n = pos.shape[0]
+    scores = np.zeros(n)
+    if len(query) == 0 or memory.n_sets == 0 or n == 0:
+        return scores
+    _check_query_like_memory(query, memory)
+    sets, lengths, owner, norms = memory.matching_arrays()
+    inside = owner < n
+    if not np.any(inside):
+        return scores
+    sets, lengths, owner, norms = sets[inside], lengths[inside], owner[inside], norms[inside]
+    b1, b2 = set_best_two(query.descriptors, sets, lengths, norms)  # (S, q) each
+    binary = query.metric == "hamming"
+    thresh = np.float32(ratio if binary else ratio * ratio)
+    nq = len(query)
+    have = np.unique(owner)
+    col = np.searchsorted(have, owner)
+    near = np.full((have.size, nq), np.inf, np.float32)  # nearest stored descriptor per (place, query)
+    np.minimum.at(near, col, b1)
+    per_set = np.zeros(have.size, np.int64)  # fallback: best per-set ratio-test count of each place
+    np.maximum.at(per_set, col, np.count_nonzero(b1 < thresh * b2, axis=1) * (lengths >= 2))
+    p = pos[have]
+    far = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1]) > place_radius  # (a, a)
+    counts = np.zeros(have.size, np.int64)
+    step = max(1, 2_000_000 // max(1, have.size * nq))
+    for a in range(0, have.size, step):
+        b = min(have.size, a + step)
+        ref = np.where(far[a:b, :, None], near[None, :, :], np.inf).min(axis=1)  # (chunk, q)
+        counts[a:b] = np.count_nonzero(near[a:b] < thresh * ref, axis=1)
+    alone = ~far.any(axis=1)
+    counts[alone] = per_set[alone]
+    scores[have] = counts / float(nq)
+    return scores
