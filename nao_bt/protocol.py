@@ -15,20 +15,24 @@ from py_trees.common import Status
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
-from nao_bt.metrics import TrialResult, score_trial
+from nao_bt.experimenter import drive_oracle, leading_config, open_spot, random_start, settle, waiting_person
+from nao_bt.metrics import TrialResult
 from nao_bt.model.config import MapConfig
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import TREES_DIR
-from nao_bt.runner import TRAJECTORY_COLUMNS, Session
-from nao_bt.types import STOP, Command
+from nao_bt.runner import Session
+from nao_bt.trial_scoring import (
+    GOAL_SUCCESS_M,
+    OBJECT_NODE_RADIUS_PX,
+    PERSON_SUCCESS_M,
+    fetch_stages,
+    follow_figures,
+    map_coverage,
+    score_walk,
+    walked_path,
+)
+from nao_bt.types import STOP
 
-#: The paper's object criterion: the target node lies within this of the object, [px].
-OBJECT_NODE_RADIUS_PX: float = 30.0
-#: Success distance to the person (Habitat-style), [m], centre to centre: the issue's "within 0.5 m
-#: of a person" measured from the robot's torso centre to the person's body edge, the person's
-#: body counted as a 0.25 m radius (the sonar reflex keeps the robot about 0.55-0.6 m from the
-#: person's centre, so 0.5 m centre to centre cannot be reached without touching).
-PERSON_SUCCESS_M: float = 0.75
 #: go_to_person: the person stands at least this far from furniture and walls (open floor), [m]. In a
 #: corner the robot's sonar reflex (0.42 m to anything) keeps it out of PERSON_SUCCESS_M.
 PERSON_MIN_CLEARANCE_M: float = 0.5
@@ -37,8 +41,6 @@ PERSON_MIN_CLEARANCE_M: float = 0.5
 START_MIN_CLEARANCE_M: float = 0.45
 #: find_object: longest walk towards the target node, [s] simulated (success is the target node, not the walk).
 OBJECT_APPROACH_TIME_S: float = 60.0
-#: Success distance to a pixel goal, [m].
-GOAL_SUCCESS_M: float = 0.4
 #: Tasks run by a Protocol method of the same name that the default protocol leaves out.
 EXTRA_PHASES: tuple[str, ...] = ("fetch_object",)
 #: Phases of the default protocol, in order.
@@ -112,44 +114,6 @@ class ProtocolResult:
     interrupted: bool = False
 
 
-def follow_figures(log: Any, row: int, period: float) -> dict[str, Any]:
-    """Distances of a follow_person run from the trajectory log (ground truth).
-
-    Args:
-        log: the session's TrajectoryLog.
-        row: first row of the run.
-        period: control period, [s].
-
-    Returns:
-        mean_distance_m, max_distance_m, standing_baseline_m (mean distance from the robot's first
-        logged position to the person), near_fraction (ticks closer than 0.5 m), stops and
-        stop_distance_m (how often the follow tree's StandStill took over, and the median distance
-        then), person_speed_mps, robot_speed_mps and duration_s.
-    """
-    rx, ry = log.column("robot_x", row), log.column("robot_y", row)
-    px, py = log.column("person_x", row), log.column("person_y", row)
-    if len(rx) == 0:
-        return {"mean_distance_m": math.nan, "max_distance_m": math.nan, "standing_baseline_m": math.nan,
-                "near_fraction": math.nan, "stops": 0, "stop_distance_m": math.nan, "person_speed_mps": math.nan,
-                "robot_speed_mps": math.nan,
-                "duration_s": 0.0}
-    d = np.hypot(rx - px, ry - py)
-    still = np.hypot(rx[0] - px, ry[0] - py)
-    col = TRAJECTORY_COLUMNS.index("active_leaf")
-    standing = np.array([r[col] == "StandStill" for r in log.rows[row:]], dtype=bool)
-    stops = np.flatnonzero(standing[1:] & ~standing[:-1]) + 1  # ticks where the robot stopped near the person
-    duration = len(d) * period
-
-    def walked(x: np.ndarray, y: np.ndarray) -> float:
-        return float(np.nansum(np.hypot(np.diff(x), np.diff(y))))
-
-    return {"mean_distance_m": float(np.nanmean(d)), "max_distance_m": float(np.nanmax(d)),
-            "standing_baseline_m": float(np.nanmean(still)), "near_fraction": float(np.mean(d < 0.5)),
-            "stops": int(stops.size), "stop_distance_m": float(np.median(d[stops])) if stops.size else math.nan,
-            "person_speed_mps": walked(px, py) / duration, "robot_speed_mps": walked(rx, ry) / duration,
-            "duration_s": float(duration)}
-
-
 def tree_path(task: str) -> Path:
     """The tree file of a task name (trees/<task>.xml) or the path itself if it is a file."""
     p = Path(task)
@@ -196,45 +160,17 @@ class Protocol:
         return self.session.run(self._tree(task, main), max_time, self.on_tick)
 
     def _random_start(self, goal_xy: np.ndarray) -> None:
-        grid = self.session.world.occupancy("robot")
-        reach = None
-        for _ in range(200):
-            x, y = grid.random_free_point(self.session.rng)
-            if math.hypot(x - goal_xy[0], y - goal_xy[1]) < self.config.min_start_distance:
-                continue
-            reach = (x, y)
-            if math.isfinite(grid.path_length((x, y), tuple(goal_xy))):
-                break
-        x, y = reach if reach is not None else grid.random_free_point(self.session.rng)
-        yaw = float(self.session.rng.uniform(-math.pi, math.pi))
-        self.session.world.teleport_robot(float(x), float(y), yaw)
-        self.session.command = STOP
+        random_start(self.session, goal_xy, self.config.min_start_distance)
 
     def _settle(self, seconds: float = 1.0) -> None:
         """Let the tracker see the robot after it was placed (stand still)."""
-        world = self.session.world
-        for _ in range(int(round(seconds / world.config.rates.control_period))):
-            obs = world.tick(STOP)
-            self.session.tracker.update(obs.ceiling_image, obs.t)
-
-    def _path_slice(self, start_row: int) -> np.ndarray:
-        log = self.session.log
-        return np.stack([log.column("robot_x", start_row), log.column("robot_y", start_row)], axis=1)
+        settle(self.session, seconds)
 
     def _score(self, task: str, start_row: int, goal_xy: np.ndarray, success_m: float,
                duration: float, success: bool | None = None) -> TrialResult:
         world = self.session.world
-        walked = self._path_slice(start_row)
-        shortest = world.occupancy("robot").path_length(tuple(walked[0]), tuple(goal_xy)) if len(walked) else 0.0
-        if not math.isfinite(shortest):
-            shortest = float(np.linalg.norm(walked[0] - goal_xy))
-        events = self.session.log.events
-        t0 = self.session.log.rows[start_row][0] if start_row < len(self.session.log.rows) else 0.0
-        reflex = sum(1 for e in events if e.get("event") == "reflex_on" and e.get("t", 0.0) >= t0)
-        touching = self.session.log.column("touching", start_row)
-        collisions = int(np.count_nonzero(np.diff(np.concatenate([[0.0], touching])) > 0))  # contact onsets
-        res = score_trial(task, walked, goal_xy, shortest, success_m, duration,
-                          collisions=collisions, reflex_activations=reflex, success=success)
+        walked = walked_path(self.session.log, start_row)
+        res = score_walk(self.session, task, walked, start_row, goal_xy, success_m, duration, success)
         self.result.trials.append(res)
         pix = world.ceiling.floor_to_pixel(walked) if len(walked) else np.zeros((0, 2))
         name = f"{task} #{sum(1 for t in self.result.trials if t.task == task)}"
@@ -261,18 +197,7 @@ class Protocol:
 
     def coverage(self) -> float:
         """Fraction of the person's free floor within 2 sigma of a neuron (pixel space), [1]."""
-        smap = self.session.map
-        if smap is None or smap.n_neurons == 0:
-            return 0.0
-        world = self.session.world
-        grid = world.occupancy("person")
-        cells = np.argwhere(grid.free)
-        pts = grid.cell_to_world(cells)
-        uv = world.ceiling.floor_to_pixel(pts)
-        pos = smap.graph.positions()
-        sigma = smap.config.gwr.sigma
-        d2 = ((uv[:, None, :] - pos[None, :, :]) ** 2).sum(-1).min(axis=1) if len(uv) else np.zeros(0)
-        return float(np.mean(d2 <= (2.0 * sigma) ** 2)) if len(d2) else 0.0
+        return map_coverage(self.session.world, self.session.map)
 
     def explore(self) -> None:
         """Walk to the parts of the map with no appearance yet, learning what they look like."""
@@ -294,19 +219,7 @@ class Protocol:
     def _open_spot(self, min_clearance: float, away_from: np.ndarray | None = None) -> np.ndarray:
         """A random free spot at least min_clearance [m] from furniture and walls (and, with away_from,
         at least min_start_distance from that point and connected to it); any free spot after 200 draws."""
-        grid = self.session.world.occupancy("robot")
-        clearance = grid.distance_field
-        xy = grid.random_free_point(self.session.rng)
-        for _ in range(200):
-            ix, iy = grid.world_to_cell(np.asarray(xy, float).reshape(1, 2))[0]
-            ok = clearance[iy, ix] >= min_clearance
-            if ok and away_from is not None:
-                ok = (math.hypot(xy[0] - away_from[0], xy[1] - away_from[1]) >= self.config.min_start_distance
-                      and math.isfinite(grid.path_length(tuple(xy), tuple(away_from))))
-            if ok:
-                break
-            xy = grid.random_free_point(self.session.rng)
-        return np.asarray(xy, float)
+        return open_spot(self.session, min_clearance, self.config.min_start_distance, away_from)
 
     def go_to_person(self) -> None:
         """Navigate to the standing person from random starts.
@@ -413,51 +326,13 @@ class Protocol:
                 session.io.client.set("target", None)
                 session.io.client.set("query", query)
                 self._run("fetch_object", self.config.fetch_time, "fetch_object", main="FetchObject")
-                details.append(self._fetch_stages(name, goal, row, n_ev, world.t - t0))
+                details.append(fetch_stages(session, name, goal, row, n_ev, world.t - t0))
         world.set_person_walking(True)
         stages = ("found", "node_reached", "seen", "close", "grasped", "at_person", "delivered")
         self.result.extra["fetch_object"] = {
             "stage_success": {k: round(float(np.mean([d[k] for d in details])), 3) if details else math.nan
                               for k in stages},
             "trials": details,
-        }
-
-    def _fetch_stages(self, name: str, goal: np.ndarray, row: int, n_ev: int, duration: float) -> dict[str, Any]:
-        """Score one fetch trial's stages from its events and the logged ground truth (see fetch_object)."""
-        session, world = self.session, self.session.world
-        events = session.log.events[n_ev:]
-
-        def first(kind: str, **match: Any) -> dict[str, Any] | None:
-            return next((e for e in events if e.get("event") == kind
-                         and all(e.get(k) == v for k, v in match.items())), None)
-
-        smap = session.map
-        match = first("object_match")
-        err = math.inf
-        if match is not None and smap is not None and 0 <= match["node"] < smap.n_neurons:
-            obj_px = world.ceiling.floor_to_pixel(goal.reshape(1, 2))[0]
-            err = float(np.linalg.norm(smap.graph.positions()[match["node"]] - obj_px))
-        find_end = first("trial_end", label="find_object")
-        person_end = first("trial_end", label="go_to_person")
-        times = session.log.column("t", row)
-        grasp = first("grasp_start")
-        reach = math.nan
-        if grasp is not None and len(times):
-            k = row + int(np.searchsorted(times, grasp["t"]))
-            k = min(k, len(session.log.rows) - 1)
-            rx, ry = session.log.column("robot_x", k, k + 1)[0], session.log.column("robot_y", k, k + 1)[0]
-            reach = float(math.hypot(rx - goal[0], ry - goal[1]))
-        gt = world.ground_truth()
-        released = first("released") is not None and first("grasped") is not None
-        at_person = math.hypot(gt.robot_x - gt.person_x, gt.robot_y - gt.person_y)
-        return {
-            "object": name, "node_error_px": round(err, 1), "found": err <= OBJECT_NODE_RADIUS_PX,
-            "node_reached": find_end is not None and find_end["status"] == "SUCCESS",
-            "seen": first("object_seen") is not None, "close": first("object_reached") is not None,
-            "reach_m": round(reach, 3), "grasped": first("grasped") is not None,
-            "at_person": person_end is not None and person_end["status"] == "SUCCESS",
-            "delivered": released and gt.holding is None and at_person <= PERSON_SUCCESS_M,
-            "robot_to_person_m": round(at_person, 2), "time_s": round(duration, 1),
         }
 
     def narrow_path(self) -> None:
@@ -503,34 +378,7 @@ class Protocol:
         Returns:
             Time to reach the goal, [s] (nan if not reached within max_time).
         """
-        world, session = self.session.world, self.session
-        session.phase = "oracle"
-        x, y, _ = world.nao.pose()
-        path = np.asarray(world.occupancy("robot").shortest_path((x, y), tuple(goal)), float)
-        t0 = world.t
-        k = 0
-        while world.t - t0 < max_time and len(path):
-            x, y, yaw = world.nao.pose()
-            if math.hypot(goal[0] - x, goal[1] - y) <= success_m:
-                session.command = STOP
-                return world.t - t0
-            while k < len(path) - 1 and math.hypot(path[k][0] - x, path[k][1] - y) < 0.25:
-                k += 1
-            err = math.remainder(math.atan2(path[k][1] - y, path[k][0] - x) - yaw, 2 * math.pi)
-            fwd = max(0.0, math.cos(err)) if abs(err) < 0.8 else 0.0
-            session.command = Command(x=fwd, theta=float(np.clip(2.0 * err, -1.0, 1.0)))
-            obs = world.tick(session.command)
-            est = session.tracker.update(obs.ceiling_image, obs.t)
-            session._record(obs, est)
-        session.command = STOP
-        return math.nan
-
-    def _leading_config(self, walking: Any) -> Any:
-        """The person's walking parameters while leading the robot (ProtocolConfig.follow_*)."""
-        c = self.config
-        return dataclasses.replace(walking, speed_min=c.follow_speed_min, speed_max=c.follow_speed_max,
-                                   pause_probability=c.follow_pause_probability, pause_min=c.follow_pause_min,
-                                   pause_max=c.follow_pause_max)
+        return drive_oracle(self.session, goal, max_time, success_m)
 
     def follow_person(self) -> None:
         """Follow the walking person for follow_time, re-planning every tick; report the distances.
@@ -551,14 +399,14 @@ class Protocol:
         saved = None
         if self.config.follow_lead and person is not None and person.config.trajectory_csv is None:
             saved = person.config
-            person.config = self._leading_config(saved)
+            person.config = leading_config(saved, self.config)
             world.set_person_walking(False)  # the next legs start from where the person stands, at the new pace
         world.set_person_walking(True)
         row = len(session.log.rows)
         waits = [0]
         on_tick = self.on_tick
         if saved is not None and self.config.follow_wait_m > 0:
-            on_tick = self._waiting_person(waits)
+            on_tick = waiting_person(world, self.config, waits, self.on_tick)
         try:
             session.phase = "follow_person"
             session.run(self._tree("follow_person"), self.config.follow_time, on_tick)
@@ -570,33 +418,6 @@ class Protocol:
         self.result.follow = follow_figures(session.log, row, world.config.rates.control_period)
         self.result.follow["person_leads"] = saved is not None
         self.result.follow["person_waits"] = waits[0]
-
-    def _waiting_person(self, waits: list[int]) -> Callable[[Session], None]:
-        """A tick callback with which the leading person waits for a robot more than follow_wait_m behind.
-
-        Args:
-            waits: a one-element counter of the waits, incremented in place.
-
-        Returns:
-            The callback (it also calls the protocol's own on_tick).
-        """
-        world, cfg = self.session.world, self.config
-        state = {"waiting": False}
-
-        def tick(session: Session) -> None:
-            gt = world.ground_truth()
-            d = math.hypot(gt.robot_x - gt.person_x, gt.robot_y - gt.person_y)
-            if not state["waiting"] and d > cfg.follow_wait_m:
-                world.set_person_walking(False)
-                state["waiting"] = True
-                waits[0] += 1
-            elif state["waiting"] and d <= cfg.follow_resume_m:
-                world.set_person_walking(True)  # on along a new leg from where it waited
-                state["waiting"] = False
-            if self.on_tick is not None:
-                self.on_tick(session)
-
-        return tick
 
     def run_task(self, task: str, query_image: np.ndarray | None = None, max_time: float | None = None,
                  query_label: str = "query") -> ProtocolResult:

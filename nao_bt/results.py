@@ -20,7 +20,7 @@ from nao_bt.cli import run_main
 from nao_bt.errors import ConfigError
 from nao_bt.io import atomic_write_text
 from nao_bt.paths import HOME_WORLD, ROOT
-from nao_bt.protocol import PERSON_SUCCESS_M
+from nao_bt.trial_scoring import PERSON_SUCCESS_M
 
 
 def parse_seeds(text: str) -> list[int]:

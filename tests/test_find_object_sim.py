@@ -18,10 +18,11 @@ from nao_bt.bt.blackboard import Query
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import WORLDS_DIR
-from nao_bt.protocol import OBJECT_NODE_RADIUS_PX, Protocol
+from nao_bt.protocol import Protocol
 from nao_bt.runner import Session
 from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
+from nao_bt.trial_scoring import OBJECT_NODE_RADIUS_PX
 
 #: Where the robot looks around: (x [m], y [m], yaw [deg]). The first is 0.75 m south of the book,
 #: facing it across the tea table; the others are elsewhere in the room (the far places of Eq. 28's test).

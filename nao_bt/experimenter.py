@@ -1,0 +1,166 @@
+"""The experimenter's ground-truth actions: placing robot and person, letting the tracker settle, the oracle drive, the leading person."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from nao_bt.runner import Session
+from nao_bt.types import STOP, Command
+
+if TYPE_CHECKING:
+    from nao_bt.protocol import ProtocolConfig
+
+
+def random_start(session: Session, goal_xy: np.ndarray, min_start_distance: float) -> None:
+    """Place the robot at a random free spot, facing a random direction, and stop it.
+
+    The spot lies at least ``min_start_distance`` from the goal and, if one is found within 200
+    draws, has a path to it.
+
+    Args:
+        session: the run loop (its world, rng and command).
+        goal_xy: goal position, shape (2,), [m].
+        min_start_distance: shortest straight-line distance to the goal, [m].
+    """
+    grid = session.world.occupancy("robot")
+    reach = None
+    for _ in range(200):
+        x, y = grid.random_free_point(session.rng)
+        if math.hypot(x - goal_xy[0], y - goal_xy[1]) < min_start_distance:
+            continue
+        reach = (x, y)
+        if math.isfinite(grid.path_length((x, y), tuple(goal_xy))):
+            break
+    x, y = reach if reach is not None else grid.random_free_point(session.rng)
+    yaw = float(session.rng.uniform(-math.pi, math.pi))
+    session.world.teleport_robot(float(x), float(y), yaw)
+    session.command = STOP
+
+
+def open_spot(session: Session, min_clearance: float, min_start_distance: float,
+              away_from: np.ndarray | None = None) -> np.ndarray:
+    """A random free spot with clearance from furniture and walls; any free spot after 200 draws.
+
+    Args:
+        session: the run loop (its world and rng).
+        min_clearance: shortest distance to furniture and walls, [m].
+        min_start_distance: with ``away_from``, shortest distance to that point, [m].
+        away_from: a point, shape (2,), [m], the spot must be far from and connected to, or None.
+
+    Returns:
+        The spot, shape (2,), [m].
+    """
+    grid = session.world.occupancy("robot")
+    clearance = grid.distance_field
+    xy = grid.random_free_point(session.rng)
+    for _ in range(200):
+        ix, iy = grid.world_to_cell(np.asarray(xy, float).reshape(1, 2))[0]
+        ok = clearance[iy, ix] >= min_clearance
+        if ok and away_from is not None:
+            ok = (math.hypot(xy[0] - away_from[0], xy[1] - away_from[1]) >= min_start_distance
+                  and math.isfinite(grid.path_length(tuple(xy), tuple(away_from))))
+        if ok:
+            break
+        xy = grid.random_free_point(session.rng)
+    return np.asarray(xy, float)
+
+
+def settle(session: Session, seconds: float = 1.0) -> None:
+    """Let the tracker see the robot after it was placed (the robot stands still, nothing is logged).
+
+    Args:
+        session: the run loop (its world and tracker).
+        seconds: how long to stand, [s] simulated.
+    """
+    world = session.world
+    for _ in range(int(round(seconds / world.config.rates.control_period))):
+        obs = world.tick(STOP)
+        session.tracker.update(obs.ceiling_image, obs.t)
+
+
+def drive_oracle(session: Session, goal: np.ndarray, max_time: float, success_m: float) -> float:
+    """Drive along the robot-feasible shortest path with ground truth (the paper's 'manual control').
+
+    Args:
+        session: the run loop (its world, tracker and log; every tick is recorded).
+        goal: goal position, shape (2,), [m].
+        max_time: time budget, [s] simulated.
+        success_m: stop within this distance of the goal, [m].
+
+    Returns:
+        Time to reach the goal, [s] (nan if not reached within max_time).
+    """
+    world = session.world
+    session.phase = "oracle"
+    x, y, _ = world.nao.pose()
+    path = np.asarray(world.occupancy("robot").shortest_path((x, y), tuple(goal)), float)
+    t0 = world.t
+    k = 0
+    while world.t - t0 < max_time and len(path):
+        x, y, yaw = world.nao.pose()
+        if math.hypot(goal[0] - x, goal[1] - y) <= success_m:
+            session.command = STOP
+            return world.t - t0
+        while k < len(path) - 1 and math.hypot(path[k][0] - x, path[k][1] - y) < 0.25:
+            k += 1
+        err = math.remainder(math.atan2(path[k][1] - y, path[k][0] - x) - yaw, 2 * math.pi)
+        fwd = max(0.0, math.cos(err)) if abs(err) < 0.8 else 0.0
+        session.command = Command(x=fwd, theta=float(np.clip(2.0 * err, -1.0, 1.0)))
+        obs = world.tick(session.command)
+        est = session.tracker.update(obs.ceiling_image, obs.t)
+        session._record(obs, est)
+    session.command = STOP
+    return math.nan
+
+
+def leading_config(walking: Any, config: ProtocolConfig) -> Any:
+    """The person's walking parameters while leading the robot (ProtocolConfig.follow_*).
+
+    Args:
+        walking: the person's PersonConfig.
+        config: the protocol's configuration (follow_speed_*, follow_pause_*).
+
+    Returns:
+        A copy of ``walking`` with the leading speeds and pauses; every other field unchanged.
+    """
+    c = config
+    return dataclasses.replace(walking, speed_min=c.follow_speed_min, speed_max=c.follow_speed_max,
+                               pause_probability=c.follow_pause_probability, pause_min=c.follow_pause_min,
+                               pause_max=c.follow_pause_max)
+
+
+def waiting_person(world: Any, config: ProtocolConfig, waits: list[int],
+                   on_tick: Callable[[Session], None] | None = None) -> Callable[[Session], None]:
+    """A tick callback with which the leading person waits for a robot more than follow_wait_m behind.
+
+    Args:
+        world: the simulated home (ground truth, set_person_walking).
+        config: the protocol's configuration (follow_wait_m, follow_resume_m).
+        waits: a one-element counter of the waits, incremented in place.
+        on_tick: a further progress callback to call every tick, or None.
+
+    Returns:
+        The callback.
+    """
+    cfg = config
+    state = {"waiting": False}
+
+    def tick(session: Session) -> None:
+        gt = world.ground_truth()
+        d = math.hypot(gt.robot_x - gt.person_x, gt.robot_y - gt.person_y)
+        if not state["waiting"] and d > cfg.follow_wait_m:
+            world.set_person_walking(False)
+            state["waiting"] = True
+            waits[0] += 1
+        elif state["waiting"] and d <= cfg.follow_resume_m:
+            world.set_person_walking(True)  # on along a new leg from where it waited
+            state["waiting"] = False
+        if on_tick is not None:
+            on_tick(session)
+
+    return tick

@@ -1,0 +1,45 @@
+"""Tests of the experimenter's ground-truth actions (the leading person's pace and waits), nao_bt/experimenter.py."""
+
+from __future__ import annotations
+
+from nao_bt.experimenter import leading_config, waiting_person
+from nao_bt.protocol import ProtocolConfig
+from nao_bt.sim.person import PersonConfig
+
+
+def test_leading_pace_replaces_only_speed_and_pauses():
+    """The leading person's walking parameters are the config's follow_* values; the rest stays."""
+    cfg = ProtocolConfig(follow_speed_min=0.1, follow_speed_max=0.15, follow_pause_probability=0.9,
+                         follow_pause_min=1.0, follow_pause_max=4.0)
+    base = PersonConfig()
+    lead = leading_config(base, cfg)
+    assert (lead.speed_min, lead.speed_max, lead.pause_probability, lead.pause_min, lead.pause_max) == (
+        0.1, 0.15, 0.9, 1.0, 4.0)
+    assert lead.accel == base.accel and lead.height == base.height
+
+
+class FakeWorld:
+    """Ground truth with a movable robot and a record of set_person_walking calls."""
+
+    def __init__(self) -> None:
+        self.robot = (0.0, 0.0)
+        self.calls: list[bool] = []
+
+    def ground_truth(self):
+        return type("GT", (), {"robot_x": self.robot[0], "robot_y": self.robot[1], "person_x": 2.0,
+                               "person_y": 0.0})()
+
+    def set_person_walking(self, walking: bool, at=None) -> None:
+        self.calls.append(walking)
+
+
+def test_leading_person_waits_for_a_robot_left_behind_and_walks_on_when_it_comes():
+    """The person stops once the robot is over follow_wait_m away and walks again within follow_resume_m."""
+    world = FakeWorld()
+    waits = [0]
+    tick = waiting_person(world, ProtocolConfig(follow_wait_m=1.5, follow_resume_m=1.0), waits)
+    tick(None)  # robot 2 m behind: wait
+    tick(None)  # still waiting: no second call
+    world.robot = (1.2, 0.0)  # 0.8 m: walk on
+    tick(None)
+    assert world.calls == [False, True] and waits == [1]
