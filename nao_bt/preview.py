@@ -118,6 +118,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, required=True, help="folder for ceiling.png, head.png, occupancy.png")
     parser.add_argument("--seed", type=int, default=None, help="seed (default: the world file's)")
     parser.add_argument("--seconds", type=float, default=3.0, help="simulated seconds timed, [s]")
+    parser.add_argument("--photos", action="store_true",
+                        help="also write photos/<object>.png: each object seen from 1 m and 30 deg off its front, "
+                             "query images for find_object and fetch_object")
     args = parser.parse_args(argv)
     if not args.seconds > 0:
         raise ConfigError(f"--seconds: expected a positive number, got {args.seconds}")
@@ -138,6 +141,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"ceiling camera: {world.ceiling!r}")
         print(f"free floor: robot {robot.free_fraction:.0%}, person {person.free_fraction:.0%} "
               f"(clearances {robot.clearance:.2f} m, {person.clearance:.2f} m)")
+        photos = {o.name: world.render_object_photo(o.name, distance=1.0, angle_deg=30.0)
+                   for o in cfg.objects} if args.photos else {}
         sim, wall = measure_speed(world, args.seconds)
         print(f"speed: {sim:.1f} simulated s in {wall:.2f} s wall = {sim / wall:.2f}x real time "
               f"(person and robot walking, cameras on)")
@@ -145,6 +150,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name, img in (("ceiling.png", ceiling), ("head.png", head), ("occupancy.png", occ)):
         write_png(args.out / name, img)
         print(f"wrote {args.out / name}")
+    if photos:
+        (args.out / "photos").mkdir(exist_ok=True)
+        for name, img in photos.items():
+            write_png(args.out / "photos" / f"{name}.png", img)
+        print(f"wrote {len(photos)} object photos to {args.out / 'photos'}")
     return 0
 
 

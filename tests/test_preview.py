@@ -61,3 +61,17 @@ def test_occupancy_picture_marks_person_only_cells() -> None:
     row = (4 - 1 - 1) * 4 + 2  # row 0 of the grid is the south edge, drawn at the bottom
     assert tuple(right[row, 2 * 4 + 2]) == (255, 200, 60)
     assert tuple(img[20 + 3 * 4 + 2, 2]) == (220, 0, 0)
+
+
+def test_photos_option_writes_one_loadable_query_per_object(tmp_path: Path) -> None:
+    """--photos writes photos/<object>.png for every world object, each accepted as a query image."""
+    from nao_bt.perception.features import load_query_image
+    from nao_bt.sim.loader import load_world
+
+    out = tmp_path / "prev"
+    assert run_main(main, [str(HOME_WORLD), "--out", str(out), "--seconds", "0.1", "--photos"]) == 0
+    names = {o.name for o in load_world(HOME_WORLD).objects}
+    written = {f.stem for f in (out / "photos").glob("*.png")}
+    assert written == names
+    img = load_query_image(out / "photos" / "book.png")
+    assert img.shape == (240, 320, 3) and img.std() > 10
