@@ -441,6 +441,8 @@ class Protocol:
                 self.learn_map()
             if query_image is not None:
                 session.io.client.set("query", Query(query_label, session.extractor.extract(query_image)))
+                if Path(task).stem in ("find_object", "fetch_object") and session.map.appearance.n_sets == 0:
+                    self.explore()  # a map learned only by watching has no appearance to match the query with
             if task in PHASES + EXTRA_PHASES and query_image is None:
                 getattr(self, task)()
                 return self.result

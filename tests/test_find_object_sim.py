@@ -104,3 +104,24 @@ def test_featureless_photo_gives_no_target(explored):
     status, target, events = find(explored, blank)
     assert status == Status.FAILURE and target is None
     assert [e["reason"] for e in events if e["event"] == "object_not_found"] == ["featureless query"]
+
+
+def test_query_task_on_a_map_without_appearance_explores_first() -> None:
+    """find_object with a query image on a map learned only by watching runs the explore phase before matching."""
+    import dataclasses
+
+    from nao_bt.protocol import ProtocolConfig
+
+    world = World(load_world(WORLDS_DIR / "home.yaml"), seed=4)
+    try:
+        smap = SensorimotorMap()
+        smap.learn_trajectory(person_walk_pixels(world, np.random.default_rng(4), legs=20))
+        assert smap.appearance.n_sets == 0
+        session = Session(world, seed=4, sensorimotor_map=smap)
+        protocol = Protocol(session, dataclasses.replace(ProtocolConfig(), explore_time=2.0))
+        photo = world.render_object_photo("book", distance=1.0, angle_deg=30.0)
+        result = protocol.run_task("find_object", query_image=photo, max_time=1.0, query_label="book")
+        assert "explore" in result.extra and result.extra["explore"]["time_s"] >= 1.9
+        assert "find_object" in result.extra
+    finally:
+        world.close()
