@@ -120,18 +120,28 @@ def summarize(runs: dict[int, dict[str, Any]], walls: dict[int, float] | None = 
     out += ["", "## Narrow path (the paper's Figures 7 and 8B)", "",
             "Time to the person behind the 25 cm gap between sofa and tea table, trial by trial from the same "
             "start, and a shortest-path oracle with ground truth (the paper's manual control).", "",
-            "| seed | trial times [s] | oracle [s] |", "|---|---|---|"]
+            "A trial that did not reach the person shows how it ended: the time it used and how far from the person "
+            "it was left. Reflex activations per trial in brackets.", "",
+            "| seed | trial 1 [s] | trial 2 [s] | trial 3 [s] | oracle [s] |", "|---|---|---|---|---|"]
     for s in seeds:
         npx = runs[s].get("extra", {}).get("narrow_path", {})
-        if isinstance(npx, dict):
-            times = ", ".join(_fmt(x, ".1f") for x in npx.get("trial_times_s", []))
-            out.append(f"| {s} | {times} | {_fmt(npx.get('oracle_time_s', math.nan), '.1f')} |")
-    out += ["", "## follow_person", "", "| seed | mean distance [m] | max distance [m] | duration [s] |",
-            "|---|---|---|---|"]
+        nts = [t for t in runs[s].get("trials", []) if t["task"] == "narrow_path"]
+        if isinstance(npx, dict) and (nts or npx):
+            cells = [_narrow_cell(t) for t in nts] or [_fmt(x, ".1f") for x in npx.get("trial_times_s", [])]
+            cells += [""] * max(0, 3 - len(cells))
+            out.append(f"| {s} | {' | '.join(cells)} | {_fmt(npx.get('oracle_time_s', math.nan), '.1f')} |")
+    out += ["", "## follow_person", "",
+            "Mean distance from the robot's torso to the person's centre while the person walks for the duration; "
+            "*standing* is the same mean for a robot that stays at its start (same walk of the person).", "",
+            "| seed | person leads | mean distance [m] | standing [m] | max distance [m] | person speed [m/s] "
+            "| robot speed [m/s] | duration [s] |", "|---|---|---|---|---|---|---|---|"]
     for s in seeds:
         f = runs[s].get("follow", {})
         if f:
-            out.append(f"| {s} | {_fmt(f.get('mean_distance_m', math.nan))} | {_fmt(f.get('max_distance_m', math.nan))} "
+            lead = {True: "yes", False: "no"}.get(f.get("person_leads"), "n/a")
+            out.append(f"| {s} | {lead} | {_fmt(f.get('mean_distance_m', math.nan))} "
+                       f"| {_fmt(f.get('standing_baseline_m', math.nan))} | {_fmt(f.get('max_distance_m', math.nan))} "
+                       f"| {_fmt(f.get('person_speed_mps', math.nan))} | {_fmt(f.get('robot_speed_mps', math.nan))} "
                        f"| {_fmt(f.get('duration_s', math.nan), '.0f')} |")
     if walls:
         out += ["", "## Run time", "",
@@ -142,6 +152,15 @@ def summarize(runs: dict[int, dict[str, Any]], walls: dict[int, float] | None = 
             if s in walls:
                 out.append(f"| {s} | {walls[s] / 60:.1f} | {_fmt(runs[s].get('sim_time_s', math.nan) / 60, '.1f')} |")
     return "\n".join(out) + "\n"
+
+
+def _narrow_cell(t: dict[str, Any]) -> str:
+    """One narrow-path trial: its time, or how it ended when it did not reach the person; reflex count."""
+    flex = f" ({t.get('reflex_activations', 0)})"
+    if t.get("success"):
+        return _fmt(t.get("time_to_goal", math.nan), ".1f") + flex
+    return (f"not reached: {_fmt(t.get('time_to_goal', math.nan), '.0f')} s, "
+            f"{_fmt(t.get('final_distance', math.nan))} m left" + flex)
 
 
 def _provenance(jobs: int) -> str:

@@ -47,3 +47,15 @@ def test_summary_shows_wall_time_in_minutes() -> None:
     runs = {3: {"world": "/tmp/x/worlds/home.yaml", "map": {}, "trials": [], "sim_time_s": 1200.0}}
     text = summarize(runs, walls={3: 600.0}, provenance="Measured today.")
     assert "| 3 | 10.0 | 20.0 |" in text and "Measured today." in text and "`worlds/home.yaml`" in text
+
+
+def test_summary_says_how_a_failed_narrow_trial_ended() -> None:
+    """A narrow-path trial that missed the person shows its time and remaining distance instead of a time to goal."""
+    ok = {"task": "narrow_path", "success": True, "time_to_goal": 40.0, "final_distance": 0.6,
+          "reflex_activations": 2}
+    miss = {"task": "narrow_path", "success": False, "time_to_goal": 120.0, "final_distance": 1.63,
+            "reflex_activations": 9}
+    runs = {1: {"world": "w", "map": {}, "trials": [miss, ok],
+                "extra": {"narrow_path": {"oracle_time_s": 28.0}}}}
+    text = summarize(runs)
+    assert "| 1 | not reached: 120 s, 1.63 m left (9) | 40.0 (2) |  | 28.0 |" in text
