@@ -193,6 +193,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--person-trials", type=int, default=4, help="go_to_person trials per seed (5 seeds x 4 = 20)")
     ap.add_argument("--summarize-only", action="store_true", help="only rewrite the page from existing runs")
+    ap.add_argument("--notes", type=Path, default=ROOT / "docs" / "results_notes.md",
+                    help="hand-written reading of the figures, appended to the page if the file exists")
     args = ap.parse_args(argv)
     seeds = parse_seeds(args.seeds)
     if not args.world.is_file():
@@ -224,6 +226,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise ConfigError(f"no metrics.json under {args.runs}")
     cmd = (f"python -m nao_bt.results --seeds {args.seeds} --person-trials {args.person_trials}")
     text = summarize(runs, walls, provenance) + f"\nCommand: `{cmd}`\n"
+    if args.notes.is_file():
+        text += "\n" + args.notes.read_text(encoding="utf-8")
     atomic_write_text(args.out, text)
     print(f"wrote {args.out}")
     return 0
