@@ -192,6 +192,16 @@ def test_orientation_estimate_arrow_follows_o_p(tiny_robot: RobotModel) -> None:
     assert canvas.visible["/meshcat/dnf/orientation"] is True
 
 
+def test_distractor_is_drawn_where_it_stands_and_hidden_without_one(tiny_robot: RobotModel) -> None:
+    """A frame with a distractor pose shows a second mannequin there; a frame without one hides it."""
+    painter, canvas = painter_for(tiny_robot)
+    painter.draw(square_map(person_pose=(0.5, 0.5, 0.0), distractor_pose=(-1.5, 2.0)), clock=0.0)
+    assert canvas.visible["/meshcat/distractor"] is True and canvas.visible["/meshcat/person"] is True
+    np.testing.assert_allclose(canvas.transforms["/meshcat/distractor"][:2, 3], [-1.5, 2.0])
+    painter.draw(square_map(t=0.1, person_pose=(0.5, 0.5, 0.0)), clock=0.1)
+    assert canvas.visible["/meshcat/distractor"] is False
+
+
 def test_sonar_cone_tint_follows_reading(tiny_robot: RobotModel) -> None:
     """A 0.35 m reading shows the red 'near' fan, a 1.5 m reading the green 'far' fan, each as long as the reading."""
     painter, canvas = painter_for(tiny_robot)
@@ -554,7 +564,7 @@ def fake_session(t: float = 1.0, plan_t: float = 1.0, weights: tuple[float, ...]
 
     config = SimpleNamespace(rates=RatesConfig(), room=RoomConfig(), furniture=(), objects=())
     gt = SimpleNamespace(robot_x=0.5, robot_y=0.2, robot_yaw=0.1, person_x=-1.0, person_y=0.3, person_yaw=0.0,
-                         objects={"cup": (1.0, 1.0, 0.5)}, holding=None)
+                         distractor_x=math.nan, distractor_y=math.nan, objects={"cup": (1.0, 1.0, 0.5)}, holding=None)
     nao = SimpleNamespace(joint_positions=lambda: {"HeadYaw": 0.2},
                           link_pose=lambda name: (np.array([0.5, 0.2, 0.31]), np.array([0, 0, 0, 1.0])))
     world = SimpleNamespace(t=t, config=config, ceiling=SimpleNamespace(pixel_to_floor=to_floor),

@@ -111,6 +111,7 @@ class VizFrame:
         robot_hyp_weights: their weights, shape (n,), [1] (None = equal).
         robot_heading_estimate: the tracker's orientation O^p as a world yaw, [rad], or None.
         person_pose: ground-truth (x, y[, yaw]) of the person, [m], [rad].
+        distractor_pose: ground-truth (x, y[, yaw]) of the second person (world option), [m], [rad].
         person_hyps: the tracker's person hypotheses, shape (n, 2), [m].
         person_hyp_weights: their weights, shape (n,), [1].
         map_nodes_xy: neuron positions placed on the floor, shape (m, 2), [m].
@@ -134,6 +135,7 @@ class VizFrame:
     robot_hyp_weights: np.ndarray | None = None
     robot_heading_estimate: float | None = None
     person_pose: tuple[float, ...] | None = None
+    distractor_pose: tuple[float, ...] | None = None
     person_hyps: np.ndarray | None = None
     person_hyp_weights: np.ndarray | None = None
     map_nodes_xy: np.ndarray | None = None
@@ -155,6 +157,7 @@ class VizFrame:
         put(self, "t", float(self.t))
         put(self, "robot_pose", _pose("robot_pose", self.robot_pose, 3))
         put(self, "person_pose", _pose("person_pose", self.person_pose, 2))
+        put(self, "distractor_pose", _pose("distractor_pose", self.distractor_pose, 2))
         put(self, "robot_joints", {str(k): float(v) for k, v in dict(self.robot_joints).items()})
         put(self, "object_positions",
             {str(k): tuple(float(c) for c in v) for k, v in dict(self.object_positions).items()})

@@ -108,6 +108,8 @@ class RunViewer:
         if math.isfinite(gt.person_x) and math.isfinite(gt.person_y):
             yaw = gt.person_yaw if math.isfinite(gt.person_yaw) else 0.0
             fields["person_pose"] = (gt.person_x, gt.person_y, yaw)
+        if math.isfinite(gt.distractor_x) and math.isfinite(gt.distractor_y):
+            fields["distractor_pose"] = (gt.distractor_x, gt.distractor_y)
         if obs is not None:
             fields["sonar_m"] = np.asarray(obs.sonar_m, float)
         if est is not None:

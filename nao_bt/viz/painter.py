@@ -115,6 +115,8 @@ class Painter:
             self._place("robot/links/torso", [box_part("body", (0.1, 0.15, 0.35), (0, 0, 0), (0.93, 0.93, 0.93))])
         self._place("person", person_parts())
         c.show("person", False)
+        self._place("distractor", person_parts(legs=(0.62, 0.55, 0.38), head=(0.12, 0.09, 0.07)))  # khaki, dark hair
+        c.show("distractor", False)
         self._place("", [Part(f"dnf/{p.name}", p.obj, p.matrix) for p in self.dnf_layer.parts()])
         self._place("", self.sonar_layer.parts())
         for path in ("robot", "dnf", "label", "estimate/robot", "estimate/person"):
@@ -138,13 +140,13 @@ class Painter:
             self._last_joints = dict(frame.robot_joints)
 
     def _draw_person(self, frame: VizFrame) -> None:
-        if frame.person_pose is None:
-            self.canvas.show("person", False)
-            return
-        x, y = frame.person_pose[:2]
-        yaw = frame.person_pose[2] if len(frame.person_pose) > 2 else 0.0
-        self.canvas.show("person", True)
-        self.canvas.move("person", transform(x, y, 0.0, yaw))
+        for path, pose in (("person", frame.person_pose), ("distractor", frame.distractor_pose)):
+            if pose is None:
+                self.canvas.show(path, False)
+                continue
+            yaw = pose[2] if len(pose) > 2 else 0.0
+            self.canvas.show(path, True)
+            self.canvas.move(path, transform(pose[0], pose[1], 0.0, yaw))
 
     def _draw_objects(self, frame: VizFrame) -> None:
         for name, (x, y, z) in frame.object_positions.items():

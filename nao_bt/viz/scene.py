@@ -188,11 +188,17 @@ def object_parts(o: Any) -> list[Part]:
     return [box_part("body", (length, depth, height), (0, 0, 0), o.colour, texture=o.texture)]
 
 
-def person_parts(height: float = 1.7) -> list[Part]:
-    """A mannequin with the tracked orange shirt, origin on the floor between the feet, facing +x."""
+def person_parts(height: float = 1.7, legs: tuple[float, float, float] = (0.25, 0.27, 0.45),
+                 head: tuple[float, float, float] = (0.93, 0.78, 0.65)) -> list[Part]:
+    """A mannequin with the tracked orange shirt, origin on the floor between the feet, facing +x.
+
+    Args:
+        height: standing height, [m].
+        legs: trousers colour, RGB in [0, 1].
+        head: head colour (skin or hair), RGB in [0, 1].
+    """
     s = height / 1.7
-    legs = (0.25, 0.27, 0.45)
-    skin = (0.93, 0.78, 0.65)
+    skin = head
     return [
         box_part("leg_l", (0.12 * s, 0.11 * s, 0.8 * s), (0, 0.065 * s, 0.4 * s), legs),
         box_part("leg_r", (0.12 * s, 0.11 * s, 0.8 * s), (0, -0.065 * s, 0.4 * s), legs),
