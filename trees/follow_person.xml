@@ -25,12 +25,16 @@
             <ReactiveFallback name="KeepClose">
               <ReactiveSequence name="CloseEnough">
                 <ReactiveFallback name="Near">
-                  <GoalReached distance_m="0.75"/>
+                  <PersonNear stop_m="0.75" resume_m="0.9"/>
                   <TargetInSonarRange sonar_m="0.47" max_distance_m="0.8"/>
                 </ReactiveFallback>
                 <StandStill/>
               </ReactiveSequence>
-              <SubTree ID="SafeNavigation" goal_px="0"/>
+              <ReactiveFallback name="ReflexOverFollowing">
+                <SonarReflex/>
+                <SteerToPerson max_distance_m="8.0" corridor_px="6" backout_speed="1.0" handover_seconds="1.5"/>
+                <NavigateDNF goal_distance="0"/>
+              </ReactiveFallback>
             </ReactiveFallback>
           </ReactiveSequence>
         </Timeout>

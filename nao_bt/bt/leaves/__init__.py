@@ -3,6 +3,7 @@
 from nao_bt.bt.leaves import (  # noqa: F401
     approach_object,
     explore,
+    follow,
     grasp,
     learning,
     navigate,
