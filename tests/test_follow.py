@@ -122,7 +122,7 @@ def test_steer_backs_out_when_something_nearer_than_the_person_is_ahead(tmp_path
 
 def test_steer_hands_over_when_something_is_ahead_without_back_out(tmp_path, smap):
     """With backout_speed 0, an obstacle nearer than the person makes SteerToPerson fail (the DNF leads)."""
-    h = steer(tmp_path, smap)
+    h = steer(tmp_path, smap, 'backout_speed="0"')
     h.tick(observation(0.0, sonar=(0.2, 0.2)), estimate((60, 120), math.pi / 2, person_xy=(60 + 2 * PX_PER_M, 120)))
     assert h.tree.root.status == Status.FAILURE
 

@@ -1,9 +1,12 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Follow the walking person for two minutes: the target moves, the robot re-plans every tick
-     (SetTargetPerson and NavigateDNF run on every tick under ReactiveSequence), stands still while
-     close enough (0.75 m on the floor from the ceiling estimate, or the sonars see the person just
-     ahead within 0.8 m) and walks again when the person moves away. The stop comes before the
-     sonar reflex (0.52-0.63 m from the person's centre), so the robot does not back away. -->
+<!-- Follow the walking person for two minutes: the target moves and is reset every tick (SetTargetPerson
+     under ReactiveSequence). The robot stands still while close enough (PersonNear: 0.75 m on the floor from
+     the ceiling estimates, then until the person is 0.9 m away; or the sonars see the person just ahead
+     within 0.8 m): the stop comes before the sonar reflex (0.52-0.63 m from the person's centre), so the
+     robot does not back away. Otherwise the reflex first, then SteerToPerson walks straight at the person
+     (or at the map node with the most reward, Eqs. 29-33, that is in plain view when the straight line leaves
+     the map) at the walk engine's full turn rate, backing out from anything nearer than the person; when it
+     cannot (person or robot not tracked, no node in view) NavigateDNF re-plans every tick (Eqs. 27, 34). -->
 <root BTCPP_format="4" main_tree_to_execute="FollowPersonTask">
   <include path="common.xml"/>
   <include path="learn_map.xml"/>

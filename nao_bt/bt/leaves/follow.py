@@ -124,22 +124,22 @@ class PersonNear(NaoLeaf):
     ports=(
         Port("speed", "float", 1.0, description="forward speed while facing the person (moveToward x)",
              minimum=0.0, maximum=1.0),
-        Port("max_distance_m", "float", 3.0, description="FAILURE (leave it to the map) when the person is "
+        Port("max_distance_m", "float", 8.0, description="FAILURE (leave it to the map) when the person is "
              "farther than this on the floor", minimum=0.0, unit="m"),
         Port("turn_gain", "float", 2.0, description="turn command per radian of bearing error (clipped to 1)",
              minimum=0.0, unit="1/rad"),
         Port("turn_in_place", "float", 0.8, description="turn on the spot while the person's bearing is larger "
              "than this either way", minimum=0.0, maximum=math.pi, unit="rad"),
-        Port("corridor_px", "float", 10.0, description="the line to the person must stay this near the map's "
+        Port("corridor_px", "float", 6.0, description="the line to the person must stay this near the map's "
              "connections", minimum=0.0, unit="px"),
         Port("min_weight", "float", 0.3, description="connections weaker than this (blocked ways) do not count",
              minimum=0.0, maximum=1.0),
         Port("blocked_sonar_m", "float", 0.5, description="a mean sonar reading under this, with the person "
              "farther than it by blocked_margin_m, means something else is ahead", minimum=0.0, unit="m"),
         Port("blocked_margin_m", "float", 0.4, description="see blocked_sonar_m", minimum=0.0, unit="m"),
-        Port("handover_seconds", "float", 3.0, description="after something else was ahead, leave the way to "
+        Port("handover_seconds", "float", 1.5, description="after something else was ahead, leave the way to "
              "the map for this long", minimum=0.0, unit="s"),
-        Port("backout_speed", "float", 0.0, description="while handing over (handover_seconds), walk straight "
+        Port("backout_speed", "float", 1.0, description="while handing over (handover_seconds), walk straight "
              "back at this speed instead of failing; 0: fail (the DNF leads)", minimum=0.0, maximum=1.0),
         Port("follow_reflex_seconds", "float", 10.0, description="after a pre-emption during which the robot "
              "turned, turn on the spot the same way for this long; 0: off", minimum=0.0, unit="s"),
@@ -154,17 +154,23 @@ class SteerToPerson(NaoLeaf):
     RUNNING while the robot and the person are confidently tracked and the person is within
     ``max_distance_m``. It walks at the person when the straight line to them lies on the map
     (within ``corridor_px`` of connections of weight at least ``min_weight``), otherwise at the
-    neuron with the most spread reward (Eqs. 29-33) among those to which the line lies on the
-    map (the map leads round furniture; a pure-pursuit lookahead on the map's graph). It turns at ``turn_gain`` times the bearing
-    error (clipped to the walk engine's full rate, 0.6 rad/s, where Eq. 26's c_o = 0.3 gives
-    0.18 rad/s) and walks forward at ``speed`` times cos(bearing) unless the bearing exceeds
-    ``turn_in_place``. When it would walk forward while the sonars see something nearer than the
-    person (mean under ``blocked_sonar_m`` and at least ``blocked_margin_m`` nearer), it fails and keeps failing for
-    ``handover_seconds``, so the reflex and the map-guided navigation take the robot round it.
-    It writes no Plan (the reflex lowers no connection for a walk the map did not plan).
+    neuron with the most spread reward (Eqs. 29-33 from the person target's r(0)) among those to
+    which the line lies on the map (the map leads round furniture: a pure-pursuit lookahead on
+    the map's graph); FAILURE when there is none. It turns at ``turn_gain`` times the bearing
+    error, clipped to the walk engine's full rate (0.6 rad/s, where Eq. 26's c_o = 0.3 gives
+    0.18 rad/s), and walks forward at ``speed`` times cos(bearing) unless the bearing exceeds
+    ``turn_in_place``; after a pre-emption during which the robot turned (the reflex, seen in the
+    odometry) an on-the-spot turn keeps that side for ``follow_reflex_seconds``, as NavigateDNF
+    does. When the sonars see something nearer than the person (mean under ``blocked_sonar_m``
+    and at least ``blocked_margin_m`` nearer than the person's estimate), it walks straight back
+    at ``backout_speed`` for ``handover_seconds`` (with ``backout_speed`` 0 it fails for that long
+    instead and the reflex and NavigateDNF take over). It writes no Plan, so the reflex lowers no
+    connection for a walk the DNF did not plan.
 
     Attributes:
-        blocked_until: simulated time until which it hands over to the map, [s].
+        blocked_until: simulated time until which it backs out (or hands over), [s].
+        turn_side: +1 / -1: the side an on-the-spot turn takes after a pre-emption; 0: the shorter way.
+        turn_side_until: simulated time until which turn_side applies, [s].
     """
 
     #: odometry turn during a pre-emption from which on an on-the-spot turn keeps that side, [rad].
