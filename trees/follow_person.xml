@@ -36,7 +36,13 @@
               <ReactiveFallback name="ReflexOverFollowing">
                 <SonarReflex/>
                 <SteerToPerson max_distance_m="8.0" corridor_px="6" backout_speed="1.0" handover_seconds="1.5"/>
-                <NavigateDNF goal_distance="0"/>
+                <!-- the shipped-tree rule: every NavigateDNF sits right after a SonarReflex. This one is
+                     ticked only on ticks the first found clear (same sonar), so it never fires; adapt off
+                     so Eq. 39 does not run twice a tick. -->
+                <ReactiveFallback name="ReflexOverNavigation">
+                  <SonarReflex adapt="false"/>
+                  <NavigateDNF goal_distance="0"/>
+                </ReactiveFallback>
               </ReactiveFallback>
             </ReactiveFallback>
           </ReactiveSequence>
