@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
 import time
 from pathlib import Path
 
+from nao_bt.experimenter import settle
 from nao_bt.model.persistence import load_map
 from nao_bt.protocol import Protocol, ProtocolConfig
 from nao_bt.runner import Session
@@ -24,7 +26,15 @@ def main() -> None:
     ap.add_argument("--variants", nargs="+", default=["lead", "free"], choices=["lead", "free"])
     ap.add_argument("--wait", type=float, default=0.0, help="ProtocolConfig.follow_wait_m, [m] (0: never waits)")
     ap.add_argument("--speed", type=float, nargs=2, default=None, help="leading speed range, [m/s]")
+    ap.add_argument("--start-from", type=Path, default=None,
+                    help="a protocol's trajectory.csv: put robot and person where its follow_person phase began")
     args = ap.parse_args()
+    start = None
+    if args.start_from is not None:
+        with open(args.start_from, newline="") as fh:
+            start = next((r for r in csv.DictReader(fh) if r["phase"] == "follow_person"), None)
+        if start is None:
+            ap.error(f"--start-from {args.start_from}: no follow_person row")
     cfg = load_world(args.world)
     print(f"{'seed':>4} {'variant':>7} {'mean d [m]':>10} {'max d':>6} {'standing':>8} {'<0.5 m':>7} "
           f"{'stops':>5} {'stop d':>6} {'person v':>8} {'robot v':>8} {'waits':>5} {'wall [s]':>8}")
@@ -37,6 +47,10 @@ def main() -> None:
                                            follow_wait_m=args.wait)
                 if args.speed is not None:
                     pcfg = dataclasses.replace(pcfg, follow_speed_min=min(args.speed), follow_speed_max=max(args.speed))
+                if start is not None:
+                    world.set_person_walking(False, at=(float(start["person_x"]), float(start["person_y"])))
+                    world.teleport_robot(float(start["robot_x"]), float(start["robot_y"]), float(start["robot_yaw"]))
+                    settle(session, 1.0)
                 protocol = Protocol(session, pcfg)
                 t0 = time.perf_counter()
                 protocol.follow_person()
