@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 from py_trees.common import Status
 
+from sim_helpers import person_walk_pixels
+
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.model.sensorimotor_map import SensorimotorMap
@@ -34,23 +36,6 @@ LOOK = """<root BTCPP_format="4" main_tree_to_execute="Look"><BehaviorTree ID="L
   </Parallel></BehaviorTree></root>"""
 FIND = """<root BTCPP_format="4" main_tree_to_execute="Find"><BehaviorTree ID="Find">
   <SetTargetObject features="{query}"/></BehaviorTree></root>"""
-
-
-def person_walk_pixels(world: World, rng: np.random.Generator, legs: int = 50, step: float = 0.05) -> np.ndarray:
-    """A person's walk between random free points every ``step`` m, as ceiling pixels (stands in for map learning)."""
-    grid = world.occupancy("person")
-    here = grid.random_free_point(rng)
-    points = []
-    for _ in range(legs):
-        goal = grid.random_free_point(rng, reachable_from=here)
-        path = grid.shortest_path(here, goal)
-        if path is None or len(path) < 2:
-            continue
-        for a, b in zip(path[:-1], path[1:]):
-            n = max(1, int(math.ceil(np.linalg.norm(b - a) / step)))
-            points.append(a + (b - a) * np.arange(n)[:, None] / n)
-        here = goal
-    return world.ceiling.floor_to_pixel(np.concatenate(points))
 
 
 @pytest.fixture(scope="module")

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 from py_trees.common import Status
 
+from sim_helpers import person_walk_pixels
+
 from nao_bt.bt.leaves.targets import floor_distance
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.model.config import MapConfig
@@ -25,37 +27,6 @@ PERSON_AT = (-1.2, 0.9)  # [m] open floor west of the room centre, 2.7 m from th
 TRIAL_TIME = 120.0  # [s] simulated, the protocol's trial budget
 
 
-def person_walk(world: World, rng: np.random.Generator, legs: int = 60, step: float = 0.05) -> np.ndarray:
-    """A person's walk between random free points, sampled every ``step`` metres, as ceiling pixels.
-
-    Stands in for watching the person (the paper's map learning): the positions are what the
-    tracker reports, the floor-point pixels below the person, here taken from the floor plan.
-
-    Args:
-        world: the simulated home.
-        rng: random stream.
-        legs: number of walking legs between random free points.
-        step: spacing of the samples along the walk, [m].
-
-    Returns:
-        Pixel positions, shape (n, 2), [px].
-    """
-    grid = world.occupancy("person")
-    here = grid.random_free_point(rng)
-    points = []
-    for _ in range(legs):
-        goal = grid.random_free_point(rng, reachable_from=here)
-        path = grid.shortest_path(here, goal)
-        if path is None or len(path) < 2:
-            continue
-        for a, b in zip(path[:-1], path[1:]):
-            n = max(1, int(math.ceil(np.linalg.norm(b - a) / step)))
-            points.append(a + (b - a) * np.arange(n)[:, None] / n)
-        here = goal
-    xy = np.concatenate(points)
-    return world.ceiling.floor_to_pixel(xy)
-
-
 @pytest.fixture(scope="module")
 def trial() -> dict:
     """One go_to_person trial (trees/go_to_person.xml, GoToPerson) on a map learned from a replayed walk."""
@@ -63,7 +34,7 @@ def trial() -> dict:
     try:
         world.set_camera_enabled("head", False)
         smap = SensorimotorMap(MapConfig())
-        smap.learn_trajectory(person_walk(world, np.random.default_rng(3)))
+        smap.learn_trajectory(person_walk_pixels(world, np.random.default_rng(3), legs=60))
         session = Session(world, seed=3, sensorimotor_map=smap)
         protocol = Protocol(session, ProtocolConfig(trial_time=TRIAL_TIME))
         world.set_person_walking(False, at=PERSON_AT)
