@@ -48,17 +48,23 @@ def test_viewpoints_skip_neurons_near_where_the_robot_stood(tmp_path):
     assert h.tree.root.status == Status.SUCCESS and 40.0 < np.hypot(*(target - (100, 120))) < 60.0
 
 
-def test_viewpoints_end_when_every_neuron_was_seen(tmp_path):
-    """Explore in viewpoint mode fails (done) once the robot has stood at the viewpoints it chose."""
-    m = corridor_map()
-    h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
-    here, statuses = np.array([20.0, 120.0]), []
-    for k in range(30):
+def walk_to_viewpoints(h, start: tuple[float, float] = (20.0, 120.0), ticks: int = 30) -> list[Status]:
+    """Tick the leaf, standing the robot at each viewpoint it gives, until it stops succeeding; the statuses."""
+    here, statuses = np.array(start), []
+    for k in range(ticks):
         h.tick(observation(float(k)), estimate(tuple(here), 0.0))
         statuses.append(h.tree.root.status)
         if statuses[-1] != Status.SUCCESS:
             break
         here = np.asarray(h.io.target.position, float)  # the robot walks to the viewpoint
+    return statuses
+
+
+def test_viewpoints_end_when_every_neuron_was_seen(tmp_path):
+    """Explore in viewpoint mode fails (done) once the robot has stood at the viewpoints it chose."""
+    m = corridor_map()
+    h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
+    statuses = walk_to_viewpoints(h)
     assert statuses[-1] == Status.FAILURE and 4 <= len(statuses) <= 12
 
 
@@ -143,13 +149,7 @@ def test_tour_order_ends_after_its_viewpoints(tmp_path):
     """Explore with order="tour" gives viewpoints until the robot has stood at them, then fails (done)."""
     m = corridor_map()
     h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0" order="tour" metric="path"/>', m)
-    here, statuses = np.array([20.0, 120.0]), []
-    for k in range(30):
-        h.tick(observation(float(k)), estimate(tuple(here), 0.0))
-        statuses.append(h.tree.root.status)
-        if statuses[-1] != Status.SUCCESS:
-            break
-        here = np.asarray(h.io.target.position, float)
+    statuses = walk_to_viewpoints(h)
     assert statuses[-1] == Status.FAILURE and 3 <= len(statuses) <= 8
 
 

@@ -18,6 +18,28 @@ def _check_query_like_memory(query: FeatureSet, memory: AppearanceMemory) -> Non
         )
 
 
+def _stored_sets(memory: AppearanceMemory, query: FeatureSet, n: int) -> tuple[np.ndarray, ...] | None:
+    """The memory's sets to match the query against, or None when there is nothing to match.
+
+    Args:
+        memory: the appearance memory.
+        query: the query's features (checked to be a FeatureSet like the memory's).
+        n: number of neurons; sets of neurons >= n are left out.
+
+    Returns:
+        (sets, lengths, owner, norms) of the sets owned by neurons below n (see
+        ``AppearanceMemory.matching_arrays``), or None for an empty query, memory or map.
+    """
+    if len(query) == 0 or memory.n_sets == 0 or n == 0:
+        return None
+    _check_query_like_memory(query, memory)
+    sets, lengths, owner, norms = memory.matching_arrays()
+    inside = owner < n
+    if not np.any(inside):
+        return None
+    return sets[inside], lengths[inside], owner[inside], norms[inside]
+
+
 def match_scores(
     memory: AppearanceMemory,
     query: FeatureSet,
@@ -47,18 +69,16 @@ def match_scores(
     n = int(n_neurons)
     if n < 0:
         raise ConfigError(f"n_neurons: expected >= 0, got {n_neurons}")
-    scores = np.zeros(n)
-    if len(query) == 0 or memory.n_sets == 0 or n == 0:
-        return scores
-    _check_query_like_memory(query, memory)
-    sets, lengths, owner, norms = memory.matching_arrays()
-    inside = owner < n
+    stored = _stored_sets(memory, query, n)
+    if stored is None:
+        return np.zeros(n)
+    sets, lengths, owner, norms = stored
     if matcher is None:
         counts = numpy_matcher(query.descriptors, sets, lengths, float(ratio), norms)
     else:
         counts = matcher(query.descriptors, sets, lengths, float(ratio))
     best = np.zeros(n, np.int64)
-    np.maximum.at(best, owner[inside], np.asarray(counts, np.int64)[inside])
+    np.maximum.at(best, owner, np.asarray(counts, np.int64))
     return best / float(len(query))
 
 
@@ -99,14 +119,10 @@ def place_match_scores(
         raise ConfigError(f"place_radius: expected >= 0 px, got {place_radius!r}")
     n = pos.shape[0]
     scores = np.zeros(n)
-    if len(query) == 0 or memory.n_sets == 0 or n == 0:
+    stored = _stored_sets(memory, query, n)
+    if stored is None:
         return scores
-    _check_query_like_memory(query, memory)
-    sets, lengths, owner, norms = memory.matching_arrays()
-    inside = owner < n
-    if not np.any(inside):
-        return scores
-    sets, lengths, owner, norms = sets[inside], lengths[inside], owner[inside], norms[inside]
+    sets, lengths, owner, norms = stored
     b1, b2 = set_best_two(query.descriptors, sets, lengths, norms)  # (S, q) each
     binary = query.metric == "hamming"
     thresh = np.float32(ratio if binary else ratio * ratio)
