@@ -7,7 +7,7 @@ import pytest
 from feature_fakes import noisy, orb_set, sift_set
 
 from nao_bt.errors import ConfigError
-from nao_bt.model.descriptors import FeatureSet, keypoint_matches, numpy_matcher
+from nao_bt.model.descriptors import FeatureSet, keypoint_matches, numpy_matcher, set_best_two
 
 
 def reference_counts(query: np.ndarray, sets: np.ndarray, lengths: np.ndarray, ratio: float) -> np.ndarray:
@@ -131,3 +131,14 @@ def test_keypoint_matches_work_on_binary_descriptors():
                       "orb")
     qi, vi = keypoint_matches(q, view)
     assert (3, 20) in list(zip(qi.tolist(), vi.tolist()))
+
+
+def test_copies_of_a_descriptor_are_at_distance_zero_wherever_they_are_stored():
+    """set_best_two gives exactly 0 for a stored copy of a query descriptor, in every set and row position."""
+    rng = np.random.default_rng(3)
+    query = (rng.random((40, 128)) * 200).astype(np.float32)
+    sets = (rng.random((9, 60, 128)) * 200).astype(np.float32)
+    for s in range(9):  # the query's rows at a different offset in every set
+        sets[s, s : s + 40] = query
+    b1, _ = set_best_two(query, sets, np.full(9, 60))
+    assert np.all(b1 == 0.0)

@@ -123,6 +123,13 @@ def _unpack(bits: np.ndarray) -> np.ndarray:
     return np.unpackbits(bits, axis=-1).astype(np.float32)
 
 
+#: Squared L2 distances at most this fraction of the query descriptor's squared norm are taken as 0, [1].
+#: The float32 expansion ||a||^2 - 2 a.b + ||b||^2 leaves a rounding error of about 1e-6 of the norms that
+#: depends on where a row sits in the matrix product; without the snap, two stored copies of one
+#: descriptor need not tie, and whether a view seen at two places matches either depends on the BLAS build.
+ROUNDING_TOLERANCE: float = 1e-5
+
+
 def descriptor_norms(sets: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     """Squared norms (float descriptors) or popcounts (binary) of stored rows, inf for padding.
 
@@ -248,6 +255,10 @@ def set_best_two(
         b1 += qn[None, :]
         np.maximum(b1, 0.0, out=b1)
         b2 += qn[None, :]
+        if not binary:  # rounding noise of the float32 expansion: copies of one descriptor tie exactly
+            tol = np.float32(ROUNDING_TOLERANCE) * qn[None, :]
+            b1[b1 <= tol] = 0.0
+            b2[b2 <= tol] = 0.0
     return b1_all, b2_all
 
 
