@@ -33,8 +33,8 @@ class Observation:
         ceiling_stamp: time the ceiling image was taken, [s] (nan if none yet).
         head_image: newest head-camera image, shape (240, 320, 3), uint8 RGB, or None.
         head_stamp: time the head image was taken, [s] (nan if none yet).
-        sonar_m: left and right sonar distances, shape (2,), [m].
-        sonar_norm: left and right normalized readings for Eq. 35, shape (2,), [1].
+        sonar_m: left and right sonar distances, shape (2,), [m] (normalized for Eq. 35 by
+            nao_bt.model.obstacle.normalize_sonar).
         odometry: dead-reckoned pose.
         holding: name of the object in the robot's hand, or None.
     """
@@ -45,7 +45,6 @@ class Observation:
     head_image: np.ndarray | None
     head_stamp: float
     sonar_m: np.ndarray
-    sonar_norm: np.ndarray
     odometry: Odometry = field(default_factory=Odometry)
     holding: str | None = None
 

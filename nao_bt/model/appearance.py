@@ -137,10 +137,10 @@ class AppearanceMemory:
             True if the set was stored as a new view.
         """
         if not isinstance(features, FeatureSet):
-            raise ConfigError(f"features: expected a FeatureSet, got {type(features).__name__}")
+            raise TypeError(f"features: expected a FeatureSet, got {type(features).__name__}")
         neuron = int(neuron)
         if neuron < 0:
-            raise ConfigError(f"neuron: expected an index >= 0, got {neuron}")
+            raise ValueError(f"neuron: expected an index >= 0, got {neuron}")
         cfg = self.config
         if len(features) < cfg.min_features:
             return False
@@ -193,7 +193,7 @@ class AppearanceMemory:
             self._alloc(0)
             return
         if features.kind != self.kind or features.dim != self._dim:
-            raise ConfigError(
+            raise ValueError(
                 f"features: expected kind {self.kind!r} with {self._dim}-long descriptors like the "
                 f"stored ones, got {features.kind!r} with {features.dim}"
             )
@@ -237,7 +237,7 @@ class AppearanceMemory:
         """
         m = np.asarray(old_to_new)
         if m.ndim != 1 or (m.size and not np.issubdtype(m.dtype, np.integer)) or (m.size and m.min() < -1):
-            raise ConfigError(f"old_to_new: expected an int vector with values >= -1, got {m.dtype} {m.shape}")
+            raise ValueError(f"old_to_new: expected an int vector with values >= -1, got {m.dtype} {m.shape}")
         m = m.astype(np.int64)
         owners = self._owner[: self.n_sets]
         new = np.where(owners < m.size, m[np.minimum(owners, max(m.size - 1, 0))] if m.size else -1, -1)

@@ -7,7 +7,6 @@ from typing import Protocol
 
 import numpy as np
 
-from nao_bt.errors import ConfigError
 
 #: Descriptor dtype of the kinds we know; other kinds may use float32 (L2) or uint8 (Hamming).
 KIND_DTYPES: dict[str, np.dtype] = {
@@ -37,30 +36,30 @@ class FeatureSet:
 
     def __post_init__(self) -> None:
         if not isinstance(self.kind, str) or not self.kind:
-            raise ConfigError(f"FeatureSet.kind: expected a non-empty string, got {self.kind!r}")
+            raise ValueError(f"FeatureSet.kind: expected a non-empty string, got {self.kind!r}")
         desc = np.asarray(self.descriptors)
         if desc.ndim != 2 or desc.shape[1] == 0:
-            raise ConfigError(f"FeatureSet.descriptors: expected shape (n, d) with d > 0, got {desc.shape}")
+            raise ValueError(f"FeatureSet.descriptors: expected shape (n, d) with d > 0, got {desc.shape}")
         want = KIND_DTYPES.get(self.kind)
         if desc.dtype not in _DTYPES or (want is not None and desc.dtype != want):
             expected = want if want is not None else "float32 or uint8"
-            raise ConfigError(
+            raise ValueError(
                 f"FeatureSet.descriptors: expected dtype {expected} for kind {self.kind!r}, got {desc.dtype}"
             )
         if desc.dtype == np.float32 and not np.all(np.isfinite(desc)):
-            raise ConfigError("FeatureSet.descriptors: expected finite values, got NaN or inf")
+            raise ValueError("FeatureSet.descriptors: expected finite values, got NaN or inf")
         kp = np.asarray(self.keypoints)
         if kp.shape != (desc.shape[0], 2):
-            raise ConfigError(
+            raise ValueError(
                 f"FeatureSet.keypoints: expected shape ({desc.shape[0]}, 2) to match the descriptors, "
                 f"got {kp.shape}"
             )
         if kp.dtype != np.float32:
             if not np.issubdtype(kp.dtype, np.number):
-                raise ConfigError(f"FeatureSet.keypoints: expected float32 pixels, got {kp.dtype}")
+                raise ValueError(f"FeatureSet.keypoints: expected float32 pixels, got {kp.dtype}")
             kp = kp.astype(np.float32)
         if not np.all(np.isfinite(kp)):
-            raise ConfigError("FeatureSet.keypoints: expected finite values, got NaN or inf")
+            raise ValueError("FeatureSet.keypoints: expected finite values, got NaN or inf")
         kp = np.array(kp, dtype=np.float32, order="C")
         desc = np.array(desc, order="C")
         kp.flags.writeable = False
@@ -82,7 +81,7 @@ class FeatureSet:
         """
         dt = np.dtype(dtype) if dtype is not None else KIND_DTYPES.get(kind)
         if dt is None:
-            raise ConfigError(f"FeatureSet.empty: unknown kind {kind!r}; pass dtype float32 or uint8")
+            raise ValueError(f"FeatureSet.empty: unknown kind {kind!r}; pass dtype float32 or uint8")
         return cls(np.zeros((0, 2), np.float32), np.zeros((0, int(dim)), dt), kind)
 
     def __len__(self) -> int:
@@ -205,7 +204,7 @@ def set_best_two(
     if nq == 0 or n_sets == 0:
         return b1_all, b2_all
     if query.dtype != sets.dtype or query.shape[1] != dim:
-        raise ConfigError(
+        raise ValueError(
             f"query: expected {sets.dtype} descriptors of length {dim} like the stored sets, "
             f"got {query.dtype} of length {query.shape[1]}"
         )
@@ -269,9 +268,9 @@ def keypoint_matches(query: FeatureSet, view: FeatureSet, ratio: float = 0.75) -
         set has fewer than 2 keypoints or the descriptors differ in kind or length).
     """
     if not isinstance(query, FeatureSet) or not isinstance(view, FeatureSet):
-        raise ConfigError("keypoint_matches: expected two FeatureSets")
+        raise TypeError("keypoint_matches: expected two FeatureSets")
     if not 0.0 < ratio <= 1.0:
-        raise ConfigError(f"ratio: expected a number in (0, 1], got {ratio!r}")
+        raise ValueError(f"ratio: expected a number in (0, 1], got {ratio!r}")
     none = (np.zeros(0, np.int64), np.zeros(0, np.int64))
     if len(query) == 0 or len(view) < 2 or query.kind != view.kind or query.dim != view.dim:
         return none

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from nao_bt.errors import ConfigError
 from nao_bt.model.appearance import AppearanceMemory
 from nao_bt.model.descriptors import FeatureSet, SetMatcher, numpy_matcher, set_best_two
 
 
 def _check_query_like_memory(query: FeatureSet, memory: AppearanceMemory) -> None:
-    """Raise ConfigError unless the query's descriptors have the memory's kind and length."""
+    """Raise ValueError unless the query's descriptors have the memory's kind and length."""
     if query.kind != memory.kind or query.dim != memory.dim:
-        raise ConfigError(
+        raise ValueError(
             f"query: expected kind {memory.kind!r} with {memory.dim}-long descriptors like the memory, "
             f"got {query.kind!r} with {query.dim}"
         )
@@ -65,10 +64,10 @@ def match_scores(
         (explicit "no match").
     """
     if not isinstance(query, FeatureSet):
-        raise ConfigError(f"query: expected a FeatureSet, got {type(query).__name__}")
+        raise TypeError(f"query: expected a FeatureSet, got {type(query).__name__}")
     n = int(n_neurons)
     if n < 0:
-        raise ConfigError(f"n_neurons: expected >= 0, got {n_neurons}")
+        raise ValueError(f"n_neurons: expected >= 0, got {n_neurons}")
     stored = _stored_sets(memory, query, n)
     if stored is None:
         return np.zeros(n)
@@ -111,12 +110,12 @@ def place_match_scores(
         m, shape (m,), in [0, 1]; all zeros for an empty query or an empty memory.
     """
     if not isinstance(query, FeatureSet):
-        raise ConfigError(f"query: expected a FeatureSet, got {type(query).__name__}")
+        raise TypeError(f"query: expected a FeatureSet, got {type(query).__name__}")
     pos = np.asarray(positions, dtype=float)
     if pos.ndim != 2 or pos.shape[1] != 2:
-        raise ConfigError(f"positions: expected shape (m, 2), got {pos.shape}")
+        raise ValueError(f"positions: expected shape (m, 2), got {pos.shape}")
     if not place_radius >= 0.0:
-        raise ConfigError(f"place_radius: expected >= 0 px, got {place_radius!r}")
+        raise ValueError(f"place_radius: expected >= 0 px, got {place_radius!r}")
     n = pos.shape[0]
     scores = np.zeros(n)
     stored = _stored_sets(memory, query, n)

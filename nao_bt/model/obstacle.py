@@ -1,4 +1,4 @@
-"""Obstacle interaction (Eqs. 35-39): sonar signal G, reflex command, connection-weight adaptation."""
+"""Obstacle interaction (Eqs. 35-39): sonar normalization, sonar signal G, reflex command, weight adaptation."""
 
 from __future__ import annotations
 
@@ -15,6 +15,9 @@ class ObstacleConfig:
     """Parameters of the obstacle interaction model (Section 5.1, Table A3).
 
     Attributes:
+        sonar_min: distance at and under which a normalized sonar reading is 0 (the near end of the
+            band in which the Nao's sonars are reliable, paper Section 6), [m].
+        sonar_max: distance at and beyond which a normalized sonar reading is 1 (the far end), [m].
         a: amplitude of G (Eq. 35), [1].
         b: slope of G (Eq. 35), [1 per unit of normalized reading].
         c: offset of G on s1 + s2 (Eq. 35), [1].
@@ -47,6 +50,8 @@ class ObstacleConfig:
             activation is at least one step against the obstacle (0: the tick's duration only), [steps].
     """
 
+    sonar_min: float = 0.3  # [m] paper, Section 6
+    sonar_max: float = 0.8  # [m] paper, Section 6
     a: float = 1.0  # [1] Table A3
     b: float = 10.0  # [1] Table A3
     c: float = 0.5  # [1] Table A3
@@ -67,6 +72,8 @@ class ObstacleConfig:
 
     def __post_init__(self) -> None:
         checks = [
+            ("sonar_min", 0.0 <= self.sonar_min < self.sonar_max, "in [0, sonar_max) m"),
+            ("sonar_max", self.sonar_max < math.inf, "finite, m"),
             ("a", 0.0 < self.a <= 1.0, "in (0, 1] (G is compared with weights in [0, 1])"),
             ("b", self.b > 0.0, "> 0"),
             ("gamma", 0.0 < self.gamma < self.a, "in (0, a)"),
@@ -88,10 +95,28 @@ class ObstacleConfig:
             raise ConfigError(f"ObstacleConfig.c: expected a finite number, got {self.c!r}")
 
 
+def normalize_sonar(distance_m: np.ndarray | float, config: ObstacleConfig | None = None) -> np.ndarray:
+    """Normalized sonar reading for Eq. 35: 0 at or under sonar_min, 1 at sonar_max and beyond.
+
+    s = clip((d - sonar_min) / (sonar_max - sonar_min), 0, 1). With the paper's G(s1, s2) (a = 1,
+    b = 10, c = 0.5) and gamma = 0.45 the reflex then fires when the mean distance is under about 0.42 m.
+
+    Args:
+        distance_m: sonar distance(s), any shape, [m].
+        config: parameters (defaults if None).
+
+    Returns:
+        The normalized reading(s), same shape, in [0, 1], [1].
+    """
+    cfg = config or ObstacleConfig()
+    span = cfg.sonar_max - cfg.sonar_min
+    return np.clip((np.asarray(distance_m, dtype=float) - cfg.sonar_min) / span, 0.0, 1.0)
+
+
 def _reading(name: str, s: float) -> float:
     v = float(s)
     if not (0.0 <= v <= 1.0):
-        raise ConfigError(f"{name}: expected a normalized sonar reading in [0, 1], got {s!r}")
+        raise ValueError(f"{name}: expected a normalized sonar reading in [0, 1], got {s!r}")
     return v
 
 
@@ -99,7 +124,7 @@ def obstacle_signal(s1: float, s2: float, config: ObstacleConfig | None = None) 
     """The sonar signal G (Eq. 35): G = a / (1 + exp(-b (s1 + s2 - c))).
 
     Args:
-        s1: left normalized sonar reading (``nao_bt.conventions.sonar_normalize``), [1] in [0, 1].
+        s1: left normalized sonar reading (``normalize_sonar``), [1] in [0, 1].
         s2: right normalized sonar reading, [1] in [0, 1].
         config: parameters (Table A3 defaults if None).
 
@@ -149,25 +174,25 @@ def reflex_command(
 def _edges(edges: np.ndarray, n: int | None = None) -> np.ndarray:
     e = np.asarray(edges)
     if e.ndim != 2 or e.shape[1] != 2 or (e.size and not np.issubdtype(e.dtype, np.integer)):
-        raise ConfigError(f"edges: expected integer shape (E, 2), got {e.dtype} {e.shape}")
+        raise ValueError(f"edges: expected integer shape (E, 2), got {e.dtype} {e.shape}")
     if n is not None and e.size and (e.min() < 0 or e.max() >= n):
-        raise ConfigError(f"edges: expected node indices in [0, {n}), got [{e.min()}, {e.max()}]")
+        raise ValueError(f"edges: expected node indices in [0, {n}), got [{e.min()}, {e.max()}]")
     return e.reshape(-1, 2)
 
 
 def _activity(name: str, x: np.ndarray) -> np.ndarray:
     a = np.asarray(x, dtype=np.float64)
     if a.ndim != 1 or not np.all(np.isfinite(a)):
-        raise ConfigError(f"{name}: expected a finite vector of shape (m,), got shape {a.shape}")
+        raise ValueError(f"{name}: expected a finite vector of shape (m,), got shape {a.shape}")
     return a
 
 
 def _weights(c: np.ndarray, n_edges: int | None = None) -> np.ndarray:
     w = np.array(c, dtype=np.float64)  # a copy: callers' arrays are never changed
     if w.ndim != 1 or (n_edges is not None and w.shape[0] != n_edges):
-        raise ConfigError(f"c: expected shape ({n_edges if n_edges is not None else 'E'},), got {w.shape}")
+        raise ValueError(f"c: expected shape ({n_edges if n_edges is not None else 'E'},), got {w.shape}")
     if not np.all(np.isfinite(w)):
-        raise ConfigError("c: expected finite connection weights, got NaN or inf")
+        raise ValueError("c: expected finite connection weights, got NaN or inf")
     return w
 
 
@@ -208,7 +233,7 @@ def blocked_connection(
     s = _activity("s_r", s_r)
     q = _activity("q_d", q_d)
     if q.shape != s.shape:
-        raise ConfigError(f"q_d: expected shape {s.shape} like s_r, got {q.shape}")
+        raise ValueError(f"q_d: expected shape {s.shape} like s_r, got {q.shape}")
     e = _edges(edges, s.shape[0])
     if e.shape[0] == 0:
         return -1
@@ -219,7 +244,7 @@ def blocked_connection(
     if positions is not None and math.isfinite(heading):
         pos = np.asarray(positions, dtype=np.float64)
         if pos.shape != (s.shape[0], 2):
-            raise ConfigError(f"positions: expected shape ({s.shape[0]}, 2) in px, got {pos.shape}")
+            raise ValueError(f"positions: expected shape ({s.shape[0]}, 2) in px, got {pos.shape}")
         d = pos[e[:, 1]] - pos[e[:, 0]]
         ang = np.arctan2(d[:, 0], d[:, 1])  # i1 -> i2 (Eq. 15); i2 -> i1 is ang + pi
         cos_lim = math.cos(half_angle)
@@ -246,7 +271,7 @@ def adapt_blocked(c: np.ndarray, edge: int, G: float, tau_1: float = 0.3) -> np.
     if edge == -1:
         return np.clip(w, 0.0, 1.0)
     if not 0 <= edge < w.shape[0]:
-        raise ConfigError(f"edge: expected an index in [0, {w.shape[0]}) or -1, got {edge}")
+        raise ValueError(f"edge: expected an index in [0, {w.shape[0]}) or -1, got {edge}")
     w[edge] += tau_1 * (float(G) - w[edge])
     return np.clip(w, 0.0, 1.0)
 
@@ -306,7 +331,7 @@ def rate_for(tau: float, dt: float | None, step_period: float) -> float:
         return float(tau)
     t = float(dt)
     if not (np.isfinite(t) and t >= 0.0):
-        raise ConfigError(f"dt: expected a finite time >= 0 s, got {dt!r}")
+        raise ValueError(f"dt: expected a finite time >= 0 s, got {dt!r}")
     if tau >= 1.0:
         return 1.0 if t > 0.0 else 0.0
     return float(-np.expm1(np.log1p(-tau) * t / step_period))
@@ -370,7 +395,7 @@ def activation_target(G: float, onset_weight: float, config: ObstacleConfig | No
     cfg = config or ObstacleConfig()
     c0 = float(onset_weight)
     if not (0.0 <= c0 <= 1.0):
-        raise ConfigError(f"onset_weight: expected a connection weight in [0, 1], got {onset_weight!r}")
+        raise ValueError(f"onset_weight: expected a connection weight in [0, 1], got {onset_weight!r}")
     return float(np.clip(G * c0 if cfg.compound else G, 0.0, 1.0))
 
 

@@ -197,7 +197,7 @@ def _load(rd: _Reader) -> SensorimotorMap:
     app_keys = {k: rd.get(k) for k in rd.npz.files if k.startswith("appearance_")}
     try:
         appearance = AppearanceMemory.from_arrays(app_keys, config.appearance)
-    except (MapFileError, ConfigError) as exc:
+    except (MapFileError, ConfigError, ValueError) as exc:  # FeatureSet checks of the file's arrays
         raise MapFileError(f"{rd.path}: {exc}") from None
     owner = app_keys.get("appearance_owner")
     if owner is not None and owner.size and int(owner.max()) >= m:

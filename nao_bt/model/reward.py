@@ -21,6 +21,9 @@ class PlanningConfig:
     Attributes:
         sigma: width of the Gaussian match between a neuron and a target hypothesis (Eq. 27;
             the paper's sigma of Table A1), [px].
+        robot_sigma: width of the robot activity s^r (Eq. 1 over the robot's hypotheses) used for
+            planning, [px]; 0: GWRConfig.sigma. A departure: 20 px is 0.48 m in this ceiling camera
+            (0.18 m in the paper's), wide enough for s^r to pull the robot along a neighbour's way.
         temperature: softmax temperature relative to the largest match (Eq. 29, our fix for the
             flattening of the plain softmax), [1].
         threshold: initial-reward threshold on the normalized match (Eq. 30), [1].
@@ -34,6 +37,7 @@ class PlanningConfig:
     """
 
     sigma: float = 20.0  # [px] Table A1
+    robot_sigma: float = 12.0  # [px] our choice, 0 = GWRConfig.sigma (docs/model.md, Departures)
     temperature: float = 0.2  # [1] relative to max(m)
     threshold: float = 0.1  # [1] on m~ in (0, 1]
     discount: float = 0.9  # [1] lambda
@@ -44,6 +48,9 @@ class PlanningConfig:
     def __post_init__(self) -> None:
         if not self.sigma > 0:
             raise ConfigError(f"PlanningConfig.sigma: expected > 0 px, got {self.sigma!r}")
+        if not self.robot_sigma >= 0:
+            raise ConfigError(f"PlanningConfig.robot_sigma: expected >= 0 px (0: GWRConfig.sigma), "
+                              f"got {self.robot_sigma!r}")
         if not self.temperature > 0:
             raise ConfigError(f"PlanningConfig.temperature: expected > 0, got {self.temperature!r}")
         if not 0.0 <= self.threshold < 1.0:
@@ -65,31 +72,31 @@ def _vector(name: str, x: np.ndarray, n: int | None = None) -> np.ndarray:
     a = np.asarray(x, dtype=np.float64)
     if a.ndim != 1 or (n is not None and a.shape[0] != n):
         want = f"({n},)" if n is not None else "(n,)"
-        raise ConfigError(f"{name}: expected shape {want}, got {a.shape}")
+        raise ValueError(f"{name}: expected shape {want}, got {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ConfigError(f"{name}: expected finite values, got NaN or inf")
+        raise ValueError(f"{name}: expected finite values, got NaN or inf")
     return a
 
 
 def _points(name: str, x: np.ndarray) -> np.ndarray:
     a = np.asarray(x, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != 2:
-        raise ConfigError(f"{name}: expected shape (n, 2) in px, got {a.shape}")
+        raise ValueError(f"{name}: expected shape (n, 2) in px, got {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ConfigError(f"{name}: expected finite values, got NaN or inf")
+        raise ValueError(f"{name}: expected finite values, got NaN or inf")
     return a
 
 
 def _graph(n_nodes: int, edges: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     e = np.asarray(edges)
     if e.ndim != 2 or e.shape[1] != 2 or (e.size and not np.issubdtype(e.dtype, np.integer)):
-        raise ConfigError(f"edges: expected integer shape (E, 2), got {e.dtype} {e.shape}")
+        raise ValueError(f"edges: expected integer shape (E, 2), got {e.dtype} {e.shape}")
     e = e.astype(np.int64, copy=False).reshape(-1, 2)
     if e.size and (e.min() < 0 or e.max() >= n_nodes):
-        raise ConfigError(f"edges: expected node indices in [0, {n_nodes}), got [{e.min()}, {e.max()}]")
+        raise ValueError(f"edges: expected node indices in [0, {n_nodes}), got [{e.min()}, {e.max()}]")
     w = _vector("c", c, e.shape[0])
     if w.size and (w.min() < 0.0 or w.max() > 1.0):
-        raise ConfigError(f"c: expected connection weights in [0, 1], got [{w.min()}, {w.max()}]")
+        raise ValueError(f"c: expected connection weights in [0, 1], got [{w.min()}, {w.max()}]")
     return e, w
 
 
@@ -116,9 +123,9 @@ def goodness_from_hypotheses(
     xi = _points("hyp_xy", hyp_xy)
     w = _vector("hyp_w", hyp_w, xi.shape[0])
     if w.size and w.min() < 0:
-        raise ConfigError(f"hyp_w: expected non-negative weights, got min {w.min()}")
+        raise ValueError(f"hyp_w: expected non-negative weights, got min {w.min()}")
     if not sigma > 0:
-        raise ConfigError(f"sigma: expected > 0 px, got {sigma!r}")
+        raise ValueError(f"sigma: expected > 0 px, got {sigma!r}")
     if v.shape[0] == 0 or xi.shape[0] == 0:
         return np.zeros(v.shape[0])
     d2 = (
@@ -141,7 +148,7 @@ def goodness_from_appearance(scores: np.ndarray) -> np.ndarray:
     """
     m = _vector("scores", scores)
     if m.size and m.min() < 0:
-        raise ConfigError(f"scores: expected non-negative match scores, got min {m.min()}")
+        raise ValueError(f"scores: expected non-negative match scores, got min {m.min()}")
     return m.copy()
 
 
@@ -165,7 +172,7 @@ def softmax_match(m: np.ndarray, temperature: float = 0.2, relative: bool = True
     """
     mm = _vector("m", m)
     if not temperature > 0:
-        raise ConfigError(f"temperature: expected > 0, got {temperature!r}")
+        raise ValueError(f"temperature: expected > 0, got {temperature!r}")
     if mm.size == 0:
         return mm.copy()
     top = float(mm.max())
@@ -292,9 +299,9 @@ def spread_reward(
     e, w = _graph(n_nodes, edges, c)
     r0 = _vector("r0", r0, n_nodes)
     if r0.size and r0.min() < 0:
-        raise ConfigError(f"r0: expected non-negative initial reward, got min {r0.min()}")
+        raise ValueError(f"r0: expected non-negative initial reward, got min {r0.min()}")
     if not 0.0 < lam < 1.0:
-        raise ConfigError(f"lam: expected discount in (0, 1), got {lam!r}")
+        raise ValueError(f"lam: expected discount in (0, 1), got {lam!r}")
     seeds = np.flatnonzero(r0 > 0.0)
     if seeds.size == 0:
         return np.zeros(n_nodes)
@@ -304,7 +311,7 @@ def spread_reward(
         dist = dijkstra(g, directed=True, indices=seeds)
         return (r0[seeds, None] * np.exp(-dist.reshape(seeds.size, n_nodes))).sum(axis=0)
     if combine != "max":
-        raise ConfigError(f"combine: expected 'max' or 'sum', got {combine!r}")
+        raise ValueError(f"combine: expected 'max' or 'sum', got {combine!r}")
     top = float(r0[seeds].max())
     # A virtual source, node n_nodes, with one directed edge to each seed.
     # Offset so no length is 0 (an explicit 0 would be ignored as "no edge"); subtracted again.
@@ -402,29 +409,3 @@ def desired_next_state(
         return np.zeros(n)
     return q / top
 
-
-def plan(
-    n_nodes: int,
-    edges: np.ndarray,
-    c: np.ndarray,
-    m: np.ndarray,
-    s_r: np.ndarray,
-    config: PlanningConfig | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """One planning step: Eqs. 29-34 from the match m and the robot activity s^r.
-
-    Args:
-        n_nodes: number of neurons m.
-        edges: undirected connections, shape (E, 2), int node indices.
-        c: connection weights, shape (E,), in [0, 1].
-        m: goodness of match (Eq. 27 or 28), shape (m,).
-        s_r: robot activity (Eq. 1), shape (m,).
-        config: planning parameters (defaults if None).
-
-    Returns:
-        (r, q_d): the reward and the desired next state, each shape (m,).
-    """
-    cfg = config or PlanningConfig()
-    r0 = initial_reward(m, cfg)
-    r = spread_reward(n_nodes, edges, c, r0, cfg.discount, cfg.combine)
-    return r, desired_next_state(edges, c, s_r, r, cfg.active_threshold, cfg.exclude_alpha)

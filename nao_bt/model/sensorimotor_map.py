@@ -77,25 +77,6 @@ class PlanResult:
     at_target: bool
 
 
-@dataclass(frozen=True)
-class ObstacleStep:
-    """One tick of obstacle interaction (Eqs. 35-39).
-
-    Attributes:
-        G: sonar signal of Eq. 35, [1].
-        reflex: True when G < gamma: the reflex overrides navigation (Eq. 36).
-        forward: reflex forward command (negative = backing off below 0.8 gamma), [1].
-        turn: reflex turn command (theta > 0 counter-clockwise), [1].
-        blocked_edge: the edge row lowered by Eqs. 37-38, or -1.
-    """
-
-    G: float
-    reflex: bool
-    forward: float
-    turn: float
-    blocked_edge: int
-
-
 def _hyps(hyps: Any, weights: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """Positions (n, 2) and weights (n,) from (positions, weights) or an object with those attributes."""
     if weights is None:
@@ -111,7 +92,9 @@ class SensorimotorMap:
 
     Learning: observe_person() (GWR, Eqs. 1-12, plus action learning, Eqs. 15-20, on every observed
     transition between connected winners) and observe_appearance() (Eq. 13). Navigation: plan()
-    (Eqs. 1, 27-34, 14, 21-26), interact() (Eqs. 35-39).
+    (Eqs. 1, 27-34, 14, 21-26). Obstacles (driven by nao_bt.model.reflex.Reflex, Eqs. 35-36):
+    blocked_connection() (Eq. 37), adapt_to_obstacle() (Eqs. 38-39) and lower_walked() (one step of
+    Eq. 38 with G = 0). These are the only code paths that compute those equations for the robot.
 
     Attributes:
         config: every parameter.
@@ -245,18 +228,25 @@ class SensorimotorMap:
         return i if self.appearance.add(i, features) else -1
 
     # ------------------------------------------------------------ planning
-    def robot_activity(self, robot: Any, weights: np.ndarray | None = None) -> np.ndarray:
+    @property
+    def planning_sigma(self) -> float:
+        """Width of s^r for planning, [px]: PlanningConfig.robot_sigma, or GWRConfig.sigma when that is 0."""
+        sigma = self.config.planning.robot_sigma
+        return sigma if sigma > 0.0 else self.config.gwr.sigma
+
+    def robot_activity(self, robot: Any, weights: np.ndarray | None = None, sigma: float | None = None) -> np.ndarray:
         """Robot activity s^r: Eq. 1 for each hypothesis, weighted and summed.
 
         Args:
             robot: hypotheses as in observe_appearance.
             weights: hypothesis weights when ``robot`` is an array of positions.
+            sigma: Gaussian width, [px]; None: GWRConfig.sigma (plan() passes planning_sigma).
 
         Returns:
             s^r, shape (m,), in [0, sum of weights].
         """
         pos, w = _hyps(robot, weights)
-        return weighted_activity(self.graph, pos, w, self.config.gwr.sigma)
+        return weighted_activity(self.graph, pos, w, self.config.gwr.sigma if sigma is None else sigma)
 
     def object_match(self, features: FeatureSet) -> np.ndarray:
         """Eq. 28's match of every neuron's appearance with a query image's features.
@@ -299,7 +289,10 @@ class SensorimotorMap:
 
     def plan(self, robot: Any, target: Target, robot_orientation: float = math.nan,
              weights: np.ndarray | None = None) -> PlanResult:
-        """One planning tick: reward spreading, q^d, Sigma-Pi input, one DNF step, heading command.
+        """One planning tick: robot activity, reward spreading, q^d, Sigma-Pi input, one DNF step, heading.
+
+        s^r is Eq. 1 over the robot's hypotheses with width ``planning_sigma``
+        (PlanningConfig.robot_sigma). This is what NavigateDNF runs every tick.
 
         Args:
             robot: the robot's hypotheses (as in observe_appearance).
@@ -312,7 +305,7 @@ class SensorimotorMap:
         """
         g = self.graph
         pc = self.config.planning
-        s_r = self.robot_activity(robot, weights)
+        s_r = self.robot_activity(robot, weights, self.planning_sigma)
         m = self.goodness(target)
         edges = g.edge_ends[: g.n_edges]
         c = g.edge_c[: g.n_edges]
@@ -327,36 +320,79 @@ class SensorimotorMap:
         return PlanResult(s_r, m, r0, r, q_d, inp, u, o_d, turn, at)
 
     # ------------------------------------------------------------ obstacles
-    def interact(self, sonar: np.ndarray, s_r: np.ndarray, q_d: np.ndarray,
-                 dt: float | None = None, robot_orientation: float = math.nan) -> ObstacleStep:
-        """One tick of obstacle interaction: G (Eq. 35), reflex (Eq. 36), weight adaptation (Eqs. 37-39).
+    def blocked_connection(self, s_r: np.ndarray, q_d: np.ndarray, heading: float = math.nan) -> int:
+        """The connection along the travelling direction (Eq. 37), in the sonars' view.
 
         Args:
-            sonar: normalized left and right readings (s1, s2), shape (2,), in [0, 1].
-            s_r: robot activity of this tick, shape (m,).
-            q_d: desired next state of this tick, shape (m,).
-            dt: time this reading stands for (the control period), [s]; None: one walking step
-                (ObstacleConfig.step_period), so tau_1 and tau_2 apply unscaled.
-            robot_orientation: O^p, image angle, [rad]: Eq. 37 then lowers only a connection in the
-                sonars' view (ObstacleConfig.view_half_angle); nan: any direction.
+            s_r: robot activity, shape (m,).
+            q_d: desired next state, shape (m,).
+            heading: O^p, image angle, [rad]: only connections within ObstacleConfig.view_half_angle
+                of it count; nan: any direction.
 
         Returns:
-            The reflex command and what was adapted.
+            The connection's edge row, or -1 (no map connection, or no travelling direction).
         """
-        oc = self.config.obstacle
-        s1, s2 = (float(v) for v in np.asarray(sonar, dtype=float).reshape(2))
-        G = obs.obstacle_signal(s1, s2, oc)
-        forward, turn = obs.reflex_command(s1, s2, G, oc)
         g = self.graph
-        e = g.n_edges
-        blocked = -1
-        if e:
-            edges = g.edge_ends[:e]
-            pos = g.positions()
-            if G < oc.gamma:
-                blocked = obs.blocked_connection(edges, s_r, q_d, oc.winner_only, pos, robot_orientation,
-                                                 oc.view_half_angle)
-            new_c = obs.adapt_connections(g.edge_c[:e], edges, s_r, q_d, G, oc, dt, pos, robot_orientation)
-            g.set_weights(np.arange(e), new_c)
-        return ObstacleStep(G, obs.reflex_active(G, oc), forward, turn, blocked)
+        oc = self.config.obstacle
+        return obs.blocked_connection(g.edge_ends[: g.n_edges], s_r, q_d, oc.winner_only, g.positions(), heading,
+                                      oc.view_half_angle)
 
+    def travel_q_d(self, s_r: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """q^d (Eq. 34) from a given reward and the current weights, for Eq. 37 when the reflex fires.
+
+        Args:
+            s_r: robot activity now, shape (m,).
+            r: the spread reward of the last planning tick (PlanResult.r), shape (m,).
+
+        Returns:
+            q^d, shape (m,), in [0, 1]. Every neuron of alpha is rated (PlanningConfig.exclude_alpha
+            is not applied here).
+        """
+        g = self.graph
+        return reward.desired_next_state(g.edges(), g.weights(), s_r, r, self.config.planning.active_threshold)
+
+    def adapt_to_obstacle(self, s_r: np.ndarray, G: float, edge: int, onset_weight: float,
+                          dt: float | None) -> None:
+        """One reading's weight adaptation: Eq. 38 on the held blocked connection, or Eq. 39 (recovery).
+
+        Writes ``obstacle.adapt_activation`` into the graph's connection weights (nothing without
+        connections).
+
+        Args:
+            s_r: robot activity now (GWRConfig.sigma), shape (m,).
+            G: the sonar signal of Eq. 35, [1].
+            edge: the connection held since the reflex fired, or -1 (nothing to lower).
+            onset_weight: its weight when the reflex fired, [1].
+            dt: time the reading stands for, [s]; None: one walking step.
+        """
+        g = self.graph
+        n_e = g.n_edges
+        if not n_e:
+            return
+        new_c = obs.adapt_activation(g.edge_c[:n_e], g.edge_ends[:n_e], s_r, G, edge, onset_weight,
+                                     self.config.obstacle, dt)
+        g.set_weights(np.arange(n_e), new_c)
+
+    def lower_walked(self, s_r: np.ndarray, q_d: np.ndarray, heading: float) -> int:
+        """Lower the connection being walked by one walking step of Eq. 38 with G = 0.
+
+        For a way the sonars cannot see (the ceiling camera lost the robot while walking it): the
+        connection is Eq. 37's from a planning tick's s^r and q^d, in view of its heading.
+
+        Args:
+            s_r: robot activity of that planning tick (PlanResult.s_r), shape (m,).
+            q_d: its desired next state (PlanResult.q_d), shape (m,).
+            heading: O^p of that tick, image angle, [rad].
+
+        Returns:
+            The lowered connection's edge row, or -1 (nothing lowered: no connection, a plan for
+            another number of neurons, or no travelling direction).
+        """
+        g = self.graph
+        if np.asarray(s_r).shape[0] != g.n_neurons or g.n_edges == 0:
+            return -1
+        edge = self.blocked_connection(s_r, q_d, heading)
+        if edge >= 0:
+            c = g.edge_c[: g.n_edges]
+            g.set_weights(np.arange(g.n_edges), obs.adapt_blocked(c, edge, 0.0, self.config.obstacle.tau_1))
+        return edge

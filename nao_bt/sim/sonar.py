@@ -9,7 +9,7 @@ from typing import Any, Callable, Iterable
 import numpy as np
 import pybullet as p
 
-from nao_bt.conventions import SONAR_RANGE_MAX, SONAR_RANGE_MIN, sonar_normalize
+from nao_bt.conventions import SONAR_RANGE_MAX, SONAR_RANGE_MIN
 from nao_bt.errors import ConfigError
 from nao_bt.sim.cameras import rotation_matrix
 
@@ -240,12 +240,11 @@ class Sonars:
         self.last_true = out.copy()
         return out
 
-    def read(self) -> tuple[np.ndarray, np.ndarray]:
+    def read(self) -> np.ndarray:
         """One noisy reading of both sonars.
 
         Returns:
-            Distances, shape (2,), [m], in [range_min, range_max] (left, right), and the normalized
-            readings of nao_bt.conventions.sonar_normalize, shape (2,), [1].
+            Distances, shape (2,), [m], in [range_min, range_max] (left, right).
         """
         cfg = self.config
         true = self.distances()
@@ -254,4 +253,4 @@ class Sonars:
         if cfg.dropout_prob > 0:
             echo &= self._rng.random(2) >= cfg.dropout_prob
         metres = np.where(echo, np.clip(noisy, cfg.range_min, cfg.range_max), cfg.range_max)
-        return metres, np.asarray(sonar_normalize(metres), dtype=float)
+        return metres

@@ -300,9 +300,9 @@ class World:
             self._step_distractor()
         ceiling_img = self._frame("ceiling", self._camera_on["ceiling"], self.render_ceiling)
         head_img = self._frame("head", self._camera_on["head"], self._head_cache.render)
-        metres, norm = self.read_sonars()
+        metres = self.read_sonars()
         return Observation(t=self.t, ceiling_image=ceiling_img, ceiling_stamp=self._stamp["ceiling"],
-                           head_image=head_img, head_stamp=self._stamp["head"], sonar_m=metres, sonar_norm=norm,
+                           head_image=head_img, head_stamp=self._stamp["head"], sonar_m=metres,
                            odometry=self.nao.odometry(), holding=self._holding)
 
     def _frame(self, which: str, enabled: bool, render: Any) -> np.ndarray | None:
@@ -325,10 +325,9 @@ class World:
             self.distractor.set_hidden(False)
         self.distractor.step(self._steps * self._dt)
 
-    def read_sonars(self) -> tuple[np.ndarray, np.ndarray]:
-        """Left and right sonar readings now: metres (2,) and normalized (2,)."""
-        metres, norm = self.sonars.read()
-        return np.array(metres, float), np.array(norm, float)
+    def read_sonars(self) -> np.ndarray:
+        """Left and right sonar distances now, shape (2,), [m]."""
+        return np.array(self.sonars.read(), float)
 
     def _try_grasp(self, name: str) -> None:
         """Pick up a graspable object within reach of the torso; otherwise nothing happens."""

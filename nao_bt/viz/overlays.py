@@ -10,7 +10,8 @@ from typing import Any
 import meshcat.geometry as mg
 import numpy as np
 
-from nao_bt.conventions import SONAR_RANGE_MAX, SONAR_RANGE_MIN, sonar_normalize
+from nao_bt.conventions import SONAR_RANGE_MAX, SONAR_RANGE_MIN
+from nao_bt.model.obstacle import normalize_sonar
 from nao_bt.viz.canvas import Canvas
 from nao_bt.viz.frame import VizFrame
 from nao_bt.viz.map_layer import segments_object
@@ -26,13 +27,13 @@ SONAR_BANDS: dict[str, tuple[float, float, float]] = {
     "mid": (1.0, 0.85, 0.1),
     "far": (0.2, 0.85, 0.3),
 }
-#: Normalized reading (nao_bt.conventions.sonar_normalize) under which a cone is "near" (about 0.42 m).
+#: Normalized reading (nao_bt.model.obstacle.normalize_sonar) under which a cone is "near" (about 0.42 m).
 NEAR_READING: float = 0.25
 
 
 def sonar_band(distance_m: float) -> str:
     """Which tint a reading gets: 'near' (reflex zone), 'mid' (0.42..0.8 m) or 'far' (nothing within 0.8 m)."""
-    s = float(sonar_normalize(distance_m))
+    s = float(normalize_sonar(distance_m))
     if s <= NEAR_READING:
         return "near"
     return "mid" if s < 1.0 else "far"

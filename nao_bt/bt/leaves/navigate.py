@@ -14,9 +14,6 @@ from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import wrap_angle
-from nao_bt.model import obstacle as obstacle_model
-from nao_bt.model import reward as reward_model
-from nao_bt.model.gwr import weighted_activity
 from nao_bt.model.sensorimotor_map import PlanResult
 from nao_bt.types import STOP, Command
 
@@ -65,14 +62,6 @@ from nao_bt.types import STOP, Command
             "(not back across the obstacle) for this long; 0: off",
             minimum=0.0,
             unit="s",
-        ),
-        Port(
-            "robot_sigma",
-            "float",
-            12.0,
-            description="width of the robot activity s^r (Eq. 1) used for planning; 0: the map's GWR sigma",
-            minimum=0.0,
-            unit="px",
         ),
         Port(
             "min_orientation_confidence",
@@ -258,7 +247,7 @@ class NavigateDNF(NaoLeaf):
             self.event("goal_reached", kind=target.kind, label=target.label)
             self.feedback_message = "goal reached"
             return Status.SUCCESS
-        result = self.plan(smap, robot, target.match, o_p)
+        result = smap.plan(robot, target.match, o_p)
         now = self.now()
         if not np.any(result.q_d > 0.0):
             if self.no_route_since is None:
@@ -283,42 +272,12 @@ class NavigateDNF(NaoLeaf):
         self.feedback_message = "no bump yet" if not math.isfinite(o_d) else f"O^d {math.degrees(o_d):.0f} deg"
         return Status.RUNNING
 
-    def plan(self, smap: Any, robot: Any, match: np.ndarray, o_p: float) -> PlanResult:
-        """SensorimotorMap.plan with s^r of width ``robot_sigma`` (the map's own sigma when 0).
-
-        Args:
-            smap: the sensorimotor map.
-            robot: the robot's hypotheses (positions [px] and weights).
-            match: the target's goodness m per neuron, shape (m,).
-            o_p: the robot's orientation, image angle, [rad].
-
-        Returns:
-            The tick's PlanResult (the map's DNF has taken one step).
-        """
-        sigma = self.port("robot_sigma")
-        if sigma <= 0.0:
-            return smap.plan(robot, match, o_p)
-        g = smap.graph
-        pc = smap.config.planning
-        s_r = weighted_activity(g, np.asarray(robot.positions, dtype=float).reshape(-1, 2),
-                                np.asarray(robot.weights, dtype=float), sigma)
-        m = smap.goodness(match)
-        edges, c = g.edge_ends[: g.n_edges], g.edge_c[: g.n_edges]
-        r0 = reward_model.initial_reward(m, pc)
-        r = reward_model.spread_reward(g.n_neurons, edges, c, r0, pc.discount, pc.combine)
-        q_d = reward_model.desired_next_state(edges, c, s_r, r, pc.active_threshold, pc.exclude_alpha)
-        inp = smap.actions.action_input(s_r, q_d, r)
-        u = smap.dnf.step(inp)
-        at = bool(s_r.size and s_r.max() > 0.0 and r0[int(np.argmax(s_r))] > 0.0)
-        return PlanResult(s_r, m, r0, r, q_d, inp, u, smap.dnf.desired_orientation(),
-                          smap.dnf.heading_command(o_p), at)
-
     def adapt_on_loss(self, smap: Any, est: Any) -> int:
         """Lower the connection the robot was walking when the ceiling camera lost it.
 
-        The connection is Eq. 37's (the last plan's s^r and q^d, in view of its O^p); it takes one
-        walking step of Eq. 38 towards G = 0: the robot walked under something its sonars do not
-        see. Nothing changes when the last plan did not walk forward, or when the tracked person is
+        SensorimotorMap.lower_walked with the last plan's s^r, q^d and O^p (Eq. 37's connection,
+        one walking step of Eq. 38 towards G = 0): the robot walked under something its sonars do
+        not see. Nothing changes when the last plan did not walk forward, or when the tracked person is
         within ``loss_person_px`` of the robot (the person hides the robot from the camera: no
         difficulty of the way).
 
@@ -328,21 +287,15 @@ class NavigateDNF(NaoLeaf):
         if not self.port("adapt_on_loss") or self._last_plan is None:
             return -1
         plan, o_p, robot_xy, walking = self._last_plan
-        g = smap.graph
-        if not walking or plan.s_r.shape[0] != g.n_neurons or g.n_edges == 0:
+        if not walking:
             return -1
         person = None if est is None else est.person
         if person is not None and len(person) > 0:
             if float(np.hypot(*(np.asarray(person.best(), dtype=float) - robot_xy))) < self.port("loss_person_px"):
                 return -1
-        oc = smap.config.obstacle
-        edges = g.edge_ends[: g.n_edges]
-        edge = obstacle_model.blocked_connection(edges, plan.s_r, plan.q_d, oc.winner_only, g.positions(), o_p,
-                                                 oc.view_half_angle)
+        edge = smap.lower_walked(plan.s_r, plan.q_d, o_p)
         if edge >= 0:
-            c = g.edge_c[: g.n_edges]
-            g.set_weights(np.arange(g.n_edges), obstacle_model.adapt_blocked(c, edge, 0.0, oc.tau_1))
-            self.event("loss_lowered", edge=edge, c=float(g.edge_c[edge]))
+            self.event("loss_lowered", edge=edge, c=float(smap.graph.edge_c[edge]))
         return edge
 
     def back_off_command(self) -> Command | None:
