@@ -56,7 +56,7 @@ def bench_ticks(smap: SensorimotorMap, ticks: int, rng: np.random.Generator) -> 
     angle, times = 0.0, []
     for k in range(ticks):
         t = 0.1 * k
-        obs = Observation(t, None, t, None, math.nan, np.full(2, 2.0), np.ones(2))
+        obs = Observation(t, None, t, None, math.nan, np.full(2, 2.0))
         est = TrackEstimate(t, one(person), one(robot), angle, 1.0)
         t0 = time.perf_counter()
         io.begin_tick(obs, est)

@@ -33,9 +33,9 @@ def estimate(robot_xy, robot_angle: float, person_xy=None, t: float = 0.0, confi
 
 def observation(t: float, sonar: Sequence[float] = CLEAR, holding: str | None = None, head_stamp: float = math.nan,
                 ceiling_stamp: float = math.nan) -> Observation:
-    """An Observation with the given normalized sonar readings (no images)."""
+    """An Observation whose sonar distances have the given normalized readings (0.3 + 0.5 s metres; no images)."""
     s = np.asarray(sonar, dtype=float)
-    return Observation(t, None, ceiling_stamp, None, head_stamp, 0.3 + 0.5 * s, s, holding=holding)
+    return Observation(t, None, ceiling_stamp, None, head_stamp, 0.3 + 0.5 * s, holding=holding)
 
 
 def walk(points: Sequence[Sequence[float]], step: float = 2.0) -> np.ndarray:

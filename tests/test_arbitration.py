@@ -134,7 +134,7 @@ def test_block_of_a_lowered_connection_compounds(run):
     g.set_weights(np.arange(g.n_edges), np.full(g.n_edges, 0.5))
     for _ in range(10):
         tick(BLOCKED)
-    row = leaves["SonarReflex"].blocked_edge
+    row = leaves["SonarReflex"].reflex.blocked_edge
     assert row >= 0
     assert float(g.weights()[row]) == pytest.approx(0.5 * obstacle_signal(*BLOCKED), abs=0.03)
 
@@ -146,7 +146,7 @@ def test_one_tick_of_reflex_counts_as_a_walking_step(run):
         tick()
     g = h.io.map.graph
     tick(BLOCKED)
-    row = leaves["SonarReflex"].blocked_edge
+    row = leaves["SonarReflex"].reflex.blocked_edge
     assert row >= 0
     G = obstacle_signal(*BLOCKED)
     assert float(g.weights()[row]) == pytest.approx(1.0 + 0.8 * (G - 1.0), abs=0.02)

@@ -9,7 +9,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nao_bt.conventions import sonar_normalize
 from nao_bt.errors import ConfigError
 from nao_bt.model.obstacle import (
     ObstacleConfig,
@@ -18,6 +17,7 @@ from nao_bt.model.obstacle import (
     adapt_blocked,
     adapt_connections,
     blocked_connection,
+    normalize_sonar,
     obstacle_signal,
     rate_for,
     recover,
@@ -49,16 +49,33 @@ def test_signal_grows_with_distance():
 
 
 def test_reflex_fires_under_about_042_m():
-    """Eq. 35 with sonar_normalize: the reflex fires at 0.40 m on both sides, not at 0.45 m."""
-    near = float(sonar_normalize(0.40))
-    far = float(sonar_normalize(0.45))
+    """Eq. 35 with normalize_sonar: the reflex fires at 0.40 m on both sides, not at 0.45 m."""
+    near = float(normalize_sonar(0.40))
+    far = float(normalize_sonar(0.45))
     assert reflex_active(obstacle_signal(near, near))
     assert not reflex_active(obstacle_signal(far, far))
 
 
+def test_normalize_sonar_maps_the_reliable_band_onto_the_unit_interval():
+    """normalize_sonar: 0 at and under 0.3 m, 1 at and beyond 0.8 m, linear in between."""
+    s = normalize_sonar(np.array([0.25, 0.3, 0.55, 0.8, 2.55]))
+    assert s == pytest.approx([0.0, 0.0, 0.5, 1.0, 1.0])
+
+
+def test_normalize_sonar_follows_the_configured_band():
+    """normalize_sonar: a band of 0.5-1.0 m puts 0.75 m at 0.5."""
+    assert float(normalize_sonar(0.75, ObstacleConfig(sonar_min=0.5, sonar_max=1.0))) == pytest.approx(0.5)
+
+
+def test_config_rejects_an_empty_sonar_band():
+    """ObstacleConfig: sonar_min at or above sonar_max is refused with ConfigError naming the field."""
+    with pytest.raises(ConfigError, match="sonar_min"):
+        ObstacleConfig(sonar_min=0.8, sonar_max=0.8)
+
+
 def test_signal_rejects_raw_metres():
-    """Eq. 35 input: a reading outside [0, 1] (e.g. metres) raises ConfigError naming s1."""
-    with pytest.raises(ConfigError, match="s1"):
+    """Eq. 35 input: a reading outside [0, 1] (e.g. metres) raises ValueError naming s1."""
+    with pytest.raises(ValueError, match="s1"):
         obstacle_signal(2.0, 0.5)
 
 
@@ -188,8 +205,8 @@ def test_activation_target_compounds_repeated_blocks():
 
 
 def test_activation_target_rejects_a_weight_outside_unit_interval():
-    """A blocked connection's onset weight above 1 is reported as a ConfigError."""
-    with pytest.raises(ConfigError, match="onset_weight"):
+    """A blocked connection's onset weight above 1 is reported as a ValueError."""
+    with pytest.raises(ValueError, match="onset_weight"):
         activation_target(0.4, 1.5)
 
 
@@ -270,8 +287,8 @@ def test_recovery_outlasts_a_trial():
 
 
 def test_rate_for_rejects_negative_time():
-    """rate_for: a negative dt raises ConfigError naming dt."""
-    with pytest.raises(ConfigError, match="dt"):
+    """rate_for: a negative dt raises ValueError naming dt."""
+    with pytest.raises(ValueError, match="dt"):
         rate_for(0.3, -0.1, 0.5)
 
 

@@ -16,7 +16,6 @@ from nao_bt.model.reward import (
     goodness_from_appearance,
     goodness_from_hypotheses,
     initial_reward,
-    plan,
     softmax_match,
     spread_reward,
     spread_reward_wave,
@@ -67,8 +66,8 @@ def test_goodness_without_hypotheses_is_zero():
 
 
 def test_goodness_from_appearance_rejects_negative_scores():
-    """Eq. 28 input: negative match scores are refused with ConfigError."""
-    with pytest.raises(ConfigError, match="scores"):
+    """Eq. 28 input: negative match scores are refused with ValueError (a bug in the caller)."""
+    with pytest.raises(ValueError, match="scores"):
         goodness_from_appearance(np.array([0.1, -0.2]))
 
 
@@ -272,7 +271,8 @@ def test_greedy_qd_reaches_goal_from_every_grid_node():
     goal = 29
     m = goodness_from_hypotheses(pos, pos[goal : goal + 1], np.ones(1))
     c = np.ones(len(edges))
-    r, _ = plan(n, edges, c, m, np.zeros(n))
+    cfg = PlanningConfig()
+    r = spread_reward(n, edges, c, initial_reward(m, cfg), cfg.discount, cfg.combine)
     nbrs = [set() for _ in range(n)]
     for i, j in edges:
         nbrs[i].add(int(j))
@@ -290,18 +290,6 @@ def test_greedy_qd_reaches_goal_from_every_grid_node():
         assert steps == hops[start]
 
 
-def test_plan_drives_towards_person_hypotheses():
-    """Eqs. 27-34: with a person at one grid corner, q^d from the opposite corner points at it."""
-    pos, edges = grid_graph(5, 5)
-    n = len(pos)
-    m = goodness_from_hypotheses(pos, np.array([[150.0, 150.0]]), np.ones(1))
-    s_r = np.zeros(n)
-    s_r[0] = 1.0
-    r, q = plan(n, edges, np.ones(len(edges)), m, s_r)
-    assert r.argmax() == 24
-    assert q[1] == pytest.approx(1.0) and q[5] == pytest.approx(1.0)
-
-
 def test_initial_reward_marks_only_close_neurons():
     """Eqs. 29-30: by default only neurons matching at least 54 % as well as the best become seeds."""
     m = np.array([1.0, 0.6, 0.4, 0.0])
@@ -310,14 +298,14 @@ def test_initial_reward_marks_only_close_neurons():
 
 
 def test_edges_out_of_range_are_refused():
-    """Input check: an edge naming a missing neuron raises ConfigError naming edges."""
-    with pytest.raises(ConfigError, match="edges"):
+    """Input check: an edge naming a missing neuron raises ValueError naming edges."""
+    with pytest.raises(ValueError, match="edges"):
         spread_reward(3, np.array([[0, 3]]), np.ones(1), np.ones(3))
 
 
 def test_weights_outside_unit_interval_are_refused():
-    """Input check: a connection weight above 1 raises ConfigError naming c."""
-    with pytest.raises(ConfigError, match="c:"):
+    """Input check: a connection weight above 1 raises ValueError naming c."""
+    with pytest.raises(ValueError, match="c:"):
         spread_reward(3, chain(3), np.array([1.0, 1.5]), np.ones(3))
 
 

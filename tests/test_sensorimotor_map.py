@@ -12,13 +12,15 @@ from hypothesis import strategies as st
 from nao_bt.model.descriptors import FeatureSet
 from nao_bt.model.config import GWRConfig, MapConfig
 from nao_bt.model.graph import Graph
+from nao_bt.model.reflex import Reflex
+from nao_bt.model.reward import PlanningConfig
 from nao_bt.model.sensorimotor_map import ObjectTarget, PersonTarget, SensorimotorMap
 from test_gwr import person_walk
 
 ONE = np.array([1.0])
 
 
-def grid_map(nx: int = 6, ny: int = 5, spacing: float = 30.0) -> SensorimotorMap:
+def grid_map(nx: int = 6, ny: int = 5, spacing: float = 30.0, config: MapConfig | None = None) -> SensorimotorMap:
     """A map whose graph is an nx x ny grid, every connection's action weights learned both ways."""
     g = Graph(36, 8)
     for j in range(ny):
@@ -31,7 +33,7 @@ def grid_map(nx: int = 6, ny: int = 5, spacing: float = 30.0) -> SensorimotorMap
                 g.add_edge(k, k + 1)
             if j + 1 < ny:
                 g.add_edge(k, k + nx)
-    smap = SensorimotorMap(graph=g)
+    smap = SensorimotorMap(config, graph=g)
     for i, j in g.edges().tolist():
         for _ in range(10):
             smap.actions.learn_transition(i, j)
@@ -156,14 +158,46 @@ def test_a_point_robot_steered_by_the_map_reaches_the_person(room):
     assert res.at_target and np.hypot(*(pos - target_xy)) < 3 * room.config.gwr.sigma
 
 
+def test_plan_drives_towards_person_hypotheses():
+    """Eqs. 27-34: with a person at one grid corner, q^d from the opposite corner points at both ways there."""
+    smap = grid_map(5, 5)
+    res = smap.plan(at(smap, 0), PersonTarget(smap.graph.positions()[24][None, :], ONE))
+    assert res.r.argmax() == 24
+    assert res.q_d[1] == pytest.approx(1.0) and res.q_d[5] == pytest.approx(1.0)
+
+
+def test_plan_uses_the_planning_sigma_for_the_robot_activity():
+    """plan's s^r is Eq. 1 with PlanningConfig.robot_sigma (12 px), not the GWR's 20 px."""
+    smap = grid_map(3, 1, spacing=10.0)
+    res = smap.plan(at(smap, 0), PersonTarget(smap.graph.positions()[2][None, :], ONE))
+    assert smap.planning_sigma == 12.0
+    assert res.s_r[1] == pytest.approx(math.exp(-100.0 / (2 * 12.0**2)))
+
+
+def test_planning_sigma_of_zero_is_the_gwr_sigma():
+    """PlanningConfig.robot_sigma = 0 plans with GWRConfig.sigma."""
+    smap = grid_map(3, 1, spacing=10.0, config=MapConfig(planning=PlanningConfig(robot_sigma=0.0)))
+    res = smap.plan(at(smap, 0), PersonTarget(smap.graph.positions()[2][None, :], ONE))
+    assert smap.planning_sigma == smap.config.gwr.sigma
+    assert res.s_r[1] == pytest.approx(math.exp(-100.0 / (2 * smap.config.gwr.sigma**2)))
+
+
+def blocked_ticks(smap: SensorimotorMap, reflex: Reflex, res, sonar_m: float, n: int, t0: float = 0.0):
+    """n reflex ticks 0.1 s apart at neuron 1 with both sonars at sonar_m metres, after the plan res at t0."""
+    step = None
+    for k in range(n):
+        t = t0 + 0.1 * (k + 1)
+        step = reflex.step(np.full(2, sonar_m), t, 0.1, smap=smap, robot=at(smap, 1), plan_reward=res.r, plan_t=t - 0.1)
+    return step
+
+
 def test_blocked_connection_loses_weight_and_reward_goes_around():
     """Sonar readings under gamma lower the travelled connection's weight in the map itself."""
     smap = grid_map(4, 1)
     target = PersonTarget(smap.graph.positions()[3][None, :], ONE)
     res = smap.plan(at(smap, 1), target)
-    for _ in range(30):
-        step = smap.interact(np.array([0.05, 0.05]), res.s_r, res.q_d)
-    assert step.reflex and step.blocked_edge == smap.graph.edge_row(1, 2)
+    step = blocked_ticks(smap, Reflex(), res, 0.3, 30)
+    assert step.firing and step.blocked_edge == smap.graph.edge_row(1, 2)
     assert smap.graph.weights()[step.blocked_edge] < 0.1
     res2 = smap.plan(at(smap, 0), target)
     assert res2.r[0] < 0.5 * res.r[0]
@@ -175,12 +209,31 @@ def test_clear_sonar_recovers_a_lowered_weight_slowly():
     target = PersonTarget(smap.graph.positions()[3][None, :], ONE)
     res = smap.plan(at(smap, 1), target)
     row = smap.graph.edge_row(1, 2)
-    smap.interact(np.array([0.05, 0.05]), res.s_r, res.q_d)
+    reflex = Reflex()
+    blocked_ticks(smap, reflex, res, 0.3, 1)
     fell = 1.0 - smap.graph.weights()[row]
     before = smap.graph.weights()[row]
-    smap.interact(np.array([1.0, 1.0]), res.s_r, res.q_d)
+    blocked_ticks(smap, reflex, res, 2.0, 1, t0=0.1)
     rose = smap.graph.weights()[row] - before
     assert 0.0 < rose < fell
+
+
+def test_lower_walked_takes_one_step_of_eq38_towards_zero():
+    """lower_walked lowers the connection the plan walks by tau_1 of the way to 0, and only that one."""
+    smap = grid_map(4, 1)
+    res = smap.plan(at(smap, 1), PersonTarget(smap.graph.positions()[3][None, :], ONE))
+    edge = smap.lower_walked(res.s_r, res.q_d, math.pi / 2)  # facing +x, along the corridor
+    c = smap.graph.weights()
+    assert edge == smap.graph.edge_row(1, 2)
+    assert c[edge] == pytest.approx(1.0 - smap.config.obstacle.tau_1)
+    assert np.all(np.delete(c, edge) == 1.0)
+
+
+def test_lower_walked_ignores_a_plan_for_another_map_size():
+    """lower_walked changes nothing for an s^r of the wrong length (the map grew since the plan)."""
+    smap = grid_map(4, 1)
+    assert smap.lower_walked(np.ones(3), np.ones(3), math.nan) == -1
+    assert np.all(smap.graph.weights() == 1.0)
 
 
 def test_appearance_is_stored_at_the_robots_neuron_and_found_by_an_object_query():
@@ -254,11 +307,14 @@ def test_learning_planning_and_obstacles_keep_the_map_valid(seed, sonars):
     smap = SensorimotorMap(MapConfig(gwr=GWRConfig(age_max=15)))
     walk = person_walk(rng, 1200, speed=float(rng.uniform(0.5, 6.0)))
     target = PersonTarget(rng.uniform(0, 320, (3, 2)), rng.dirichlet(np.ones(3)))
+    reflex = Reflex()
     for k, (s1, s2) in enumerate(sonars):
         smap.learn_trajectory(walk[k * 80 : (k + 1) * 80])
         robot = (rng.uniform(0, 320, (2, 2)), np.array([0.6, 0.4]))
-        res = smap.plan(robot, target, float(rng.uniform(-np.pi, np.pi)))
-        smap.interact(np.array([s1, s2]), res.s_r, res.q_d)
+        heading = float(rng.uniform(-np.pi, np.pi))
+        res = smap.plan(robot, target, heading)
+        reflex.step(0.3 + 0.5 * np.array([s1, s2]), 0.1 * (k + 1), 0.1, smap=smap, robot=robot, heading=heading,
+                    plan_reward=res.r, plan_t=0.1 * (k + 1))
         g = smap.graph
         c, e = g.weights(), g.edges()
         assert ((c >= 0.0) & (c <= 1.0)).all()

@@ -45,30 +45,26 @@ def _sonars(cid: int, floor: int, config: SonarConfig | None = None, seed: int =
 
 
 def test_facing_a_wall_at_half_a_metre_reads_half_a_metre(client) -> None:
-    """A sonar pointing straight at a wall 0.5 m away reads 0.5 m +- 3 cm, normalized to 0.4."""
+    """A sonar pointing straight at a wall 0.5 m away reads 0.5 m +- 3 cm."""
     cid, floor = client
     _box(cid, (0.55, 0.0, 0.5), (0.05, 2.0, 0.5))  # wall face at x = 0.5
     s = Sonars(cid, _provider((0.0, 0.04, 0.4), 0.0), _provider((0.0, -0.04, 0.4), 0.0), SonarConfig(),
                np.random.default_rng(1), ignore_bodies=floor)
     for _ in range(20):
-        metres, norm = s.read()
-        assert metres == pytest.approx([0.5, 0.5], abs=0.03)
-        assert norm == pytest.approx([0.4, 0.4], abs=0.06)
+        assert s.read() == pytest.approx([0.5, 0.5], abs=0.03)
 
 
 def test_nothing_in_range_reads_the_maximum(client) -> None:
-    """With only the (ignored) floor around, both sonars report exactly 2.55 m and normalized 1."""
+    """With only the (ignored) floor around, both sonars report exactly 2.55 m."""
     cid, floor = client
-    metres, norm = _sonars(cid, floor, pitch=math.radians(10.0)).read()
-    assert metres.tolist() == [2.55, 2.55]
-    assert norm.tolist() == [1.0, 1.0]
+    assert _sonars(cid, floor, pitch=math.radians(10.0)).read().tolist() == [2.55, 2.55]
 
 
 def test_wall_on_the_left_lowers_only_the_left_reading(client) -> None:
     """A wall 0.5 m to the left is seen by the left cone while the right one still reads its maximum."""
     cid, floor = client
     _box(cid, (1.0, 0.55, 0.5), (1.0, 0.05, 0.5))  # face at y = 0.5, from x = 0 to 2
-    metres, _ = _sonars(cid, floor).read()
+    metres = _sonars(cid, floor).read()
     assert metres[0] < 1.0
     assert metres[1] == 2.55
 
@@ -77,9 +73,7 @@ def test_closer_than_the_minimum_reads_the_minimum(client) -> None:
     """An obstacle 10 cm in front reads the sensor's minimum of 0.25 m."""
     cid, floor = client
     _box(cid, (0.15, 0.0, 0.5), (0.05, 2.0, 0.5))
-    metres, norm = _sonars(cid, floor).read()
-    assert metres.tolist() == [0.25, 0.25]
-    assert norm.tolist() == [0.0, 0.0]
+    assert _sonars(cid, floor).read().tolist() == [0.25, 0.25]
 
 
 def test_floor_is_no_echo_only_when_ignored(client) -> None:
@@ -88,9 +82,9 @@ def test_floor_is_no_echo_only_when_ignored(client) -> None:
     down = math.radians(20.0)
     seen = Sonars(cid, _provider(*LEFT, pitch=down), _provider(*RIGHT, pitch=down), SonarConfig(noise_std=0.0),
                   np.random.default_rng(0))
-    assert np.all(seen.read()[0] < 1.0)
+    assert np.all(seen.read() < 1.0)
     ignored = _sonars(cid, floor, SonarConfig(noise_std=0.0), pitch=down)
-    assert ignored.read()[0].tolist() == [2.55, 2.55]
+    assert ignored.read().tolist() == [2.55, 2.55]
 
 
 def test_ignored_body_is_seen_through(client) -> None:
@@ -101,10 +95,10 @@ def test_ignored_body_is_seen_through(client) -> None:
     cfg = SonarConfig(noise_std=0.0)
     s = Sonars(cid, _provider((0.0, 0.0, 0.4), 0.0), _provider((0.0, 0.0, 0.4), 0.0), cfg,
                np.random.default_rng(0), ignore_bodies=[floor, board])
-    assert s.read()[0] == pytest.approx([1.0, 1.0], abs=1e-3)
+    assert s.read() == pytest.approx([1.0, 1.0], abs=1e-3)
     blocked = Sonars(cid, _provider((0.0, 0.0, 0.4), 0.0), _provider((0.0, 0.0, 0.4), 0.0), cfg,
                      np.random.default_rng(0), ignore_bodies=[floor])
-    assert blocked.read()[0] == pytest.approx([0.29, 0.29], abs=1e-3)
+    assert blocked.read() == pytest.approx([0.29, 0.29], abs=1e-3)
 
 
 def test_cone_sees_an_obstacle_off_axis(client) -> None:
@@ -116,8 +110,8 @@ def test_cone_sees_an_obstacle_off_axis(client) -> None:
                   np.random.default_rng(0), floor)
     narrow = Sonars(cid, _provider((0, 0, 0.4), 0.0), _provider((0, 0, 0.4), 0.0),
                     SonarConfig(cone_deg=30.0, noise_std=0.0), np.random.default_rng(0), floor)
-    assert 0.74 < wide.read()[0][0] < 0.86  # the post spans 0.78-0.82 m; 19 rays sample it coarsely
-    assert narrow.read()[0][0] == 2.55
+    assert 0.74 < wide.read()[0] < 0.86  # the post spans 0.78-0.82 m; 19 rays sample it coarsely
+    assert narrow.read()[0] == 2.55
 
 
 def test_sonar_sees_the_person(client) -> None:
@@ -125,7 +119,7 @@ def test_sonar_sees_the_person(client) -> None:
     cid, floor = client
     grid = OccupancyGrid((4.0, 4.0), config=OccupancyConfig(0.05, 0.09))
     Person(cid, grid, PersonConfig(), np.random.default_rng(0), start_xy=np.array([0.7, 0.0]))
-    metres, _ = _sonars(cid, floor, SonarConfig(noise_std=0.0)).read()
+    metres = _sonars(cid, floor, SonarConfig(noise_std=0.0)).read()
     assert metres.min() == pytest.approx(0.7 - 0.065, abs=0.08)
 
 
@@ -135,7 +129,7 @@ def test_noise_has_the_configured_spread(client) -> None:
     _box(cid, (1.05, 0.0, 0.5), (0.05, 2.0, 0.5))
     s = Sonars(cid, _provider((0, 0, 0.4), 0.0), _provider((0, 0, 0.4), 0.0), SonarConfig(noise_std=0.05),
                np.random.default_rng(3), floor)
-    reads = np.array([s.read()[0] for _ in range(300)])
+    reads = np.array([s.read() for _ in range(300)])
     assert reads.mean() == pytest.approx(1.0, abs=0.01)
     assert reads.std() == pytest.approx(0.05, rel=0.2)
 
@@ -144,7 +138,7 @@ def test_dropout_reports_the_maximum(client) -> None:
     """With dropout probability 1 every echo is lost and the reading is the maximum."""
     cid, floor = client
     _box(cid, (0.55, 0.0, 0.5), (0.05, 2.0, 0.5))
-    metres, _ = _sonars(cid, floor, SonarConfig(dropout_prob=1.0)).read()
+    metres = _sonars(cid, floor, SonarConfig(dropout_prob=1.0)).read()
     assert metres.tolist() == [2.55, 2.55]
 
 
@@ -152,8 +146,8 @@ def test_same_seed_same_readings(client) -> None:
     """Two sonar sets with the same seed give identical noisy readings."""
     cid, floor = client
     _box(cid, (0.75, 0.0, 0.5), (0.05, 2.0, 0.5))
-    a = [_sonars(cid, floor, seed=5).read()[0] for _ in range(1)]
-    b = [_sonars(cid, floor, seed=5).read()[0] for _ in range(1)]
+    a = [_sonars(cid, floor, seed=5).read() for _ in range(1)]
+    b = [_sonars(cid, floor, seed=5).read() for _ in range(1)]
     assert np.array_equal(a, b)
 
 
@@ -203,4 +197,4 @@ def test_sonars_on_a_robot_see_through_its_own_body(client) -> None:
     robot = _StandInRobot(cid)
     _box(cid, (1.09, 0.0, 0.5), (0.05, 2.0, 0.5))  # wall face at x = 1.04, 1.0 m from the sonars
     s = Sonars.from_nao(cid, robot, SonarConfig(noise_std=0.0), np.random.default_rng(0), ignore_bodies=[floor])
-    assert s.read()[0] == pytest.approx([1.0, 1.0], abs=1e-3)
+    assert s.read() == pytest.approx([1.0, 1.0], abs=1e-3)

@@ -84,7 +84,7 @@ def test_observation_time_and_sonars(walked: tuple[World, list, list]) -> None:
     """Each tick advances 0.1 s; sonars give two readings; disabled cameras give no images."""
     _, _, obs = walked
     assert [o.t for o in obs[:3]] == pytest.approx([0.1, 0.2, 0.3])
-    assert all(o.sonar_m.shape == (2,) and np.all((o.sonar_norm >= 0) & (o.sonar_norm <= 1)) for o in obs)
+    assert all(o.sonar_m.shape == (2,) and np.all((o.sonar_m >= 0.25) & (o.sonar_m <= 2.55)) for o in obs)
     assert all(o.ceiling_image is None and o.head_image is None for o in obs)
 
 
