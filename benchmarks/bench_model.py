@@ -1,14 +1,15 @@
 """Benchmark of the sensorimotor map: GWR learning speed and the time of one planning tick.
 
-    /work/venv/bin/python benchmarks/bench_model.py [--repeats 3] [--ticks 200]
+    /work/venv/bin/python benchmarks/bench_model.py [--repeats 3] [--ticks 200] [--sizes 100,1000,10000]
 
 1. GWR learning on a synthetic 20,000-sample person walk in a 5 x 6 m room seen by the 320 x 240
    ceiling camera (random waypoints over the image, about 1 px per sample): samples/s for the GWR
    alone (GWR.learn) and for GWR + action learning (SensorimotorMap.learn_trajectory), with the
    neurons at the end; also on a map that already has about 300 neurons.
-2. One planning tick (SensorimotorMap.plan: robot activity, goodness, reward spreading, q^d,
-   Sigma-Pi input, one DNF step, heading command) on grid maps of 100, 1,000 and 10,000 neurons,
-   with a breakdown of its parts.
+2. One control tick's model calls, exactly those the robot makes: Reflex.step (SonarReflex: Eq. 35
+   and, with clear sonars, Eq. 39's recovery around the robot) and SensorimotorMap.plan (NavigateDNF:
+   robot activity with the planning sigma, goodness, reward spreading, q^d, Sigma-Pi input, one DNF
+   step, heading command) on grid maps of 100, 1,000 and 10,000 neurons, with a breakdown of the plan.
 Prints the figures; the targets (>= 40,000 samples/s; < 1 ms at 1,000 and < 10 ms at 10,000
 neurons) are the issue's. Times are CPU time of this process (time.process_time), which other
 jobs on a shared machine disturb far less than wall time; wall-time figures are printed beside.
@@ -25,7 +26,13 @@ import numpy as np
 from nao_bt.model import reward
 from nao_bt.model.graph import Graph
 from nao_bt.model.gwr import GWR
+from nao_bt.model.reflex import Reflex
 from nao_bt.model.sensorimotor_map import PersonTarget, SensorimotorMap
+
+#: Control period of the run loop, [s] (TreeContext.control_period of the shipped worlds).
+CONTROL_PERIOD = 0.1
+#: Both sonars with nothing in range, [m].
+CLEAR_SONAR = np.array([2.55, 2.55])
 
 
 def person_walk(rng: np.random.Generator, n: int, speed: float = 1.0) -> np.ndarray:
@@ -125,33 +132,49 @@ def _wall(fn, ticks: int) -> float:
     return 1e3 * statistics.median(out)
 
 
-def bench_plan(ticks: int) -> None:
-    """Print the time of one planning tick and of its parts at 100, 1,000 and 10,000 neurons."""
-    print("planning tick, CPU ms per tick (wall: median)   robot and person target: 5 hypotheses each")
-    print(f"{'neurons':>8} {'edges':>7} {'tick':>7} {'wall':>7} | {'Eq.1 s_r':>8} {'Eq.27 m':>8} {'Eq.29-33':>8} "
-          f"{'Eq.34 q_d':>9} {'Eq.14 I':>8} {'DNF':>6}")
+def bench_plan(ticks: int, sizes: tuple[int, ...] = (100, 1000, 10000)) -> None:
+    """Print the time of one control tick (Reflex.step + SensorimotorMap.plan) and of the plan's parts."""
+    print("control tick, CPU ms per tick (wall: median)   robot and person target: 5 hypotheses each")
+    print(f"{'neurons':>8} {'edges':>7} {'tick':>7} {'wall':>7} {'reflex':>7} {'plan':>7} | {'Eq.1 s_r':>8} "
+          f"{'Eq.27 m':>8} {'Eq.29-33':>8} {'Eq.34 q_d':>9} {'Eq.14 I':>8} {'DNF':>6}")
     rng = np.random.default_rng(2)
-    for n in (100, 1000, 10000):
+    for n in sizes:
         smap = grid_map(n)
         g = smap.graph
         pos = g.positions()
         lo, hi = pos.min(axis=0), pos.max(axis=0)
         robot = (lo + 0.1 * (hi - lo) + rng.normal(0, 3, (5, 2)), np.full(5, 0.2))
         target = PersonTarget(hi - 0.1 * (hi - lo) + rng.normal(0, 3, (5, 2)), np.full(5, 0.2))
+        reflex = Reflex()
+        clock = [0.0]
+
+        def control_tick() -> None:
+            clock[0] += CONTROL_PERIOD
+            res = smap.plan(robot, target, 0.0)
+            reflex.step(CLEAR_SONAR, clock[0], CONTROL_PERIOD, smap=smap, robot=robot, heading=0.0,
+                        plan_reward=res.r, plan_t=clock[0])
+
+        def reflex_tick() -> None:
+            clock[0] += CONTROL_PERIOD
+            reflex.step(CLEAR_SONAR, clock[0], CONTROL_PERIOD, smap=smap, robot=robot, heading=0.0)
+
         for _ in range(10):
-            smap.plan(robot, target, 0.0)
-        tick = _time(lambda: smap.plan(robot, target, 0.0), ticks)
-        wall = _wall(lambda: smap.plan(robot, target, 0.0), ticks)
+            control_tick()
+        tick = _time(control_tick, ticks)
+        wall = _wall(control_tick, ticks)
+        t_reflex = _time(reflex_tick, ticks)
+        t_plan = _time(lambda: smap.plan(robot, target, 0.0), ticks)
         pc = smap.config.planning
+        sigma = smap.planning_sigma
         e, c = g.edges(), g.weights()
-        s_r = smap.robot_activity(robot)
+        s_r = smap.robot_activity(robot, sigma=sigma)
         m = smap.goodness(target)
         r0 = reward.initial_reward(m, pc)
         r = reward.spread_reward(g.n_neurons, e, c, r0, pc.discount, pc.combine)
         q = reward.desired_next_state(e, c, s_r, r, pc.active_threshold, pc.exclude_alpha)
         inp = smap.actions.action_input(s_r, q, r)
         parts = [
-            _time(lambda: smap.robot_activity(robot), ticks),
+            _time(lambda: smap.robot_activity(robot, sigma=sigma), ticks),
             _time(lambda: smap.goodness(target), ticks),
             _time(lambda: reward.spread_reward(g.n_neurons, e, c, reward.initial_reward(m, pc), pc.discount,
                                                pc.combine), ticks),
@@ -159,18 +182,19 @@ def bench_plan(ticks: int) -> None:
             _time(lambda: smap.actions.action_input(s_r, q, r), ticks),
             _time(lambda: smap.dnf.step(inp), ticks),
         ]
-        print(f"{g.n_neurons:>8} {g.n_edges:>7} {tick:>7.3f} {wall:>7.3f} | " + " ".join(
-            f"{p:>{w}.3f}" for p, w in zip(parts, (8, 8, 8, 9, 8, 6))))
+        print(f"{g.n_neurons:>8} {g.n_edges:>7} {tick:>7.3f} {wall:>7.3f} {t_reflex:>7.3f} {t_plan:>7.3f} | "
+              + " ".join(f"{p:>{w}.3f}" for p, w in zip(parts, (8, 8, 8, 9, 8, 6))))
 
 
 def main() -> None:
     """Run both benchmarks and print the figures."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeats", type=int, default=3, help="repetitions of the GWR run (best is reported)")
-    ap.add_argument("--ticks", type=int, default=200, help="planning ticks timed per map size")
+    ap.add_argument("--ticks", type=int, default=200, help="control ticks timed per map size")
+    ap.add_argument("--sizes", default="100,1000,10000", help="comma-separated map sizes, [neurons]")
     args = ap.parse_args()
     bench_gwr(args.repeats)
-    bench_plan(args.ticks)
+    bench_plan(args.ticks, tuple(int(v) for v in args.sizes.split(",")))
 
 
 if __name__ == "__main__":
