@@ -15,7 +15,6 @@ from nao_bt.model.obstacle import (
     activation_target,
     adapt_activation,
     adapt_blocked,
-    adapt_connections,
     blocked_connection,
     normalize_sonar,
     obstacle_signal,
@@ -30,6 +29,12 @@ CFG = ObstacleConfig()
 # A star: neuron 0 (robot) joined to 1, 2, 3; and 3 - 4 far from the robot.
 EDGES = np.array([[0, 1], [0, 2], [0, 3], [3, 4]])
 S_R = np.array([1.0, 0.2, 0.2, 0.2, 0.0])
+
+
+def adapt(c, q_d, G, dt=None, s_r=S_R, onset=1.0):
+    """One reading of adapt_activation with Eq. 37's connection (when G < gamma) held at onset weight ``onset``."""
+    edge = blocked_connection(EDGES, s_r, q_d) if reflex_active(G) else -1
+    return adapt_activation(c, EDGES, s_r, G, edge, onset, CFG, dt)
 
 
 def test_signal_is_half_amplitude_at_offset():
@@ -171,7 +176,7 @@ def test_repeated_obstacle_drives_blocked_weight_to_zero():
     q_d = np.array([0.0, 0.3, 1.0, 0.5, 0.0])
     G = obstacle_signal(0.0, 0.0)
     for _ in range(30):
-        c = adapt_connections(c, EDGES, S_R, q_d, G)
+        c = adapt(c, q_d, G)
     assert c[1] < 0.01
     assert c[0] == 1.0 and c[2] == 1.0
 
@@ -235,11 +240,11 @@ def test_recovery_is_slower_than_the_fall():
     c = np.ones(4)
     fall = 0
     while c[1] > 0.1:
-        c = adapt_connections(c, EDGES, S_R, q_d, blocked)
+        c = adapt(c, q_d, blocked)
         fall += 1
     rise = 0
     while c[1] < 0.9:
-        c = adapt_connections(c, EDGES, S_R, q_d, clear)
+        c = adapt(c, q_d, clear)
         rise += 1
     assert rise > 3 * fall
 
@@ -248,7 +253,7 @@ def test_clear_readings_bring_a_blocked_weight_back():
     """Eq. 39: fifteen minutes of clear readings around the robot (in 10 s readings) bring a zero weight above 0.95."""
     c = np.array([1.0, 0.0, 1.0, 1.0])
     for _ in range(90):
-        c = adapt_connections(c, EDGES, S_R, np.zeros(5), obstacle_signal(1.0, 1.0), dt=10.0)
+        c = adapt(c, np.zeros(5), obstacle_signal(1.0, 1.0), dt=10.0)
     assert c[1] > 0.95
 
 
@@ -259,8 +264,8 @@ def test_adaptation_does_not_depend_on_the_control_rate():
         c0 = np.array([1.0, 0.5, 1.0, 0.2])
         ticks = c0
         for _ in range(5):
-            ticks = adapt_connections(ticks, EDGES, S_R, q_d, G, dt=0.1)
-        step = adapt_connections(c0, EDGES, S_R, q_d, G, dt=None)
+            ticks = adapt(ticks, q_d, G, dt=0.1)
+        step = adapt(c0, q_d, G, dt=None)
         assert np.allclose(ticks, step)
         assert not np.allclose(step, c0)
 
@@ -271,10 +276,11 @@ def test_alternating_reflex_and_navigation_keeps_the_gap_blocked():
     blocked, clear = obstacle_signal(0.15, 0.15), obstacle_signal(1.0, 1.0)
     c = np.ones(4)
     for _ in range(5):
+        onset = float(c[1])  # each activation holds the weight it began with (compound)
         for _ in range(15):
-            c = adapt_connections(c, EDGES, S_R, q_d, blocked, dt=0.1)
+            c = adapt(c, q_d, blocked, dt=0.1, onset=onset)
         for _ in range(40):
-            c = adapt_connections(c, EDGES, S_R, q_d, clear, dt=0.1)
+            c = adapt(c, q_d, clear, dt=0.1)
     assert c[1] < 0.5
 
 
@@ -282,7 +288,7 @@ def test_recovery_outlasts_a_trial():
     """Eq. 39 is slow: ten seconds of clear readings beside a blocked connection undo under a quarter of the block."""
     c = np.array([1.0, 0.0, 1.0, 1.0])
     for _ in range(100):
-        c = adapt_connections(c, EDGES, S_R, np.zeros(5), obstacle_signal(1.0, 1.0), dt=0.1)
+        c = adapt(c, np.zeros(5), obstacle_signal(1.0, 1.0), dt=0.1)
     assert 0.0 < c[1] < 0.25
 
 
@@ -323,6 +329,6 @@ def test_weights_stay_in_unit_interval(readings, c0):
     for s1, s2, node in readings:
         s_r = np.exp(-((np.arange(5) - node) ** 2) / 2.0)
         q_d = np.roll(s_r, 1)
-        c = adapt_connections(c, EDGES, s_r, q_d, obstacle_signal(s1, s2))
+        c = adapt(c, q_d, obstacle_signal(s1, s2), s_r=s_r)
         assert np.all(np.isfinite(c))
         assert np.all((c >= 0.0) & (c <= 1.0))

@@ -337,45 +337,6 @@ def rate_for(tau: float, dt: float | None, step_period: float) -> float:
     return float(-np.expm1(np.log1p(-tau) * t / step_period))
 
 
-def adapt_connections(
-    c: np.ndarray,
-    edges: np.ndarray,
-    s_r: np.ndarray,
-    q_d: np.ndarray,
-    G: float,
-    config: ObstacleConfig | None = None,
-    dt: float | None = None,
-    positions: np.ndarray | None = None,
-    heading: float = math.nan,
-) -> np.ndarray:
-    """One reading's connection-weight adaptation: Eqs. 37-38 when G < gamma, Eq. 39 when G > gamma.
-
-    Args:
-        c: connection weights, shape (E,), in [0, 1].
-        edges: undirected connections, shape (E, 2), int node indices.
-        s_r: robot activity (Eq. 1), shape (m,).
-        q_d: desired next state (Eq. 34), shape (m,).
-        G: the sonar signal of Eq. 35, [1].
-        config: parameters (Table A3 defaults if None).
-        dt: time the reading stands for (the control period), [s]; None: one walking step, so
-            tau_1 and tau_2 apply unscaled.
-        positions: neuron positions, shape (m, 2), [px], for Eq. 37's direction test (None: none).
-        heading: the robot's orientation O^p, image angle, [rad] (nan: no direction test).
-
-    Returns:
-        The new weights, shape (E,), in [0, 1] (a new array; unchanged copy when G == gamma).
-    """
-    cfg = config or ObstacleConfig()
-    if G < cfg.gamma:
-        rate = rate_for(cfg.tau_1, dt, cfg.step_period)
-        edge = blocked_connection(edges, s_r, q_d, cfg.winner_only, positions, heading, cfg.view_half_angle)
-        return adapt_blocked(c, edge, G, rate)
-    if G > cfg.gamma:
-        rate = rate_for(cfg.tau_2, dt, cfg.step_period)
-        return recover(c, edges, s_r, G, cfg.e, rate, cfg.recover_up_only)
-    return np.clip(_weights(c), 0.0, 1.0)
-
-
 def activation_target(G: float, onset_weight: float, config: ObstacleConfig | None = None) -> float:
     """The value Eq. 38 moves the blocked connection towards during one reflex activation.
 
@@ -414,7 +375,7 @@ def adapt_activation(
     When G < gamma, Eq. 38 moves connection ``edge`` (chosen by ``blocked_connection`` when the
     reflex fired) towards ``activation_target`` (never upwards with ``recover_up_only``: a weight
     already under the target, lowered meanwhile by something else, stays); when G > gamma, Eq. 39
-    (``recover``) as in ``adapt_connections``.
+    (``recover``).
 
     Args:
         c: connection weights, shape (E,), in [0, 1].
