@@ -287,6 +287,20 @@ class SensorimotorMap:
             raise ValueError(f"goodness: expected m of shape ({self.graph.n_neurons},), got {m.shape}")
         return m
 
+    def spread_reward(self, r0: np.ndarray) -> np.ndarray:
+        """Reward r spread from an initial reward over the weighted connections (Eqs. 31-33).
+
+        Args:
+            r0: initial reward r(0) (Eqs. 29-30, e.g. the Target's reward), shape (m,), non-negative.
+
+        Returns:
+            r, shape (m,).
+        """
+        g = self.graph
+        pc = self.config.planning
+        return reward.spread_reward(g.n_neurons, g.edge_ends[: g.n_edges], g.edge_c[: g.n_edges], r0, pc.discount,
+                                    pc.combine)
+
     def plan(self, robot: Any, target: Target, robot_orientation: float = math.nan,
              weights: np.ndarray | None = None) -> PlanResult:
         """One planning tick: robot activity, reward spreading, q^d, Sigma-Pi input, one DNF step, heading.

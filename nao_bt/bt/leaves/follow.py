@@ -14,7 +14,6 @@ from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.targets import CALIBRATION_PARAM, floor_offset
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import image_angle, wrap_angle
-from nao_bt.model import reward as reward_model
 from nao_bt.types import Command
 
 
@@ -280,8 +279,7 @@ class SteerToPerson(NaoLeaf):
         target = self.get(bbk.TARGET)
         if target is None or target.reward.shape[0] != g.n_neurons:
             return None, ""
-        pc = smap.config.planning
-        r = reward_model.spread_reward(g.n_neurons, edges, c, target.reward, pc.discount, pc.combine)
+        r = smap.spread_reward(target.reward)
         for j in np.argsort(-r):
             if r[j] <= 0.0:
                 break
