@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from feature_fakes import noisy, orb_set, sift_set
 
-from nao_bt.errors import ConfigError
 from nao_bt.model.descriptors import FeatureSet, keypoint_matches, numpy_matcher
 
 
@@ -31,13 +30,13 @@ def reference_counts(query: np.ndarray, sets: np.ndarray, lengths: np.ndarray, r
 
 def test_featureset_rejects_mismatched_keypoints():
     """FeatureSet: keypoints must be one (x, y) row per descriptor."""
-    with pytest.raises(ConfigError, match="keypoints"):
+    with pytest.raises(ValueError, match="keypoints"):
         FeatureSet(np.zeros((3, 2), np.float32), np.zeros((4, 128), np.float32), "sift")
 
 
 def test_featureset_rejects_wrong_dtype_for_kind():
     """FeatureSet: SIFT descriptors must be float32, not float64."""
-    with pytest.raises(ConfigError, match="dtype"):
+    with pytest.raises(ValueError, match="dtype"):
         FeatureSet(np.zeros((2, 2), np.float32), np.zeros((2, 128)), "sift")
 
 

@@ -193,9 +193,9 @@ class AppearanceMemory:
             self._alloc(0)
             return
         if features.kind != self.kind or features.dim != self._dim:
-            raise ValueError(
-                f"features: expected kind {self.kind!r} with {self._dim}-long descriptors like the "
-                f"stored ones, got {features.kind!r} with {features.dim}"
+            raise ConfigError(  # a map learned with other features than the run's: bad input
+                f"features: expected kind {self.kind!r} with {self._dim}-long descriptors like the map's "
+                f"stored ones, got {features.kind!r} with {features.dim} (the map was learned with other features)"
             )
 
     def count(self, neuron: int) -> int:

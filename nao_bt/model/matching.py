@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from nao_bt.errors import ConfigError
 from nao_bt.model.appearance import AppearanceMemory
 from nao_bt.model.descriptors import FeatureSet, SetMatcher, numpy_matcher, set_best_two
 
 
 def _check_query_like_memory(query: FeatureSet, memory: AppearanceMemory) -> None:
-    """Raise ValueError unless the query's descriptors have the memory's kind and length."""
+    """Raise ConfigError unless the query's descriptors have the memory's kind and length (a map learned
+    with other features than the run's is bad input, not a bug)."""
     if query.kind != memory.kind or query.dim != memory.dim:
-        raise ValueError(
-            f"query: expected kind {memory.kind!r} with {memory.dim}-long descriptors like the memory, "
-            f"got {query.kind!r} with {query.dim}"
+        raise ConfigError(
+            f"query: expected kind {memory.kind!r} with {memory.dim}-long descriptors like the map's appearance "
+            f"memory, got {query.kind!r} with {query.dim} (the map was learned with other features)"
         )
 
 
