@@ -115,9 +115,9 @@ from nao_bt.types import STOP, Command
 class NavigateDNF(NaoLeaf):
     """Walks to the target with SensorimotorMap.plan: reward and q^d (Eqs. 29-34), Eq. 14, the DNF (Eqs. 21-26).
 
-    Each tick: the robot activity s^r over its hypotheses, the target's reward spread over the
-    weighted graph, q^d, the Sigma-Pi input I, one step of the map's DNF and the turn command
-    of Eq. 26. It walks forward at ``speed`` while the field has a bump and the heading error
+    Each tick it calls SensorimotorMap.plan (the robot activity s^r over its hypotheses, of width
+    PlanningConfig.robot_sigma, the target's reward spread over the weighted graph, q^d, the
+    Sigma-Pi input I, one step of the map's DNF and the turn command of Eq. 26). It walks forward at ``speed`` while the field has a bump and the heading error
     is under ``turn_in_place`` (turning on the spot otherwise), and leaves a Plan on the
     blackboard for the reflex (Eq. 37) and the viewer. When it resumes after a pre-emption during
     which the robot turned (the reflex turning away from an obstacle, seen in the odometry), an
@@ -131,8 +131,9 @@ class NavigateDNF(NaoLeaf):
     pose of the last tick with a confident estimate (then straight back), for at most
     ``lost_backoff_seconds`` (a back-up recovery as in Nav2); otherwise it stands still while the
     estimate is poor. The loss bookkeeping survives a pre-emption by the reflex (the leaf lives as
-    long as its tree). (The map is not adapted on a loss: the person the robot approaches also
-    hides it from the ceiling camera, and that is no difficulty of the way.)
+    long as its tree). A loss while walking, with the tracked person farther than
+    ``loss_person_px`` (the approached person also hides the robot from the ceiling camera), lowers
+    the connection walked (``adapt_on_loss``: SensorimotorMap.lower_walked).
     RUNNING until the robot is within ``goal_distance`` of the target (SUCCESS); FAILURE without
     a map or a target, or when q^d stays zero (no route). terminate() resets the field, so a
     pre-empted navigation starts from rest when it resumes; it writes no command, because the
