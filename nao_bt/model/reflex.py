@@ -14,6 +14,8 @@ from nao_bt.model.sensorimotor_map import SensorimotorMap
 
 #: A planning tick at most this many control periods old gives the travelling direction for Eq. 37.
 PLAN_MAX_AGE_PERIODS: float = 2.0
+#: The reflex's parameters without a map.
+_DEFAULT_OBSTACLE = ObstacleConfig()
 
 
 @dataclass(frozen=True)
@@ -188,5 +190,3 @@ class Reflex:
         if self.blocked_edge >= 0:
             self.onset_weight = float(g.edge_c[self.blocked_edge])
 
-
-_DEFAULT_OBSTACLE = ObstacleConfig()
