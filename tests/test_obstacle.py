@@ -9,15 +9,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nao_bt.conventions import sonar_normalize
 from nao_bt.errors import ConfigError
 from nao_bt.model.obstacle import (
     ObstacleConfig,
     activation_target,
     adapt_activation,
     adapt_blocked,
-    adapt_connections,
     blocked_connection,
+    normalize_sonar,
     obstacle_signal,
     rate_for,
     recover,
@@ -30,6 +29,12 @@ CFG = ObstacleConfig()
 # A star: neuron 0 (robot) joined to 1, 2, 3; and 3 - 4 far from the robot.
 EDGES = np.array([[0, 1], [0, 2], [0, 3], [3, 4]])
 S_R = np.array([1.0, 0.2, 0.2, 0.2, 0.0])
+
+
+def adapt(c, q_d, G, dt=None, s_r=S_R, onset=1.0):
+    """One reading of adapt_activation with Eq. 37's connection (when G < gamma) held at onset weight ``onset``."""
+    edge = blocked_connection(EDGES, s_r, q_d) if reflex_active(G) else -1
+    return adapt_activation(c, EDGES, s_r, G, edge, onset, CFG, dt)
 
 
 def test_signal_is_half_amplitude_at_offset():
@@ -49,16 +54,33 @@ def test_signal_grows_with_distance():
 
 
 def test_reflex_fires_under_about_042_m():
-    """Eq. 35 with sonar_normalize: the reflex fires at 0.40 m on both sides, not at 0.45 m."""
-    near = float(sonar_normalize(0.40))
-    far = float(sonar_normalize(0.45))
+    """Eq. 35 with normalize_sonar: the reflex fires at 0.40 m on both sides, not at 0.45 m."""
+    near = float(normalize_sonar(0.40))
+    far = float(normalize_sonar(0.45))
     assert reflex_active(obstacle_signal(near, near))
     assert not reflex_active(obstacle_signal(far, far))
 
 
+def test_normalize_sonar_maps_the_reliable_band_onto_the_unit_interval():
+    """normalize_sonar: 0 at and under 0.3 m, 1 at and beyond 0.8 m, linear in between."""
+    s = normalize_sonar(np.array([0.25, 0.3, 0.55, 0.8, 2.55]))
+    assert s == pytest.approx([0.0, 0.0, 0.5, 1.0, 1.0])
+
+
+def test_normalize_sonar_follows_the_configured_band():
+    """normalize_sonar: a band of 0.5-1.0 m puts 0.75 m at 0.5."""
+    assert float(normalize_sonar(0.75, ObstacleConfig(sonar_min=0.5, sonar_max=1.0))) == pytest.approx(0.5)
+
+
+def test_config_rejects_an_empty_sonar_band():
+    """ObstacleConfig: sonar_min at or above sonar_max is refused with ConfigError naming the field."""
+    with pytest.raises(ConfigError, match="sonar_min"):
+        ObstacleConfig(sonar_min=0.8, sonar_max=0.8)
+
+
 def test_signal_rejects_raw_metres():
-    """Eq. 35 input: a reading outside [0, 1] (e.g. metres) raises ConfigError naming s1."""
-    with pytest.raises(ConfigError, match="s1"):
+    """Eq. 35 input: a reading outside [0, 1] (e.g. metres) raises ValueError naming s1."""
+    with pytest.raises(ValueError, match="s1"):
         obstacle_signal(2.0, 0.5)
 
 
@@ -154,7 +176,7 @@ def test_repeated_obstacle_drives_blocked_weight_to_zero():
     q_d = np.array([0.0, 0.3, 1.0, 0.5, 0.0])
     G = obstacle_signal(0.0, 0.0)
     for _ in range(30):
-        c = adapt_connections(c, EDGES, S_R, q_d, G)
+        c = adapt(c, q_d, G)
     assert c[1] < 0.01
     assert c[0] == 1.0 and c[2] == 1.0
 
@@ -188,8 +210,8 @@ def test_activation_target_compounds_repeated_blocks():
 
 
 def test_activation_target_rejects_a_weight_outside_unit_interval():
-    """A blocked connection's onset weight above 1 is reported as a ConfigError."""
-    with pytest.raises(ConfigError, match="onset_weight"):
+    """A blocked connection's onset weight above 1 is reported as a ValueError."""
+    with pytest.raises(ValueError, match="onset_weight"):
         activation_target(0.4, 1.5)
 
 
@@ -218,11 +240,11 @@ def test_recovery_is_slower_than_the_fall():
     c = np.ones(4)
     fall = 0
     while c[1] > 0.1:
-        c = adapt_connections(c, EDGES, S_R, q_d, blocked)
+        c = adapt(c, q_d, blocked)
         fall += 1
     rise = 0
     while c[1] < 0.9:
-        c = adapt_connections(c, EDGES, S_R, q_d, clear)
+        c = adapt(c, q_d, clear)
         rise += 1
     assert rise > 3 * fall
 
@@ -231,7 +253,7 @@ def test_clear_readings_bring_a_blocked_weight_back():
     """Eq. 39: fifteen minutes of clear readings around the robot (in 10 s readings) bring a zero weight above 0.95."""
     c = np.array([1.0, 0.0, 1.0, 1.0])
     for _ in range(90):
-        c = adapt_connections(c, EDGES, S_R, np.zeros(5), obstacle_signal(1.0, 1.0), dt=10.0)
+        c = adapt(c, np.zeros(5), obstacle_signal(1.0, 1.0), dt=10.0)
     assert c[1] > 0.95
 
 
@@ -242,8 +264,8 @@ def test_adaptation_does_not_depend_on_the_control_rate():
         c0 = np.array([1.0, 0.5, 1.0, 0.2])
         ticks = c0
         for _ in range(5):
-            ticks = adapt_connections(ticks, EDGES, S_R, q_d, G, dt=0.1)
-        step = adapt_connections(c0, EDGES, S_R, q_d, G, dt=None)
+            ticks = adapt(ticks, q_d, G, dt=0.1)
+        step = adapt(c0, q_d, G, dt=None)
         assert np.allclose(ticks, step)
         assert not np.allclose(step, c0)
 
@@ -254,10 +276,11 @@ def test_alternating_reflex_and_navigation_keeps_the_gap_blocked():
     blocked, clear = obstacle_signal(0.15, 0.15), obstacle_signal(1.0, 1.0)
     c = np.ones(4)
     for _ in range(5):
+        onset = float(c[1])  # each activation holds the weight it began with (compound)
         for _ in range(15):
-            c = adapt_connections(c, EDGES, S_R, q_d, blocked, dt=0.1)
+            c = adapt(c, q_d, blocked, dt=0.1, onset=onset)
         for _ in range(40):
-            c = adapt_connections(c, EDGES, S_R, q_d, clear, dt=0.1)
+            c = adapt(c, q_d, clear, dt=0.1)
     assert c[1] < 0.5
 
 
@@ -265,13 +288,13 @@ def test_recovery_outlasts_a_trial():
     """Eq. 39 is slow: ten seconds of clear readings beside a blocked connection undo under a quarter of the block."""
     c = np.array([1.0, 0.0, 1.0, 1.0])
     for _ in range(100):
-        c = adapt_connections(c, EDGES, S_R, np.zeros(5), obstacle_signal(1.0, 1.0), dt=0.1)
+        c = adapt(c, np.zeros(5), obstacle_signal(1.0, 1.0), dt=0.1)
     assert 0.0 < c[1] < 0.25
 
 
 def test_rate_for_rejects_negative_time():
-    """rate_for: a negative dt raises ConfigError naming dt."""
-    with pytest.raises(ConfigError, match="dt"):
+    """rate_for: a negative dt raises ValueError naming dt."""
+    with pytest.raises(ValueError, match="dt"):
         rate_for(0.3, -0.1, 0.5)
 
 
@@ -306,6 +329,6 @@ def test_weights_stay_in_unit_interval(readings, c0):
     for s1, s2, node in readings:
         s_r = np.exp(-((np.arange(5) - node) ** 2) / 2.0)
         q_d = np.roll(s_r, 1)
-        c = adapt_connections(c, EDGES, s_r, q_d, obstacle_signal(s1, s2))
+        c = adapt(c, q_d, obstacle_signal(s1, s2), s_r=s_r)
         assert np.all(np.isfinite(c))
         assert np.all((c >= 0.0) & (c <= 1.0))

@@ -10,11 +10,12 @@ from nao_bt.model.descriptors import FeatureSet, SetMatcher, numpy_matcher, set_
 
 
 def _check_query_like_memory(query: FeatureSet, memory: AppearanceMemory) -> None:
-    """Raise ConfigError unless the query's descriptors have the memory's kind and length."""
+    """Raise ConfigError unless the query's descriptors have the memory's kind and length (a map learned
+    with other features than the run's is bad input, not a bug)."""
     if query.kind != memory.kind or query.dim != memory.dim:
         raise ConfigError(
-            f"query: expected kind {memory.kind!r} with {memory.dim}-long descriptors like the memory, "
-            f"got {query.kind!r} with {query.dim}"
+            f"query: expected kind {memory.kind!r} with {memory.dim}-long descriptors like the map's appearance "
+            f"memory, got {query.kind!r} with {query.dim} (the map was learned with other features)"
         )
 
 
@@ -65,10 +66,10 @@ def match_scores(
         (explicit "no match").
     """
     if not isinstance(query, FeatureSet):
-        raise ConfigError(f"query: expected a FeatureSet, got {type(query).__name__}")
+        raise TypeError(f"query: expected a FeatureSet, got {type(query).__name__}")
     n = int(n_neurons)
     if n < 0:
-        raise ConfigError(f"n_neurons: expected >= 0, got {n_neurons}")
+        raise ValueError(f"n_neurons: expected >= 0, got {n_neurons}")
     stored = _stored_sets(memory, query, n)
     if stored is None:
         return np.zeros(n)
@@ -111,12 +112,12 @@ def place_match_scores(
         m, shape (m,), in [0, 1]; all zeros for an empty query or an empty memory.
     """
     if not isinstance(query, FeatureSet):
-        raise ConfigError(f"query: expected a FeatureSet, got {type(query).__name__}")
+        raise TypeError(f"query: expected a FeatureSet, got {type(query).__name__}")
     pos = np.asarray(positions, dtype=float)
     if pos.ndim != 2 or pos.shape[1] != 2:
-        raise ConfigError(f"positions: expected shape (m, 2), got {pos.shape}")
+        raise ValueError(f"positions: expected shape (m, 2), got {pos.shape}")
     if not place_radius >= 0.0:
-        raise ConfigError(f"place_radius: expected >= 0 px, got {place_radius!r}")
+        raise ValueError(f"place_radius: expected >= 0 px, got {place_radius!r}")
     n = pos.shape[0]
     scores = np.zeros(n)
     stored = _stored_sets(memory, query, n)
