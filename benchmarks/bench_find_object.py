@@ -34,16 +34,16 @@ from typing import Any
 import numpy as np
 import py_trees
 
+from nao_bt.experiment.protocol import Protocol, ProtocolConfig
+from nao_bt.experiment.session import Session
+from nao_bt.experiment.trial_scoring import OBJECT_NODE_RADIUS_PX
 from nao_bt.model.appearance import AppearanceMemory
 from nao_bt.model.descriptors import FeatureSet
 from nao_bt.model.matching import match_scores, place_match_scores
 from nao_bt.model.persistence import load_map, save_map
 from nao_bt.model.reward import initial_reward
-from nao_bt.protocol import Protocol, ProtocolConfig
-from nao_bt.runner import Session
 from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
-from nao_bt.trial_scoring import OBJECT_NODE_RADIUS_PX
 
 GAZES: tuple[float, ...] = (20.0, 40.0, 60.0)  # [px]
 

@@ -8,10 +8,10 @@ import dataclasses
 import time
 from pathlib import Path
 
-from nao_bt.experimenter import settle
+from nao_bt.experiment.experimenter import settle
+from nao_bt.experiment.protocol import Protocol, ProtocolConfig
+from nao_bt.experiment.session import Session
 from nao_bt.model.persistence import load_map
-from nao_bt.protocol import Protocol, ProtocolConfig
-from nao_bt.runner import Session
 from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
 

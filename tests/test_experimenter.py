@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from nao_bt.experimenter import leading_config, waiting_person
-from nao_bt.protocol import ProtocolConfig
+from nao_bt.experiment.experimenter import leading_config, waiting_person
+from nao_bt.experiment.protocol import ProtocolConfig
 from nao_bt.sim.person import PersonConfig
 
 

@@ -18,13 +18,13 @@ from sim_helpers import person_walk_pixels
 
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.xml_loader import load_tree
+from nao_bt.experiment.protocol import Protocol
+from nao_bt.experiment.session import Session
+from nao_bt.experiment.trial_scoring import OBJECT_NODE_RADIUS_PX
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import WORLDS_DIR
-from nao_bt.protocol import Protocol
-from nao_bt.runner import Session
 from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
-from nao_bt.trial_scoring import OBJECT_NODE_RADIUS_PX
 
 #: Where the robot looks around: (x [m], y [m], yaw [deg]). The first is 0.75 m south of the book,
 #: facing it across the tea table; the others are elsewhere in the room (the far places of Eq. 28's test).
@@ -95,7 +95,7 @@ def test_query_task_on_a_map_without_appearance_explores_first() -> None:
     """find_object with a query image on a map learned only by watching runs the explore phase before matching."""
     import dataclasses
 
-    from nao_bt.protocol import ProtocolConfig
+    from nao_bt.experiment.protocol import ProtocolConfig
 
     world = World(load_world(WORLDS_DIR / "home.yaml"), seed=4)
     try:

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from test_gwr import person_walk
 
-from nao_bt.cli import run_main
-from nao_bt.learn import main
+from nao_bt.cli.common import run_main
+from nao_bt.cli.learn import main
 from nao_bt.model.persistence import load_map
 
 

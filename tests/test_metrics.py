@@ -1,8 +1,8 @@
-"""Tests for nao_bt.metrics: Habitat's success, SPL and SoftSPL."""
+"""Tests for nao_bt.experiment.metrics: Habitat's success, SPL and SoftSPL."""
 
 import numpy as np
 
-from nao_bt.metrics import path_length, score_trial, soft_spl, spl
+from nao_bt.experiment.metrics import path_length, score_trial, soft_spl, spl
 
 
 def test_path_length_sums_segments() -> None:

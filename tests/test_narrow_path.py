@@ -21,10 +21,10 @@ import pytest
 
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
+from nao_bt.experiment.session import Session
 from nao_bt.model.config import MapConfig
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import WORLDS_DIR
-from nao_bt.runner import Session
 from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
 from nao_bt.types import STOP

@@ -12,14 +12,14 @@ from sim_helpers import person_walk_pixels
 
 from nao_bt.bt.leaves.targets import floor_distance
 from nao_bt.bt.xml_loader import load_tree
+from nao_bt.experiment.protocol import Protocol, ProtocolConfig, tree_path
+from nao_bt.experiment.session import Session, ceiling_calibration
+from nao_bt.experiment.trial_scoring import PERSON_SUCCESS_M
 from nao_bt.model.config import MapConfig
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import WORLDS_DIR
-from nao_bt.protocol import Protocol, ProtocolConfig, tree_path
-from nao_bt.runner import Session, ceiling_calibration
 from nao_bt.sim.loader import load_world
 from nao_bt.sim.world import World
-from nao_bt.trial_scoring import PERSON_SUCCESS_M
 from nao_bt.types import STOP
 
 ROBOT_START = (1.2, -0.4, math.radians(180.0))  # [m, m, rad] the world's own start, facing west

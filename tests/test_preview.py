@@ -10,9 +10,9 @@ import cv2
 import numpy as np
 import pytest
 
-from nao_bt.cli import run_main
+from nao_bt.cli.common import run_main
+from nao_bt.cli.preview import main, occupancy_picture
 from nao_bt.paths import HOME_WORLD
-from nao_bt.preview import main, occupancy_picture
 
 
 def test_bad_world_exits_2_without_writing(tmp_path: Path) -> None:

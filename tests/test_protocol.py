@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from nao_bt.protocol import EXTRA_PHASES, Protocol
+from nao_bt.experiment.protocol import EXTRA_PHASES, Protocol
 
 
 def test_fetch_object_is_a_task_outside_the_default_protocol():

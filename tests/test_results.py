@@ -1,11 +1,12 @@
-"""Tests for nao_bt.results: seed parsing and the summary page."""
+"""Tests for nao_bt.results: seed parsing (nao_bt.cli.results) and the summary page (nao_bt.experiment.summary)."""
 
 from __future__ import annotations
 
 import pytest
 
+from nao_bt.cli.results import parse_seeds
 from nao_bt.errors import ConfigError
-from nao_bt.results import parse_seeds, summarize
+from nao_bt.experiment.summary import summarize
 
 
 def test_parse_seeds_reads_ranges_and_lists() -> None:

@@ -9,9 +9,9 @@ import py_trees
 import pytest
 
 from nao_bt.bt.xml_loader import load_document, load_tree
-from nao_bt.cli import run_main
+from nao_bt.cli.common import run_main
+from nao_bt.cli.tree import dot_text, main
 from nao_bt.paths import TREES_DIR
-from nao_bt.tree import dot_text, main
 
 TREE_FILES = sorted(TREES_DIR.glob("*.xml"))
 GOOD = (
@@ -77,7 +77,7 @@ def test_list_prints_every_node_with_ports(capsys):
 
 def test_svg_without_graphviz_is_not_an_error(tmp_path, capsys, monkeypatch):
     """--svg without graphviz still writes the DOT, says why there is no SVG, and exits 0."""
-    monkeypatch.setattr("nao_bt.tree.shutil.which", lambda name: None)
+    monkeypatch.setattr("nao_bt.cli.tree.shutil.which", lambda name: None)
     tree = tmp_path / "good.xml"
     tree.write_text(GOOD)
     assert run_main(main, [str(tree), "--dot", str(tmp_path / "g.dot"), "--svg"]) == 0

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from nao_bt.runner import TRAJECTORY_COLUMNS, RunLog
-from nao_bt.trial_scoring import follow_figures
+from nao_bt.experiment.session import TRAJECTORY_COLUMNS, RunLog
+from nao_bt.experiment.trial_scoring import follow_figures
 
 
 def log_of(robot: np.ndarray, person: np.ndarray, leaves: list[str]) -> RunLog:

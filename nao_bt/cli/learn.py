@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from nao_bt.cli import run_main
+from nao_bt.cli.common import run_main
 from nao_bt.errors import ConfigError, TrajectoryError
 from nao_bt.model.config import MapConfig
 from nao_bt.model.persistence import save_map
@@ -142,5 +142,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """Console-script entry point (nao-bt-learn)."""
     sys.exit(run_main(main))
+
+
+if __name__ == "__main__":
+    cli()

@@ -15,7 +15,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from nao_bt.cli import run_main
+from nao_bt.cli.common import run_main
 from nao_bt.errors import ConfigError
 from nao_bt.io import atomic_write_bytes
 from nao_bt.sim.config import WorldConfig
@@ -158,5 +158,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """Console-script entry point (nao-bt-preview)."""
     sys.exit(run_main(main))
+
+
+if __name__ == "__main__":
+    cli()

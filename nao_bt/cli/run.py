@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from nao_bt.cli import run_main
+from nao_bt.cli.common import run_main
 from nao_bt.errors import ConfigError
 from nao_bt.io import atomic_write_text
 
@@ -49,7 +49,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 
 def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     """Validate every input before anything runs or is written (bad input: NaoBtError)."""
-    from nao_bt.protocol import tree_path
+    from nao_bt.experiment.protocol import tree_path
     from nao_bt.sim.loader import load_world
 
     world_cfg = load_world(args.world)
@@ -134,9 +134,9 @@ def _summary_table(metrics: dict[str, Any]) -> str:
 
 
 def _write_outputs(stage: Path, session: Any, protocol: Any, metrics: dict[str, Any]) -> None:
+    from nao_bt.experiment.plots import plot_map, plot_success_bars, plot_trajectories
+    from nao_bt.experiment.session import TRAJECTORY_COLUMNS
     from nao_bt.model.persistence import save_map
-    from nao_bt.plots import plot_map, plot_success_bars, plot_trajectories
-    from nao_bt.runner import TRAJECTORY_COLUMNS
 
     atomic_write_text(stage / "metrics.json", json.dumps(metrics, indent=2, sort_keys=True, default=_json_default))
     buf = io.StringIO()
@@ -191,8 +191,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     world_cfg, smap, query = _check_inputs(args)
 
-    from nao_bt.protocol import Protocol, ProtocolConfig
-    from nao_bt.runner import Session
+    from nao_bt.experiment.protocol import Protocol, ProtocolConfig
+    from nao_bt.experiment.session import Session
     from nao_bt.sim.world import World
 
     out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -265,5 +265,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0 if complete else 130
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """Console-script entry point (nao-bt-run)."""
     sys.exit(run_main(main))
+
+
+if __name__ == "__main__":
+    cli()

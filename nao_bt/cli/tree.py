@@ -13,7 +13,7 @@ import py_trees
 
 from nao_bt.bt import registry
 from nao_bt.bt.xml_loader import load_tree
-from nao_bt.cli import run_main
+from nao_bt.cli.common import run_main
 from nao_bt.errors import ConfigError
 from nao_bt.io import atomic_write_bytes, atomic_write_text
 
@@ -104,5 +104,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """Console-script entry point (nao-bt-tree)."""
     sys.exit(run_main(main))
+
+
+if __name__ == "__main__":
+    cli()

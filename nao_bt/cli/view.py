@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from nao_bt.cli import run_main
+from nao_bt.cli.common import run_main
 from nao_bt.conventions import IMAGE_HEIGHT, IMAGE_WIDTH
 from nao_bt.errors import ConfigError
 
@@ -150,5 +150,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """Console-script entry point (nao-bt-view)."""
     sys.exit(run_main(main))
+
+
+if __name__ == "__main__":
+    cli()

@@ -9,11 +9,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from nao_bt.runner import Session
+from nao_bt.experiment.session import Session
 from nao_bt.types import STOP, Command
 
 if TYPE_CHECKING:
-    from nao_bt.protocol import ProtocolConfig
+    from nao_bt.experiment.protocol import ProtocolConfig
 
 
 def random_start(session: Session, goal_xy: np.ndarray, min_start_distance: float) -> None:

@@ -15,13 +15,10 @@ from py_trees.common import Status
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
-from nao_bt.experimenter import drive_oracle, leading_config, open_spot, random_start, settle, waiting_person
-from nao_bt.metrics import TrialResult
-from nao_bt.model.config import MapConfig
-from nao_bt.model.sensorimotor_map import SensorimotorMap
-from nao_bt.paths import TREES_DIR
-from nao_bt.runner import Session
-from nao_bt.trial_scoring import (
+from nao_bt.experiment.experimenter import drive_oracle, leading_config, open_spot, random_start, settle, waiting_person
+from nao_bt.experiment.metrics import TrialResult
+from nao_bt.experiment.session import Session
+from nao_bt.experiment.trial_scoring import (
     GOAL_SUCCESS_M,
     OBJECT_NODE_RADIUS_PX,
     PERSON_SUCCESS_M,
@@ -31,6 +28,9 @@ from nao_bt.trial_scoring import (
     score_walk,
     walked_path,
 )
+from nao_bt.model.config import MapConfig
+from nao_bt.model.sensorimotor_map import SensorimotorMap
+from nao_bt.paths import TREES_DIR
 from nao_bt.types import STOP
 
 #: go_to_person: the person stands at least this far from furniture and walls (open floor), [m]. In a

@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from nao_bt.metrics import TrialResult, score_trial
-from nao_bt.runner import TRAJECTORY_COLUMNS, Session
+from nao_bt.experiment.metrics import TrialResult, score_trial
+from nao_bt.experiment.session import TRAJECTORY_COLUMNS, Session
 
 #: The paper's object criterion: the target node lies within this of the object, [px].
 OBJECT_NODE_RADIUS_PX: float = 30.0

@@ -142,7 +142,7 @@ class RunViewer:
     # -- the run loop's calls --------------------------------------------------------------------
 
     def update(self, session: Any) -> None:
-        """Draw the session's tick (called by nao_bt.runner.Session.tick)."""
+        """Draw the session's tick (called by nao_bt.experiment.session.Session.tick)."""
         frame = self.frame(session)
         if self.viewer is not None:
             self.viewer.update(frame)
