@@ -1,9 +1,9 @@
-"""Tests of the experimenter's ground-truth actions (the leading person's pace and waits), nao_bt/experimenter.py."""
+"""Tests of the experimenter's ground-truth actions (the leading person's pace and waits), nao_bt/experiment/experimenter.py."""
 
 from __future__ import annotations
 
+from nao_bt.experiment.config import ProtocolConfig
 from nao_bt.experiment.experimenter import leading_config, waiting_person
-from nao_bt.experiment.protocol import ProtocolConfig
 from nao_bt.sim.person import PersonConfig
 
 

@@ -5,15 +5,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from nao_bt.experiment.config import ProtocolConfig
 from nao_bt.experiment.session import Session
 from nao_bt.types import STOP, Command
-
-if TYPE_CHECKING:
-    from nao_bt.experiment.protocol import ProtocolConfig
 
 
 def random_start(session: Session, goal_xy: np.ndarray, min_start_distance: float) -> None:

@@ -3,15 +3,32 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 import pybullet as p
 
 from nao_bt.sim.cameras import LIGHT_DIRECTION, CeilingCamera
 
-if TYPE_CHECKING:
-    from nao_bt.sim.world import World
+
+class World(Protocol):
+    """What the layers read of nao_bt.sim.world.World (typed here so that layers does not import world).
+
+    Attributes:
+        client: the PyBullet physics client id.
+        nao: the robot (body_id, holding, link_pose).
+        person: the walking person, or None.
+        ceiling: the ceiling camera.
+        head: the head camera (config, render).
+        movable_bodies: body ids of graspable objects and non-static furniture.
+    """
+
+    client: int
+    nao: Any
+    person: Any
+    ceiling: CeilingCamera
+    head: Any
+    movable_bodies: list[int]
 
 #: Where hidden bodies wait during a render, relative to where they are, [m] (under the floor).
 HIDDEN_DZ: float = -50.0
