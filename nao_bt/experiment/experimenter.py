@@ -71,21 +71,21 @@ def open_spot(session: Session, min_clearance: float, min_start_distance: float,
 def settle(session: Session, seconds: float = 1.0) -> None:
     """Let the tracker see the robot after it was placed (the robot stands still, nothing is logged).
 
+    Ticks the session with STOP, no tree and no log row (Session.tick).
+
     Args:
         session: the run loop (its world and tracker).
         seconds: how long to stand, [s] simulated.
     """
-    world = session.world
-    for _ in range(int(round(seconds / world.config.rates.control_period))):
-        obs = world.tick(STOP)
-        session.tracker.update(obs.ceiling_image, obs.t)
+    for _ in range(int(round(seconds / session.world.config.rates.control_period))):
+        session.tick(command=STOP, record=False)
 
 
 def drive_oracle(session: Session, goal: np.ndarray, max_time: float, success_m: float) -> float:
     """Drive along the robot-feasible shortest path with ground truth (the paper's 'manual control').
 
     Args:
-        session: the run loop (its world, tracker and log; every tick is recorded).
+        session: the run loop (ticked without a tree; every tick is recorded with phase "oracle").
         goal: goal position, shape (2,), [m].
         max_time: time budget, [s] simulated.
         success_m: stop within this distance of the goal, [m].
@@ -108,10 +108,7 @@ def drive_oracle(session: Session, goal: np.ndarray, max_time: float, success_m:
             k += 1
         err = math.remainder(math.atan2(path[k][1] - y, path[k][0] - x) - yaw, 2 * math.pi)
         fwd = max(0.0, math.cos(err)) if abs(err) < 0.8 else 0.0
-        session.command = Command(x=fwd, theta=float(np.clip(2.0 * err, -1.0, 1.0)))
-        obs = world.tick(session.command)
-        est = session.tracker.update(obs.ceiling_image, obs.t)
-        session._record(obs, est)
+        session.tick(command=Command(x=fwd, theta=float(np.clip(2.0 * err, -1.0, 1.0))))
     session.command = STOP
     return math.nan
 

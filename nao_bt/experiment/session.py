@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -13,6 +12,7 @@ import py_trees
 from py_trees.common import Status
 
 from nao_bt.bt.blackboard import RunLoopIO
+from nao_bt.experiment.pacing import Pacer
 from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.features import FeatureConfig, FeatureExtractor
 from nao_bt.perception.tracker import CeilingTracker, TrackerConfig, TrackEstimate
@@ -78,6 +78,7 @@ class Session:
         extractor: head-camera feature extractor.
         io: the run loop's blackboard handle.
         log: everything recorded so far.
+        pacer: the wall-clock schedule of the ticks with ``realtime`` (its ``late`` counts missed slots).
         rng: the experimenter's random stream (random start poses).
         phase: label of the phase now running (for the log).
     """
@@ -91,7 +92,7 @@ class Session:
             seed: the run's seed (tracker and experimenter streams derive from it).
             sensorimotor_map: a map to start from, or None.
             viewer: an object with ``update(session)`` called every tick, or None.
-            realtime: pace ticks to the wall clock.
+            realtime: pace ticks to the wall clock (one control period each, on a fixed schedule).
             features: feature extractor settings (None: SIFT defaults).
         """
         self.world = world
@@ -106,6 +107,7 @@ class Session:
         self.log = RunLog()
         self.viewer = viewer
         self.realtime = realtime
+        self.pacer = Pacer(world.config.rates.control_period)
         self.phase = ""
         self.command: Command = STOP
         self.estimate: TrackEstimate | None = None
@@ -120,37 +122,50 @@ class Session:
         """The sensorimotor map on the blackboard."""
         return self.io.map
 
-    def tick(self, tree: py_trees.trees.BehaviourTree) -> Status:
-        """One control tick: step the world with the last command, sense, tick the tree.
+    def tick(self, tree: py_trees.trees.BehaviourTree | None = None, command: Command | None = None,
+             record: bool = True) -> Status | None:
+        """One control tick, the only place the world is stepped: world -> tracker -> tree -> log.
+
+        The world steps with the session's command, the tracker sees the observation (every
+        tick, with or without a tree); with a tree, the observation and estimate are posted on
+        the blackboard, the tree ticks, its request is answered and its command is kept for the
+        next tick. With ``record`` the tick's trajectory row is appended to the log. The viewer
+        sees every tick; with ``realtime`` the tick then waits for its slot on the wall clock.
 
         Args:
-            tree: the behaviour tree (already set up).
+            tree: the behaviour tree (already set up), or None: the experimenter drives (settling
+                after a placement, the oracle) and nothing is posted on the blackboard.
+            command: the command to send from this tick on (replaces the session's), or None
+                to send the session's command (the tree's command of the last tick).
+            record: append this tick's row (phase, ground truth, estimates, command) to the log.
 
         Returns:
-            The root's status after the tick.
+            The root's status after the tick, or None without a tree.
         """
-        wall0 = time.perf_counter()
+        if command is not None:
+            self.command = command
         obs = self.world.tick(self.command)
         est = self.tracker.update(obs.ceiling_image, obs.t)
         if obs.ceiling_image is not None:
             self.log.last_ceiling = obs.ceiling_image
-        self.io.begin_tick(obs, est, None)  # leaves extract head features only when they need them
-        tree.tick()
-        req = self.io.request
-        if req is not None:
-            self._answer(req)
-        self.command = self.io.command.clipped()
+        status = None
+        if tree is not None:
+            self.io.begin_tick(obs, est, None)  # leaves extract head features only when they need them
+            tree.tick()
+            req = self.io.request
+            if req is not None:
+                self._answer(req)
+            self.command = self.io.command.clipped()
+            self.log.events.extend(self.io.drain_events())
+            status = tree.root.status
         self.observation, self.estimate = obs, est
-        self.log.events.extend(self.io.drain_events())
-        self._record(obs, est)
+        if record:
+            self._record(obs, est)
         if self.viewer is not None:
             self.viewer.update(self)
         if self.realtime:
-            period = self.world.config.rates.control_period
-            rest = period - (time.perf_counter() - wall0)
-            if rest > 0:
-                time.sleep(rest)
-        return tree.root.status
+            self.pacer.wait()
+        return status
 
     def run(self, tree: py_trees.trees.BehaviourTree, max_time: float,
             on_tick: Callable[["Session"], None] | None = None) -> Status:
@@ -165,6 +180,7 @@ class Session:
             The root's final status (RUNNING if the budget ran out).
         """
         tree.setup()
+        self.pacer.restart()  # setting the tree up is no late tick
         t_end = self.world.t + max_time
         status = Status.RUNNING
         while self.world.t < t_end - 1e-9:
@@ -207,6 +223,7 @@ class Session:
         return float(x), float(y), float(yaw)
 
     def _record(self, obs: Observation, est: TrackEstimate) -> None:
+        """Append the tick's trajectory row (TRAJECTORY_COLUMNS) with the session's phase and command."""
         gt = self.world.ground_truth()
         rb, pb = est.robot.best(), est.person.best()
         ru, rv = (math.nan, math.nan) if rb is None else (float(rb[0]), float(rb[1]))

@@ -1,0 +1,98 @@
+"""Tests of the run loop's one tick (nao_bt/experiment/session.py Session.tick) as the run and the experimenter use it."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import py_trees
+import pytest
+
+from nao_bt.experiment.experimenter import drive_oracle, settle
+from nao_bt.experiment.session import TRAJECTORY_COLUMNS, Session
+from nao_bt.paths import WORLDS_DIR
+from nao_bt.sim.loader import load_world
+from nao_bt.sim.world import World
+from nao_bt.types import STOP, Command
+
+
+@pytest.fixture(scope="module")
+def world() -> Iterator[World]:
+    w = World(load_world(WORLDS_DIR / "home.yaml"), seed=0)
+    yield w
+    w.close()
+
+
+@pytest.fixture
+def session(world: World) -> Session:
+    s = Session(world, seed=0)
+    calls: list[float] = []
+    update = s.tracker.update
+
+    def counting(image, t):  # noqa: ANN001, ANN202
+        calls.append(t)
+        return update(image, t)
+
+    s.tracker.update = counting  # type: ignore[method-assign]
+    s.tracker_calls = calls  # type: ignore[attr-defined]
+    return s
+
+
+class Drive(py_trees.behaviour.Behaviour):
+    """A leaf that writes one command to the blackboard every tick and keeps running."""
+
+    def __init__(self, command: Command) -> None:
+        super().__init__("Drive")
+        self.command = command
+        self.bb = self.attach_blackboard_client(namespace="/nao")
+        self.bb.register_key("command", access=py_trees.common.Access.WRITE)
+
+    def update(self) -> py_trees.common.Status:
+        self.bb.command = self.command
+        return py_trees.common.Status.RUNNING
+
+
+def test_settle_updates_the_tracker_but_logs_and_posts_nothing(session: Session) -> None:
+    """Settling steps world and tracker every tick, appends no row and leaves the blackboard's observation unset."""
+    t0 = session.world.t
+    settle(session, 0.5)
+    assert len(session.tracker_calls) == 5 and session.world.t == pytest.approx(t0 + 0.5)
+    assert session.log.rows == []
+    assert session.io.client.get("observation") is None
+    assert session.command == STOP
+
+
+def test_oracle_logs_every_tick_with_its_phase_and_command(session: Session) -> None:
+    """The oracle's ticks are recorded with phase 'oracle' and the command it drove, the tracker seeing each."""
+    x, y, yaw = session.world.nao.pose()
+    drive_oracle(session, np.array([x - np.cos(yaw), y - np.sin(yaw)]), max_time=0.5, success_m=0.01)
+    rows = session.log.rows
+    phase = TRAJECTORY_COLUMNS.index("phase")
+    cmd_theta = TRAJECTORY_COLUMNS.index("cmd_theta")
+    assert len(rows) == len(session.tracker_calls) == 5
+    assert {r[phase] for r in rows} == {"oracle"}
+    assert all(abs(r[cmd_theta]) > 0.5 for r in rows)  # the goal is behind: it turns
+
+
+def test_tree_tick_posts_the_observation_and_sends_the_tree_command(session: Session) -> None:
+    """With a tree the tick posts the observation, logs a row and sends the tree's command on the next tick."""
+    tree = py_trees.trees.BehaviourTree(Drive(Command(x=0.5)))
+    tree.setup()
+    session.tick(tree)
+    assert session.io.client.get("observation") is session.observation
+    assert session.command == Command(x=0.5)
+    assert len(session.log.rows) == 1 == len(session.tracker_calls)
+
+
+def test_realtime_ticks_take_a_control_period_each(world: World) -> None:
+    """A real-time session's ticks end one control period apart on the wall clock, none late for a light tick."""
+    import time
+
+    s = Session(world, seed=0, realtime=True)
+    period = world.config.rates.control_period
+    s.tick(command=STOP, record=False)
+    t0 = time.perf_counter()
+    for _ in range(3):
+        s.tick(command=STOP, record=False)
+    assert time.perf_counter() - t0 >= 3 * period - 1e-3
+    assert s.pacer.ticks == 4
