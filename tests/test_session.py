@@ -8,6 +8,7 @@ import numpy as np
 import py_trees
 import pytest
 
+from nao_bt.bt.blackboard import OBSERVATION
 from nao_bt.experiment.experimenter import drive_oracle, settle
 from nao_bt.experiment.session import TRAJECTORY_COLUMNS, Session
 from nao_bt.paths import WORLDS_DIR
@@ -58,7 +59,7 @@ def test_settle_updates_the_tracker_but_logs_and_posts_nothing(session: Session)
     settle(session, 0.5)
     assert len(session.tracker_calls) == 5 and session.world.t == pytest.approx(t0 + 0.5)
     assert session.log.rows == []
-    assert session.io.client.get("observation") is None
+    assert session.io.client.get(OBSERVATION) is None
     assert session.command == STOP
 
 
@@ -79,7 +80,7 @@ def test_tree_tick_posts_the_observation_and_sends_the_tree_command(session: Ses
     tree = py_trees.trees.BehaviourTree(Drive(Command(x=0.5)))
     tree.setup()
     session.tick(tree)
-    assert session.io.client.get("observation") is session.observation
+    assert session.io.client.get(OBSERVATION) is session.observation
     assert session.command == Command(x=0.5)
     assert len(session.log.rows) == 1 == len(session.tracker_calls)
 

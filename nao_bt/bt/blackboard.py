@@ -203,6 +203,14 @@ class RunLoopIO:
         """Tell the tree that its pending request has been carried out."""
         self.client.set(REQUEST, None)
 
+    def clear_target(self) -> None:
+        """Forget the current target (a failed search must not leave the last one for the next trial)."""
+        self.client.set(TARGET, None)
+
+    def set_query(self, query: Query | None) -> None:
+        """Give the object being looked for now (/nao/query), or None for none."""
+        self.client.set(QUERY, query)
+
     def set_queries(self, queries: list[Query]) -> None:
         """Give the objects to look for, in order (NextQuery pops them into /nao/query)."""
         self.client.set(QUERIES, list(queries))

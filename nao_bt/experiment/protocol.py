@@ -222,8 +222,8 @@ class Protocol:
                 self._random_start(goal)
                 self._settle()
                 row, t0, n_ev = len(session.log.rows), world.t, len(session.log.events)
-                session.io.client.set("target", None)  # a failed search must not leave the last target
-                session.io.client.set("query", Query(name, feats))
+                session.io.clear_target()  # a failed search must not leave the last target
+                session.io.set_query(Query(name, feats))
                 status = self._run("find_object", min(self.config.trial_time, OBJECT_APPROACH_TIME_S),
                                    "find_object", main="FindObject")
                 target = session.io.target
@@ -276,8 +276,8 @@ class Protocol:
                 self._random_start(goal)
                 self._settle()
                 row, t0, n_ev = len(session.log.rows), world.t, len(session.log.events)
-                session.io.client.set("target", None)
-                session.io.client.set("query", query)
+                session.io.clear_target()
+                session.io.set_query(query)
                 self._run("fetch_object", self.config.fetch_time, "fetch_object", main="FetchObject")
                 details.append(fetch_stages(session, name, goal, row, n_ev, world.t - t0))
         world.set_person_walking(True)
@@ -393,7 +393,7 @@ class Protocol:
             if session.map is None:
                 self.learn_map()
             if query_image is not None:
-                session.io.client.set("query", Query(query_label, session.extractor.extract(query_image)))
+                session.io.set_query(Query(query_label, session.extractor.extract(query_image)))
                 if Path(task).stem in ("find_object", "fetch_object") and session.map.appearance.n_sets == 0:
                     self.explore()  # a map learned only by watching has no appearance to match the query with
             if task in PHASES + EXTRA_PHASES and query_image is None:
