@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import subprocess
 import sys
@@ -48,3 +49,21 @@ def test_unreadable_query_image_exits_2(tmp_path: Path) -> None:
     img.write_text("not a png")
     r = _run([str(HOME_WORLD), "--task", "find_object", "--query-image", str(img), "--out", str(tmp_path / "o")])
     assert r.returncode == 2 and "book.png" in r.stderr
+
+
+def test_metrics_record_the_full_configuration(tmp_path: Path) -> None:
+    """A finished run's metrics.json holds the model, tracker, feature and protocol configuration, inputs and versions."""
+    out = tmp_path / "run"
+    r = _run([str(HOME_WORLD), "--task", "learn_map", "--time", "2", "--seed", "3", "--out", str(out)])
+    assert r.returncode == 0, r.stderr[-2000:]
+    metrics = json.loads((out / "metrics.json").read_text())
+    cfg = metrics["config"]
+    assert {"gwr", "action", "dnf", "planning"} <= set(cfg["model"])
+    assert "calibration" in cfg["tracker"] and "n_features" in cfg["features"]
+    assert cfg["protocol"]["learn_time"] == 2.0  # the ProtocolConfig the run used, --time applied
+    assert cfg["command_line"]["seed"] == 3 and cfg["command_line"]["task"] == "learn_map"
+    assert cfg["world"]["sha256"] == hashlib.sha256(HOME_WORLD.read_bytes()).hexdigest()
+    assert all(cfg["versions"][k] for k in ("python", "numpy", "scipy", "pybullet", "py_trees", "opencv"))
+    assert {"trees/learn_map.xml", "trees/go_to_person.xml"} <= set(cfg["trees"])
+    assert metrics["pacing"]["late_ticks"] == 0 and metrics["pacing"]["realtime"] is False
+    assert "map" in metrics and "trials" in metrics  # the earlier fields stay

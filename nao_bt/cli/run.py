@@ -113,6 +113,13 @@ class Progress:
             self.bar.close()
 
 
+def _command_line(args: argparse.Namespace) -> dict[str, Any]:
+    """The command-line values that shape a run (for metrics.json's config; --out and the viewer's are left out)."""
+    return {"task": args.task, "seed": args.seed, "quick": args.quick, "person_trials": args.person_trials,
+            "time": args.time, "map": args.map, "query_image": args.query_image, "realtime": args.realtime,
+            "viz": args.viz, "fast": args.fast}
+
+
 def _summary_table(metrics: dict[str, Any]) -> str:
     lines = ["", f"{'experiment':<24}{'trials':>7}{'success':>9}{'SPL':>7}{'time [s]':>10}"]
     groups: dict[str, list[dict[str, Any]]] = {}
@@ -192,6 +199,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     world_cfg, smap, query = _check_inputs(args)
 
     from nao_bt.experiment.protocol import Protocol, ProtocolConfig
+    from nao_bt.experiment.run_config import run_config
     from nao_bt.experiment.session import Session
     from nao_bt.sim.world import World
 
@@ -241,6 +249,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             "sim_time_s": round(world.t, 3),
             "map": protocol.result.map, "follow": protocol.result.follow, "extra": protocol.result.extra,
             "trials": [t.to_dict() for t in protocol.result.trials],
+            "config": run_config(session, protocol, _command_line(args), args.world),
+            "pacing": {"realtime": session.realtime, "period_s": session.pacer.period,
+                       "ticks": session.pacer.ticks, "late_ticks": session.pacer.late},
         }
         _write_outputs(stage, session, protocol, metrics)
         if viewer is not None:
@@ -261,6 +272,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     world.close()
     dest = _finish(stage, out, complete)
     print(_summary_table(metrics))
+    if session.realtime:
+        print(f"\nrealtime: {session.pacer.late} of {session.pacer.ticks} ticks late "
+              f"(missed their {1000 * session.pacer.period:.0f} ms slot)")
     print(f"\nwall time {time.perf_counter() - wall0:.0f} s for {world.t:.0f} s simulated; results in {dest}")
     return 0 if complete else 130
 

@@ -6,7 +6,9 @@ Plots (matplotlib) are not imported here: use nao_bt.experiment.plots.
 from nao_bt.experiment.config import ProtocolConfig
 from nao_bt.experiment.experimenter import drive_oracle, leading_config, open_spot, random_start, settle, waiting_person
 from nao_bt.experiment.metrics import TrialResult, path_length, score_trial, soft_spl, spl
+from nao_bt.experiment.pacing import Pacer
 from nao_bt.experiment.protocol import EXTRA_PHASES, PHASES, Protocol, ProtocolResult, tree_path
+from nao_bt.experiment.run_config import run_config
 from nao_bt.experiment.session import TRAJECTORY_COLUMNS, RunLog, Session, ceiling_calibration, image_angle_to_yaw
 from nao_bt.experiment.summary import summarize
 from nao_bt.experiment.trial_scoring import (
@@ -27,6 +29,7 @@ __all__ = [
     "PERSON_SUCCESS_M",
     "PHASES",
     "TRAJECTORY_COLUMNS",
+    "Pacer",
     "Protocol",
     "ProtocolConfig",
     "ProtocolResult",
@@ -43,6 +46,7 @@ __all__ = [
     "open_spot",
     "path_length",
     "random_start",
+    "run_config",
     "score_trial",
     "score_walk",
     "settle",
