@@ -39,7 +39,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>/)")
     ap.add_argument("--viz", action="store_true", help="show the run live in a browser (meshcat)")
     ap.add_argument("--record", type=Path, default=None, help="write a self-contained HTML replay")
-    ap.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
+    ap.add_argument("--realtime", action="store_true",
+                    help="pace the simulation to the wall clock (one control period per tick on a fixed schedule; "
+                         "the late ticks are reported)")
     ap.add_argument("--fast", action="store_true", help="with --viz: run as fast as possible")
     ap.add_argument("--quick", action="store_true", help="short protocol (fewer and shorter trials)")
     ap.add_argument("--person-trials", type=int, default=None, help="go_to_person trials (default 5)")
