@@ -30,3 +30,15 @@ def test_importing_the_package_loads_no_heavy_dependency(name: str, heavy: str) 
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False"
+
+
+def test_every_console_script_names_a_command_entry_point() -> None:
+    """Each [project.scripts] entry names a cli() function of a nao_bt.cli module that also has main(argv)."""
+    import tomllib
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["scripts"]
+    assert {"nao-bt-run", "nao-bt-learn", "nao-bt-view", "nao-bt-preview", "nao-bt-tree", "nao-bt-results"} <= set(scripts)
+    for name, target in scripts.items():
+        module, _, func = target.partition(":")
+        mod = importlib.import_module(module)
+        assert module.startswith("nao_bt.cli.") and callable(getattr(mod, func)) and callable(mod.main), name
