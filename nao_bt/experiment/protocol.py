@@ -15,13 +15,11 @@ from py_trees.common import Status
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
-from nao_bt.experimenter import drive_oracle, leading_config, open_spot, random_start, settle, waiting_person
-from nao_bt.metrics import TrialResult
-from nao_bt.model.config import MapConfig
-from nao_bt.model.sensorimotor_map import SensorimotorMap
-from nao_bt.paths import TREES_DIR
-from nao_bt.runner import Session
-from nao_bt.trial_scoring import (
+from nao_bt.experiment.config import ProtocolConfig
+from nao_bt.experiment.experimenter import drive_oracle, leading_config, open_spot, random_start, settle, waiting_person
+from nao_bt.experiment.metrics import TrialResult
+from nao_bt.experiment.session import Session
+from nao_bt.experiment.trial_scoring import (
     GOAL_SUCCESS_M,
     OBJECT_NODE_RADIUS_PX,
     PERSON_SUCCESS_M,
@@ -31,6 +29,9 @@ from nao_bt.trial_scoring import (
     score_walk,
     walked_path,
 )
+from nao_bt.model.config import MapConfig
+from nao_bt.model.sensorimotor_map import SensorimotorMap
+from nao_bt.paths import TREES_DIR
 from nao_bt.types import STOP
 
 #: go_to_person: the person stands at least this far from furniture and walls (open floor), [m]. In a
@@ -45,54 +46,6 @@ OBJECT_APPROACH_TIME_S: float = 60.0
 EXTRA_PHASES: tuple[str, ...] = ("fetch_object",)
 #: Phases of the default protocol, in order.
 PHASES: tuple[str, ...] = ("learn_map", "explore", "go_to_person", "find_object", "narrow_path", "follow_person")
-
-
-@dataclass(frozen=True)
-class ProtocolConfig:
-    """How long and how often each experiment runs.
-
-    Attributes:
-        learn_time: longest time to watch the person, [s] simulated.
-        explore_time: time to explore for appearance, [s].
-        person_trials: go_to_person trials from random starts.
-        object_trials: find_object trials per object.
-        narrow_trials: trials of the narrow-path experiment (the paper's Figure 8: 3).
-        trial_time: time budget of one navigation trial, [s].
-        follow_time: duration of follow_person, [s].
-        fetch_time: time budget of one fetch_object trial (find, grasp, carry), [s].
-        follow_lead: True: during follow_person the person leads at a pace the robot can follow
-            (follow_speed_min..follow_speed_max, pausing follow_pause_min..follow_pause_max after a leg
-            with probability follow_pause_probability); False: the person walks freely as while the
-            map is learned (0.6-1.2 m/s, the world's PersonConfig).
-        follow_speed_min: slowest leading speed of a leg, [m/s].
-        follow_speed_max: fastest leading speed of a leg, [m/s].
-        follow_pause_probability: chance that the leading person stops after a leg, [1].
-        follow_pause_min: shortest stop of the leading person, [s].
-        follow_pause_max: longest stop of the leading person, [s].
-        follow_wait_m: the leading person stops and waits while the robot is farther than this
-            behind (ground truth: the person looks back), [m]; 0: never waits.
-        follow_resume_m: ... and walks on once the robot is within this, [m].
-        min_start_distance: random starts lie at least this far from the goal, [m].
-    """
-
-    learn_time: float = 240.0  # [s]
-    explore_time: float = 300.0  # [s] (about 7 look-arounds in the home; the tree ends it when all is seen)
-    person_trials: int = 5
-    object_trials: int = 1
-    narrow_trials: int = 3
-    trial_time: float = 120.0  # [s] (the robot walks 0.1 m/s; the longest shortest paths are about 5 m)
-    follow_time: float = 120.0  # [s]
-    fetch_time: float = 300.0  # [s] (find 180 s at most, approach 2 x 60 s, carry 120 s: rarely all)
-    follow_lead: bool = True  # person leads slowly (False: walks freely at the world's speed)
-    follow_speed_min: float = 0.1  # [m/s] (the Nao walks 0.1 m/s at x = 1)
-    follow_speed_max: float = 0.2  # [m/s] (with the stops the mean pace stays near the robot's)
-    follow_pause_probability: float = 0.7  # [1]
-    follow_pause_min: float = 2.0  # [s]
-    follow_pause_max: float = 8.0  # [s]
-    follow_wait_m: float = 0.0  # [m] (off: the walk then does not depend on the robot, so the standing
-    #                                    baseline is the same walk; 1.5 m was measured, docs/model.md)
-    follow_resume_m: float = 1.0  # [m]
-    min_start_distance: float = 1.5  # [m]
 
 
 @dataclass
@@ -269,8 +222,8 @@ class Protocol:
                 self._random_start(goal)
                 self._settle()
                 row, t0, n_ev = len(session.log.rows), world.t, len(session.log.events)
-                session.io.client.set("target", None)  # a failed search must not leave the last target
-                session.io.client.set("query", Query(name, feats))
+                session.io.clear_target()  # a failed search must not leave the last target
+                session.io.set_query(Query(name, feats))
                 status = self._run("find_object", min(self.config.trial_time, OBJECT_APPROACH_TIME_S),
                                    "find_object", main="FindObject")
                 target = session.io.target
@@ -323,8 +276,8 @@ class Protocol:
                 self._random_start(goal)
                 self._settle()
                 row, t0, n_ev = len(session.log.rows), world.t, len(session.log.events)
-                session.io.client.set("target", None)
-                session.io.client.set("query", query)
+                session.io.clear_target()
+                session.io.set_query(query)
                 self._run("fetch_object", self.config.fetch_time, "fetch_object", main="FetchObject")
                 details.append(fetch_stages(session, name, goal, row, n_ev, world.t - t0))
         world.set_person_walking(True)
@@ -440,7 +393,7 @@ class Protocol:
             if session.map is None:
                 self.learn_map()
             if query_image is not None:
-                session.io.client.set("query", Query(query_label, session.extractor.extract(query_image)))
+                session.io.set_query(Query(query_label, session.extractor.extract(query_image)))
                 if Path(task).stem in ("find_object", "fetch_object") and session.map.appearance.n_sets == 0:
                     self.explore()  # a map learned only by watching has no appearance to match the query with
             if task in PHASES + EXTRA_PHASES and query_image is None:
