@@ -12,6 +12,7 @@ from pathlib import Path
 import py_trees
 
 from nao_bt.bt import registry
+from nao_bt.bt.nodes import NODES
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.cli import run_main
 from nao_bt.errors import ConfigError
@@ -54,8 +55,8 @@ def render_svg(dot_source: str, out: Path) -> bool:
 
 
 def list_nodes() -> str:
-    """Every node type a tree file may use, with its ports."""
-    return "\n".join(registry.describe(s) for s in registry.all_specs())
+    """Every node type a tree file may use (nao_bt.bt.nodes.NODES), with its ports."""
+    return "\n".join(registry.describe(s) for s in registry.NodeRegistry(NODES).specs())
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:

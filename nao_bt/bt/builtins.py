@@ -11,7 +11,8 @@ from py_trees.behaviour import Behaviour
 from py_trees.common import ParallelPolicy, Status
 
 from nao_bt.bt.context import TreeContext
-from nao_bt.bt.registry import NodeSpec, Port, add_spec
+from nao_bt.bt.registry import NodeSpec, Port
+from nao_bt.errors import TreeError
 
 
 class SimTimeout(py_trees.decorators.Timeout):
@@ -70,7 +71,7 @@ def _parallel(name: str, children: Sequence[Behaviour], ports: dict[str, Any], c
     n = len(children)
     success, failure = ports["success_count"], ports["failure_count"]
     if failure not in (1, -1) or (failure == -1 and n != 1):
-        raise ValueError(
+        raise TreeError(
             f"failure_count={failure}: py_trees' Parallel fails as soon as one child fails, so it must be 1"
         )
     policy: ParallelPolicy.Base
@@ -79,7 +80,7 @@ def _parallel(name: str, children: Sequence[Behaviour], ports: dict[str, Any], c
     elif success == 1:
         policy = ParallelPolicy.SuccessOnOne()
     else:
-        raise ValueError(f"success_count={success}: expected 1, -1 or the number of children ({n})")
+        raise TreeError(f"success_count={success}: expected 1, -1 or the number of children ({n})")
     return py_trees.composites.Parallel(name=name, policy=policy, children=list(children))
 
 
@@ -90,14 +91,14 @@ def _inverter(name: str, child: Behaviour, ports: dict[str, Any], ctx: TreeConte
 def _retry(name: str, child: Behaviour, ports: dict[str, Any], ctx: TreeContext) -> Behaviour:
     n = ports["num_attempts"]
     if n == 0:
-        raise ValueError("num_attempts=0: expected -1 (forever) or at least 1")
+        raise TreeError("num_attempts=0: expected -1 (forever) or at least 1")
     return py_trees.decorators.Retry(name=name, child=child, num_failures=sys.maxsize if n == -1 else n)
 
 
 def _repeat(name: str, child: Behaviour, ports: dict[str, Any], ctx: TreeContext) -> Behaviour:
     n = ports["num_cycles"]
     if n == 0:
-        raise ValueError("num_cycles=0: expected -1 (forever) or at least 1")
+        raise TreeError("num_cycles=0: expected -1 (forever) or at least 1")
     return py_trees.decorators.Repeat(name=name, child=child, num_success=n)
 
 
@@ -126,7 +127,8 @@ def _always_failure(name: str, ports: dict[str, Any], context: TreeContext) -> B
 
 
 _COUNT = "-1 means forever"
-for _spec in (
+#: BehaviorTree.CPP's built-in node types (controls, decorators, AlwaysSuccess / AlwaysFailure).
+BUILTIN_NODES: tuple[NodeSpec, ...] = (
     NodeSpec(
         "Sequence",
         "control",
@@ -211,5 +213,4 @@ for _spec in (
     ),
     NodeSpec("AlwaysSuccess", "action", (), _always_success, "succeeds at once (py_trees behaviours.Success)"),
     NodeSpec("AlwaysFailure", "action", (), _always_failure, "fails at once (py_trees behaviours.Failure)"),
-):
-    add_spec(_spec)
+)

@@ -6,6 +6,7 @@ import dataclasses
 import difflib
 import re
 import xml.parsers.expat
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -13,9 +14,9 @@ from typing import Any
 import py_trees
 from py_trees.behaviour import Behaviour
 
-from nao_bt.bt import registry
 from nao_bt.bt.context import TreeContext
-from nao_bt.bt.registry import BlackboardRef, NodeSpec
+from nao_bt.bt.nodes import NODES
+from nao_bt.bt.registry import BlackboardRef, NodeRegistry, NodeSpec, PortValueError, convert_port
 from nao_bt.errors import NaoBtError, TreeError
 
 #: Tags of BTCPP's explicit form, ``<Action ID="X"/>``, and the kind each requires.
@@ -174,12 +175,22 @@ class TreeDocument:
         return f"TreeDocument({self.path.name}: main {self.main!r}, trees {list(self.trees)})"
 
 
+def node_registry(nodes: Iterable[NodeSpec | type] | NodeRegistry) -> NodeRegistry:
+    """A NodeRegistry from a node list (NodeSpecs and @register classes), or the registry itself.
+
+    Raises:
+        ValueError: if a name is registered twice.
+    """
+    return nodes if isinstance(nodes, NodeRegistry) else NodeRegistry(nodes)
+
+
 class _Checker:
     """Validates a document and builds py_trees behaviours from it."""
 
-    def __init__(self, path: Path, context: TreeContext) -> None:
+    def __init__(self, path: Path, context: TreeContext, nodes: NodeRegistry) -> None:
         self.path = path
         self.context = context
+        self.nodes = nodes
         self.included: set[Path] = set()
 
     def error(self, el: XmlElement, node: str, message: str) -> TreeError:
@@ -290,20 +301,20 @@ class _Checker:
             nid = attrs.pop("ID", None)
             if not nid:
                 raise self.error(el, el.tag, "missing required attribute ID")
-            spec = registry.get(nid)
+            spec = self.nodes.get(nid)
             shown = f"{el.tag} ID={nid!r}"
             if spec is None:
                 raise self.error(el, shown, f"unknown node type {nid!r}{self.suggest(nid)}")
             if spec.kind != EXPLICIT_TAGS[el.tag]:
                 raise self.error(el, shown, f"{nid} is a {spec.kind}, not a {EXPLICIT_TAGS[el.tag]}")
             return spec, shown, attrs
-        spec = registry.get(el.tag)
+        spec = self.nodes.get(el.tag)
         if spec is None:
             raise self.error(el, el.tag, f"unknown node type{self.suggest(el.tag)}")
         return spec, el.tag, attrs
 
     def suggest(self, name: str) -> str:
-        names = [s.name for s in registry.all_specs()] + ["SubTree"]
+        names = self.nodes.names() + ["SubTree"]
         close = difflib.get_close_matches(name, names, n=3)
         return f" (did you mean {', '.join(close)}?)" if close else " (see python -m nao_bt.tree --list)"
 
@@ -413,8 +424,8 @@ class _Checker:
                 via = f" (value {subst[m.group(1)]!r} passed as {{{m.group(1)}}})"
                 text = subst[m.group(1)]
             try:
-                value = registry.convert_port(port, text)
-            except ValueError as exc:
+                value = convert_port(port, text)
+            except PortValueError as exc:
                 raise self.error(el, shown, f"port {a!r}: {exc}{via}") from None
             if isinstance(value, BlackboardRef) and spec.kind in ("control", "decorator") and building:
                 raise self.error(el, shown, f"port {a!r}: {spec.kind} ports take a literal value, not {text!r}")
@@ -445,22 +456,25 @@ class _Checker:
         spec, shown, attrs = self.resolve(el)
         values = self.port_values(el, spec, shown, attrs, subst, building=True)
         name = attrs.get("name") or spec.name
+        kids = [self.build(c, doc, subst, depth) for c in el.children]
         try:
             if spec.kind in ("action", "condition"):
                 return spec.factory(name=name, ports=values, context=self.context)
-            kids = [self.build(c, doc, subst, depth) for c in el.children]
             if spec.kind == "decorator":
                 return spec.factory(name, kids[0], values, self.context)
             return spec.factory(name, kids, values, self.context)
         except NaoBtError as exc:
-            if isinstance(exc, TreeError) and str(exc).startswith(el.source or str(self.path)):
-                raise
+            # bad input found by the node itself (a combination of attributes, an unreadable query image):
+            # the same kind of error, naming the file, line and node; anything else is a bug and propagates.
             raise type(exc)(f"{el.source or self.path}:{el.line}: node <{shown}>: {exc}") from None
-        except ValueError as exc:
-            raise self.error(el, shown, str(exc)) from None
 
 
-def load_document(path: str | Path, main_tree: str | None = None, require_main: bool = False) -> TreeDocument:
+def load_document(
+    path: str | Path,
+    main_tree: str | None = None,
+    require_main: bool = False,
+    nodes: Iterable[NodeSpec | type] | NodeRegistry = NODES,
+) -> TreeDocument:
     """Parse and validate a tree file (every BehaviorTree in it and its includes) without building it.
 
     Args:
@@ -468,20 +482,27 @@ def load_document(path: str | Path, main_tree: str | None = None, require_main: 
         main_tree: ID of the tree to execute (None: main_tree_to_execute, or the only tree).
         require_main: if False, a file of several trees without main_tree_to_execute (a library
             like trees/common.xml) is accepted, with main "".
+        nodes: the node types the file may use (NodeSpecs and @register classes, or a
+            NodeRegistry); default nao_bt.bt.nodes.NODES.
 
     Returns:
         The checked document.
 
     Raises:
         TreeError: naming the file, line and node of the first problem found.
+        ValueError: if ``nodes`` names a node type twice.
     """
     p = Path(path)
+    registry = node_registry(nodes)
     root = read_tree_file(p)
-    return _Checker(p, TreeContext(base_dir=p.parent)).document(root, main_tree, require_main)
+    return _Checker(p, TreeContext(base_dir=p.parent), registry).document(root, main_tree, require_main)
 
 
 def load_tree(
-    path: str | Path, context: TreeContext | None = None, main_tree: str | None = None
+    path: str | Path,
+    context: TreeContext | None = None,
+    main_tree: str | None = None,
+    nodes: Iterable[NodeSpec | type] | NodeRegistry = NODES,
 ) -> py_trees.trees.BehaviourTree:
     """Load a BehaviorTree.CPP v4 XML file as a py_trees tree.
 
@@ -490,19 +511,26 @@ def load_tree(
         context: what leaves may use (extractor, clock, ...); its base_dir defaults to the
             file's directory. None: an empty context.
         main_tree: ID of the tree to execute (None: main_tree_to_execute, or the only tree).
+        nodes: the node types the file may use (NodeSpecs and @register classes, or a
+            NodeRegistry); default nao_bt.bt.nodes.NODES.
 
     Returns:
         The py_trees BehaviourTree (not yet set up or ticked).
 
     Raises:
-        TreeError: naming the file, line and node of the first problem found.
-        NaoBtError: a leaf's own bad input (e.g. ImageError for an unreadable query image).
+        TreeError: naming the file, line and node of the first problem found, also for a bad
+            attribute value a node's constructor finds (e.g. a combination of ports).
+        NaoBtError: a node's own bad input (e.g. ImageError for an unreadable query image),
+            naming file, line and node.
+        ValueError: if ``nodes`` names a node type twice. Any other exception a node's
+            constructor raises propagates unchanged: it is a bug, not bad input.
     """
     p = Path(path)
+    registry = node_registry(nodes)
     ctx = context or TreeContext()
     if ctx.base_dir is None:
         ctx = dataclasses.replace(ctx, base_dir=p.parent)
-    checker = _Checker(p, ctx)
+    checker = _Checker(p, ctx, registry)
     doc = checker.document(read_tree_file(p), main_tree)
     root = checker.build(doc.trees[doc.main].children[0], doc, {}, 0)
     return py_trees.trees.BehaviourTree(root=root)

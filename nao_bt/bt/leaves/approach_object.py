@@ -10,6 +10,7 @@ from py_trees.common import Status
 from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.leaves.base import NaoLeaf
+from nao_bt.bt.ports import HEAD_FEATURES_IN, OBSERVATION_IN
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import wrap_angle
 from nao_bt.model.descriptors import FeatureSet, keypoint_matches
@@ -101,6 +102,8 @@ def steer(bearing: float, gain: float, walk_band: float) -> tuple[float, float]:
         Port("search_deg", "float", 400.0, description="turn on the spot at most this far looking for it (FAILURE)",
              minimum=0.0, unit="deg"),
         Port("search_turn", "float", 0.5, description="turn command while looking", minimum=0.05, maximum=1.0),
+        OBSERVATION_IN,
+        HEAD_FEATURES_IN,
     ),
 )
 class ApproachSeenObject(NaoLeaf):

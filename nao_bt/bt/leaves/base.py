@@ -10,39 +10,75 @@ from py_trees.common import Access
 
 from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.context import TreeContext
-from nao_bt.bt.registry import BlackboardRef, NodeSpec, coerce_port
+from nao_bt.bt.ports import LEAF_PORTS
+from nao_bt.bt.registry import BlackboardRef, NodeSpec, Port, PortValueError, coerce_port
 from nao_bt.errors import TreeError
 from nao_bt.types import Command
+
+
+def blackboard_keys(spec: NodeSpec, ports: Mapping[str, Any]) -> dict[str, tuple[str, bool]]:
+    """The /nao keys a leaf registers, from its ports: client key -> (storage key, write access).
+
+    A port bound to a key (default "{key}") registers that key, the name the leaf's code uses,
+    stored where the tree's value points (a remapping when the tree gives another "{key}");
+    output and inout ports get write access. Any other port given a "{key}" registers that key
+    for reading (``NaoLeaf.port`` reads it).
+
+    Args:
+        spec: the leaf's node type.
+        ports: the port values (defaults filled in), some BlackboardRef.
+
+    Returns:
+        For each client key (under /nao), the key it is stored at and whether it is written.
+
+    Raises:
+        TreeError: if the tree makes one key name two places on the blackboard.
+    """
+    keys: dict[str, tuple[str, bool]] = {}
+    for port in spec.ports:
+        value = ports.get(port.name, port.default)
+        if not isinstance(value, BlackboardRef):
+            continue
+        key = port.binding or value.key
+        write = port.direction != "input"
+        if key in keys and keys[key][0] != value.key:
+            raise TreeError(
+                f"port {port.name!r}: the leaf's key {key!r} would be stored both at {{{keys[key][0]}}} "
+                f"and at {{{value.key}}}"
+            )
+        keys[key] = (value.key, write or keys.get(key, ("", False))[1])
+    return keys
 
 
 class NaoLeaf(py_trees.behaviour.Behaviour):
     """A py_trees behaviour with ports from the XML and a blackboard client on /nao.
 
-    Subclasses are registered with ``@register(...)`` (which sets SPEC) and read their
+    Subclasses are node types through ``@register(...)`` (which sets SPEC) and read their
     ports with ``self.port(name)``: a "{key}" port is read from the blackboard on each call.
+    The blackboard keys a leaf uses by name (``self.get(bbk.ESTIMATE)``, ``self.bb.set(bbk.PLAN, ...)``)
+    are ports too, bound to "{key}" by default (nao_bt.bt.ports): the client registers exactly
+    those, with the port's direction, remapped where the tree gives another "{key}".
 
     Attributes:
         ports: port values from the XML (defaults filled in), some BlackboardRef.
         context: the TreeContext the tree was loaded with.
-        bb: the blackboard client (namespace /nao; read observation, estimate, features,
-            map, target; write command, active_leaf, events, plus the subclass's WRITES).
+        bb: the blackboard client (namespace /nao; the keys of the leaf's ports, see blackboard_keys).
     """
 
     SPEC: NodeSpec
-    READS: tuple[str, ...] = (bbk.OBSERVATION, bbk.ESTIMATE, bbk.FEATURES, bbk.MAP, bbk.TARGET)
-    WRITES: tuple[str, ...] = ()
+    #: Ports the base class's methods use (act, event), added to every leaf's registered ports.
+    BASE_PORTS: tuple[Port, ...] = LEAF_PORTS
 
     def __init__(self, name: str, ports: Mapping[str, Any], context: TreeContext) -> None:
         super().__init__(name=name)
         self.ports = dict(ports)
         self.context = context
         self.bb = self.attach_blackboard_client(name=name, namespace=bbk.NAMESPACE)
-        writes = set(self.WRITES) | {bbk.COMMAND, bbk.ACTIVE_LEAF, bbk.EVENTS}
-        for k in writes:
-            self.bb.register_key(key=k, access=Access.WRITE)
-        reads = set(self.READS) | {v.key for v in self.ports.values() if isinstance(v, BlackboardRef)}
-        for k in reads - writes:
-            self.bb.register_key(key=k, access=Access.READ)
+        for key, (stored, write) in blackboard_keys(self.SPEC, self.ports).items():
+            self.bb.register_key(
+                key=key, access=Access.WRITE if write else Access.READ,
+                remap_to=None if stored == key else bbk.key(stored),
+            )
 
     # ---- ports and blackboard ------------------------------------------------------------------
 
@@ -55,15 +91,16 @@ class NaoLeaf(py_trees.behaviour.Behaviour):
         value = self.ports[name]
         if not isinstance(value, BlackboardRef):
             return value
-        if not self.bb.exists(value.key):
-            raise TreeError(f"leaf {self.name!r}: port {name!r} reads {value} but the blackboard has no {value.key!r}")
-        raw = self.bb.get(value.key)
         spec = self.SPEC.port(name)
-        if spec is None or spec.type in ("str", "path") and not isinstance(raw, str):
+        key = (spec.binding if spec is not None else None) or value.key  # a bound key is remapped to value.key
+        if not self.bb.exists(key):
+            raise TreeError(f"leaf {self.name!r}: port {name!r} reads {value} but the blackboard has no {value.key!r}")
+        raw = self.bb.get(key)
+        if spec is None or spec.type == "object" or spec.type in ("str", "path") and not isinstance(raw, str):
             return raw  # structured values (FeatureSet, arrays) pass through unchanged
         try:
             return coerce_port(spec, raw)
-        except ValueError as exc:
+        except PortValueError as exc:
             raise TreeError(f"leaf {self.name!r}: port {name!r} read {value} from the blackboard: {exc}") from None
 
     def get(self, key: str, default: Any = None) -> Any:

@@ -15,6 +15,7 @@ from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.targets import TargetLeaf
+from nao_bt.bt.ports import ESTIMATE_IN, OBSERVATION_IN
 from nao_bt.bt.registry import Port, register
 from nao_bt.model.sensorimotor_map import PersonTarget
 from nao_bt.types import Command
@@ -200,6 +201,7 @@ def appearance_coverage(positions: np.ndarray, has_appearance: np.ndarray, radiu
             choices=("nearest", "tour"),
             description="viewpoint mode: the nearest neuron still to visit, or a tour planned once (plan_tour)",
         ),
+        ESTIMATE_IN,
     ),
 )
 class Explore(TargetLeaf):
@@ -361,6 +363,7 @@ class Explore(TargetLeaf):
             minimum=0.0,
             unit="s",
         ),
+        OBSERVATION_IN,
     ),
 )
 class LookAround(NaoLeaf):

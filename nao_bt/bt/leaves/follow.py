@@ -12,6 +12,15 @@ from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.targets import CALIBRATION_PARAM, floor_offset
+from nao_bt.bt.ports import (
+    ESTIMATE_IN,
+    FOLLOW_REFLEX_SECONDS,
+    MAP_IN,
+    OBSERVATION_IN,
+    ROBOT_MIN_CONFIDENCE_AT_GOAL,
+    TARGET_IN,
+    TRACK_MIN_CONFIDENCE_TO_STEER,
+)
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import image_angle, wrap_angle
 from nao_bt.model import reward as reward_model
@@ -81,9 +90,10 @@ _PX_PER_M = Port("px_per_m", "float", 42.0, description="image scale used when t
              minimum=0.0, unit="m"),
         Port("resume_m", "float", 0.9, description="... and keeps succeeding until it is farther than this",
              minimum=0.0, unit="m"),
-        Port("min_confidence", "float", 0.3, description="FAILURE while the robot estimate is less confident",
-             minimum=0.0, maximum=1.0),
+        ROBOT_MIN_CONFIDENCE_AT_GOAL,
         _PX_PER_M,
+        TARGET_IN,
+        ESTIMATE_IN,
     ),
 )
 class PersonNear(NaoLeaf):
@@ -141,11 +151,13 @@ class PersonNear(NaoLeaf):
              "the map for this long", minimum=0.0, unit="s"),
         Port("backout_speed", "float", 1.0, description="while handing over (handover_seconds), walk straight "
              "back at this speed instead of failing; 0: fail (the DNF leads)", minimum=0.0, maximum=1.0),
-        Port("follow_reflex_seconds", "float", 10.0, description="after a pre-emption during which the robot "
-             "turned, turn on the spot the same way for this long; 0: off", minimum=0.0, unit="s"),
-        Port("min_confidence", "float", 0.3, description="FAILURE while the robot or person estimate is less "
-             "confident", minimum=0.0, maximum=1.0),
+        FOLLOW_REFLEX_SECONDS,
+        TRACK_MIN_CONFIDENCE_TO_STEER,
         _PX_PER_M,
+        OBSERVATION_IN,
+        ESTIMATE_IN,
+        MAP_IN,
+        TARGET_IN,
     ),
 )
 class SteerToPerson(NaoLeaf):

@@ -6,6 +6,7 @@ from py_trees.common import Status
 
 from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.leaves.base import NaoLeaf
+from nao_bt.bt.ports import OBSERVATION_IN
 from nao_bt.bt.registry import Port, register
 from nao_bt.types import Command
 
@@ -32,6 +33,7 @@ def _holding(leaf: NaoLeaf) -> str | None:
             description="name of the object to pick up, or {query} (a Query: its label)",
         ),
         _TIMEOUT,
+        OBSERVATION_IN,
     ),
 )
 class PickUp(NaoLeaf):
@@ -61,7 +63,7 @@ class PickUp(NaoLeaf):
         return Status.RUNNING
 
 
-@register("PutDown", ports=(_TIMEOUT,))
+@register("PutDown", ports=(_TIMEOUT, OBSERVATION_IN))
 class PutDown(NaoLeaf):
     """Commands a release; succeeds once the hand holds nothing (at once if it held nothing).
 

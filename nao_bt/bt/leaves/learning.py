@@ -11,6 +11,15 @@ from py_trees.common import Status
 from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
+from nao_bt.bt.ports import (
+    ESTIMATE_IN,
+    FEATURES_IN,
+    MAP_IN,
+    MAP_INOUT,
+    OBSERVATION_IN,
+    PERSON_MIN_CONFIDENCE_TO_LEARN,
+    ROBOT_MIN_CONFIDENCE_FOR_VIEWS,
+)
 from nao_bt.bt.registry import Port, register
 from nao_bt.types import STOP
 
@@ -18,14 +27,7 @@ from nao_bt.types import STOP
 @register(
     "ObservePerson",
     ports=(
-        Port(
-            "min_confidence",
-            "float",
-            0.5,
-            description="learn only from person estimates at least this confident",
-            minimum=0.0,
-            maximum=1.0,
-        ),
+        PERSON_MIN_CONFIDENCE_TO_LEARN,
         Port(
             "quiet_seconds",
             "float",
@@ -36,6 +38,9 @@ from nao_bt.types import STOP
         ),
         Port("max_seconds", "float", 900.0, description="time budget; done when it runs out", minimum=0.0, unit="s"),
         Port("min_neurons", "int", 10, description="not done before the map has this many neurons", minimum=2),
+        MAP_INOUT,
+        ESTIMATE_IN,
+        OBSERVATION_IN,
     ),
 )
 class ObservePerson(NaoLeaf):
@@ -55,8 +60,6 @@ class ObservePerson(NaoLeaf):
         samples: samples learned in this run.
         last_t: stamp of the last ceiling image (or estimate) learned from, [s].
     """
-
-    WRITES = (bbk.MAP,)
 
     def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
         super().__init__(name, ports, context)
@@ -123,14 +126,7 @@ class ObservePerson(NaoLeaf):
 @register(
     "LearnAppearance",
     ports=(
-        Port(
-            "min_confidence",
-            "float",
-            0.3,
-            description="store views only while the robot estimate is this confident",
-            minimum=0.0,
-            maximum=1.0,
-        ),
+        ROBOT_MIN_CONFIDENCE_FOR_VIEWS,
         Port(
             "assign",
             "enum",
@@ -162,6 +158,10 @@ class ObservePerson(NaoLeaf):
             minimum=0.0,
             unit="m",
         ),
+        MAP_IN,
+        ESTIMATE_IN,
+        OBSERVATION_IN,
+        FEATURES_IN,
     ),
 )
 class LearnAppearance(NaoLeaf):
@@ -269,7 +269,7 @@ class LearnAppearance(NaoLeaf):
 @register(
     "HaveMap",
     kind="condition",
-    ports=(Port("min_neurons", "int", 10, description="neurons the map needs to count as learned", minimum=1),),
+    ports=(Port("min_neurons", "int", 10, description="neurons the map needs to count as learned", minimum=1), MAP_IN),
 )
 class HaveMap(NaoLeaf):
     """SUCCESS when the blackboard holds a map with at least min_neurons neurons (e.g. one loaded with --map)."""

@@ -12,6 +12,15 @@ from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.blackboard import Plan
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
+from nao_bt.bt.ports import (
+    ESTIMATE_IN,
+    FOLLOW_REFLEX_SECONDS,
+    MAP_IN,
+    OBSERVATION_IN,
+    PLAN_OUT,
+    ROBOT_MIN_CONFIDENCE_TO_WALK,
+    TARGET_IN,
+)
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import wrap_angle
 from nao_bt.model import obstacle as obstacle_model
@@ -49,23 +58,8 @@ from nao_bt.types import STOP, Command
             maximum=math.pi,
             unit="rad",
         ),
-        Port(
-            "min_confidence",
-            "float",
-            0.1,
-            description="stand still while the robot estimate is less confident",
-            minimum=0.0,
-            maximum=1.0,
-        ),
-        Port(
-            "follow_reflex_seconds",
-            "float",
-            10.0,
-            description="after a pre-emption during which the robot turned, turn on the spot the same way "
-            "(not back across the obstacle) for this long; 0: off",
-            minimum=0.0,
-            unit="s",
-        ),
+        ROBOT_MIN_CONFIDENCE_TO_WALK,
+        FOLLOW_REFLEX_SECONDS,
         Port(
             "robot_sigma",
             "float",
@@ -121,6 +115,11 @@ from nao_bt.types import STOP, Command
             minimum=0.0,
             unit="s",
         ),
+        MAP_IN,
+        TARGET_IN,
+        ESTIMATE_IN,
+        OBSERVATION_IN,
+        PLAN_OUT,
     ),
 )
 class NavigateDNF(NaoLeaf):
@@ -168,8 +167,6 @@ class NavigateDNF(NaoLeaf):
     BACKOFF_WINDOW = 1.0
     #: odometry turn during a pre-emption from which on the robot keeps turning that way, [rad].
     MIN_REFLEX_TURN = 0.05
-
-    WRITES = (bbk.PLAN,)
 
     def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
         super().__init__(name, ports, context)

@@ -10,6 +10,7 @@ from py_trees.common import Status
 from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
+from nao_bt.bt.ports import ESTIMATE_IN, MAP_IN, OBSERVATION_IN, PLAN_IN
 from nao_bt.bt.registry import Port, register
 from nao_bt.model import obstacle as obstacle_model
 from nao_bt.model import reward as reward_model
@@ -29,6 +30,10 @@ _DEFAULT_OBSTACLE = MapConfig().obstacle
             True,
             description="adapt connection weights: Eqs. 37-38 while firing, Eq. 39 while clear",
         ),
+        OBSERVATION_IN,
+        ESTIMATE_IN,
+        MAP_IN,
+        PLAN_IN,
     ),
 )
 class SonarReflex(NaoLeaf):
@@ -68,8 +73,6 @@ class SonarReflex(NaoLeaf):
         blocked_edge: the connection Eq. 37 chose when the reflex fired, or -1.
         onset_weight: that connection's weight when the reflex fired, [1].
     """
-
-    READS = NaoLeaf.READS + (bbk.PLAN,)
 
     def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
         super().__init__(name, ports, context)

@@ -13,6 +13,17 @@ from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.blackboard import Query, Target
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
+from nao_bt.bt.ports import (
+    ESTIMATE_IN,
+    MAP_IN,
+    OBSERVATION_IN,
+    PERSON_MIN_CONFIDENCE_FOR_TARGET,
+    QUERIES_INOUT,
+    QUERY_OUT,
+    ROBOT_MIN_CONFIDENCE_AT_GOAL,
+    TARGET_IN,
+    TARGET_INOUT,
+)
 from nao_bt.bt.registry import BlackboardRef, Port, register
 from nao_bt.conventions import image_angle, wrap_angle
 from nao_bt.errors import ImageError, TreeError
@@ -66,7 +77,7 @@ def floor_distance(uv_a: np.ndarray, uv_b: np.ndarray, calibration: Any) -> floa
 class TargetLeaf(NaoLeaf):
     """Shared part of the target setters: build a Target from a goodness of match and post it."""
 
-    WRITES = (bbk.TARGET,)
+    BASE_PORTS = NaoLeaf.BASE_PORTS + (MAP_IN, TARGET_INOUT)
 
     def post(self, kind: str, label: str, match: np.ndarray, position: np.ndarray | None) -> Status:
         """Eqs. 29-30 on the match, then write the target; FAILURE if no neuron gets reward.
@@ -105,28 +116,10 @@ class TargetLeaf(NaoLeaf):
         return smap
 
 
-#: The goal checks' shared port: they fail while the robot estimate is too uncertain.
-_ROBOT_CONFIDENCE_PORT = Port(
-    "min_confidence",
-    "float",
-    0.3,
-    description="FAILURE while the robot estimate is less confident (e.g. hidden under a table)",
-    minimum=0.0,
-    maximum=1.0,
-)
-
-
 @register(
     "SetTargetPerson",
     ports=(
-        Port(
-            "min_confidence",
-            "float",
-            0.2,
-            description="ignore the tracker below this person confidence",
-            minimum=0.0,
-            maximum=1.0,
-        ),
+        PERSON_MIN_CONFIDENCE_FOR_TARGET,
         Port(
             "hold_seconds",
             "float",
@@ -136,6 +129,7 @@ _ROBOT_CONFIDENCE_PORT = Port(
             unit="s",
         ),
         Port("label", "str", "person", description="name of the target in events"),
+        ESTIMATE_IN,
     ),
 )
 class SetTargetPerson(TargetLeaf):
@@ -218,10 +212,10 @@ class SetTargetObject(TargetLeaf):
         has_image = self.ports["image"] is not None
         has_features = self.ports["features"] is not None
         if has_image == has_features:
-            raise ValueError("give exactly one of the ports image and features")
+            raise TreeError("give exactly one of the ports image and features")
         if has_features and not isinstance(self.ports["features"], BlackboardRef):
             got = self.ports["features"]
-            raise ValueError(f"port 'features': expected a blackboard reference like {{query}}, got {got!r}")
+            raise TreeError(f"port 'features': expected a blackboard reference like {{query}}, got {got!r}")
         self.image_features = None
         if has_image and not isinstance(self.ports["image"], BlackboardRef):
             self.image_features = self._load(context.resolve(self.ports["image"]), context)
@@ -306,7 +300,9 @@ class SetTargetObject(TargetLeaf):
             minimum=1e-3,
             unit="px/m",
         ),
-        _ROBOT_CONFIDENCE_PORT,
+        ROBOT_MIN_CONFIDENCE_AT_GOAL,
+        TARGET_IN,
+        ESTIMATE_IN,
     ),
 )
 class GoalReached(NaoLeaf):
@@ -379,7 +375,10 @@ class GoalReached(NaoLeaf):
             minimum=1e-3,
             unit="px/m",
         ),
-        _ROBOT_CONFIDENCE_PORT,
+        ROBOT_MIN_CONFIDENCE_AT_GOAL,
+        TARGET_IN,
+        ESTIMATE_IN,
+        OBSERVATION_IN,
     ),
 )
 class TargetInSonarRange(NaoLeaf):
@@ -421,11 +420,9 @@ class TargetInSonarRange(NaoLeaf):
         return Status.FAILURE
 
 
-@register("NextQuery")
+@register("NextQuery", ports=(QUERIES_INOUT, QUERY_OUT))
 class NextQuery(NaoLeaf):
     """Takes the next object to look for from /nao/queries into /nao/query; fails when none is left."""
-
-    WRITES = (bbk.QUERY, bbk.QUERIES)
 
     def update(self) -> Status:
         """Pop the first query."""

@@ -11,18 +11,17 @@ from py_trees.common import Access, Status
 from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
-from nao_bt.bt.registry import NodeSpec, Port, add_spec, register
+from nao_bt.bt.ports import PHASE_OUT, REQUEST_INOUT
+from nao_bt.bt.registry import NodeSpec, Port, register
 from nao_bt.types import STOP
 
 
 @register(
     "Phase",
-    ports=(Port("label", "str", required=True, description="name of the protocol phase now starting"),),
+    ports=(Port("label", "str", required=True, description="name of the protocol phase now starting"), PHASE_OUT),
 )
 class Phase(NaoLeaf):
     """Marks the start of a protocol phase: writes /nao/phase and a "phase" event, then succeeds."""
-
-    WRITES = (bbk.PHASE,)
 
     def update(self) -> Status:
         """Record the phase; SUCCESS."""
@@ -41,6 +40,7 @@ class Phase(NaoLeaf):
             description="where the robot should be put: a start name of the world, or random",
         ),
         Port("label", "str", "", description="trial label passed to the run loop"),
+        REQUEST_INOUT,
     ),
 )
 class RequestPlacement(NaoLeaf):
@@ -54,7 +54,6 @@ class RequestPlacement(NaoLeaf):
         request_id: id of the pending request.
     """
 
-    WRITES = (bbk.REQUEST,)
     _next_id = 0
 
     def initialise(self) -> None:
@@ -140,12 +139,11 @@ def _trial(name: str, child: Behaviour, ports: dict[str, Any], ctx: TreeContext)
     return Trial(name=name if name != "Trial" else f"Trial {label}", child=child, label=label, context=ctx)
 
 
-add_spec(
-    NodeSpec(
-        "Trial",
-        "decorator",
-        (Port("label", "str", "", description="trial name in the events (default: the node name)"),),
-        _trial,
-        "records trial_start / trial_end events (status, duration) around its child",
-    )
+#: The Trial decorator's node type.
+TRIAL_NODE = NodeSpec(
+    "Trial",
+    "decorator",
+    (Port("label", "str", "", description="trial name in the events (default: the node name)"),),
+    _trial,
+    "records trial_start / trial_end events (status, duration) around its child",
 )
