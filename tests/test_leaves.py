@@ -462,3 +462,37 @@ def test_leaves_use_only_the_nao_namespace(tmp_path, smap):
     keys = set(h.tree.root.blackboards[0].read) | set(h.tree.root.blackboards[0].write)
     assert keys and all(k.startswith("/nao/") for k in keys)
     assert h.tree.root.blackboards[0].is_registered("/nao/command", Access.WRITE)
+
+
+# ---- blackboard access through ports ----------------------------------------------------------
+
+
+def test_a_leaf_registers_the_keys_its_ports_name(tmp_path, smap):
+    """NavigateDNF's client reads the estimate, writes the plan, and has no access to keys it has no port for."""
+    h = leaf(tmp_path, "<NavigateDNF/>", smap)
+    client = h.tree.root.blackboards[0]
+    assert client.is_registered("/nao/estimate", Access.READ) and client.is_registered("/nao/plan", Access.WRITE)
+    assert not client.is_registered("/nao/queries")
+
+
+def test_a_remapped_output_port_writes_the_given_key(tmp_path, smap):
+    """target="{goal}" makes a target setter write /nao/goal instead of /nao/target."""
+    h = leaf(tmp_path, '<SetTargetPixel x="150" y="130" target="{goal}"/>', smap)
+    h.tick(observation(0.0), estimate((40, 120), 0.0))
+    goal = py_trees.blackboard.Blackboard.get("/nao/goal")
+    assert goal.node == nearest(smap, (150, 130)) and h.io.target is None
+
+
+def test_a_remapped_input_port_reads_the_given_key(tmp_path, smap):
+    """map="{other}" makes HaveMap look at /nao/other, not at /nao/map."""
+    h = leaf(tmp_path, '<HaveMap map="{other}" min_neurons="1"/>', None)
+    py_trees.blackboard.Blackboard.set("/nao/other", smap)
+    h.tick(observation(0.0), estimate((0, 0), 0.0))
+    assert h.tree.root.status == Status.SUCCESS
+
+
+def test_one_key_in_two_places_is_a_tree_error(tmp_path):
+    """A tree that remaps a leaf's key and also reads that key through another port is rejected with its line."""
+    p = write_tree(tmp_path, '<GoalReached target="{goal}" distance_px="{target}"/>')
+    with pytest.raises(TreeError, match=r"t\.xml:3: .*'target'"):
+        load_tree(p)

@@ -141,8 +141,10 @@ def test_task_trees_put_the_reflex_above_navigation():
 
 def test_readme_documents_every_node_type():
     """trees/README.md names every node type a tree file may use."""
-    from nao_bt.bt import registry
+    from nao_bt.bt.nodes import NODES
+    from nao_bt.bt.registry import NodeRegistry
 
     text = (TREES_DIR / "README.md").read_text()
-    missing = [s.name for s in registry.all_specs() if f"`{s.name}`" not in text and f"#### {s.name} " not in text]
+    names = NodeRegistry(NODES).names()
+    missing = [n for n in names if f"`{n}`" not in text and f"#### {n} " not in text]
     assert missing == []

@@ -10,9 +10,11 @@ from py_trees.common import ParallelPolicy
 
 from nao_bt.bt.builtins import SimTimeout
 from nao_bt.bt.context import TreeContext
+from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.wait import StandStill, Wait
-from nao_bt.bt.registry import BlackboardRef
-from nao_bt.bt.xml_loader import load_tree, parse_xml
+from nao_bt.bt.nodes import NODES
+from nao_bt.bt.registry import BlackboardRef, NodeRegistry, Port, register
+from nao_bt.bt.xml_loader import load_document, load_tree, parse_xml
 from nao_bt.errors import TreeError
 
 
@@ -226,6 +228,8 @@ def test_unknown_port(tmp_path):
         ('<Wait seconds="{not a key}"/>', "blackboard reference"),
         ('<Timeout msec="{t}"><StandStill/></Timeout>', "literal"),
         ('<Parallel success_count="3"><StandStill/><StandStill/></Parallel>', "success_count"),
+        ('<NavigateDNF plan="p"/>', "blackboard reference like {plan}"),
+        ('<NavigateDNF estimate="e"/>', "blackboard reference like {estimate}"),
     ],
 )
 def test_bad_port_value(tmp_path, node, word):
@@ -411,3 +415,81 @@ def test_single_own_tree_is_main_even_after_includes(tmp_path):
     body = '<include path="lib.xml"/>\n<BehaviorTree ID="Own"><StandStill/></BehaviorTree>'
     p = write(tmp_path, body, head='<root BTCPP_format="4">')
     assert isinstance(load_tree(p).root, StandStill)
+
+
+# ---- the node list handed to the loader, and errors raised by node constructors ---------------------------
+
+
+@register(
+    "Broken",
+    ports=(Port("error", "enum", "value", choices=("value", "type", "key", "tree"),
+                description="what the constructor raises"),),
+)
+class Broken(NaoLeaf):
+    """A test-only leaf whose constructor raises the error its port names."""
+
+    def __init__(self, name, ports, context):
+        super().__init__(name, ports, context)
+        kind = self.ports["error"]
+        if kind == "tree":
+            raise TreeError("give exactly one of the ports a and b")
+        raise {"value": ValueError, "type": TypeError, "key": KeyError}[kind]("a bug in the leaf")
+
+    def update(self) -> py_trees.common.Status:
+        return py_trees.common.Status.SUCCESS
+
+
+TEST_NODES = (*NODES, Broken)
+
+
+@pytest.mark.parametrize("kind, exc", [("value", ValueError), ("type", TypeError), ("key", KeyError)])
+def test_a_bug_in_a_leaf_constructor_propagates_unchanged(tmp_path, kind, exc):
+    """An error other than TreeError from a leaf's constructor is a bug: it propagates as itself, not as bad input."""
+    path = write(tmp_path, f'<BehaviorTree ID="Main">\n<Broken error="{kind}"/>\n</BehaviorTree>')
+    with pytest.raises(exc) as info:
+        load_tree(path, nodes=TEST_NODES)
+    assert not isinstance(info.value, TreeError) and "t.xml" not in str(info.value)
+
+
+def test_a_leafs_own_attribute_check_names_file_line_and_node(tmp_path):
+    """A TreeError a leaf's constructor raises about its attributes gets the file, line and node."""
+    path = write(tmp_path, '<BehaviorTree ID="Main">\n<Sequence>\n<Broken error="tree"/>\n</Sequence>\n</BehaviorTree>')
+    with pytest.raises(TreeError, match=r"t\.xml:4: node <Broken>: give exactly one"):
+        load_tree(path, nodes=TEST_NODES)
+
+
+def test_a_node_type_not_in_the_list_is_unknown(tmp_path):
+    """The loader builds only the node types it is handed: Broken is unknown to the default list."""
+    path = write(tmp_path, '<BehaviorTree ID="Main">\n<Broken/>\n</BehaviorTree>')
+    with pytest.raises(TreeError, match=r"t\.xml:3: .*unknown node type"):
+        load_document(path)
+    without_wait = [n for n in NODES if n is not Wait]
+    with pytest.raises(TreeError, match="unknown node type"):
+        load_tree(write(tmp_path, '<BehaviorTree ID="Main">\n<Wait/>\n</BehaviorTree>'), nodes=without_wait)
+
+
+def test_a_name_registered_twice_is_a_value_error(tmp_path):
+    """A node list naming a node type twice is a programming error (ValueError), before any file is read."""
+    with pytest.raises(ValueError, match="'Wait' registered twice"):
+        NodeRegistry([*NODES, Wait])
+    with pytest.raises(ValueError, match="registered twice"):
+        load_tree(tmp_path / "never_read.xml", nodes=[*NODES, *NODES])
+
+
+def test_a_registry_takes_only_specs_and_registered_classes():
+    """An entry that is neither a NodeSpec nor a class with its own @register SPEC is a TypeError."""
+
+    class Unregistered(Wait):
+        """Inherits Wait's SPEC without being registered itself."""
+
+    with pytest.raises(TypeError):
+        NodeRegistry([Unregistered])
+    with pytest.raises(TypeError):
+        NodeRegistry(["Wait"])
+
+
+def test_a_registry_passed_in_is_used_as_it_is(tmp_path):
+    """load_tree accepts a NodeRegistry as well as a node list."""
+    path = write(tmp_path, '<BehaviorTree ID="Main">\n<Broken error="tree"/>\n</BehaviorTree>')
+    with pytest.raises(TreeError, match="exactly one"):
+        load_tree(path, nodes=NodeRegistry(TEST_NODES))
