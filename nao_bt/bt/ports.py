@@ -42,7 +42,8 @@ PLAN_IN = binding(bbk.PLAN, "input", "Plan", "the navigation's last step (s^r, r
 PLAN_OUT = binding(bbk.PLAN, "output", "Plan", "this step's plan (s^r, reward, q^d, DNF u, O^d, command)")
 COMMAND_OUT = binding(bbk.COMMAND, "output", "Command", "the command for the walk engine (when this leaf acts)")
 ACTIVE_LEAF_OUT = binding(bbk.ACTIVE_LEAF, "output", "str", "the name of the leaf that acted this tick")
-EVENTS_INOUT = binding(bbk.EVENTS, "inout", "list[dict]", 'events for the metrics, appended {"t", "leaf", "event", ...}')
+EVENTS_INOUT = binding(bbk.EVENTS, "inout", "list[dict]",
+                       'events for the metrics, appended {"t", "leaf", "event", ...}')
 PHASE_OUT = binding(bbk.PHASE, "output", "str", "the name of the protocol phase running")
 REQUEST_INOUT = binding(bbk.REQUEST, "inout", "dict",
                         'the request to place the robot {"kind", "start", "label", "id"}; None once answered')

@@ -174,7 +174,8 @@ def register(
             lines = (cls.__doc__ or "").strip().splitlines()
             text = lines[0] if lines else ""
         own = tuple(ports) + tuple(getattr(cls, "BASE_PORTS", ()))
-        cls.SPEC = NodeSpec(name=name, kind=kind, ports=own, factory=cls, description=text)  # type: ignore[attr-defined]
+        spec = NodeSpec(name=name, kind=kind, ports=own, factory=cls, description=text)
+        cls.SPEC = spec  # type: ignore[attr-defined]
         return cls
 
     return deco
