@@ -13,6 +13,9 @@ from bt_fakes import Harness, corridor_map, estimate, observation, write_tree
 from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.context import TreeContext
+from nao_bt.bt.leaves.base import NaoLeaf
+from nao_bt.bt.nodes import NODES
+from nao_bt.bt.registry import register
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.errors import ImageError, TreeError
 from nao_bt.model.descriptors import FeatureSet
@@ -496,3 +499,20 @@ def test_one_key_in_two_places_is_a_tree_error(tmp_path):
     p = write_tree(tmp_path, '<GoalReached target="{goal}" distance_px="{target}"/>')
     with pytest.raises(TreeError, match=r"t\.xml:3: .*'target'"):
         load_tree(p)
+
+
+@register("ReadsUndeclared")
+class ReadsUndeclared(NaoLeaf):
+    """A test-only leaf that reads /nao/estimate without a port bound to it."""
+
+    def update(self) -> Status:
+        self.get(bbk.ESTIMATE)
+        return Status.SUCCESS
+
+
+def test_reading_a_key_without_its_port_is_an_error(tmp_path):
+    """A leaf that reads a key none of its ports binds fails with an error naming the key, not silently."""
+    py_trees.blackboard.Blackboard.clear()
+    tree = load_tree(write_tree(tmp_path, "<ReadsUndeclared/>"), nodes=(*NODES, ReadsUndeclared))
+    with pytest.raises(AttributeError, match=r"/nao/estimate .*\{estimate\}"):
+        tree.tick()

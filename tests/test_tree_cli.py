@@ -75,6 +75,20 @@ def test_list_prints_every_node_with_ports(capsys):
     assert "SonarReflex (action)" in out and "RetryUntilSuccessful (decorator)" in out and "num_attempts" in out
 
 
+def test_list_shows_blackboard_ports_with_their_direction(capsys):
+    """--list shows a leaf's blackboard ports with direction and "{key}" default (NavigateDNF writes the plan)."""
+    assert run_main(main, ["--list"]) == 0
+    out = capsys.readouterr().out
+    lines = out[out.index("NavigateDNF (action)"):].splitlines()[1:]
+    block = []
+    for ln in lines:
+        if not ln.startswith("    "):
+            break
+        block.append(ln)
+    nav = "\n".join(block)
+    assert "plan (output): Plan, default {plan}." in nav and "estimate: TrackEstimate, default {estimate}." in nav
+
+
 def test_svg_without_graphviz_is_not_an_error(tmp_path, capsys, monkeypatch):
     """--svg without graphviz still writes the DOT, says why there is no SVG, and exits 0."""
     monkeypatch.setattr("nao_bt.tree.shutil.which", lambda name: None)

@@ -104,7 +104,16 @@ class NaoLeaf(py_trees.behaviour.Behaviour):
             raise TreeError(f"leaf {self.name!r}: port {name!r} read {value} from the blackboard: {exc}") from None
 
     def get(self, key: str, default: Any = None) -> Any:
-        """A blackboard value under /nao, or ``default`` if the key is missing or None."""
+        """A blackboard value under /nao, or ``default`` if the key is missing or None.
+
+        Raises:
+            AttributeError: if no port of the leaf is bound to ``key`` (a bug: declare the port).
+        """
+        if not self.bb.is_registered(key):
+            raise AttributeError(
+                f"leaf {type(self).__name__} reads {bbk.key(key)} but has no port bound to {{{key}}} "
+                "(add one of nao_bt.bt.ports to its @register ports)"
+            )
         if not self.bb.exists(key):
             return default
         value = self.bb.get(key)
