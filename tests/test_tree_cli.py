@@ -75,6 +75,20 @@ def test_list_prints_every_node_with_ports(capsys):
     assert "SonarReflex (action)" in out and "RetryUntilSuccessful (decorator)" in out and "num_attempts" in out
 
 
+def test_list_shows_blackboard_ports_with_their_direction(capsys):
+    """--list shows a leaf's blackboard ports with direction and "{key}" default (NavigateDNF writes the plan)."""
+    assert run_main(main, ["--list"]) == 0
+    out = capsys.readouterr().out
+    lines = out[out.index("NavigateDNF (action)"):].splitlines()[1:]
+    block = []
+    for ln in lines:
+        if not ln.startswith("    "):
+            break
+        block.append(ln)
+    nav = "\n".join(block)
+    assert "plan (output): Plan, default {plan}." in nav and "estimate: TrackEstimate, default {estimate}." in nav
+
+
 def test_svg_without_graphviz_is_not_an_error(tmp_path, capsys, monkeypatch):
     """--svg without graphviz still writes the DOT, says why there is no SVG, and exits 0."""
     monkeypatch.setattr("nao_bt.cli.tree.shutil.which", lambda name: None)
@@ -141,8 +155,10 @@ def test_task_trees_put_the_reflex_above_navigation():
 
 def test_readme_documents_every_node_type():
     """trees/README.md names every node type a tree file may use."""
-    from nao_bt.bt import registry
+    from nao_bt.bt.nodes import NODES
+    from nao_bt.bt.registry import NodeRegistry
 
     text = (TREES_DIR / "README.md").read_text()
-    missing = [s.name for s in registry.all_specs() if f"`{s.name}`" not in text and f"#### {s.name} " not in text]
+    names = NodeRegistry(NODES).names()
+    missing = [n for n in names if f"`{n}`" not in text and f"#### {n} " not in text]
     assert missing == []

@@ -10,6 +10,7 @@ from py_trees.common import Status
 from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
+from nao_bt.bt.ports import ESTIMATE_IN, MAP_IN, OBSERVATION_IN, PLAN_IN
 from nao_bt.bt.registry import Port, register
 from nao_bt.model.reflex import Reflex
 from nao_bt.types import Command
@@ -24,6 +25,10 @@ from nao_bt.types import Command
             True,
             description="adapt connection weights: Eqs. 37-38 while firing, Eq. 39 while clear",
         ),
+        OBSERVATION_IN,
+        ESTIMATE_IN,
+        MAP_IN,
+        PLAN_IN,
     ),
 )
 class SonarReflex(NaoLeaf):
@@ -42,8 +47,6 @@ class SonarReflex(NaoLeaf):
     Attributes:
         reflex: the model's reflex with its activation state (one per leaf).
     """
-
-    READS = NaoLeaf.READS + (bbk.PLAN,)
 
     def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
         super().__init__(name, ports, context)
