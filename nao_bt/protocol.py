@@ -146,7 +146,7 @@ class Protocol:
             map_factory=lambda: SensorimotorMap(MapConfig()),
             control_period=session.world.config.rates.control_period,
             clock=lambda: session.world.t,
-            params={"ceiling_calibration": session.tracker.config.calibration},
+            calibration=session.tracker.config.calibration,
         )
         self.trajectories: dict[str, np.ndarray] = {}
         self.goals: dict[str, np.ndarray] = {}

@@ -13,6 +13,7 @@ import py_trees
 from py_trees.common import Status
 
 from nao_bt.bt.blackboard import RunLoopIO
+from nao_bt.conventions import image_angle_to_yaw
 from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.features import FeatureConfig, FeatureExtractor
 from nao_bt.perception.tracker import CeilingTracker, TrackerConfig, TrackEstimate
@@ -37,11 +38,6 @@ def ceiling_calibration(world: World) -> CeilingCalibration:
     centre = cam.floor_to_pixel(np.zeros((1, 2)))[0]
     return CeilingCalibration(model=cam.config.model, focal=float(cam.focal),
                               centre=(float(centre[0]), float(centre[1])), height=float(cam.config.height))
-
-
-def image_angle_to_yaw(angle: float) -> float:
-    """World yaw of an image angle (docs/interfaces.md: image angle = yaw + pi/2), [rad]."""
-    return float(math.remainder(angle - math.pi / 2.0, 2.0 * math.pi))
 
 
 @dataclass
@@ -215,7 +211,7 @@ class Session:
             rx, ry = math.nan, math.nan
         else:
             rx, ry = (float(v) for v in self.world.ceiling.pixel_to_floor(np.array([[ru, rv]]))[0])
-        ryaw = image_angle_to_yaw(est.robot_orientation) if math.isfinite(est.robot_orientation) else math.nan
+        ryaw = float(image_angle_to_yaw(est.robot_orientation)) if math.isfinite(est.robot_orientation) else math.nan
         c = self.command
         self.log.rows.append((
             round(obs.t, 4), self.phase, gt.robot_x, gt.robot_y, gt.robot_yaw, ru, rv, rx, ry, ryaw,

@@ -9,10 +9,13 @@ import pytest
 from py_trees.common import Status
 
 from bt_fakes import Harness, corridor_map, estimate, observation, walk, write_tree
+from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.follow import segment_on_map
+from nao_bt.geometry import CeilingCameraModel
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 
-PX_PER_M = 42.0  # the leaves' scale without a ceiling calibration
+PX_PER_M = 42.0  # image scale of the test camera: a pinhole 2.7 m up with focal 42 * 2.7 px
+CONTEXT = TreeContext(calibration=CeilingCameraModel("pinhole", PX_PER_M * 2.7, (160.0, 120.0), 2.7))
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +40,7 @@ def l_map():
 def steer(tmp_path, smap, attrs: str = "") -> Harness:
     """A harness ticking SetTargetPerson then SteerToPerson."""
     body = f'<ReactiveSequence><SetTargetPerson/><SteerToPerson {attrs}/></ReactiveSequence>'
-    return Harness(write_tree(tmp_path, body), smap)
+    return Harness(write_tree(tmp_path, body), smap, context=CONTEXT)
 
 
 def test_segment_on_map_accepts_a_line_along_the_corridor(smap):
@@ -57,7 +60,7 @@ def test_segment_on_map_rejects_a_line_leaving_the_corridor(smap):
 def test_person_near_succeeds_within_the_stop_distance(tmp_path, smap):
     """PersonNear succeeds when the person is nearer than stop_m."""
     h = Harness(write_tree(tmp_path, '<Sequence><SetTargetPerson/><PersonNear stop_m="0.75" resume_m="0.9"/>'
-                                     '</Sequence>'), smap)
+                                     '</Sequence>'), smap, context=CONTEXT)
     h.tick(observation(0.0), estimate((100, 120), math.pi / 2, person_xy=(100 + 0.7 * PX_PER_M, 120)))
     assert h.tree.root.status == Status.SUCCESS
 
@@ -65,7 +68,7 @@ def test_person_near_succeeds_within_the_stop_distance(tmp_path, smap):
 def test_person_near_keeps_succeeding_until_the_resume_distance(tmp_path, smap):
     """Once near, PersonNear still succeeds at 0.85 m and fails beyond resume_m (0.9 m)."""
     h = Harness(write_tree(tmp_path, '<Sequence><SetTargetPerson/><PersonNear stop_m="0.75" resume_m="0.9"/>'
-                                     '</Sequence>'), smap)
+                                     '</Sequence>'), smap, context=CONTEXT)
     statuses = []
     for d in (0.7, 0.85, 0.95):
         h.tick(observation(h.t), estimate((100, 120), math.pi / 2, person_xy=(100 + d * PX_PER_M, 120)))
@@ -76,7 +79,7 @@ def test_person_near_keeps_succeeding_until_the_resume_distance(tmp_path, smap):
 def test_person_near_fails_at_0_85_m_when_coming_from_afar(tmp_path, smap):
     """Without having been near, PersonNear fails at 0.85 m (beyond stop_m)."""
     h = Harness(write_tree(tmp_path, '<Sequence><SetTargetPerson/><PersonNear stop_m="0.75" resume_m="0.9"/>'
-                                     '</Sequence>'), smap)
+                                     '</Sequence>'), smap, context=CONTEXT)
     h.tick(observation(0.0), estimate((100, 120), math.pi / 2, person_xy=(100 + 0.85 * PX_PER_M, 120)))
     assert h.tree.root.status == Status.FAILURE
 

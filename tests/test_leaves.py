@@ -15,6 +15,7 @@ from nao_bt.bt.blackboard import Query
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.errors import ImageError, TreeError
+from nao_bt.geometry import CeilingCameraModel
 from nao_bt.model.descriptors import FeatureSet
 from nao_bt.model.sensorimotor_map import ObjectTarget, SensorimotorMap
 from nao_bt.types import STOP
@@ -209,6 +210,24 @@ def test_goal_reached_within_distance(tmp_path, smap):
     near = h.tree.root.status
     h.tick(observation(0.1), estimate((100, 120), 0.0))
     assert near == Status.SUCCESS and h.tree.root.status == Status.FAILURE
+
+
+def test_goal_reached_within_a_floor_distance(tmp_path, smap):
+    """With distance_m, GoalReached compares floor metres through the context's calibration."""
+    cal = CeilingCameraModel("pinhole", 100.0, (160.0, 120.0), 2.0)  # 50 px per floor metre
+    h = leaf(tmp_path, '<Sequence><SetTargetPixel x="150" y="120"/><GoalReached distance_m="0.5"/></Sequence>', smap,
+             context=TreeContext(calibration=cal))
+    h.tick(observation(0.0), estimate((126, 120), 0.0))  # 0.48 m
+    near = h.tree.root.status
+    h.tick(observation(0.1), estimate((124, 120), 0.0))  # 0.52 m
+    assert near == Status.SUCCESS and h.tree.root.status == Status.FAILURE
+
+
+def test_goal_reached_in_metres_needs_a_calibration(tmp_path, smap):
+    """GoalReached with distance_m in a context without a calibration is a RuntimeError (a wiring bug)."""
+    h = leaf(tmp_path, '<Sequence><SetTargetPixel x="150" y="120"/><GoalReached distance_m="0.5"/></Sequence>', smap)
+    with pytest.raises(RuntimeError, match="calibration"):
+        h.tick(observation(0.0), estimate((126, 120), 0.0))
 
 
 def test_next_query_pops_in_order_then_fails(tmp_path):

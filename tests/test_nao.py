@@ -297,10 +297,10 @@ def test_link_pose_is_the_link_frame(scene: Scene) -> None:
 
 
 def test_link_index_unknown_name(scene: Scene) -> None:
-    """An unknown link name raises ConfigError naming it."""
+    """An unknown link name raises ValueError naming it."""
     nao = scene.nao()
     assert nao.link_index("torso") == -1
-    with pytest.raises(ConfigError, match="NoSuchLink"):
+    with pytest.raises(ValueError, match="NoSuchLink"):
         nao.link_index("NoSuchLink")
 
 
@@ -352,10 +352,10 @@ def test_grasp_rejects_static_body(scene: Scene) -> None:
     wall = scene.box((0.1, 0.1, 0.1), (1.0, 0.0, 0.1))
     obj = scene.box((0.03, 0.03, 0.05), (0.3, 0.0, 0.05), mass=0.3)
     nao = scene.nao()
-    with pytest.raises(ConfigError, match="static"):
+    with pytest.raises(ValueError, match="static"):
         nao.attach(wall)
     nao.attach(obj)
-    with pytest.raises(ConfigError, match="already holding"):
+    with pytest.raises(RuntimeError, match="already holding"):
         nao.attach(obj)
 
 
@@ -370,6 +370,6 @@ def test_walk_config_rejects_bad_values() -> None:
 
 
 def test_missing_urdf_raises(scene: Scene, tmp_path) -> None:
-    """A missing URDF path raises ConfigError naming the file."""
-    with pytest.raises(ConfigError, match="nope.urdf"):
+    """A missing URDF path raises FileNotFoundError naming the file."""
+    with pytest.raises(FileNotFoundError, match="nope.urdf"):
         Nao(scene.c, tmp_path / "nope.urdf", 0.0, 0.0, 0.0, WalkConfig(), np.random.default_rng(0))

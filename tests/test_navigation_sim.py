@@ -10,7 +10,6 @@ from py_trees.common import Status
 
 from sim_helpers import person_walk_pixels
 
-from nao_bt.bt.leaves.targets import floor_distance
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.model.config import MapConfig
 from nao_bt.model.sensorimotor_map import SensorimotorMap
@@ -71,14 +70,14 @@ def test_robot_does_not_touch_the_person(trial):
 
 
 def test_floor_distance_through_the_calibration_matches_the_floor():
-    """floor_distance (robot-side: pixels and the ceiling calibration) equals the true floor distance."""
+    """The calibration's floor_distance (robot-side: pixels only) equals the true floor distance."""
     world = World(load_world(WORLDS_DIR / "home.yaml"), seed=0)
     try:
         cal = ceiling_calibration(world)
         rng = np.random.default_rng(5)
         a, b = rng.uniform(-2.2, 2.2, (2, 20, 2))
         ua, ub = world.ceiling.floor_to_pixel(a), world.ceiling.floor_to_pixel(b)
-        got = [floor_distance(p, q, cal) for p, q in zip(ua, ub)]
+        got = [cal.floor_distance(p, q) for p, q in zip(ua, ub)]
     finally:
         world.close()
     np.testing.assert_allclose(got, np.linalg.norm(a - b, axis=1), atol=1e-6)

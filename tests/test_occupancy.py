@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from nao_bt.errors import ConfigError
 from nao_bt.sim.occupancy import (
     PERSON_CLEARANCE,
     ROBOT_CLEARANCE,
@@ -170,7 +169,7 @@ def test_image_is_north_up_with_footprints_black() -> None:
         {"room_size": (3.0, 3.0), "config": OccupancyConfig(resolution=0.0)},
     ],
 )
-def test_bad_geometry_raises_config_error(kwargs: dict) -> None:
-    """Non-positive room sizes, footprint sizes or resolution raise ConfigError naming the field."""
-    with pytest.raises(ConfigError, match="occupancy"):
+def test_bad_geometry_raises_value_error(kwargs: dict) -> None:
+    """Non-positive room sizes, footprint sizes or resolution (from our own code) raise ValueError naming the field."""
+    with pytest.raises(ValueError, match="occupancy"):
         OccupancyGrid(**kwargs)

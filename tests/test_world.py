@@ -11,7 +11,6 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from nao_bt.errors import ConfigError
 from nao_bt.paths import WORLDS_DIR
 from nao_bt.sim.config import CameraSection, WorldConfig
 from nao_bt.sim.loader import load_world
@@ -201,8 +200,8 @@ def test_object_photos_are_distinct(fresh: World) -> None:
 
 
 def test_object_photo_unknown_name(fresh: World) -> None:
-    """Asking for a photo of an object that does not exist raises ConfigError listing the objects."""
-    with pytest.raises(ConfigError, match="unknown object 'unicorn'.*book"):
+    """Asking for a photo of an object that does not exist raises ValueError listing the objects."""
+    with pytest.raises(ValueError, match="unknown object 'unicorn'.*book"):
         fresh.render_object_photo("unicorn")
 
 
@@ -228,8 +227,8 @@ def test_gap_open_for_person_closed_for_robot(fresh: World) -> None:
 
 
 def test_occupancy_kind_checked(fresh: World) -> None:
-    """An unknown occupancy kind raises ConfigError."""
-    with pytest.raises(ConfigError, match="robot' or 'person"):
+    """An unknown occupancy kind raises ValueError."""
+    with pytest.raises(ValueError, match="robot' or 'person"):
         fresh.occupancy("cat")  # type: ignore[arg-type]
 
 
@@ -264,7 +263,7 @@ def test_close_disconnects_and_is_idempotent(home_config: WorldConfig) -> None:
         client = w.client
     assert p.getConnectionInfo(physicsClientId=client)["isConnected"] == 0
     w.close()
-    with pytest.raises(ConfigError, match="closed"):
+    with pytest.raises(RuntimeError, match="closed"):
         w.tick(Command())
 
 
@@ -284,9 +283,9 @@ def test_person_stands_where_told_and_walks_again(fresh: World) -> None:
 
 
 def test_person_cannot_stand_in_furniture(fresh: World) -> None:
-    """Parking the person inside the sofa raises ConfigError."""
+    """Parking the person inside the sofa raises ValueError."""
     sofa = fresh.config.furniture_named("sofa")
-    with pytest.raises(ConfigError, match="not free floor"):
+    with pytest.raises(ValueError, match="not free floor"):
         fresh.set_person_walking(False, at=(sofa.x, sofa.y))
 
 

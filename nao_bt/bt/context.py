@@ -11,6 +11,7 @@ from typing import Any
 import py_trees
 
 from nao_bt.bt import blackboard as bbk
+from nao_bt.geometry import CeilingCameraModel
 
 
 def blackboard_time() -> float:
@@ -39,6 +40,9 @@ class TreeContext:
         control_period: the run loop's tick period, [s].
         clock: returns the current simulated time, [s]; None: the time of the observation
             on the blackboard (so timeouts follow simulated, not wall-clock, time).
+        calibration: the ceiling camera's model (what an installer measures once), which turns
+            ceiling-image pixels into floor distances; None: leaves that need floor distances
+            raise RuntimeError when ticked.
         params: extra named settings for leaves (free-form, read-only).
     """
 
@@ -48,11 +52,25 @@ class TreeContext:
     map_factory: Callable[[], Any] | None = None
     control_period: float = 0.1  # [s]
     clock: Callable[[], float] | None = None
+    calibration: CeilingCameraModel | None = None
     params: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
 
     def now(self) -> float:
         """The current simulated time, [s]."""
         return float(self.clock()) if self.clock is not None else blackboard_time()
+
+    def require_calibration(self, leaf: str) -> CeilingCameraModel:
+        """The ceiling camera's model, for a leaf that measures floor distances.
+
+        Args:
+            leaf: the leaf's name, for the error message.
+
+        Raises:
+            RuntimeError: the context has no calibration (whoever built it forgot it).
+        """
+        if self.calibration is None:
+            raise RuntimeError(f"leaf {leaf!r} measures floor distances but TreeContext.calibration is None")
+        return self.calibration
 
     def resolve(self, path: str) -> Path:
         """Resolve a file port against base_dir (absolute paths are kept).

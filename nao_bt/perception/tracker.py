@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 
 from nao_bt.conventions import image_angle, wrap_angle
+from nao_bt.geometry import CeilingCameraModel
 from nao_bt.perception.association import AssociationConfig, TargetTrack
-from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.detect import BackgroundModel, DetectorConfig, Detections, check_image, detect
 from nao_bt.perception.particle_filter import ParticleFilterConfig
 from nao_bt.perception.signature import SignatureConfig, SignatureModel, bhattacharyya, blob_signatures, isolated
@@ -110,7 +110,7 @@ class TrackerConfig:
     """
 
     detector: DetectorConfig = field(default_factory=DetectorConfig)
-    calibration: CeilingCalibration | None = None
+    calibration: CeilingCameraModel | None = None
     person_height: float = 1.2  # [m]
     marker_height: float = 0.575  # [m]
     truncated_sigma: float = 8.0  # [px]

@@ -12,6 +12,7 @@ import pybullet as p
 
 from nao_bt.conventions import IMAGE_HEIGHT, IMAGE_WIDTH
 from nao_bt.errors import ConfigError
+from nao_bt.geometry import PINHOLE, CeilingCameraModel, lens_angle, lens_radius
 
 PoseProvider = Callable[[], tuple[np.ndarray, np.ndarray]]
 
@@ -149,9 +150,8 @@ class CeilingCamera:
 
     Pixel coordinates put the centre of pixel (column i, row j) at (i, j); the optical axis is at
     ((w-1)/2, (h-1)/2) for the fish-eye and at (w/2, h/2 - 1) for the pinhole (where the TinyRenderer
-    puts it). A point at camera-relative (a, b) = (x, -y) and depth h - z lies at angle
-    theta = atan2(hypot(a, b), h - z) from the axis and maps to the radius r = f * theta (fisheye)
-    or r = f * tan(theta) (pinhole) in the direction (a, b).
+    puts it). The projection is ``model`` (nao_bt.geometry.CeilingCameraModel): a point at angle
+    theta from the axis maps to the radius r = f * theta (fisheye) or r = f * tan(theta) (pinhole).
 
     The fish-eye image is made by rendering a wide pinhole view once per frame and remapping it with
     maps computed once (cv2.remap); rays more than 75 deg off axis (the image corners) stay black.
@@ -161,6 +161,7 @@ class CeilingCamera:
         room_size: (W, D) of the room, [m].
         position: camera position, shape (3,), [m].
         focal: f of the output model, [px/rad] (fisheye) or [px] (pinhole).
+        model: the image's projection (lens model, focal, optical axis, height).
         fov_deg: horizontal field of view of the output image, [deg].
         floor_visible: True when the whole room floor lies inside the image.
         period: time between frames, [s].
@@ -178,7 +179,7 @@ class CeilingCamera:
         self.config = config
         w, d = (float(v) for v in room_size)
         if not (w > 0 and d > 0):
-            raise ConfigError(f"ceiling camera: room size must be positive, got {room_size}")
+            raise ValueError(f"ceiling camera: room size must be positive, got {room_size}")
         self.room_size = (w, d)
         self.position = np.array([0.0, 0.0, float(config.height)])
         self._w, self._h = _check_size(config.image_size, "ceiling_camera.image_size")
@@ -192,9 +193,11 @@ class CeilingCamera:
             self.focal = self._fit_focal()
         else:
             half = math.radians(config.fov_deg) / 2.0
-            self.focal = (self._w / 2.0) / (half if fisheye else math.tan(half))
+            self.focal = (self._w / 2.0) / float(lens_radius(config.model, half))
         half_w = (self._w / 2.0) / self.focal
-        self.fov_deg = math.degrees(2.0 * (half_w if fisheye else math.atan(half_w)))
+        self.fov_deg = math.degrees(2.0 * float(lens_angle(config.model, half_w)))
+        self.model = CeilingCameraModel(config.model, float(self.focal), (float(self._c[0]), float(self._c[1])),
+                                        float(config.height))
         uv = self.floor_to_pixel(self._floor_border())
         self.floor_visible = bool(
             np.all((uv[:, 0] >= -0.5) & (uv[:, 0] <= self._w - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] <= self._h - 0.5))
@@ -203,7 +206,7 @@ class CeilingCamera:
         if fisheye:
             self._setup_fisheye()
         else:
-            vfov = math.degrees(2.0 * math.atan((self._h / 2.0) / self.focal))
+            vfov = math.degrees(2.0 * float(lens_angle(PINHOLE, (self._h / 2.0) / self.focal)))
             self._proj = p.computeProjectionMatrixFOV(vfov, self._w / self._h, config.near, config.far)
             self._render_size = (self._w, self._h)
             self._render_focal = self.focal
@@ -227,26 +230,14 @@ class CeilingCamera:
 
     def _fit_focal(self) -> float:
         """Largest f that keeps every point of the floor's border inside the (margin-shrunk) image."""
-        unit = self._project_unit(self._floor_border(), 0.0)  # pixel offset per unit focal length
+        unit_model = CeilingCameraModel(self.config.model, 1.0, (float(self._c[0]), float(self._c[1])),
+                                        float(self.config.height))
+        unit = unit_model.unit_offsets(self._floor_border(), 0.0)  # pixel offset per unit focal length
         keep = 1.0 - self.config.margin
         with np.errstate(divide="ignore"):
             fx = (self._w / 2.0 - 0.5) * keep / np.abs(unit[:, 0])
             fy = (self._h / 2.0 - 0.5) * keep / np.abs(unit[:, 1])
         return float(min(fx.min(), fy.min()))
-
-    def _project_unit(self, xy: np.ndarray, z: float) -> np.ndarray:
-        """Image offsets from the axis for focal length 1, shape (n, 2)."""
-        pts = np.asarray(xy, dtype=float).reshape(-1, 2)
-        a, b = pts[:, 0] - self.position[0], -(pts[:, 1] - self.position[1])
-        depth = self.position[2] - float(z)
-        if depth <= 0:
-            raise ConfigError(f"ceiling camera: plane z={z} m is not below the camera at {self.position[2]} m")
-        rho = np.hypot(a, b)
-        if self.config.model == "fisheye":
-            scale = np.where(rho > 1e-12, np.arctan2(rho, depth) / np.maximum(rho, 1e-12), 1.0 / depth)
-        else:
-            scale = np.full_like(rho, 1.0 / depth)
-        return np.stack([a * scale, b * scale], 1)
 
     def floor_to_pixel(self, xy: np.ndarray, z: float = 0.0) -> np.ndarray:
         """Image position of world points on the horizontal plane at height z (scoring and drawing only).
@@ -258,7 +249,7 @@ class CeilingCamera:
         Returns:
             Pixel positions (x right, y down), shape (n, 2), [px].
         """
-        return self._c + self.focal * self._project_unit(xy, z)
+        return self.model.floor_to_pixel(xy, z)
 
     def pixel_to_floor(self, uv: np.ndarray, z: float = 0.0) -> np.ndarray:
         """World point on the plane at height z seen at the given pixels (exact inverse of floor_to_pixel).
@@ -270,42 +261,22 @@ class CeilingCamera:
         Returns:
             World positions, shape (n, 2), [m]; nan for fish-eye pixels 90 deg or more off axis.
         """
-        q = (np.asarray(uv, dtype=float).reshape(-1, 2) - self._c) / self.focal
-        depth = self.position[2] - float(z)
-        if depth <= 0:
-            raise ConfigError(f"ceiling camera: plane z={z} m is not below the camera at {self.position[2]} m")
-        r = np.hypot(q[:, 0], q[:, 1])
-        if self.config.model == "fisheye":
-            with np.errstate(invalid="ignore"):
-                rho = np.where(r < math.pi / 2, depth * np.tan(np.minimum(r, math.pi / 2 - 1e-9)), np.nan)
-            scale = np.where(r > 1e-12, rho / np.maximum(r, 1e-12), depth)
-        else:
-            scale = np.full_like(r, depth)
-        a, b = q[:, 0] * scale, q[:, 1] * scale
-        return np.stack([self.position[0] + a, self.position[1] - b], 1)
+        return self.model.pixel_to_floor(uv, z)
 
     def _setup_fisheye(self) -> None:
         fp = float(self.config.render_px_per_rad)
         tx = min((self._w / 2.0) / self.focal, _MAX_PINHOLE_THETA)
         ty = min((self._h / 2.0) / self.focal, _MAX_PINHOLE_THETA)
-        wr = 2 * int(math.ceil(fp * math.tan(tx)))
-        hr = 2 * int(math.ceil(fp * math.tan(ty)))
+        wr = 2 * int(math.ceil(fp * lens_radius(PINHOLE, tx)))
+        hr = 2 * int(math.ceil(fp * lens_radius(PINHOLE, ty)))
         self._render_size = (wr, hr)
         self._render_focal = fp
         self._render_c = np.array([(wr - 1) / 2.0 + _TINY_OFFSET[0], (hr - 1) / 2.0 + _TINY_OFFSET[1]])
-        vfov = math.degrees(2.0 * math.atan((hr / 2.0) / fp))
+        vfov = math.degrees(2.0 * float(lens_angle(PINHOLE, (hr / 2.0) / fp)))
         self._proj = p.computeProjectionMatrixFOV(vfov, wr / hr, self.config.near, self.config.far)
-        u, v = np.meshgrid(np.arange(self._w, dtype=float), np.arange(self._h, dtype=float))
-        du, dv = u - self._c[0], v - self._c[1]
-        r = np.hypot(du, dv)
-        theta = r / self.focal
-        ok = theta < _MAX_PINHOLE_THETA
-        tan_theta = np.tan(np.minimum(theta, _MAX_PINHOLE_THETA))
-        ratio = np.where(r > 1e-12, tan_theta / np.maximum(r, 1e-12), 1.0 / self.focal)
-        cxr, cyr = self._render_c
-        mx = np.where(ok, cxr + fp * ratio * du, -10.0).astype(np.float32)
-        my = np.where(ok, cyr + fp * ratio * dv, -10.0).astype(np.float32)
-        self._maps = cv2.convertMaps(mx, my, cv2.CV_16SC2)
+        mx, my = self.model.pinhole_source((self._w, self._h), fp, (float(self._render_c[0]), float(self._render_c[1])),
+                                           _MAX_PINHOLE_THETA)
+        self._maps = cv2.convertMaps(mx.astype(np.float32), my.astype(np.float32), cv2.CV_16SC2)
 
     @property
     def render_size(self) -> tuple[int, int]:

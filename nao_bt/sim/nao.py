@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
+from nao_bt.conventions import MOVE_TOWARD_FULL_SPEED, MOVE_TOWARD_FULL_TURN_RATE
 from nao_bt.errors import ConfigError
 from nao_bt.types import Command, Odometry
 
@@ -77,9 +78,9 @@ class WalkConfig:
         grasp_link: hand frame that holds grasped objects ("r_gripper" or "l_gripper").
     """
 
-    max_forward_speed: float = 0.1  # [m/s]
+    max_forward_speed: float = MOVE_TOWARD_FULL_SPEED  # [m/s]
     max_lateral_speed: float = 0.05  # [m/s]
-    max_turn_rate: float = 0.6  # [rad/s]
+    max_turn_rate: float = MOVE_TOWARD_FULL_TURN_RATE  # [rad/s]
     max_linear_accel: float = 0.3  # [m/s^2]
     max_angular_accel: float = 2.0  # [rad/s^2]
     heading_drift: float = 0.02  # [rad/s]
@@ -163,9 +164,9 @@ class Nao:
         """
         urdf_path = Path(urdf_path)
         if not urdf_path.is_file():
-            raise ConfigError(f"{urdf_path}: robot URDF not found")
+            raise FileNotFoundError(f"{urdf_path}: robot URDF not found")
         if not all(math.isfinite(v) for v in (x, y, yaw)):
-            raise ConfigError(f"Nao start pose: expected finite x, y, yaw, got {(x, y, yaw)!r}")
+            raise ValueError(f"Nao start pose: expected finite x, y, yaw, got {(x, y, yaw)!r}")
         self.config = config
         self._c = client
         self._rng = rng
@@ -441,7 +442,7 @@ class Nao:
         try:
             return self._link_index[name]
         except KeyError:
-            raise ConfigError(f"Nao.link_index: unknown link {name!r}; known: {sorted(self._link_index)}") from None
+            raise ValueError(f"Nao.link_index: unknown link {name!r}; known: {sorted(self._link_index)}") from None
 
     def link_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """World pose of a link frame (the URDF link origin, not its centre of mass).
@@ -474,7 +475,7 @@ class Nao:
             yaw: heading, [rad].
         """
         if not all(math.isfinite(v) for v in (x, y, yaw)):
-            raise ConfigError(f"Nao.teleport: expected finite x, y, yaw, got {(x, y, yaw)!r}")
+            raise ValueError(f"Nao.teleport: expected finite x, y, yaw, got {(x, y, yaw)!r}")
         self._place(x, y, yaw)
         self._v = [0.0, 0.0, 0.0]
         self._target = [x, y, _wrap(yaw)]
@@ -496,16 +497,16 @@ class Nao:
             body_id: PyBullet body id of a movable (mass > 0) object.
         """
         if self.holding is not None:
-            raise ConfigError(f"Nao.attach: already holding body {self.holding}; detach() first")
+            raise RuntimeError(f"Nao.attach: already holding body {self.holding}; detach() first")
         if body_id == self.body_id:
-            raise ConfigError("Nao.attach: the robot cannot grasp itself")
+            raise ValueError("Nao.attach: the robot cannot grasp itself")
         try:
             mass = p.getDynamicsInfo(body_id, -1, physicsClientId=self._c)[0]
             _, q_obj = p.getBasePositionAndOrientation(body_id, physicsClientId=self._c)
         except p.error:
-            raise ConfigError(f"Nao.attach: no body with id {body_id}") from None
+            raise ValueError(f"Nao.attach: no body with id {body_id}") from None
         if mass <= 0.0:
-            raise ConfigError(f"Nao.attach: body {body_id} is static (mass 0); only movable objects can be held")
+            raise ValueError(f"Nao.attach: body {body_id} is static (mass 0); only movable objects can be held")
         self._set_object_collisions(body_id, 0)
         self.holding = body_id
         self._posture.update(CARRY[self.config.grasp_link])

@@ -73,14 +73,14 @@ class OccupancyConfig:
 def _as_rect(r: RectFootprint | Sequence[float], i: int) -> RectFootprint:
     rect = r if isinstance(r, RectFootprint) else RectFootprint(*(float(v) for v in r))
     if not (rect.sx > 0 and rect.sy > 0):
-        raise ConfigError(f"occupancy rectangles[{i}]: sizes sx, sy must be > 0, got {rect.sx}, {rect.sy}")
+        raise ValueError(f"occupancy rectangles[{i}]: sizes sx, sy must be > 0, got {rect.sx}, {rect.sy}")
     return rect
 
 
 def _as_circle(c: CircleFootprint | Sequence[float], i: int) -> CircleFootprint:
     circ = c if isinstance(c, CircleFootprint) else CircleFootprint(*(float(v) for v in c))
     if not circ.r > 0:
-        raise ConfigError(f"occupancy circles[{i}]: radius r must be > 0, got {circ.r}")
+        raise ValueError(f"occupancy circles[{i}]: radius r must be > 0, got {circ.r}")
     return circ
 
 
@@ -137,11 +137,11 @@ class OccupancyGrid:
         cfg = config if config is not None else OccupancyConfig()
         w, d = (float(v) for v in room_size)
         if not (w > 0 and d > 0):
-            raise ConfigError(f"occupancy room_size: both sides must be > 0, got {room_size}")
+            raise ValueError(f"occupancy room_size: both sides must be > 0, got {room_size}")
         if not cfg.resolution > 0:
-            raise ConfigError(f"occupancy resolution must be > 0, got {cfg.resolution}")
+            raise ValueError(f"occupancy resolution must be > 0, got {cfg.resolution}")
         if cfg.clearance < 0:
-            raise ConfigError(f"occupancy clearance must be >= 0, got {cfg.clearance}")
+            raise ValueError(f"occupancy clearance must be >= 0, got {cfg.clearance}")
         self.room_size: tuple[float, float] = (w, d)
         self.resolution: float = float(cfg.resolution)
         self.clearance: float = float(cfg.clearance)
@@ -460,7 +460,7 @@ class OccupancyGrid:
             RGB image, shape (ny*scale, nx*scale, 3), uint8.
         """
         if int(scale) < 1:
-            raise ConfigError(f"occupancy to_image scale must be >= 1, got {scale}")
+            raise ValueError(f"occupancy to_image scale must be >= 1, got {scale}")
         img = np.full(self.shape, 170, dtype=np.uint8)
         img[self._free] = 255
         img[self._dist <= 0.0] = 0

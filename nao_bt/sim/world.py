@@ -368,9 +368,9 @@ class World:
         return self._holding
 
     def object_position(self, name: str) -> tuple[float, float, float]:
-        """Centre of an object now, [m] (ConfigError for an unknown name)."""
+        """Centre of an object now, [m] (ValueError for an unknown name)."""
         if name not in self.scene.objects:
-            raise ConfigError(f"unknown object {name!r}; the world has {', '.join(self.object_names)}")
+            raise ValueError(f"unknown object {name!r}; the world has {', '.join(self.object_names)}")
         pos, _ = p.getBasePositionAndOrientation(self.scene.objects[name], physicsClientId=self.client)
         return (float(pos[0]), float(pos[1]), float(pos[2]))
 
@@ -387,7 +387,7 @@ class World:
     def occupancy(self, kind: Literal["robot", "person"]) -> OccupancyGrid:
         """The occupancy grid of the furniture inflated by the robot's or the person's clearance."""
         if kind not in self._grids:
-            raise ConfigError(f"occupancy kind: expected 'robot' or 'person', got {kind!r}")
+            raise ValueError(f"occupancy kind: expected 'robot' or 'person', got {kind!r}")
         return self._grids[kind]
 
     def robot_touching(self) -> bool:
@@ -453,7 +453,7 @@ class World:
         """
         self._check_open()
         if not distance > 0:
-            raise ConfigError(f"render_object_photo distance: expected > 0 m, got {distance}")
+            raise ValueError(f"render_object_photo distance: expected > 0 m, got {distance}")
         centre = np.array(self.object_position(name))
         z = max(0.1, centre[2]) if height is None else float(height)
         eye = self._photo_viewpoint(name, centre, distance, z, math.radians(angle_deg or 0.0))
@@ -493,7 +493,7 @@ class World:
             enabled: render it when due (True) or never (False).
         """
         if which not in self._camera_on:
-            raise ConfigError(f"set_camera_enabled: expected 'ceiling' or 'head', got {which!r}")
+            raise ValueError(f"set_camera_enabled: expected 'ceiling' or 'head', got {which!r}")
         if enabled and not self._camera_on[which]:
             self._next_frame[which] = self.t + self._steps * self._dt
         self._camera_on[which] = bool(enabled)
@@ -535,7 +535,7 @@ class World:
 
     def _check_person_spot(self, xy: np.ndarray) -> None:
         if not bool(self._grids["person"].is_free(xy.reshape(1, 2))[0]):
-            raise ConfigError(f"set_person_walking: ({xy[0]:.2f}, {xy[1]:.2f}) m is not free floor for the person")
+            raise ValueError(f"set_person_walking: ({xy[0]:.2f}, {xy[1]:.2f}) m is not free floor for the person")
 
     def teleport_robot(self, x: float, y: float, yaw: float) -> None:
         """Put the robot at (x [m], y [m], yaw [rad]) at rest."""
@@ -544,7 +544,7 @@ class World:
 
     def _check_open(self) -> None:
         if self._closed:
-            raise ConfigError("World is closed")
+            raise RuntimeError("World is closed")
 
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""

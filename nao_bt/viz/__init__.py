@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from nao_bt.viz.frame import VizFrame, image_angle_to_world_yaw, place_on_floor
+from nao_bt.conventions import image_angle_to_yaw
+from nao_bt.viz.frame import VizFrame, place_on_floor
 
 __all__ = ["VizFrame", "Viewer", "Recorder", "RecorderConfig", "PainterStyle", "place_on_floor",
-           "image_angle_to_world_yaw"]
+           "image_angle_to_yaw"]
 
 _LAZY = {"Viewer": "nao_bt.viz.viewer", "Recorder": "nao_bt.viz.record", "RecorderConfig": "nao_bt.viz.record",
          "PainterStyle": "nao_bt.viz.painter"}

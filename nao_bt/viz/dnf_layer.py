@@ -8,7 +8,8 @@ import meshcat.geometry as mg
 import numpy as np
 
 from nao_bt.viz.canvas import Canvas
-from nao_bt.viz.frame import DNF_SIZE, VizFrame, image_angle_to_world_yaw
+from nao_bt.conventions import image_angle_to_yaw
+from nao_bt.viz.frame import DNF_SIZE, VizFrame
 from nao_bt.viz.scene import Part, material, transform
 
 #: Bar colour (violet), O^d arrow colour (black) and O^p arrow colour (the estimate's sky blue), RGB in [0, 1].
@@ -40,7 +41,7 @@ class DnfStyle:
 
 def bar_yaws() -> np.ndarray:
     """World yaw of each DNF neuron's direction: neuron k codes image angle 10 k deg, shape (36,), [rad]."""
-    return np.asarray(image_angle_to_world_yaw(np.radians(10.0 * np.arange(DNF_SIZE))), float)
+    return np.asarray(image_angle_to_yaw(np.radians(10.0 * np.arange(DNF_SIZE))), float)
 
 
 def bar_heights(u: np.ndarray, style: DnfStyle) -> np.ndarray:

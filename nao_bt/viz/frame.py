@@ -13,18 +13,6 @@ from nao_bt.errors import ConfigError
 DNF_SIZE: int = 36
 
 
-def image_angle_to_world_yaw(angle: np.ndarray | float) -> np.ndarray | float:
-    """World yaw of an image angle (docs/interfaces.md: image angle = world yaw + pi/2).
-
-    Args:
-        angle: image angle, from +y towards +x of the ceiling image, [rad].
-
-    Returns:
-        The same direction as a world yaw, counter-clockwise from +X, [rad].
-    """
-    return np.asarray(angle, dtype=float) - np.pi / 2.0
-
-
 def place_on_floor(positions_px: np.ndarray, to_floor: Callable[[np.ndarray], np.ndarray],
                    edges: np.ndarray | None = None, point_values: Sequence[np.ndarray | None] = (),
                    edge_values: Sequence[np.ndarray | None] = ()) -> tuple[np.ndarray, np.ndarray | None,
@@ -120,7 +108,7 @@ class VizFrame:
         reward: reward r per neuron, shape (m,), [1], or None outside navigation.
         targets: indices of the current target neurons, shape (k,), int.
         dnf_u: activations u_k of the 36 DNF neurons, shape (36,), [1]; neuron k codes image angle 10 k deg.
-        desired_heading: O^d as a world yaw, [rad] (convert with image_angle_to_world_yaw), or None.
+        desired_heading: O^d as a world yaw, [rad] (convert with conventions.image_angle_to_yaw), or None.
         sonar_m: left and right sonar distances, shape (2,), [m].
         active_leaf: name of the behaviour-tree leaf that ran this tick.
         map_version: changes whenever the map's neurons, edges or weights changed (the map is re-sent only then).

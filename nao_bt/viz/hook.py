@@ -9,8 +9,9 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from nao_bt.conventions import image_angle_to_yaw
 from nao_bt.paths import NAO_URDF
-from nao_bt.viz.frame import VizFrame, image_angle_to_world_yaw, place_on_floor
+from nao_bt.viz.frame import VizFrame, place_on_floor
 
 #: The blackboard key of the navigation's last Plan (nao_bt.bt.blackboard.PLAN).
 _PLAN_KEY = "plan"
@@ -20,7 +21,7 @@ def _finite_yaw(image_angle: float | None) -> float | None:
     """World yaw of an image angle, or None when it is missing or NaN."""
     if image_angle is None or not math.isfinite(image_angle):
         return None
-    return float(image_angle_to_world_yaw(image_angle))
+    return float(image_angle_to_yaw(image_angle))
 
 
 class RunViewer:

@@ -11,13 +11,9 @@ from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.registry import Port, register
-from nao_bt.conventions import wrap_angle
+from nao_bt.conventions import MOVE_TOWARD_FULL_TURN_RATE, wrap_angle
 from nao_bt.model.descriptors import FeatureSet, keypoint_matches
 from nao_bt.types import Command, Observation
-
-#: Turn rate of the walk engine at theta = 1, [rad/s] (docs/interfaces.md: moveToward).
-TURN_RATE: float = 0.6
-
 
 def keypoint_bearing(u: np.ndarray, width: float, hfov: float) -> float:
     """Bearing of image columns seen by a pinhole camera, counter-clockwise from the optical axis.
@@ -227,7 +223,7 @@ class ApproachSeenObject(NaoLeaf):
             self.feedback_message = "not seen after a whole turn"
             return Status.FAILURE
         direction = 1.0 if math.isnan(ahead) or ahead >= 0 else -1.0  # turn towards where it was last
-        self.turned += abs(self.port("search_turn")) * TURN_RATE * dt
+        self.turned += abs(self.port("search_turn")) * MOVE_TOWARD_FULL_TURN_RATE * dt
         self.act(Command(theta=direction * self.port("search_turn")))
         self.feedback_message = f"looking for it: turned {math.degrees(self.turned):.0f} deg"
         return Status.RUNNING

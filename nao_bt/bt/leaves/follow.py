@@ -11,29 +11,10 @@ from py_trees.common import Status
 from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
-from nao_bt.bt.leaves.targets import CALIBRATION_PARAM, floor_offset
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import image_angle, wrap_angle
 from nao_bt.model import reward as reward_model
 from nao_bt.types import Command
-
-
-def floor_vector(uv_from: np.ndarray, uv_to: np.ndarray, calibration: Any, px_per_m: float) -> np.ndarray:
-    """Floor displacement between two ceiling-image pixels, image axes, [m], shape (2,).
-
-    Args:
-        uv_from: start pixel, shape (2,), [px].
-        uv_to: end pixel, shape (2,), [px].
-        calibration: the ceiling camera's calibration, or None (then a fixed scale).
-        px_per_m: image scale used without a calibration, [px/m].
-
-    Returns:
-        The displacement on the floor, [m].
-    """
-    a, b = np.asarray(uv_from, dtype=float).reshape(2), np.asarray(uv_to, dtype=float).reshape(2)
-    if calibration is None:
-        return (b - a) / px_per_m
-    return floor_offset(b, calibration) - floor_offset(a, calibration)
 
 
 def segment_on_map(a: np.ndarray, b: np.ndarray, ends: np.ndarray, positions: np.ndarray, tol: float,
@@ -69,10 +50,6 @@ def segment_on_map(a: np.ndarray, b: np.ndarray, ends: np.ndarray, positions: np
     return bool(np.all(d.min(axis=1) <= tol))
 
 
-_PX_PER_M = Port("px_per_m", "float", 42.0, description="image scale used when the tree's context has no "
-                 "ceiling calibration", minimum=1e-3, unit="px/m")
-
-
 @register(
     "PersonNear",
     kind="condition",
@@ -83,7 +60,6 @@ _PX_PER_M = Port("px_per_m", "float", 42.0, description="image scale used when t
              minimum=0.0, unit="m"),
         Port("min_confidence", "float", 0.3, description="FAILURE while the robot estimate is less confident",
              minimum=0.0, maximum=1.0),
-        _PX_PER_M,
     ),
 )
 class PersonNear(NaoLeaf):
@@ -92,7 +68,8 @@ class PersonNear(NaoLeaf):
     The hysteresis keeps a robot standing by a person who sways about the stop distance from
     starting and stopping every tick, and lets it walk again as soon as the person has moved a
     step away. Distances are floor distances from the ceiling estimates (robot's best hypothesis
-    to the target position). FAILURE without a target or a confident robot estimate.
+    to the target position, through TreeContext.calibration: RuntimeError without one). FAILURE
+    without a target or a confident robot estimate.
 
     Attributes:
         near: the last tick's answer.
@@ -110,8 +87,7 @@ class PersonNear(NaoLeaf):
             self.near = False
             self.feedback_message = "no target or robot estimate"
             return Status.FAILURE
-        v = floor_vector(est.robot.best(), target.position, self.context.params.get(CALIBRATION_PARAM),
-                         self.port("px_per_m"))
+        v = self.context.require_calibration(self.name).floor_vector(est.robot.best(), target.position)
         d = float(np.hypot(*v))
         limit = self.port("resume_m") if self.near else self.port("stop_m")
         self.near = d <= limit
@@ -145,21 +121,20 @@ class PersonNear(NaoLeaf):
              "turned, turn on the spot the same way for this long; 0: off", minimum=0.0, unit="s"),
         Port("min_confidence", "float", 0.3, description="FAILURE while the robot or person estimate is less "
              "confident", minimum=0.0, maximum=1.0),
-        _PX_PER_M,
     ),
 )
 class SteerToPerson(NaoLeaf):
     """Walks straight at the tracked person, or at the map node nearest them in plain view; else FAILURE (for the DNF).
 
     RUNNING while the robot and the person are confidently tracked and the person is within
-    ``max_distance_m``. It walks at the person when the straight line to them lies on the map
-    (within ``corridor_px`` of connections of weight at least ``min_weight``), otherwise at the
+    ``max_distance_m`` (floor distances through TreeContext.calibration: RuntimeError without
+    one). It walks at the person when the straight line to them lies on the map (within ``corridor_px`` of connections of weight at least ``min_weight``), otherwise at the
     neuron with the most spread reward (Eqs. 29-33 from the person target's r(0)) among those to
     which the line lies on the map (the map leads round furniture: a pure-pursuit lookahead on
     the map's graph); FAILURE when there is none. It turns at ``turn_gain`` times the bearing
-    error, clipped to the walk engine's full rate (0.6 rad/s, where Eq. 26's c_o = 0.3 gives
-    0.18 rad/s), and walks forward at ``speed`` times cos(bearing) unless the bearing exceeds
-    ``turn_in_place``; after a pre-emption during which the robot turned (the reflex, seen in the
+    error, clipped to the full moveToward turn (conventions.MOVE_TOWARD_FULL_TURN_RATE, 0.6 rad/s,
+    where Eq. 26's c_o = 0.3 gives 0.18 rad/s), and walks forward at ``speed`` times
+    cos(bearing) unless the bearing exceeds ``turn_in_place``; after a pre-emption during which the robot turned (the reflex, seen in the
     odometry) an on-the-spot turn keeps that side for ``follow_reflex_seconds``, as NavigateDNF
     does. When the sonars see something nearer than the person (mean under ``blocked_sonar_m``
     and at least ``blocked_margin_m`` nearer than the person's estimate), it walks straight back
@@ -220,7 +195,8 @@ class SteerToPerson(NaoLeaf):
         if not math.isfinite(o_p) or float(getattr(est, "orientation_confidence", 1.0)) < 0.2:
             return self.fail("no orientation")
         robot, person = est.robot.best(), est.person.best()
-        v = floor_vector(robot, person, self.context.params.get(CALIBRATION_PARAM), self.port("px_per_m"))
+        calibration = self.context.require_calibration(self.name)
+        v = calibration.floor_vector(robot, person)
         d = float(np.hypot(*v))
         now = self.now()
         if now < self.blocked_until:
@@ -234,7 +210,7 @@ class SteerToPerson(NaoLeaf):
         aim, what = self.aim(smap, robot, person)
         if aim is None:
             return self.fail("no node in plain view leads to the person")
-        v = floor_vector(robot, aim, self.context.params.get(CALIBRATION_PARAM), self.port("px_per_m"))
+        v = calibration.floor_vector(robot, aim)
         err = float(wrap_angle(float(image_angle(v[0], v[1])) - o_p))
         turn = max(-1.0, min(1.0, self.port("turn_gain") * err))
         if abs(err) > self.port("turn_in_place"):

@@ -27,42 +27,6 @@ def robot_position(estimate: Any) -> np.ndarray | None:
     return estimate.robot.best()
 
 
-#: TreeContext.params key of the ceiling camera's calibration (nao_bt.perception.calibration.CeilingCalibration).
-CALIBRATION_PARAM = "ceiling_calibration"
-
-
-def floor_offset(uv: np.ndarray, calibration: Any) -> np.ndarray:
-    """Floor position, relative to the camera's foot point, of floor points seen at uv.
-
-    Uses only the sensor's calibration (model, focal, centre, height): a floor point seen at the
-    image radius r lies at rho = height tan(r / focal) (equidistant fish-eye) or height r / focal
-    (pinhole) from the foot point, in the direction of its pixel. The axes are the image's, so
-    distances are true floor distances.
-
-    Args:
-        uv: floor-point pixels, shape (n, 2) or (2,), [px].
-        calibration: object with model ("fisheye" or "pinhole"), focal, centre (cx, cy), height [m].
-
-    Returns:
-        Floor offsets, same shape, [m].
-    """
-    q = np.asarray(uv, dtype=float) - np.asarray(calibration.centre, dtype=float)
-    r = np.hypot(q[..., 0], q[..., 1])[..., None]
-    h, f = float(calibration.height), float(calibration.focal)
-    if calibration.model == "fisheye":
-        rho = h * np.tan(np.minimum(r / f, 1.55))
-    else:
-        rho = h * r / f
-    return q * np.where(r > 1e-12, rho / np.maximum(r, 1e-12), h / f)
-
-
-def floor_distance(uv_a: np.ndarray, uv_b: np.ndarray, calibration: Any) -> float:
-    """Floor distance between two floor-point pixels through the ceiling camera's calibration, [m]."""
-    a, b = floor_offset(np.asarray(uv_a, float).reshape(2), calibration), floor_offset(
-        np.asarray(uv_b, float).reshape(2), calibration)
-    return float(np.hypot(*(a - b)))
-
-
 class TargetLeaf(NaoLeaf):
     """Shared part of the target setters: build a Target from a goodness of match and post it."""
 
@@ -298,14 +262,6 @@ class SetTargetObject(TargetLeaf):
             minimum=0.0,
             unit="m",
         ),
-        Port(
-            "px_per_m",
-            "float",
-            42.0,
-            description="image scale used for distance_m when the tree's context has no ceiling calibration",
-            minimum=1e-3,
-            unit="px/m",
-        ),
         _ROBOT_CONFIDENCE_PORT,
     ),
 )
@@ -313,11 +269,10 @@ class GoalReached(NaoLeaf):
     """SUCCESS when the robot's best position hypothesis is within the success radius of the target, else FAILURE.
 
     With ``distance_m`` > 0 the radius is a floor distance: both pixels are turned into floor
-    positions with the ceiling camera's calibration (TreeContext.params["ceiling_calibration"]),
-    so the radius means the same near the fish-eye's edge (about 25-35 px/m) as at its centre
-    (about 42 px/m). Without a calibration it falls back to ``distance_m * px_per_m`` pixels.
-    FAILURE while the robot estimate is unconfident: a robot hidden from the ceiling camera (under
-    a table) gets estimates that jump around and may land on the goal.
+    positions with the ceiling camera's calibration (TreeContext.calibration; RuntimeError without
+    one), so the radius means the same near the fish-eye's edge (about 25-35 px/m) as at its
+    centre (about 42 px/m). FAILURE while the robot estimate is unconfident: a robot hidden from
+    the ceiling camera (under a table) gets estimates that jump around and may land on the goal.
     """
 
     def update(self) -> Status:
@@ -329,15 +284,13 @@ class GoalReached(NaoLeaf):
             self.feedback_message = "no target" if target is None else "robot not localized"
             return Status.FAILURE
         radius_m = self.port("distance_m")
-        calibration = self.context.params.get(CALIBRATION_PARAM)
-        if radius_m > 0.0 and calibration is not None:
-            d = floor_distance(xy, target.position, calibration)
+        if radius_m > 0.0:
+            d = self.context.require_calibration(self.name).floor_distance(xy, target.position)
             self.feedback_message = f"{d:.2f} m from {target.kind}"
             return Status.SUCCESS if d <= radius_m else Status.FAILURE
-        radius = radius_m * self.port("px_per_m") if radius_m > 0.0 else self.port("distance_px")
         d = float(np.hypot(*(xy - target.position)))
         self.feedback_message = f"{d:.0f} px from {target.kind}"
-        if d <= radius:
+        if d <= self.port("distance_px"):
             return Status.SUCCESS
         return Status.FAILURE
 
@@ -371,14 +324,6 @@ class GoalReached(NaoLeaf):
             maximum=3.1416,
             unit="rad",
         ),
-        Port(
-            "px_per_m",
-            "float",
-            42.0,
-            description="image scale used for max_distance_m when the tree's context has no ceiling calibration",
-            minimum=1e-3,
-            unit="px/m",
-        ),
         _ROBOT_CONFIDENCE_PORT,
     ),
 )
@@ -391,7 +336,7 @@ class TargetInSonarRange(NaoLeaf):
     sonars under ``sonar_m`` (both see the body in front, not a chair to one side) is taken as
     having arrived, a few centimetres before the reflex would fire
     and push the robot away from its goal. FAILURE otherwise (also without a target or an
-    estimate).
+    estimate). Floor distances go through TreeContext.calibration (RuntimeError without one).
     """
 
     def update(self) -> Status:
@@ -407,11 +352,7 @@ class TargetInSonarRange(NaoLeaf):
         if not math.isfinite(o_p):
             self.feedback_message = "no orientation"
             return Status.FAILURE
-        calibration = self.context.params.get(CALIBRATION_PARAM)
-        if calibration is not None:
-            d = floor_distance(xy, target.position, calibration)
-        else:
-            d = float(np.hypot(*(xy - target.position))) / self.port("px_per_m")
+        d = self.context.require_calibration(self.name).floor_distance(xy, target.position)
         dx, dy = (float(v) for v in (np.asarray(target.position, float) - xy))
         bearing = abs(float(wrap_angle(image_angle(dx, dy) - o_p)))
         sonar = float(np.mean(np.asarray(obs.sonar_m, dtype=float)))
