@@ -21,7 +21,9 @@ import numpy as np
 import py_trees
 
 from nao_bt.bt.blackboard import RunLoopIO
+from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
+from nao_bt.geometry import CeilingCameraModel
 from nao_bt.model.config import GWRConfig, MapConfig
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import TREES_DIR
@@ -40,6 +42,10 @@ def walk(rng: np.random.Generator, n: int) -> np.ndarray:
     return np.array(out[:n])
 
 
+#: The tree's context: the home world's fish-eye ceiling camera (about 114 px/rad, 2.7 m up).
+CONTEXT = TreeContext(calibration=CeilingCameraModel("fisheye", 114.0, (159.5, 119.5), 2.7))
+
+
 def one(xy: np.ndarray) -> Hypotheses:
     return Hypotheses(np.asarray(xy, float).reshape(1, 2), np.ones(1), 1.0)
 
@@ -49,7 +55,7 @@ def bench_ticks(smap: SensorimotorMap, ticks: int, rng: np.random.Generator) -> 
     py_trees.blackboard.Blackboard.clear()
     io = RunLoopIO()
     io.reset(smap)
-    tree = load_tree(TREES_DIR / "go_to_person.xml", main_tree="GoToPerson")
+    tree = load_tree(TREES_DIR / "go_to_person.xml", CONTEXT, main_tree="GoToPerson")
     pos = smap.graph.positions()
     robot = pos[rng.integers(len(pos))].copy()
     person = pos[rng.integers(len(pos))].copy()
@@ -66,7 +72,7 @@ def bench_ticks(smap: SensorimotorMap, ticks: int, rng: np.random.Generator) -> 
         angle += 0.06 * cmd.theta
         robot += 0.5 * cmd.x * np.array([math.sin(angle), math.cos(angle)])
         if tree.root.status != py_trees.common.Status.RUNNING:
-            tree = load_tree(TREES_DIR / "go_to_person.xml", main_tree="GoToPerson")
+            tree = load_tree(TREES_DIR / "go_to_person.xml", CONTEXT, main_tree="GoToPerson")
             person = pos[rng.integers(len(pos))].copy()
     return times
 
