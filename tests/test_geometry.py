@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import ast
 import math
 
 import numpy as np
 import pytest
 
+from nao_bt import geometry
 from nao_bt.geometry import CeilingCameraModel, lens_angle, lens_radius
 
 H = 2.7  # camera height [m]
@@ -203,3 +205,11 @@ def test_pinhole_source_marks_rays_beyond_the_render() -> None:
     far = math.hypot(0 - C[0], 0 - C[1]) / FISH.focal  # the corner, about 88 deg off axis
     assert far > math.radians(40.0) and mx[0, 0] == -10.0 and my[0, 0] == -10.0
 
+
+
+def test_geometry_imports_only_numpy_and_the_shared_conventions() -> None:
+    """nao_bt.geometry imports only numpy, the standard library's math and dataclasses, and nao_bt's shared modules."""
+    tree = ast.parse(open(geometry.__file__).read())
+    names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    names |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    assert names <= {"__future__", "math", "dataclasses", "numpy", "nao_bt.errors", "nao_bt.conventions"}
