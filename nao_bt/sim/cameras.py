@@ -150,7 +150,7 @@ class CeilingCamera:
 
     Pixel coordinates put the centre of pixel (column i, row j) at (i, j); the optical axis is at
     ((w-1)/2, (h-1)/2) for the fish-eye and at (w/2, h/2 - 1) for the pinhole (where the TinyRenderer
-    puts it). The projection is ``model`` (nao_bt.geometry.CeilingCameraModel): a point at angle
+    puts it). The projection is ``camera_model`` (nao_bt.geometry.CeilingCameraModel): a point at angle
     theta from the axis maps to the radius r = f * theta (fisheye) or r = f * tan(theta) (pinhole).
 
     The fish-eye image is made by rendering a wide pinhole view once per frame and remapping it with
@@ -161,7 +161,7 @@ class CeilingCamera:
         room_size: (W, D) of the room, [m].
         position: camera position, shape (3,), [m].
         focal: f of the output model, [px/rad] (fisheye) or [px] (pinhole).
-        model: the image's projection (lens model, focal, optical axis, height).
+        camera_model: the image's projection (lens model, focal, optical axis, height).
         fov_deg: horizontal field of view of the output image, [deg].
         floor_visible: True when the whole room floor lies inside the image.
         period: time between frames, [s].
@@ -196,8 +196,8 @@ class CeilingCamera:
             self.focal = (self._w / 2.0) / float(lens_radius(config.model, half))
         half_w = (self._w / 2.0) / self.focal
         self.fov_deg = math.degrees(2.0 * float(lens_angle(config.model, half_w)))
-        self.model = CeilingCameraModel(config.model, float(self.focal), (float(self._c[0]), float(self._c[1])),
-                                        float(config.height))
+        centre = (float(self._c[0]), float(self._c[1]))
+        self.camera_model = CeilingCameraModel(config.model, float(self.focal), centre, float(config.height))
         uv = self.floor_to_pixel(self._floor_border())
         self.floor_visible = bool(
             np.all((uv[:, 0] >= -0.5) & (uv[:, 0] <= self._w - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] <= self._h - 0.5))
@@ -249,7 +249,7 @@ class CeilingCamera:
         Returns:
             Pixel positions (x right, y down), shape (n, 2), [px].
         """
-        return self.model.floor_to_pixel(xy, z)
+        return self.camera_model.floor_to_pixel(xy, z)
 
     def pixel_to_floor(self, uv: np.ndarray, z: float = 0.0) -> np.ndarray:
         """World point on the plane at height z seen at the given pixels (exact inverse of floor_to_pixel).
@@ -261,7 +261,7 @@ class CeilingCamera:
         Returns:
             World positions, shape (n, 2), [m]; nan for fish-eye pixels 90 deg or more off axis.
         """
-        return self.model.pixel_to_floor(uv, z)
+        return self.camera_model.pixel_to_floor(uv, z)
 
     def _setup_fisheye(self) -> None:
         fp = float(self.config.render_px_per_rad)
@@ -274,8 +274,8 @@ class CeilingCamera:
         self._render_c = np.array([(wr - 1) / 2.0 + _TINY_OFFSET[0], (hr - 1) / 2.0 + _TINY_OFFSET[1]])
         vfov = math.degrees(2.0 * float(lens_angle(PINHOLE, (hr / 2.0) / fp)))
         self._proj = p.computeProjectionMatrixFOV(vfov, wr / hr, self.config.near, self.config.far)
-        mx, my = self.model.pinhole_source((self._w, self._h), fp, (float(self._render_c[0]), float(self._render_c[1])),
-                                           _MAX_PINHOLE_THETA)
+        render_c = (float(self._render_c[0]), float(self._render_c[1]))
+        mx, my = self.camera_model.pinhole_source((self._w, self._h), fp, render_c, _MAX_PINHOLE_THETA)
         self._maps = cv2.convertMaps(mx.astype(np.float32), my.astype(np.float32), cv2.CV_16SC2)
 
     @property
