@@ -128,19 +128,21 @@ class SteerToPerson(NaoLeaf):
 
     RUNNING while the robot and the person are confidently tracked and the person is within
     ``max_distance_m`` (floor distances through TreeContext.calibration: RuntimeError without
-    one). It walks at the person when the straight line to them lies on the map (within ``corridor_px`` of connections of weight at least ``min_weight``), otherwise at the
-    neuron with the most spread reward (Eqs. 29-33 from the person target's r(0)) among those to
-    which the line lies on the map (the map leads round furniture: a pure-pursuit lookahead on
-    the map's graph); FAILURE when there is none. It turns at ``turn_gain`` times the bearing
-    error, clipped to the full moveToward turn (conventions.MOVE_TOWARD_FULL_TURN_RATE, 0.6 rad/s,
+    one). It walks at the person when the straight line to them lies on the map (within
+    ``corridor_px`` of connections of weight at least ``min_weight``), otherwise at the neuron
+    with the most spread reward (Eqs. 29-33 from the person target's r(0)) among those to which
+    the line lies on the map (the map leads round furniture: a pure-pursuit lookahead on the
+    map's graph); FAILURE when there is none. It turns at ``turn_gain`` times the bearing error,
+    clipped to the full moveToward turn (conventions.MOVE_TOWARD_FULL_TURN_RATE, 0.6 rad/s,
     where Eq. 26's c_o = 0.3 gives 0.18 rad/s), and walks forward at ``speed`` times
-    cos(bearing) unless the bearing exceeds ``turn_in_place``; after a pre-emption during which the robot turned (the reflex, seen in the
-    odometry) an on-the-spot turn keeps that side for ``follow_reflex_seconds``, as NavigateDNF
-    does. When the sonars see something nearer than the person (mean under ``blocked_sonar_m``
-    and at least ``blocked_margin_m`` nearer than the person's estimate), it walks straight back
-    at ``backout_speed`` for ``handover_seconds`` (with ``backout_speed`` 0 it fails for that long
-    instead and the reflex and NavigateDNF take over). It writes no Plan, so the reflex lowers no
-    connection for a walk the DNF did not plan.
+    cos(bearing) unless the bearing exceeds ``turn_in_place``; after a pre-emption during which
+    the robot turned (the reflex, seen in the odometry) an on-the-spot turn keeps that side for
+    ``follow_reflex_seconds``, as NavigateDNF does. When the sonars see something nearer than
+    the person (mean under ``blocked_sonar_m`` and at least ``blocked_margin_m`` nearer than the
+    person's estimate), it walks straight back at ``backout_speed`` for ``handover_seconds``
+    (with ``backout_speed`` 0 it fails for that long instead and the reflex and NavigateDNF take
+    over). It writes no Plan, so the reflex lowers no connection for a walk the DNF did not
+    plan.
 
     Attributes:
         blocked_until: simulated time until which it backs out (or hands over), [s].
