@@ -199,7 +199,8 @@ class CeilingCameraModel:
         q = (uv - c) / self.focal
         r = np.hypot(q[..., 0], q[..., 1])[..., None]
         theta = np.minimum(lens_angle(self.model, r), HEIGHT_SHIFT_MAX_ANGLE)
-        # rho = depth_from tan(theta); the moved point is seen at atan(rho / depth_to)
+        # rho = depth_from tan(theta); the moved point is seen at atan(rho / depth_to). (unit_offsets writes the
+        # same angle as atan2(rho, depth); the two differ in the last bit, and each keeps its callers' results.)
         r_new = lens_radius(self.model, np.arctan(depth_from * np.tan(theta) / depth_to))
         scale = _radial_scale(r_new, r, depth_from / depth_to)
         return c + self.focal * q * scale
