@@ -235,14 +235,14 @@ def test_trajectories_keep_truth_and_estimate_apart(tiny_robot: RobotModel) -> N
 
 
 def test_vizframe_rejects_edges_to_missing_neurons() -> None:
-    """An edge naming neuron 4 of a 4-neuron map raises ConfigError naming map_edges."""
-    with pytest.raises(ConfigError, match="map_edges"):
+    """An edge naming neuron 4 of a 4-neuron map raises ValueError naming map_edges."""
+    with pytest.raises(ValueError, match="map_edges"):
         square_map(map_edges=np.array([[0, 4]]), map_weights=np.array([1.0]))
 
 
 def test_vizframe_rejects_a_dnf_of_the_wrong_size() -> None:
-    """A DNF of 35 activations raises ConfigError naming dnf_u."""
-    with pytest.raises(ConfigError, match="dnf_u"):
+    """A DNF of 35 activations raises ValueError naming dnf_u."""
+    with pytest.raises(ValueError, match="dnf_u"):
         square_map(dnf_u=np.zeros(35))
 
 

@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nao_bt.errors import ConfigError
 
 #: Number of DNF neurons; neuron k codes the image angle 10 k degrees (docs/interfaces.md).
 DNF_SIZE: int = 36
@@ -48,7 +47,7 @@ def place_on_floor(positions_px: np.ndarray, to_floor: Callable[[np.ndarray], np
                 continue
             arr = np.asarray(v)
             if len(arr) != len(mask):
-                raise ConfigError(f"place_on_floor: a {what} array has {len(arr)} entries, expected {len(mask)}")
+                raise ValueError(f"place_on_floor: a {what} array has {len(arr)} entries, expected {len(mask)}")
             out.append(arr[mask])
         return out
 
@@ -60,7 +59,7 @@ def place_on_floor(positions_px: np.ndarray, to_floor: Callable[[np.ndarray], np
 
 
 def _array(name: str, value: object, ndim: int, cols: int | None = None, dtype: type = float) -> np.ndarray | None:
-    """A checked copy of an optional array field; raises ConfigError naming the field."""
+    """A checked copy of an optional array field; raises ValueError naming the field."""
     if value is None:
         return None
     arr = np.array(value, dtype=dtype, copy=True)
@@ -68,19 +67,19 @@ def _array(name: str, value: object, ndim: int, cols: int | None = None, dtype: 
         arr = arr.reshape(0, cols or 0)
     if arr.ndim != ndim or (cols is not None and arr.shape[1] != cols):
         want = f"({'n, ' + str(cols) if ndim == 2 else 'n'})"
-        raise ConfigError(f"VizFrame.{name}: expected shape {want}, got {arr.shape}")
+        raise ValueError(f"VizFrame.{name}: expected shape {want}, got {arr.shape}")
     if dtype is float and not np.all(np.isfinite(arr)):
-        raise ConfigError(f"VizFrame.{name}: contains NaN or infinite values")
+        raise ValueError(f"VizFrame.{name}: contains NaN or infinite values")
     return arr
 
 
 def _pose(name: str, value: object, min_len: int) -> tuple[float, ...] | None:
-    """A checked tuple of floats (x, y[, yaw]); raises ConfigError naming the field."""
+    """A checked tuple of floats (x, y[, yaw]); raises ValueError naming the field."""
     if value is None:
         return None
     arr = np.asarray(value, dtype=float).ravel()
     if arr.size < min_len or arr.size > 3 or not np.all(np.isfinite(arr)):
-        raise ConfigError(f"VizFrame.{name}: expected {min_len}..3 finite numbers (x, y[, yaw]), got {value!r}")
+        raise ValueError(f"VizFrame.{name}: expected {min_len}..3 finite numbers (x, y[, yaw]), got {value!r}")
     return tuple(float(v) for v in arr)
 
 
@@ -141,7 +140,7 @@ class VizFrame:
     def __post_init__(self) -> None:
         put = object.__setattr__
         if not np.isfinite(self.t):
-            raise ConfigError(f"VizFrame.t: expected a finite time, got {self.t!r}")
+            raise ValueError(f"VizFrame.t: expected a finite time, got {self.t!r}")
         put(self, "t", float(self.t))
         put(self, "robot_pose", _pose("robot_pose", self.robot_pose, 3))
         put(self, "person_pose", _pose("person_pose", self.person_pose, 2))
@@ -159,29 +158,29 @@ class VizFrame:
         self._check_consistency()
 
     def _check_consistency(self) -> None:
-        """Raise ConfigError when array lengths disagree with each other."""
+        """Raise ValueError when array lengths disagree with each other."""
         m = 0 if self.map_nodes_xy is None else len(self.map_nodes_xy)
         if self.map_edges is not None and len(self.map_edges):
             if self.map_nodes_xy is None or self.map_edges.min() < 0 or self.map_edges.max() >= m:
-                raise ConfigError(f"VizFrame.map_edges: indices must lie in [0, {m}) (map_nodes_xy has {m} rows)")
+                raise ValueError(f"VizFrame.map_edges: indices must lie in [0, {m}) (map_nodes_xy has {m} rows)")
         if self.map_weights is not None and (self.map_edges is None or len(self.map_weights) != len(self.map_edges)):
-            raise ConfigError("VizFrame.map_weights: expected one weight per row of map_edges")
+            raise ValueError("VizFrame.map_weights: expected one weight per row of map_edges")
         if self.reward is not None and len(self.reward) != m:
-            raise ConfigError(f"VizFrame.reward: expected {m} values (one per neuron), got {len(self.reward)}")
+            raise ValueError(f"VizFrame.reward: expected {m} values (one per neuron), got {len(self.reward)}")
         if self.targets is not None and len(self.targets) and (self.targets.min() < 0 or self.targets.max() >= m):
-            raise ConfigError(f"VizFrame.targets: indices must lie in [0, {m})")
+            raise ValueError(f"VizFrame.targets: indices must lie in [0, {m})")
         for hyps, weights in (("robot_hyps", "robot_hyp_weights"), ("person_hyps", "person_hyp_weights")):
             h, w = getattr(self, hyps), getattr(self, weights)
             if w is not None and (h is None or len(w) != len(h)):
-                raise ConfigError(f"VizFrame.{weights}: expected one weight per row of {hyps}")
+                raise ValueError(f"VizFrame.{weights}: expected one weight per row of {hyps}")
         if self.dnf_u is not None and len(self.dnf_u) != DNF_SIZE:
-            raise ConfigError(f"VizFrame.dnf_u: expected {DNF_SIZE} activations, got {len(self.dnf_u)}")
+            raise ValueError(f"VizFrame.dnf_u: expected {DNF_SIZE} activations, got {len(self.dnf_u)}")
         if self.sonar_m is not None and len(self.sonar_m) != 2:
-            raise ConfigError(f"VizFrame.sonar_m: expected 2 distances (left, right), got {len(self.sonar_m)}")
+            raise ValueError(f"VizFrame.sonar_m: expected 2 distances (left, right), got {len(self.sonar_m)}")
         for name in ("desired_heading", "robot_heading_estimate"):
             value = getattr(self, name)
             if value is not None and not np.isfinite(value):
-                raise ConfigError(f"VizFrame.{name}: expected a finite yaw or None")
+                raise ValueError(f"VizFrame.{name}: expected a finite yaw or None")
 
     def __repr__(self) -> str:
         m = 0 if self.map_nodes_xy is None else len(self.map_nodes_xy)

@@ -72,7 +72,7 @@ class Viewer:
     def update(self, frame: VizFrame) -> None:
         """Draw one tick (skipped, except for the trajectories, while the server is behind)."""
         if self._closed:
-            raise ConfigError("viewer: update() after close()")
+            raise RuntimeError("viewer: update() after close()")
         self._last = frame
         if self.canvas.busy:
             self.skipped += 1
