@@ -10,7 +10,6 @@ import math
 import os
 import shutil
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from datetime import datetime
@@ -20,8 +19,10 @@ from typing import Any
 import numpy as np
 
 from nao_bt.cli.common import run_main
+from nao_bt.cli.signals import deferred_stop, exit_code
 from nao_bt.errors import ConfigError
-from nao_bt.io import atomic_write_text
+from nao_bt.experiment.stop import StopFlag
+from nao_bt.io import OutputLock, atomic_write_text, make_stage, remove_stale
 
 TASKS: tuple[str, ...] = ("protocol", "learn_map", "explore", "go_to_person", "follow_person", "find_object",
                           "fetch_object", "narrow_path")
@@ -94,6 +95,13 @@ class Progress:
         self.last = -1.0
 
     def __call__(self, session: Any) -> None:
+        try:
+            self._update(session)
+        except OSError:  # the terminal went away (SIGHUP): keep running, stop drawing
+            self.bar = None
+            _quiet()
+
+    def _update(self, session: Any) -> None:
         if session.phase != self.phase:
             if self.bar is not None:
                 self.bar.close()
@@ -112,7 +120,10 @@ class Progress:
 
     def close(self) -> None:
         if self.bar is not None:
-            self.bar.close()
+            try:
+                self.bar.close()
+            except OSError:
+                _quiet()
 
 
 def _command_line(args: argparse.Namespace) -> dict[str, Any]:
@@ -177,41 +188,126 @@ def _json_default(o: Any) -> Any:
     return repr(o)
 
 
-def _finish(stage: Path, out: Path, complete: bool) -> Path:
-    """Move the staged results into place without ever overwriting a complete earlier run with a partial one."""
+def _open_stage(out: Path) -> tuple[Path, OutputLock]:
+    """Clean up after killed runs, take the lock on ``out`` and create the hidden stage beside it.
+
+    Stale stages and temporary files of dead processes in ``out``'s parent are removed first;
+    ``out`` itself is not created (it appears only when the results move into place).
+
+    Raises:
+        ConfigError: ``out`` is not a folder, or another live run is writing into it.
+    """
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: exists and is not a folder")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale(out.parent)
+    lock = OutputLock(out)
+    if not lock.acquire():
+        who = f" (pid {lock.holder})" if lock.holder else ""
+        raise ConfigError(f"--out {out}: another run{who} is writing into this folder; choose another --out")
+    try:
+        return make_stage(out), lock
+    except BaseException:
+        lock.release()
+        raise
+
+
+def _move_aside(src: Path, out: Path, label: str, when: float) -> Path:
+    """Rename ``src`` to the new folder ``OUT-LABEL-YYYYmmdd-HHMMSS`` (``-2``, ``-3``, ... if taken).
+
+    Args:
+        src: the folder to move.
+        out: the results folder whose name the new one extends.
+        label: "interrupted" or "previous".
+        when: the time in the name, [s] since the epoch.
+    """
+    base = f"{out.name}-{label}-{datetime.fromtimestamp(when).strftime('%Y%m%d-%H%M%S')}"
+    for k in range(1, 10_000):
+        dest = out.with_name(base if k == 1 else f"{base}-{k}")
+        try:
+            dest.mkdir()  # claims the name; renaming onto one's own empty folder is atomic
+        except FileExistsError:
+            continue
+        os.replace(src, dest)
+        return dest
+    raise RuntimeError(f"no free name for {base} in {out.parent}")
+
+
+def _finish(stage: Path, out: Path, complete: bool) -> tuple[Path, Path | None]:
+    """Move the staged results into place; no earlier run in ``out`` is ever overwritten or lost.
+
+    Partial results go into an empty (or missing) ``out``, else beside it as OUT-interrupted-<now>.
+    Complete results become ``out``; an earlier run there is first renamed to OUT-previous-<the
+    time it was written>.
+
+    Returns:
+        (where the results are, where the earlier run was moved or None).
+    """
+    kept = None
     if out.exists() and any(out.iterdir()):
         if not complete:
-            dest = out.with_name(out.name + "-interrupted-" + datetime.now().strftime("%Y%m%d-%H%M%S"))
-            os.replace(stage, dest)
-            return dest
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-        os.replace(out, old / "run")
-        os.replace(stage, out)
-        shutil.rmtree(old, ignore_errors=True)
-        return out
-    if out.exists():
-        out.rmdir()
-    os.replace(stage, out)
-    return out
+            return _move_aside(stage, out, "interrupted", time.time()), None
+        marker = out / "metrics.json"
+        kept = _move_aside(out, out, "previous", (marker if marker.exists() else out).stat().st_mtime)
+    os.replace(stage, out)  # onto a missing or empty folder: atomic
+    return out, kept
+
+
+def _quiet() -> None:
+    """Send stdout and stderr to /dev/null: the terminal went away and the run is finishing without it."""
+    null = os.open(os.devnull, os.O_WRONLY)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+        try:
+            os.dup2(null, stream.fileno())
+        except (OSError, ValueError):
+            pass
+    os.close(null)
+
+
+def _report(text: str, err: bool = False) -> None:
+    """Print ``text`` (a closed terminal after SIGHUP is no error: the results are written already)."""
+    try:
+        print(text, file=sys.stderr if err else sys.stdout, flush=True)
+    except OSError:
+        _quiet()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the protocol or one task; see parse_args."""
-    args = parse_args(argv)
-    world_cfg, smap, query = _check_inputs(args)
+    """Run the protocol or one task; see parse_args.
 
+    SIGINT, SIGTERM and SIGHUP stop the run at the next tick and keep what was measured (exit
+    128 + the signal: 130, 143, 129); a second signal does not cut the writing short.
+    """
+    args = parse_args(argv)
+    stop = StopFlag()
+    with deferred_stop(stop):
+        return _main(args, stop)
+
+
+def _main(args: argparse.Namespace, stop: StopFlag) -> int:
+    """The run (signals already deferred to ``stop``)."""
+    world_cfg, smap, query = _check_inputs(args)
+    stop.check()  # a signal while checking the inputs: nothing was created
+    out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = out.resolve()
+    stage, lock = _open_stage(out)
+    try:
+        return _run(args, world_cfg, smap, query, out, stage, stop)
+    finally:
+        lock.release()
+
+
+def _run(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, out: Path, stage: Path,
+         stop: StopFlag) -> int:
+    """Run into ``stage`` and move the results to ``out`` (see _finish); returns the exit code."""
     from nao_bt.experiment.protocol import Protocol, ProtocolConfig
     from nao_bt.experiment.run_config import run_config
     from nao_bt.experiment.session import Session
     from nao_bt.sim.world import World
-
-    out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = out.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
-    umask = os.umask(0)
-    os.umask(umask)
-    stage.chmod(0o777 & ~umask)  # mkdtemp makes it 0700; the results folder gets the usual permissions
 
     pcfg = ProtocolConfig()
     if args.quick:
@@ -232,6 +328,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             viewer = RunViewer(world, live=args.viz, record=args.record)
         session = Session(world, seed=args.seed, sensorimotor_map=smap, viewer=viewer,
                           realtime=args.realtime or (args.viz and not args.fast))
+        session.stop = stop  # a signal ends the run at the next tick boundary, like Ctrl-C
         progress = Progress()
         protocol = Protocol(session, pcfg, on_tick=progress)
         complete = True
@@ -242,7 +339,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 label = args.query_image.stem if args.query_image is not None else "query"
                 protocol.run_task(args.task, query_image=query, max_time=args.time, query_label=label)
             complete = not protocol.result.interrupted
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:  # also StopRequested (a signal), raised between two ticks
             complete = False
         finally:
             progress.close()
@@ -266,18 +363,23 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f"could not finish the viewer: {exc}", file=sys.stderr)
         world.close()
         if any(stage.iterdir()):
-            dest = _finish(stage, out, complete=False)
-            print(f"partial results in {dest}", file=sys.stderr)
+            dest, _ = _finish(stage, out, complete=False)
+            _report(f"partial results in {dest}", err=True)
         else:
             shutil.rmtree(stage, ignore_errors=True)
         raise
     world.close()
-    dest = _finish(stage, out, complete)
-    print(_summary_table(metrics))
+    dest, kept = _finish(stage, out, complete)
+    _report(_summary_table(metrics))
     if session.realtime:
-        print(f"\nrealtime: {session.pacer.late} of {session.pacer.ticks} ticks late "
-              f"(missed their {1000 * session.pacer.period:.0f} ms slot)")
-    print(f"\nwall time {time.perf_counter() - wall0:.0f} s for {world.t:.0f} s simulated; results in {dest}")
+        _report(f"\nrealtime: {session.pacer.late} of {session.pacer.ticks} ticks late "
+                f"(missed their {1000 * session.pacer.period:.0f} ms slot)")
+    if kept is not None:
+        _report(f"\nthe earlier run in {out} is kept in {kept}")
+    _report(f"\nwall time {time.perf_counter() - wall0:.0f} s for {world.t:.0f} s simulated; results in {dest}"
+            + ("" if complete else " (interrupted: partial results)"))
+    if stop.signum is not None:
+        return exit_code(stop.signum)
     return 0 if complete else 130
 
 

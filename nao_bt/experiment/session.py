@@ -14,6 +14,7 @@ from py_trees.common import Status
 from nao_bt.bt.blackboard import RunLoopIO
 from nao_bt.conventions import image_angle_to_yaw
 from nao_bt.experiment.pacing import Pacer
+from nao_bt.experiment.stop import StopFlag
 from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.features import FeatureConfig, FeatureExtractor
 from nao_bt.perception.tracker import CeilingTracker, TrackerConfig, TrackEstimate
@@ -77,6 +78,7 @@ class Session:
         pacer: the wall-clock schedule of the ticks with ``realtime`` (its ``late`` counts missed slots).
         rng: the experimenter's random stream (random start poses).
         phase: label of the phase now running (for the log).
+        stop: a stop request checked before every tick (a signal: the tick raises StopRequested), or None.
     """
 
     def __init__(self, world: World, seed: int, sensorimotor_map: Any = None,
@@ -109,6 +111,7 @@ class Session:
         self.estimate: TrackEstimate | None = None
         self.observation: Observation | None = None
         self.on_request: Callable[[dict[str, Any]], None] | None = None
+        self.stop: StopFlag | None = None
 
     def __repr__(self) -> str:
         return f"Session(t={self.world.t:.1f} s, phase={self.phase!r}, rows={len(self.log.rows)})"
@@ -137,7 +140,12 @@ class Session:
 
         Returns:
             The root's status after the tick, or None without a tree.
+
+        Raises:
+            StopRequested: before stepping, if ``stop`` holds a request (the last tick is complete).
         """
+        if self.stop is not None:
+            self.stop.check()
         if command is not None:
             self.command = command
         obs = self.world.tick(self.command)
