@@ -14,7 +14,9 @@ import numpy as np
 from tqdm import tqdm
 
 from nao_bt.cli.common import run_main
+from nao_bt.cli.signals import interrupting
 from nao_bt.errors import ConfigError, TrajectoryError
+from nao_bt.io import remove_stale
 from nao_bt.model.config import MapConfig
 from nao_bt.model.persistence import save_map
 from nao_bt.model.sensorimotor_map import SensorimotorMap
@@ -131,11 +133,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise ConfigError(f"--metres-per-pixel: expected a positive number, got {args.metres_per_pixel}")
     if not (math.isfinite(args.max_gap) and args.max_gap > 0):
         raise ConfigError(f"--max-gap: expected a positive number of seconds, got {args.max_gap}")
-    t, xy = read_trajectory(args.trajectory)
-    if args.metres_per_pixel is not None:
-        xy = xy / args.metres_per_pixel
-    smap, dt = learn_map(t, xy, args.max_gap, progress=not args.no_progress)
-    save_map(out, smap)
+    remove_stale(out.parent, name=out.name)  # temporaries of earlier, killed saves of this map
+    with interrupting():  # SIGTERM/SIGHUP end it like Ctrl-C: no map written, no temporary left (exit 143/129)
+        t, xy = read_trajectory(args.trajectory)
+        if args.metres_per_pixel is not None:
+            xy = xy / args.metres_per_pixel
+        smap, dt = learn_map(t, xy, args.max_gap, progress=not args.no_progress)
+        save_map(out, smap)
     rate = len(t) / dt if dt > 0 else math.inf
     print(f"nodes {smap.n_neurons}  edges {smap.n_edges}  samples {len(t)}  "
           f"learning {rate:,.0f} samples/s  -> {out}")
