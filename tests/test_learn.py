@@ -123,3 +123,51 @@ def test_command_line_module_exits_2_without_traceback(tmp_path):
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "error:" in proc.stderr
     assert not (tmp_path / "m.npz").exists()
+
+
+#: python -c: nao_bt.learn with a save that stalls in fsync (prints "saving" first), argv from the command line.
+SLOW_SAVE = ("import os, sys, time\n"
+             "def slow(fd):\n"
+             "    print('saving', flush=True)\n"
+             "    time.sleep(60)\n"
+             "os.fsync = slow\n"
+             "from nao_bt.cli.learn import cli\n"
+             "sys.argv = ['nao_bt.learn', *sys.argv[1:]]\n"
+             "cli()\n")
+
+
+def start_slow_save(csv, out) -> subprocess.Popen:
+    """Start nao_bt.learn whose map save stalls after writing its temporary; return once it stalls."""
+    p = subprocess.Popen([sys.executable, "-c", SLOW_SAVE, str(csv), "--out", str(out), "--no-progress"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert p.stdout is not None and p.stdout.readline() == "saving\n"
+    return p
+
+
+def temporaries(folder) -> list[str]:
+    """The hidden temporary files in ``folder``."""
+    return [p.name for p in folder.iterdir() if p.name.startswith(".") and p.name.endswith(".tmp")]
+
+
+def test_kill_9_during_a_save_keeps_the_old_map_and_the_next_save_removes_the_temporary(tmp_path, walk):
+    """SIGKILL mid-save leaves the old map whole and a temporary, which the next nao_bt.learn removes."""
+    write_csv(tmp_path / "walk.csv", walk[:300])
+    out = tmp_path / "map.npz"
+    assert run([tmp_path / "walk.csv", "--out", out, "--no-progress"]) == 0
+    before = out.read_bytes()
+    p = start_slow_save(tmp_path / "walk.csv", out)
+    p.kill()
+    p.communicate(timeout=30)
+    assert out.read_bytes() == before and len(temporaries(tmp_path)) == 1
+    assert run([tmp_path / "walk.csv", "--out", out, "--no-progress"]) == 0
+    assert temporaries(tmp_path) == [] and load_map(out).n_neurons > 0
+
+
+def test_sigterm_during_a_save_exits_143_and_leaves_no_temporary(tmp_path, walk):
+    """SIGTERM mid-save ends nao_bt.learn like Ctrl-C: exit 143, no map and no temporary file."""
+    write_csv(tmp_path / "walk.csv", walk[:300])
+    p = start_slow_save(tmp_path / "walk.csv", tmp_path / "map.npz")
+    p.terminate()
+    _, err = p.communicate(timeout=30)
+    assert p.returncode == 143 and "Traceback" not in err
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["walk.csv"]

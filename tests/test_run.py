@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from nao_bt.paths import HOME_WORLD, ROOT
 
 
@@ -67,3 +69,76 @@ def test_metrics_record_the_full_configuration(tmp_path: Path) -> None:
     assert {"trees/learn_map.xml", "trees/go_to_person.xml"} <= set(cfg["trees"])
     assert metrics["pacing"]["late_ticks"] == 0 and metrics["pacing"]["realtime"] is False
     assert "map" in metrics and "trials" in metrics  # the earlier fields stay
+
+
+def fake_run(folder: Path, label: str) -> Path:
+    """A folder holding a run's metrics.json that says which run it is."""
+    folder.mkdir()
+    (folder / "metrics.json").write_text(json.dumps({"run": label}))
+    return folder
+
+
+def run_label(folder: Path) -> str:
+    """Which fake run a folder holds."""
+    return json.loads((folder / "metrics.json").read_text())["run"]
+
+
+def test_partial_results_go_beside_an_earlier_run(tmp_path: Path) -> None:
+    """An interrupted run into an --out holding a run lands in OUT-interrupted-*, the earlier run untouched."""
+    from nao_bt.cli.run import _finish
+
+    out = fake_run(tmp_path / "out", "A")
+    dest, kept = _finish(fake_run(tmp_path / ".stage", "B"), out, complete=False)
+    assert run_label(out) == "A" and kept is None
+    assert dest.parent == tmp_path and dest.name.startswith("out-interrupted-") and run_label(dest) == "B"
+
+
+def test_complete_run_keeps_the_earlier_one_as_previous(tmp_path: Path) -> None:
+    """A complete run into an --out holding a run becomes --out; the earlier run moves to OUT-previous-*."""
+    from nao_bt.cli.run import _finish
+
+    out = fake_run(tmp_path / "out", "A")
+    dest, kept = _finish(fake_run(tmp_path / ".stage", "B"), out, complete=True)
+    assert dest == out and run_label(out) == "B"
+    assert kept is not None and kept.name.startswith("out-previous-") and run_label(kept) == "A"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out", kept.name])
+
+
+def test_runs_moved_aside_in_the_same_second_get_distinct_names(tmp_path: Path) -> None:
+    """Three interrupted runs in a row into one --out each get their own OUT-interrupted-* folder."""
+    from nao_bt.cli.run import _finish
+
+    out = fake_run(tmp_path / "out", "A")
+    dests = [_finish(fake_run(tmp_path / f".stage{k}", f"B{k}"), out, complete=False)[0] for k in range(3)]
+    assert len(set(dests)) == 3 and sorted(run_label(d) for d in dests) == ["B0", "B1", "B2"]
+
+
+def test_results_fill_an_empty_out(tmp_path: Path) -> None:
+    """Partial results go into an existing empty --out itself, not beside it."""
+    from nao_bt.cli.run import _finish
+
+    (tmp_path / "out").mkdir()
+    dest, kept = _finish(fake_run(tmp_path / ".stage", "B"), tmp_path / "out", complete=False)
+    assert dest == tmp_path / "out" and run_label(dest) == "B" and kept is None
+
+
+def test_out_that_is_a_file_is_refused_before_anything_is_created(tmp_path: Path) -> None:
+    """An --out naming a regular file is a ConfigError, and no stage or lock appears beside it."""
+    from nao_bt.cli.run import _open_stage
+    from nao_bt.errors import ConfigError
+
+    (tmp_path / "out").write_text("a file")
+    with pytest.raises(ConfigError, match="not a folder"):
+        _open_stage(tmp_path / "out")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_a_complete_run_into_a_used_out_keeps_the_earlier_run(tmp_path: Path) -> None:
+    """python -m nao_bt.run into an --out holding a run: exit 0, the new run there, the earlier one in OUT-previous-*."""
+    out = fake_run(tmp_path / "out", "A")
+    r = _run([str(HOME_WORLD), "--task", "learn_map", "--time", "1", "--out", str(out)])
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads((out / "metrics.json").read_text())["complete"] is True
+    (kept,) = tmp_path.glob("out-previous-*")
+    assert run_label(kept) == "A" and str(kept) in r.stdout
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
