@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from nao_bt.cli.common import run_main
-from nao_bt.cli.signals import deferred_stop, exit_code
+from nao_bt.cli.signals import deferred_stop, exit_code, interrupting
 from nao_bt.errors import ConfigError
 from nao_bt.experiment.stop import StopFlag
 from nao_bt.io import OutputLock, atomic_write_text, make_stage, remove_stale
@@ -283,15 +283,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     128 + the signal: 130, 143, 129); a second signal does not cut the writing short.
     """
     args = parse_args(argv)
+    with interrupting():  # a signal while checking the inputs ends the command at once; nothing was created
+        world_cfg, smap, query = _check_inputs(args)
     stop = StopFlag()
     with deferred_stop(stop):
-        return _main(args, stop)
+        return _main(args, world_cfg, smap, query, stop)
 
 
-def _main(args: argparse.Namespace, stop: StopFlag) -> int:
-    """The run (signals already deferred to ``stop``)."""
-    world_cfg, smap, query = _check_inputs(args)
-    stop.check()  # a signal while checking the inputs: nothing was created
+def _main(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, stop: StopFlag) -> int:
+    """Stage, run and finish (signals already deferred to ``stop``); returns the exit code."""
     out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
     out = out.resolve()
     stage, lock = _open_stage(out)
