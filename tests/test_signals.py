@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from nao_bt.cli.signals import deferred_stop, interrupting
-from nao_bt.experiment.stop import StopFlag, StopRequested
+from nao_bt.stop import StopFlag, StopRequested
 from nao_bt.paths import HOME_WORLD, ROOT
 
 

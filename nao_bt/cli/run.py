@@ -21,8 +21,8 @@ import numpy as np
 from nao_bt.cli.common import run_main
 from nao_bt.cli.signals import deferred_stop, exit_code, interrupting
 from nao_bt.errors import ConfigError
-from nao_bt.experiment.stop import StopFlag
 from nao_bt.io import OutputLock, atomic_write_text, make_stage, remove_stale
+from nao_bt.stop import StopFlag
 
 TASKS: tuple[str, ...] = ("protocol", "learn_map", "explore", "go_to_person", "follow_person", "find_object",
                           "fetch_object", "narrow_path")

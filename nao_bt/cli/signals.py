@@ -10,7 +10,7 @@ from contextlib import contextmanager
 from types import FrameType
 from typing import Any
 
-from nao_bt.experiment.stop import StopFlag, StopRequested
+from nao_bt.stop import StopFlag, StopRequested
 
 #: The signals that stop a run the way one Ctrl-C does.
 STOP_SIGNALS: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)

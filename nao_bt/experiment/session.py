@@ -14,11 +14,11 @@ from py_trees.common import Status
 from nao_bt.bt.blackboard import RunLoopIO
 from nao_bt.conventions import image_angle_to_yaw
 from nao_bt.experiment.pacing import Pacer
-from nao_bt.experiment.stop import StopFlag
 from nao_bt.perception.calibration import CeilingCalibration
 from nao_bt.perception.features import FeatureConfig, FeatureExtractor
 from nao_bt.perception.tracker import CeilingTracker, TrackerConfig, TrackEstimate
 from nao_bt.sim.world import World
+from nao_bt.stop import StopFlag
 from nao_bt.types import STOP, Command, Observation
 
 #: Columns of trajectory.csv, in order.
