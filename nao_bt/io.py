@@ -136,7 +136,7 @@ def remove_stale(folder: Path, name: str | None = None) -> list[Path]:
     removed: list[Path] = []
     try:
         entries = list(os.scandir(folder))
-    except (FileNotFoundError, NotADirectoryError):
+    except OSError:  # missing, not a folder, unreadable: nothing to clean
         return removed
     now = time.time()
     for e in entries:
@@ -156,7 +156,11 @@ def remove_stale(folder: Path, name: str | None = None) -> list[Path]:
         m = _LOCK.match(e.name)
         if m and (name is None or m["name"] == name) and e.is_file(follow_symlinks=False):
             lock = OutputLock(Path(folder) / m["name"], attempts=1)
-            if lock.acquire():  # nobody holds it: its holder died
+            try:
+                free = lock.acquire()  # nobody holds it: its holder died
+            except OSError:
+                continue
+            if free:
                 lock.release()
                 removed.append(Path(e.path))
             continue
@@ -164,7 +168,7 @@ def remove_stale(folder: Path, name: str | None = None) -> list[Path]:
         if m and (name is None or m["name"] == name) and e.is_file(follow_symlinks=False):
             try:
                 old = now - e.stat(follow_symlinks=False).st_mtime > LEGACY_TMP_AGE_S
-            except FileNotFoundError:
+            except OSError:
                 continue
             if old:
                 removed += _unlink(e.path)
@@ -172,9 +176,10 @@ def remove_stale(folder: Path, name: str | None = None) -> list[Path]:
 
 
 def _unlink(path: str) -> list[Path]:
+    """Remove one file; [] if it is gone already or may not be removed (cleaning never fails a write)."""
     try:
         os.unlink(path)
-    except FileNotFoundError:
+    except OSError:
         return []
     return [Path(path)]
 

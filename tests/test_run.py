@@ -142,3 +142,13 @@ def test_a_complete_run_into_a_used_out_keeps_the_earlier_run(tmp_path: Path) ->
     (kept,) = tmp_path.glob("out-previous-*")
     assert run_label(kept) == "A" and str(kept) in r.stdout
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_out_inside_a_file_is_one_config_error(tmp_path: Path) -> None:
+    """An --out whose parent is a regular file is a ConfigError naming --out, not an OSError traceback."""
+    from nao_bt.cli.run import _open_stage
+    from nao_bt.errors import ConfigError
+
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ConfigError, match="--out"):
+        _open_stage(tmp_path / "file" / "out")

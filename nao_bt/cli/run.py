@@ -195,21 +195,25 @@ def _open_stage(out: Path) -> tuple[Path, OutputLock]:
     ``out`` itself is not created (it appears only when the results move into place).
 
     Raises:
-        ConfigError: ``out`` is not a folder, or another live run is writing into it.
+        ConfigError: ``out`` is not a folder, its folder cannot be written, or another live run is
+            writing into it.
     """
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    remove_stale(out.parent)
-    lock = OutputLock(out)
-    if not lock.acquire():
-        who = f" (pid {lock.holder})" if lock.holder else ""
-        raise ConfigError(f"--out {out}: another run{who} is writing into this folder; choose another --out")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale(out.parent)
+        lock = OutputLock(out)
+        if not lock.acquire():
+            who = f" (pid {lock.holder})" if lock.holder else ""
+            raise ConfigError(f"--out {out}: another run{who} is writing into this folder; choose another --out")
+    except OSError as exc:
+        raise ConfigError(f"--out {out}: cannot write in {out.parent} ({exc.strerror or exc})") from None
     try:
         return make_stage(out), lock
-    except BaseException:
+    except OSError as exc:
         lock.release()
-        raise
+        raise ConfigError(f"--out {out}: cannot write in {out.parent} ({exc.strerror or exc})") from None
 
 
 def _move_aside(src: Path, out: Path, label: str, when: float) -> Path:
