@@ -99,7 +99,7 @@ class Progress:
             self._update(session)
         except OSError:  # the terminal went away (SIGHUP): keep running, stop drawing
             self.bar = None
-            _quiet()
+            _quiet(sys.stderr)
 
     def _update(self, session: Any) -> None:
         if session.phase != self.phase:
@@ -123,7 +123,7 @@ class Progress:
             try:
                 self.bar.close()
             except OSError:
-                _quiet()
+                _quiet(sys.stderr)
 
 
 def _command_line(args: argparse.Namespace) -> dict[str, Any]:
@@ -257,10 +257,10 @@ def _finish(stage: Path, out: Path, complete: bool) -> tuple[Path, Path | None]:
     return out, kept
 
 
-def _quiet() -> None:
-    """Send stdout and stderr to /dev/null: the terminal went away and the run is finishing without it."""
+def _quiet(*streams: Any) -> None:
+    """Send ``streams`` (default stdout and stderr) to /dev/null: their reader went away (a closed terminal)."""
     null = os.open(os.devnull, os.O_WRONLY)
-    for stream in (sys.stdout, sys.stderr):
+    for stream in streams or (sys.stdout, sys.stderr):
         try:
             stream.flush()
         except (OSError, ValueError):
@@ -274,10 +274,11 @@ def _quiet() -> None:
 
 def _report(text: str, err: bool = False) -> None:
     """Print ``text`` (a closed terminal after SIGHUP is no error: the results are written already)."""
+    stream = sys.stderr if err else sys.stdout
     try:
-        print(text, file=sys.stderr if err else sys.stdout, flush=True)
+        print(text, file=stream, flush=True)
     except OSError:
-        _quiet()
+        _quiet(stream)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
