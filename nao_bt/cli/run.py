@@ -46,10 +46,26 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--quick", action="store_true", help="short protocol (fewer and shorter trials)")
     ap.add_argument("--person-trials", type=int, default=None, help="go_to_person trials (default 5)")
     ap.add_argument("--time", type=float, default=None, help="time budget of a single task, [s] simulated")
+    ap.add_argument("--model-override", default=None, metavar="JSON",
+                    help='MapConfig fields to change for a map learned in this run, as sections of fields, '
+                         'e.g. \'{"planning": {"discount": 0.8}}\' (used by python -m nao_bt.sweep)')
     return ap.parse_args(argv)
 
 
-def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+def model_override(text: str | None) -> tuple[Any, dict[str, Any] | None]:
+    """The MapConfig of --model-override JSON (None: the defaults) and the parsed overrides (None without it)."""
+    if text is None:
+        return None, None
+    from nao_bt.model.config import MapConfig
+
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"--model-override: not valid JSON ({exc})") from None
+    return MapConfig.from_dict(data, where="--model-override"), data
+
+
+def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     """Validate every input before anything runs or is written (bad input: NaoBtError)."""
     from nao_bt.experiment.protocol import tree_path
     from nao_bt.sim.loader import load_world
@@ -79,7 +95,10 @@ def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         raise ConfigError(f"--person-trials: expected a positive integer, got {args.person_trials}")
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
         raise ConfigError(f"--time: expected a positive number of seconds, got {args.time}")
-    return world_cfg, smap, query
+    map_cfg, _ = model_override(args.model_override)
+    if map_cfg is not None and smap is not None:
+        raise ConfigError("--model-override: a map loaded with --map keeps its own configuration; give one of the two")
+    return world_cfg, smap, query, map_cfg
 
 
 class Progress:
@@ -119,7 +138,7 @@ def _command_line(args: argparse.Namespace) -> dict[str, Any]:
     """The command-line values that shape a run (for metrics.json's config; --out and the viewer's are left out)."""
     return {"task": args.task, "seed": args.seed, "quick": args.quick, "person_trials": args.person_trials,
             "time": args.time, "map": args.map, "query_image": args.query_image, "realtime": args.realtime,
-            "viz": args.viz, "fast": args.fast}
+            "viz": args.viz, "fast": args.fast, "model_override": model_override(args.model_override)[1]}
 
 
 def _summary_table(metrics: dict[str, Any]) -> str:
@@ -198,7 +217,7 @@ def _finish(stage: Path, out: Path, complete: bool) -> Path:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the protocol or one task; see parse_args."""
     args = parse_args(argv)
-    world_cfg, smap, query = _check_inputs(args)
+    world_cfg, smap, query, map_cfg = _check_inputs(args)
 
     from nao_bt.experiment.protocol import Protocol, ProtocolConfig
     from nao_bt.experiment.run_config import run_config
@@ -233,7 +252,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         session = Session(world, seed=args.seed, sensorimotor_map=smap, viewer=viewer,
                           realtime=args.realtime or (args.viz and not args.fast))
         progress = Progress()
-        protocol = Protocol(session, pcfg, on_tick=progress)
+        protocol = Protocol(session, pcfg, on_tick=progress, map_config=map_cfg)
         complete = True
         try:
             if args.task == "protocol":

@@ -86,17 +86,19 @@ class Protocol:
         config: durations and counts.
         result: what was measured so far.
         on_tick: progress callback, called after every tick.
+        map_config: the configuration a map learned in this run is made with (MapConfig() by default).
     """
 
     def __init__(self, session: Session, config: ProtocolConfig | None = None,
-                 on_tick: Callable[[Session], None] | None = None) -> None:
+                 on_tick: Callable[[Session], None] | None = None, map_config: MapConfig | None = None) -> None:
         self.session = session
         self.config = config or ProtocolConfig()
+        self.map_config = map_config or MapConfig()
         self.result = ProtocolResult()
         self.on_tick = on_tick
         self.context = TreeContext(
             extractor=session.extractor,
-            map_factory=lambda: SensorimotorMap(MapConfig()),
+            map_factory=lambda: SensorimotorMap(self.map_config),
             control_period=session.world.config.rates.control_period,
             clock=lambda: session.world.t,
             calibration=session.tracker.config.calibration,

@@ -140,12 +140,12 @@ def run_config(session: Any, protocol: Any, command_line: Mapping[str, Any], wor
         map_file and query_image (path, sha256), source (git commit), versions.
     """
     smap = session.map
-    model = smap.config if smap is not None else MapConfig()
+    model = smap.config if smap is not None else (getattr(protocol, "map_config", None) or MapConfig())
     world = session.world
     cl = dict(command_line)
     return {
         "model": jsonable(model),
-        "model_source": "blackboard map" if smap is not None else "MapConfig() defaults (no map was made)",
+        "model_source": "blackboard map" if smap is not None else "the configuration a new map is made with (no map was made)",
         "tracker": jsonable(session.tracker.config),
         "features": jsonable(session.extractor.config),
         "protocol": jsonable(protocol.config),
