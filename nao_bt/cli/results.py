@@ -1,4 +1,4 @@
-"""python -m nao_bt.results: run the protocol on several seeds and write docs/results.md from their metrics."""
+"""python -m nao_bt.results: run the protocol on several seeds (a sweep) and write docs/results.md from their metrics."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 from nao_bt.cli.common import run_main
 from nao_bt.errors import ConfigError
@@ -25,27 +25,23 @@ def parse_seeds(text: str) -> list[int]:
     Returns:
         The seeds, in order.
     """
-    try:
-        if "-" in text:
-            a, b = (int(v) for v in text.split("-", 1))
-            seeds = list(range(a, b + 1))
-        else:
-            seeds = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise ConfigError(f"--seeds: expected a range like 1-5 or a list like 1,2,3, got {text!r}") from None
-    if not seeds:
-        raise ConfigError(f"--seeds: no seed in {text!r}")
-    return seeds
+    from nao_bt.experiment.sweep.spec import seed_list
+
+    return seed_list(text, "--seeds")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the seeds (two at a time) and write the summary."""
+    """Run the seeds not yet complete (two at a time, through the sweep runner) and write the summary."""
     ap = argparse.ArgumentParser(prog="python -m nao_bt.results", description=__doc__)
     ap.add_argument("--world", type=Path, default=HOME_WORLD)
     ap.add_argument("--seeds", default="1-5")
     ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "results", help="where each seed's run goes")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results.md")
-    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--jobs", type=int, default=2, help="seeds at once (default 2)")
+    ap.add_argument("--ray", default=None, metavar="ADDRESS",
+                    help="run the seeds on a Ray cluster, or 'local' (see python -m nao_bt.sweep --help)")
+    ap.add_argument("--rerun", action="store_true",
+                    help="run every seed again (default: a seed whose run is complete is kept)")
     ap.add_argument("--person-trials", type=int, default=4, help="go_to_person trials per seed (5 seeds x 4 = 20)")
     ap.add_argument("--summarize-only", action="store_true", help="only rewrite the page from existing runs")
     ap.add_argument("--notes", type=Path, default=ROOT / "docs" / "results_notes.md",
@@ -54,7 +50,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     seeds = parse_seeds(args.seeds)
     if not args.world.is_file():
         raise ConfigError(f"--world: {args.world} does not exist")
-    extra = ["--person-trials", str(args.person_trials)]
     info_file = args.runs / "info.json"  # wall times and provenance, so --summarize-only can still show them
     walls: dict[int, float] = {}
     provenance = None
@@ -63,12 +58,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         walls = {int(k): float(v) for k, v in info.get("walls", {}).items()}
         provenance = info.get("provenance")
     if not args.summarize_only:
-        provenance = summary.provenance(args.jobs)
-        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-            for seed, wall, rc in pool.map(lambda s: summary.run_seed(args.world, s, args.runs / f"seed{s}", extra), seeds):
-                print(f"seed {seed}: exit {rc}, {wall:.0f} s wall")
-                if rc == 0:
-                    walls[seed] = wall
+        from nao_bt.experiment.sweep import Cell, run_sweep
+
+        cells = [Cell(world=args.world.resolve(), seed=s, person_trials=args.person_trials, name=f"seed{s}")
+                 for s in seeds]
+
+        def report(cell: Cell, rec: dict[str, Any]) -> None:
+            print(f"seed {cell.seed}: exit {rec['exit_code']}, {rec['wall_s']:.0f} s wall")
+            if rec["status"] == "complete":
+                walls[cell.seed] = rec["wall_s"]
+
+        res = run_sweep(cells, args.runs, jobs=args.jobs, ray=args.ray, rerun=args.rerun, on_cell=report)
+        if res.ran:
+            provenance = summary.provenance(args.jobs)
         args.runs.mkdir(parents=True, exist_ok=True)
         atomic_write_text(info_file, json.dumps({"provenance": provenance,
                                                  "walls": {str(k): v for k, v in sorted(walls.items())}}, indent=1))

@@ -1,11 +1,10 @@
-"""The protocol on several seeds: run each seed, and write docs/results.md from their metrics."""
+"""docs/results.md from each seed's metrics (the seeds are run by nao_bt.results through the sweep runner)."""
 
 from __future__ import annotations
 
 import math
 import os
 import subprocess
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -144,23 +143,3 @@ def provenance(jobs: int) -> str:
         commit = "unknown"
     return (f"Measured on {time.strftime('%Y-%m-%d')} at commit {commit}, {jobs} seed(s) at a time on a machine "
             f"with {os.cpu_count()} CPU cores.")
-
-
-def run_seed(world: Path, seed: int, out: Path, extra: list[str]) -> tuple[int, float, int]:
-    """Run the protocol on one seed in a subprocess (python -m nao_bt.run).
-
-    Args:
-        world: the world file.
-        seed: the run's seed.
-        out: the run's output folder.
-        extra: further command-line arguments of nao_bt.run.
-
-    Returns:
-        (seed, wall time [s], exit code).
-    """
-    t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, "-m", "nao_bt.run", str(world), "--seed", str(seed), "--out", str(out),
-                        *extra], cwd=ROOT, capture_output=True, text=True)
-    if r.returncode != 0:
-        sys.stderr.write(r.stderr[-2000:])
-    return seed, time.perf_counter() - t0, r.returncode
