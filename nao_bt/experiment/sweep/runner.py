@@ -114,7 +114,11 @@ def _ray(address: str, jobs: int, items: list[tuple[Cell, list[str]]], out: Path
     if address == "local":
         ray.init(num_cpus=jobs, include_dashboard=False, logging_level=logging.WARNING)
     else:
-        ray.init(address=address, logging_level=logging.WARNING)
+        try:
+            ray.init(address=address, logging_level=logging.WARNING)
+        except (ConnectionError, ValueError) as exc:
+            raise ConfigError(f"--ray: cannot join the Ray cluster at {address!r} "
+                              f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
     try:
         task = ray.remote(num_cpus=1)(run_remote)
         refs = {task.remote(argv, c.folder_name()): c for c, argv in items}
