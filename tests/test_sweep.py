@@ -214,3 +214,11 @@ def test_local_ray_gives_the_same_rows_as_the_process_pool(pool_run: Path, tmp_p
     res = run_sweep(_real_grid(), tmp_path, jobs=2, ray="local", progress=False)
     assert not res.failed, res.state
     assert _figures(tmp_path) == _figures(pool_run)
+
+
+def test_example_spec_is_valid() -> None:
+    """sweeps/discount.yaml (the README's example) loads: 2 discounts x 5 seeds of go_to_person on the home world."""
+    from nao_bt.paths import ROOT
+
+    spec = load_spec(ROOT / "sweeps" / "discount.yaml")
+    assert len(spec.cells()) == 10 and spec.worlds == (HOME_WORLD,)

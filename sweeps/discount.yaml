@@ -1,0 +1,10 @@
+# The reward-spreading discount on go_to_person: python -m nao_bt.sweep sweeps/discount.yaml (README: Sweeps).
+worlds: [../worlds/home.yaml]      # relative paths are taken from this file's folder
+seeds: 1-5                         # or a list: [1, 2, 7]
+tasks: [go_to_person]              # protocol (the default), any task of nao_bt.run, or a tree file (.xml)
+person_trials: 4                   # nao_bt.run --person-trials
+# quick: true                      # nao_bt.run --quick (the short protocol)
+# time: 60                         # nao_bt.run --time: the budget of learn_map or of a tree file, [s] simulated
+model:                             # MapConfig fields by section; a list is an axis of the grid, a value is fixed
+  planning: {discount: [0.8, 0.9]}
+out: ../runs/sweep-discount        # default: runs/sweep-<spec name> next to this file
