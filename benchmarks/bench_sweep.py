@@ -5,8 +5,9 @@
 Each case runs the same grid (--cells seeds of --task with --time simulated seconds each on
 worlds/home.yaml) into a fresh folder through nao_bt.experiment.sweep.run_sweep on the local process
 pool (--ray: on a local Ray instance too) and prints cells per minute and simulated seconds per wall
-second, the speed-up over one worker (goal: >= 1.8x with 2 workers on 2 cores), and the cells'
-CPU time (rusage of the finished children), which does not depend on what else runs. On a shared
+second, the speed-up over the first --jobs value (one worker) (goal: >= 1.8x with 2 workers on 2 cores), and the cells'
+CPU time (rusage of the finished children, pool only), which does not depend on what else runs:
+simulated seconds per CPU second is what one free core would give per worker. On a shared
 machine the wall clock also counts other processes' turns, so the load average is printed with each case.
 """
 
@@ -52,7 +53,7 @@ def main() -> None:
     print(f"grid: {args.cells} cells of {args.task} x {args.time:.0f} s simulated on worlds/home.yaml; "
           f"{os.cpu_count()} cores")
     print(f"{'backend':<8}{'workers':>8}{'wall [s]':>10}{'cells/min':>11}{'sim s/wall s':>14}{'speed-up':>10}"
-          f"{'CPU s/cell':>12}{'load (1 min)':>14}")
+          f"{'CPU s/cell':>12}{'sim s/CPU s':>13}{'load (1 min)':>14}")
     for backend in ["pool"] + (["ray"] if args.ray else []):
         base = None
         for jobs in args.jobs:
@@ -62,8 +63,9 @@ def main() -> None:
             base = r["wall"] if base is None else base
             speed = (base / r["wall"]) if base else float("nan")
             cpu = f"{r['cpu'] / len(cells):.1f}" if backend == "pool" else "n/a"
+            per_cpu = f"{r['sim'] / r['cpu']:.1f}" if backend == "pool" else "n/a"
             print(f"{backend:<8}{jobs:>8}{r['wall']:>10.1f}{60 * len(cells) / r['wall']:>11.1f}"
-                  f"{r['sim'] / r['wall']:>14.1f}{speed:>9.2f}x{cpu:>12}{load:>14.1f}")
+                  f"{r['sim'] / r['wall']:>14.1f}{speed:>9.2f}x{cpu:>12}{per_cpu:>13}{load:>14.1f}")
 
 
 if __name__ == "__main__":
