@@ -5,8 +5,8 @@
 Each case runs the same grid (--cells seeds of --task with --time simulated seconds each on
 worlds/home.yaml) into a fresh folder through nao_bt.experiment.sweep.run_sweep on the local process
 pool (--ray: on a local Ray instance too) and prints cells per minute and simulated seconds per wall
-second, the speed-up over the first --jobs value (one worker) (goal: >= 1.8x with 2 workers on 2 cores), and the cells'
-CPU time (rusage of the finished children, pool only), which does not depend on what else runs:
+second, the speed-up over the first --jobs value (goal: >= 1.8x with 2 workers on 2 cores), and the
+cells' CPU time (rusage of the finished children, pool only), which does not depend on what else runs:
 simulated seconds per CPU second is what one free core would give per worker. On a shared
 machine the wall clock also counts other processes' turns, so the load average is printed with each case.
 """

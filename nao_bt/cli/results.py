@@ -1,4 +1,4 @@
-"""python -m nao_bt.results: run the protocol on several seeds (a sweep) and write docs/results.md from their metrics."""
+"""python -m nao_bt.results: run the protocol on several seeds (a sweep), write docs/results.md from their metrics."""
 
 from __future__ import annotations
 

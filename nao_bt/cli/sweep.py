@@ -1,4 +1,4 @@
-"""python -m nao_bt.sweep SPEC.yaml: run a grid of nao_bt.run cells on a process pool or a Ray cluster, then tabulate."""
+"""python -m nao_bt.sweep SPEC.yaml: run a grid of nao_bt.run cells on a process pool or Ray cluster, then tabulate."""
 
 from __future__ import annotations
 

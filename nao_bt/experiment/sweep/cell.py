@@ -21,7 +21,7 @@ _UNSAFE = re.compile(r"[^A-Za-z0-9._=+-]+")
 
 
 def repo_relative(path: Path) -> str:
-    """A path relative to the checkout when it lies inside it (the same on every machine with a checkout), else absolute."""
+    """A path relative to the checkout when it lies inside it (the same on every machine), else absolute."""
     p = Path(path).resolve()
     try:
         return p.relative_to(ROOT).as_posix()
@@ -63,7 +63,7 @@ class Cell:
     name: str | None = field(default=None, compare=False)
 
     def params(self) -> dict[str, Any]:
-        """The cell's parameters, as cell.json and the tables' columns hold them (model overrides as model.<section>.<field>)."""
+        """The cell's parameters as cell.json and the tables hold them (model overrides as model.<section>.<field>)."""
         task = repo_relative(Path(self.task)) if self.task.endswith(".xml") else self.task
         out: dict[str, Any] = {"world": repo_relative(self.world), "task": task, "seed": self.seed,
                                "quick": self.quick, "person_trials": self.person_trials, "time": self.time}

@@ -18,7 +18,7 @@ from nao_bt.paths import ROOT
 
 #: Lines of a cell's stderr kept in the sweep's state.
 STDERR_TAIL_LINES: int = 20
-#: Environment of every cell: no progress bars (nobody sees them), one thread per numeric library (one worker = one core).
+#: Environment of every cell: no progress bars (nobody sees them), one thread per numeric library (a worker, a core).
 CELL_ENV: dict[str, str] = {"TQDM_DISABLE": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
                             "MKL_NUM_THREADS": "1"}
 
