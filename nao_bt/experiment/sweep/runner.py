@@ -112,7 +112,7 @@ def _ray(address: str, jobs: int, items: list[tuple[Cell, list[str]]], out: Path
     except ImportError:
         raise ConfigError("--ray: Ray is not installed; install it with pip install -e '.[ray]'") from None
     if address == "local":
-        ray.init(num_cpus=jobs, include_dashboard=False, logging_level=logging.WARNING)
+        ray.init(address="local", num_cpus=jobs, include_dashboard=False, logging_level=logging.WARNING)
     else:
         try:
             ray.init(address=address, logging_level=logging.WARNING)
