@@ -127,9 +127,9 @@ def test_failed_cell_is_recorded_and_the_others_finish(tmp_path: Path) -> None:
 
 
 def test_rerun_skips_complete_cells_and_resumes_the_rest(tmp_path: Path) -> None:
-    """After a sweep, a rerun only runs the cell whose metrics.json is gone (a killed cell)."""
+    """After a sweep, a rerun only runs the cell whose metrics.json says it did not finish (an interrupted run)."""
     run_sweep(cells([1, 2, 3]), tmp_path, jobs=2, command=fake_command(), progress=False)
-    (tmp_path / "home-go_to_person-seed3" / "metrics.json").unlink()
+    (tmp_path / "home-go_to_person-seed3" / "metrics.json").write_text('{"complete": false, "trials": []}')
     res = run_sweep(cells([1, 2, 3]), tmp_path, jobs=2, command=fake_command(), progress=False)
     assert res.ran == ["home-go_to_person-seed3"] and sorted(res.skipped) == ["home-go_to_person-seed1",
                                                                                "home-go_to_person-seed2"]

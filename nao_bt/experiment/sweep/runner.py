@@ -214,6 +214,10 @@ def run_sweep(cells: Sequence[Cell], out: Path, jobs: int | None = None, ray: st
             bar.update(1)
     finally:
         bar.close()
+        for c in todo:  # stopped (Ctrl-C) before these ended: a rerun runs them
+            name = c.folder_name()
+            if name not in result.ran:
+                state[name] = {"params": c.params(), "status": "interrupted" if (out / name).exists() else "not run"}
         _save_state(out, state)
     result.summary = write_tables(result)
     return result
