@@ -133,11 +133,20 @@ def _ray(address: str, jobs: int, items: list[tuple[Cell, list[str]]], out: Path
                     yield cell, Outcome(-1, 0.0, f"Ray task failed: {exc}"[-2000:], "?")
                     continue
                 folder = out / cell.folder_name()
-                if files and (not is_complete(folder) or json.loads(files.get("metrics.json", b"{}")).get("complete")):
-                    unpack(files, folder)
+                if files and (not is_complete(folder) or _complete_bytes(files.get("metrics.json"))):
+                    unpack(files, folder)  # never a partial remote run over a complete local one
                 yield cell, outcome
     finally:
         ray.shutdown()
+
+
+def _complete_bytes(data: bytes | None) -> bool:
+    """Whether a metrics.json's bytes say the run is complete (False for missing or broken JSON)."""
+    try:
+        m = json.loads(data) if data is not None else None
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return False
+    return isinstance(m, dict) and m.get("complete") is True
 
 
 def _load_state(out: Path) -> dict[str, dict[str, Any]]:
