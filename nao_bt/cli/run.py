@@ -47,10 +47,26 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--quick", action="store_true", help="short protocol (fewer and shorter trials)")
     ap.add_argument("--person-trials", type=int, default=None, help="go_to_person trials (default 5)")
     ap.add_argument("--time", type=float, default=None, help="time budget of a single task, [s] simulated")
+    ap.add_argument("--model-override", default=None, metavar="JSON",
+                    help='MapConfig fields to change for a map learned in this run, as sections of fields, '
+                         'e.g. \'{"planning": {"discount": 0.8}}\' (used by python -m nao_bt.sweep)')
     return ap.parse_args(argv)
 
 
-def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+def model_override(text: str | None) -> tuple[Any, dict[str, Any] | None]:
+    """The MapConfig of --model-override JSON (None: the defaults) and the parsed overrides (None without it)."""
+    if text is None:
+        return None, None
+    from nao_bt.model.config import MapConfig
+
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"--model-override: not valid JSON ({exc})") from None
+    return MapConfig.from_dict(data, where="--model-override"), data
+
+
+def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     """Validate every input before anything runs or is written (bad input: NaoBtError)."""
     from nao_bt.experiment.protocol import tree_path
     from nao_bt.sim.loader import load_world
@@ -80,7 +96,10 @@ def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         raise ConfigError(f"--person-trials: expected a positive integer, got {args.person_trials}")
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
         raise ConfigError(f"--time: expected a positive number of seconds, got {args.time}")
-    return world_cfg, smap, query
+    map_cfg, _ = model_override(args.model_override)
+    if map_cfg is not None and smap is not None:
+        raise ConfigError("--model-override: a map loaded with --map keeps its own configuration; give one of the two")
+    return world_cfg, smap, query, map_cfg
 
 
 class Progress:
@@ -130,7 +149,7 @@ def _command_line(args: argparse.Namespace) -> dict[str, Any]:
     """The command-line values that shape a run (for metrics.json's config; --out and the viewer's are left out)."""
     return {"task": args.task, "seed": args.seed, "quick": args.quick, "person_trials": args.person_trials,
             "time": args.time, "map": args.map, "query_image": args.query_image, "realtime": args.realtime,
-            "viz": args.viz, "fast": args.fast}
+            "viz": args.viz, "fast": args.fast, "model_override": model_override(args.model_override)[1]}
 
 
 def _summary_table(metrics: dict[str, Any]) -> str:
@@ -289,24 +308,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = parse_args(argv)
     with interrupting():  # a signal while checking the inputs ends the command at once; nothing was created
-        world_cfg, smap, query = _check_inputs(args)
+        world_cfg, smap, query, map_cfg = _check_inputs(args)
     stop = StopFlag()
     with deferred_stop(stop):
-        return _main(args, world_cfg, smap, query, stop)
+        return _main(args, world_cfg, smap, query, map_cfg, stop)
 
 
-def _main(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, stop: StopFlag) -> int:
+def _main(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, map_cfg: Any, stop: StopFlag) -> int:
     """Stage, run and finish (signals already deferred to ``stop``); returns the exit code."""
     out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
     out = out.resolve()
     stage, lock = _open_stage(out)
     try:
-        return _run(args, world_cfg, smap, query, out, stage, stop)
+        return _run(args, world_cfg, smap, query, map_cfg, out, stage, stop)
     finally:
         lock.release()
 
 
-def _run(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, out: Path, stage: Path,
+def _run(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, map_cfg: Any, out: Path, stage: Path,
          stop: StopFlag) -> int:
     """Run into ``stage`` and move the results to ``out`` (see _finish); returns the exit code."""
     from nao_bt.experiment.protocol import Protocol, ProtocolConfig
@@ -335,7 +354,7 @@ def _run(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, out: P
                           realtime=args.realtime or (args.viz and not args.fast))
         session.stop = stop  # a signal ends the run at the next tick boundary, like Ctrl-C
         progress = Progress()
-        protocol = Protocol(session, pcfg, on_tick=progress)
+        protocol = Protocol(session, pcfg, on_tick=progress, map_config=map_cfg)
         complete = True
         try:
             if args.task == "protocol":
