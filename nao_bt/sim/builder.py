@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
+from nao_bt.sim._pybullet import pybullet as p
 
 from nao_bt.sim.config import FurnitureConfig, ObjectConfig, RoomConfig, seat_height
 

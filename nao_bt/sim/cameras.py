@@ -8,7 +8,7 @@ from typing import Callable
 
 import cv2
 import numpy as np
-import pybullet as p
+from nao_bt.sim._pybullet import pybullet as p
 
 from nao_bt.conventions import IMAGE_HEIGHT, IMAGE_WIDTH
 from nao_bt.errors import ConfigError

@@ -6,7 +6,7 @@ import math
 from typing import Any, Protocol
 
 import numpy as np
-import pybullet as p
+from nao_bt.sim._pybullet import pybullet as p
 
 from nao_bt.sim.cameras import LIGHT_DIRECTION, CeilingCamera
 

@@ -6,7 +6,7 @@ import math
 from typing import Iterable
 
 import numpy as np
-import pybullet as p
+from nao_bt.sim._pybullet import pybullet as p
 
 from nao_bt.sim.occupancy import OccupancyGrid
 from nao_bt.sim.person import PersonConfig, PersonWalker

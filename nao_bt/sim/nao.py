@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
+from nao_bt.sim._pybullet import pybullet as p
 
 from nao_bt.conventions import MOVE_TOWARD_FULL_SPEED, MOVE_TOWARD_FULL_TURN_RATE
 from nao_bt.errors import ConfigError

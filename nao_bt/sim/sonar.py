@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable
 
 import numpy as np
-import pybullet as p
+from nao_bt.sim._pybullet import pybullet as p
 
 from nao_bt.conventions import SONAR_RANGE_MAX, SONAR_RANGE_MIN
 from nao_bt.errors import ConfigError
