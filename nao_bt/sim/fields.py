@@ -6,6 +6,7 @@ import dataclasses
 import difflib
 import importlib
 import math
+import reprlib
 import types
 import typing
 from collections.abc import Mapping, Sequence
@@ -13,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from nao_bt.errors import ConfigError
+from nao_bt.limits import (CAMERA_PIXELS, PATH_CHARS, PATH_PART_CHARS, STRING_CHARS, WORLD_INT_ABS, WORLD_ITEMS,
+                           WORLD_NUMBER_ABS)
 
 _EXTERNAL = {
     "ceiling": ("nao_bt.sim.cameras", "CeilingCameraConfig"),
@@ -69,20 +72,27 @@ class FieldReader:
                 self.fail(join_path(where, str(key)), f"unknown key{hint}")
         return dict(value)
 
-    def number(self, value: Any, where: str, positive: bool = False, nonneg: bool = False) -> float:
-        """Check value is a finite real number (optionally > 0 or >= 0)."""
+    def number(self, value: Any, where: str, positive: bool = False, nonneg: bool = False,
+               hi: float = WORLD_NUMBER_ABS, lo: float | None = None) -> float:
+        """Check value is a finite real number in [-WORLD_NUMBER_ABS, hi] (optionally > 0, >= 0 or >= lo)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             self.fail(where, f"expected a number, got {show_value(value)}")
+        if not -WORLD_NUMBER_ABS <= value <= hi:
+            self.fail(where, f"expected a number in [{-WORLD_NUMBER_ABS:g}, {hi:g}], got {show_value(value)}")
+        if lo is not None and value < lo:
+            self.fail(where, f"expected a number >= {lo:g}, got {show_value(value)}")
         if positive and value <= 0:
             self.fail(where, f"expected a positive number, got {show_value(value)}")
         if nonneg and value < 0:
             self.fail(where, f"expected a number >= 0, got {show_value(value)}")
         return float(value)
 
-    def integer(self, value: Any, where: str) -> int:
-        """Check value is an integer."""
+    def integer(self, value: Any, where: str, lo: int = -WORLD_INT_ABS, hi: int = WORLD_INT_ABS) -> int:
+        """Check value is an integer in [lo, hi]."""
         if isinstance(value, bool) or not isinstance(value, int):
             self.fail(where, f"expected an integer, got {show_value(value)}")
+        if not lo <= value <= hi:
+            self.fail(where, f"expected an integer in [{lo}, {hi}], got {show_value(value)}")
         return int(value)
 
     def boolean(self, value: Any, where: str) -> bool:
@@ -91,33 +101,49 @@ class FieldReader:
             self.fail(where, f"expected true or false, got {show_value(value)}")
         return value
 
-    def string(self, value: Any, where: str, choices: Sequence[str] | None = None) -> str:
-        """Check value is a string (optionally one of choices)."""
+    def string(self, value: Any, where: str, choices: Sequence[str] | None = None,
+               max_chars: int = STRING_CHARS) -> str:
+        """Check value is a non-empty string of at most max_chars printable characters (optionally one of choices)."""
         if not isinstance(value, str) or not value:
             self.fail(where, f"expected a non-empty string, got {show_value(value)}")
+        if len(value) > max_chars:
+            self.fail(where, f"string of {len(value)} characters, at most {max_chars} accepted")
+        if not value.isprintable():
+            bad = next(c for c in value if not c.isprintable())
+            self.fail(where, f"control character {bad!r} in {show_value(value)}")
         if choices is not None and value not in choices:
             close = difflib.get_close_matches(value, list(choices), n=1, cutoff=0.5)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             self.fail(where, f"expected one of {', '.join(choices)}, got {show_value(value)}{hint}")
         return value
 
-    def numbers(self, value: Any, where: str, n: int, positive: bool = False) -> tuple[float, ...]:
-        """Check value is a list of n numbers (optionally all > 0)."""
+    def numbers(self, value: Any, where: str, n: int, positive: bool = False,
+                hi: float = WORLD_NUMBER_ABS) -> tuple[float, ...]:
+        """Check value is a list of n numbers in [-WORLD_NUMBER_ABS, hi] (optionally all > 0)."""
         what = f"{n} positive numbers" if positive else f"{n} numbers"
         ok = isinstance(value, (list, tuple)) and len(value) == n and all(
             isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
         if not ok or (positive and any(v <= 0 for v in value)):
             self.fail(where, f"expected {what}, got {show_value(value)}")
+        if any(not -WORLD_NUMBER_ABS <= v <= hi for v in value):
+            self.fail(where, f"expected {what} in [{-WORLD_NUMBER_ABS:g}, {hi:g}], got {show_value(value)}")
         return tuple(float(v) for v in value)
 
     def file(self, value: Any, where: str, confine: bool = True) -> Path:
         """Check value names an existing file, relative to the world file's folder (and inside it)."""
-        rel = self.string(value, where)
-        resolved = (self.folder / rel).resolve()
-        if confine and not resolved.is_relative_to(self.folder):
-            self.fail(where, f"path {rel!r} leaves the world's folder {self.folder}")
-        if not resolved.is_file():
-            self.fail(where, f"file {rel!r} does not exist (looked for {resolved})")
+        rel = self.string(value, where, max_chars=PATH_CHARS)
+        long_part = next((part for part in Path(rel).parts if len(part) > PATH_PART_CHARS), None)
+        if long_part is not None:
+            self.fail(where, f"a part of the path has {len(long_part)} characters, at most {PATH_PART_CHARS} accepted")
+        try:
+            resolved = (self.folder / rel).resolve()
+            if confine and not resolved.is_relative_to(self.folder):
+                self.fail(where, f"path {show_value(rel)} leaves the world's folder {self.folder}")
+            exists = resolved.is_file()
+        except (OSError, ValueError, RuntimeError) as exc:
+            self.fail(where, f"cannot use path {show_value(rel)} ({exc.__class__.__name__}: {exc})")
+        if not exists:
+            self.fail(where, f"file {show_value(rel)} does not exist or is not a regular file (looked for {resolved})")
         return resolved
 
 
@@ -136,6 +162,11 @@ class FieldReader:
         self.mapping(raw, where, names)
         hints = typing.get_type_hints(cls)
         kwargs = {k: self.coerce(v, hints.get(k, Any), join_path(where, k)) for k, v in raw.items()}
+        size = kwargs.get("image_size")
+        if isinstance(size, tuple) and len(size) == 2 and all(isinstance(v, int) for v in size):
+            if min(size) < 1 or size[0] * size[1] > CAMERA_PIXELS:
+                self.fail(join_path(where, "image_size"), f"expected width, height >= 1 px and at most "
+                                                          f"{CAMERA_PIXELS} pixels, got {size[0]} x {size[1]}")
         try:
             return cls(**kwargs)
         except (ValueError, TypeError, ConfigError) as exc:
@@ -188,6 +219,8 @@ class FieldReader:
             return []
         if not isinstance(value, list):
             self.fail(where, f"expected a list, got {show_value(value)}")
+        if len(value) > WORLD_ITEMS:
+            self.fail(where, f"list of {len(value)} items, at most {WORLD_ITEMS} accepted")
         return value
 
     def unique(self, names: Sequence[str], where: str) -> None:
@@ -206,5 +239,9 @@ def join_path(where: str, key: str) -> str:
 
 def show_value(value: Any) -> str:
     """A short rendering of a YAML value for messages."""
-    text = "null" if value is None else repr(value) if isinstance(value, str) else str(value)
+    text = "null" if value is None else _SHORT.repr(value) if isinstance(value, (str, list, tuple, dict)) else str(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxlevel = 60, 60, 8, 6, 3

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import stat
 import types
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -12,11 +13,17 @@ from typing import Any
 import numpy as np
 import yaml
 
+from nao_bt.limits import (ANGLE_DEG, CELL_SIZE_MAX_M, CELL_SIZE_MIN_M, CONTROL_HZ, GRID_CELLS, LENGTH_M, MASS_KG,
+                           IMAGE_FILE_BYTES, PHYSICS_HZ, ROOM_SIDE_M, SEED_MAX, TEXTURE_PIXELS, WALL_HEIGHT_M,
+                           WORLD_FILE_BYTES, WORLD_ITEMS)
+from nao_bt.image_header import image_size
+from nao_bt.quiet import quiet_stderr
 from nao_bt.sim.config import (FURNITURE_KINDS, OBJECT_SHAPES, RESERVED_COLOURS, RESERVED_TEXTURE_SHARE, CameraSection,
                                FurnitureConfig, NarrowPathTrial, ObjectConfig, OccupancySection, PersonSection,
                                RatesConfig, RobotSection, RoomConfig, WorldConfig, distance_to_polygon,
                                reserved_colour_mask)
 from nao_bt.sim.fields import FieldReader, external_config_class, show_value
+from nao_bt.sim.yaml_bounded import bounded_safe_load
 
 
 class _Loader(FieldReader):
@@ -37,17 +44,41 @@ class _Loader(FieldReader):
         if value is None:
             return None
         path = self.file(value, where)
-        import cv2  # local: only texture checks need OpenCV
-
-        img = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        if img is None or img.size == 0:
-            self.fail(where, f"{value!r} is not a readable image (PNG or JPEG expected)")
+        img = self.image(path, where)
         rgb = img[..., ::-1].astype(float) / 255.0 * np.asarray(colour)
         share = float(np.mean(reserved_colour_mask(rgb)))
         if share > RESERVED_TEXTURE_SHARE:
             self.fail(where, f"{share:.1%} of the texture's pixels look like a tracker colour "
                              f"({_reserved_text()}); at most {RESERVED_TEXTURE_SHARE:.1%} allowed")
         return path
+
+    def image(self, path: Path, where: str) -> np.ndarray:
+        """Decode a texture as BGR uint8 after checking its file size and header (PNG or JPEG, at most TEXTURE_PIXELS)."""
+        import cv2  # local: only texture checks need OpenCV
+
+        shown = show_value(str(path.relative_to(self.folder)) if path.is_relative_to(self.folder) else str(path))
+        try:
+            size = path.stat().st_size
+            if size > IMAGE_FILE_BYTES:
+                self.fail(where, f"texture {shown} has {size} bytes, at most {IMAGE_FILE_BYTES} accepted")
+            data = path.read_bytes()
+        except OSError as exc:
+            self.fail(where, f"cannot read texture {shown} ({exc.__class__.__name__}: {exc})")
+        head = image_size(data)
+        if head is None:
+            self.fail(where, f"texture {shown} is not a PNG or JPEG image (or its header is damaged)")
+        _, w, h = head
+        if w < 1 or h < 1 or w * h > TEXTURE_PIXELS:
+            self.fail(where, f"texture {shown} declares {w} x {h} pixels; at least 1 x 1 and at most "
+                             f"{TEXTURE_PIXELS} pixels accepted")
+        try:
+            with quiet_stderr():  # libpng and libjpeg warn on fd 2
+                img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+        except cv2.error as exc:
+            self.fail(where, f"texture {shown} cannot be decoded ({str(exc).strip().splitlines()[-1]})")
+        if img is None or img.size == 0:
+            self.fail(where, f"texture {shown} is not a readable image (PNG or JPEG expected)")
+        return img
 
     # -- sections ------------------------------------------------------------------------------
 
@@ -60,7 +91,7 @@ class _Loader(FieldReader):
         out: dict[str, Any] = {}
         for k in ("width", "depth", "wall_height", "wall_thickness", "texture_tile"):
             if k in d:
-                out[k] = self.number(d[k], f"room.{k}", positive=True)
+                out[k] = self.number(d[k], f"room.{k}", positive=True, hi=_ROOM_HI.get(k, LENGTH_M))
         for k in ("floor_colour", "wall_colour"):
             if k in d:
                 out[k] = self.colour(d[k], f"room.{k}")
@@ -85,15 +116,15 @@ class _Loader(FieldReader):
             name = self.string(d["name"], f"{w}.name")
             kind = self.string(d["kind"], f"{w}.kind", FURNITURE_KINDS)
             x, y = self.numbers(d["position"], f"{w}.position", 2)
-            size = self.numbers(d["size"], f"{w}.size", 3, positive=True)
+            size = self.numbers(d["size"], f"{w}.size", 3, positive=True, hi=LENGTH_M)
             if kind == "cylinder" and not math.isclose(size[0], size[1]):
                 self.fail(f"{w}.size", f"a cylinder needs length == depth (its diameter), got {show_value(d['size'])}")
             colour = self.colour(d["colour"], f"{w}.colour") if "colour" in d else FurnitureConfig.colour
             piece = FurnitureConfig(
-                name=name, kind=kind, x=x, y=y, yaw=math.radians(self.number(d.get("yaw", 0.0), f"{w}.yaw")),
+                name=name, kind=kind, x=x, y=y, yaw=math.radians(self.angle(d.get("yaw", 0.0), f"{w}.yaw")),
                 size=size, colour=colour, texture=self.texture(d.get("texture"), f"{w}.texture", colour),
                 static=self.boolean(d.get("static", True), f"{w}.static"),
-                mass=self.number(d.get("mass", FurnitureConfig.mass), f"{w}.mass", positive=True))
+                mass=self.number(d.get("mass", FurnitureConfig.mass), f"{w}.mass", positive=True, hi=MASS_KG))
             self.inside_room(piece.footprint(), room, f"{w}.position", f"furniture '{name}'")
             out.append(piece)
         self.unique([f.name for f in out], "furniture")
@@ -113,11 +144,11 @@ class _Loader(FieldReader):
                     self.fail(w, f"missing key '{req}'")
             name = self.string(d["name"], f"{w}.name")
             shape = self.string(d["shape"], f"{w}.shape", OBJECT_SHAPES)
-            size = self.numbers(d["size"], f"{w}.size", 3, positive=True)
+            size = self.numbers(d["size"], f"{w}.size", 3, positive=True, hi=LENGTH_M)
             if shape == "cylinder" and not math.isclose(size[0], size[1]):
                 self.fail(f"{w}.size", f"a cylinder needs length == depth (its diameter), got {show_value(d['size'])}")
             on = self.string(d.get("support", "floor"), f"{w}.support", ["floor", "wall", *by_name])
-            yaw = math.radians(self.number(d.get("yaw", 0.0), f"{w}.yaw"))
+            yaw = math.radians(self.angle(d.get("yaw", 0.0), f"{w}.yaw"))
             if on == "wall":
                 x, y, z = self.numbers(d["position"], f"{w}.position", 3)
                 x, y, yaw = self.snap_to_wall(x, y, size, room, f"{w}.position")
@@ -172,7 +203,7 @@ class _Loader(FieldReader):
         theirs = [f.name for f in dataclasses.fields(cls) if f.init] if cls else []
         d = self.mapping(raw, where, own + theirs) if cls else dict(self.mapping_any(raw, where))
         enabled = self.boolean(d.get("enabled", True), f"{where}.enabled")
-        rate = self.number(d.get("rate_hz", CameraSection.rate_hz), f"{where}.rate_hz", positive=True)
+        rate = self.number(d.get("rate_hz", CameraSection.rate_hz), f"{where}.rate_hz", positive=True, hi=CONTROL_HZ)
         for k in own:
             if k not in theirs:
                 d.pop(k, None)
@@ -185,7 +216,7 @@ class _Loader(FieldReader):
         theirs = [f.name for f in dataclasses.fields(cls) if f.init] if cls else []
         d = self.mapping(raw, "person", own + theirs) if cls else dict(self.mapping_any(raw, "person"))
         enabled = self.boolean(d.get("enabled", True), "person.enabled")
-        clearance = self.number(d.get("clearance", PersonSection.clearance), "person.clearance", positive=True)
+        clearance = self.number(d.get("clearance", PersonSection.clearance), "person.clearance", positive=True, hi=LENGTH_M)
         csv = d.get("trajectory_csv")
         csv_path = None if csv is None else self.file(csv, "person.trajectory_csv", confine=False)
         if csv_path is not None:
@@ -219,8 +250,8 @@ class _Loader(FieldReader):
         d = self.mapping(raw, "robot", ["x", "y", "yaw", "clearance", "walk"])
         x = self.number(d.get("x", 0.0), "robot.x")
         y = self.number(d.get("y", 0.0), "robot.y")
-        yaw = math.radians(self.number(d.get("yaw", 0.0), "robot.yaw"))
-        clearance = self.number(d.get("clearance", RobotSection.clearance), "robot.clearance", positive=True)
+        yaw = math.radians(self.angle(d.get("yaw", 0.0), "robot.yaw"))
+        clearance = self.number(d.get("clearance", RobotSection.clearance), "robot.clearance", positive=True, hi=LENGTH_M)
         self.clear_spot(x, y, clearance, room, furniture, objects, "robot", "robot", "start")
         walk_cfg = self.external("walk", dict(self.mapping_any(d.get("walk"), "robot.walk")), "robot.walk")
         return RobotSection(x=x, y=y, yaw=yaw, clearance=clearance, walk=walk_cfg)
@@ -251,9 +282,11 @@ class _Loader(FieldReader):
                objects: Sequence[ObjectConfig], robot: RobotSection) -> Mapping[str, tuple[float, float, float]]:
         """Named robot start poses: name -> [x, y, yaw_deg], each clear like the robot's start."""
         d = self.mapping_any(raw, "starts")
+        if len(d) > WORLD_ITEMS:
+            self.fail("starts", f"{len(d)} starts, at most {WORLD_ITEMS} accepted")
         out: dict[str, tuple[float, float, float]] = {}
         for name, value in d.items():
-            w = f"starts.{name}"
+            w = f"starts.{self.string(name, 'starts') if isinstance(name, str) else name}"
             pose = self.pose(value, w)
             self.clear_spot(pose[0], pose[1], robot.clearance, room, furniture, objects, w, "robot", "start")
             out[str(name)] = pose
@@ -288,8 +321,10 @@ class _Loader(FieldReader):
         """The rates section; physics must be a whole multiple of control, cameras at most control."""
         d = self.mapping(raw, "rates", ["physics_hz", "control_hz"])
         rates = RatesConfig(
-            physics_hz=self.number(d.get("physics_hz", RatesConfig.physics_hz), "rates.physics_hz", positive=True),
-            control_hz=self.number(d.get("control_hz", RatesConfig.control_hz), "rates.control_hz", positive=True))
+            physics_hz=self.number(d.get("physics_hz", RatesConfig.physics_hz), "rates.physics_hz", positive=True,
+                                   hi=PHYSICS_HZ),
+            control_hz=self.number(d.get("control_hz", RatesConfig.control_hz), "rates.control_hz", positive=True,
+                                   hi=CONTROL_HZ))
         ratio = rates.physics_hz / rates.control_hz
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             self.fail("rates.physics_hz", f"expected a whole multiple of control_hz ({rates.control_hz}), "
@@ -300,7 +335,22 @@ class _Loader(FieldReader):
                                                      f"rates.control_hz ({rates.control_hz}), got {cam.rate_hz}")
         return rates
 
+    def occupancy(self, raw: Any, room: RoomConfig) -> OccupancySection:
+        """The occupancy section; the cell must be small enough to plan with and the grid of bounded size."""
+        occ = self.mapping(raw, "occupancy", ["cell_size"])
+        cell = self.number(occ.get("cell_size", OccupancySection.cell_size), "occupancy.cell_size", positive=True,
+                           lo=CELL_SIZE_MIN_M, hi=CELL_SIZE_MAX_M)
+        cells = math.ceil(room.width / cell) * math.ceil(room.depth / cell)
+        if cells > GRID_CELLS:
+            self.fail("occupancy.cell_size", f"{cell} m cells make a grid of {cells} cells over the "
+                                             f"{room.width} x {room.depth} m room; at most {GRID_CELLS} accepted")
+        return OccupancySection(cell_size=cell)
+
     # -- helpers -------------------------------------------------------------------------------
+
+    def angle(self, value: Any, where: str) -> float:
+        """Check value is an angle in degrees of magnitude at most ANGLE_DEG; returns degrees."""
+        return self.number(value, where, hi=ANGLE_DEG, lo=-ANGLE_DEG)
 
     def inside_room(self, poly: np.ndarray, room: RoomConfig, where: str, what: str) -> None:
         """Check a footprint lies on the floor."""
@@ -326,19 +376,15 @@ def load_world(path: str | Path) -> WorldConfig:
     """
     path = Path(path)
     ld = _Loader(path)
+    text = _read_world_text(path, ld)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        ld.fail("", "world file not found")
-    except (OSError, UnicodeDecodeError) as exc:
-        ld.fail("", f"cannot read the world file ({exc.__class__.__name__}: {exc})")
-    try:
-        raw = yaml.safe_load(text)
+        raw = bounded_safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "unknown line"
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        ld.fail(line, f"YAML syntax error: {problem}")
+        syntax = isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError, yaml.reader.ReaderError))
+        ld.fail(line, f"{'YAML syntax error' if syntax else 'YAML'}: {problem}")
     if raw is None:
         ld.fail("", "the file is empty; a world needs at least a room")
     top = ["name", "seed", "room", "furniture", "objects", "cameras", "person", "robot", "sonar", "rates",
@@ -348,15 +394,13 @@ def load_world(path: str | Path) -> WorldConfig:
     furniture = ld.furniture(d.get("furniture"), room)
     objects = ld.objects(d.get("objects"), room, furniture)
     ceiling, head = ld.cameras(d.get("cameras"))
-    occ = ld.mapping(d.get("occupancy"), "occupancy", ["cell_size"])
-    occupancy = OccupancySection(cell_size=ld.number(occ.get("cell_size", OccupancySection.cell_size),
-                                                     "occupancy.cell_size", positive=True))
+    occupancy = ld.occupancy(d.get("occupancy"), room)
     person = ld.person(d.get("person"), room)
     robot = ld.robot(d.get("robot"), room, furniture, objects)
     return WorldConfig(
         path=path.resolve(),
         name=ld.string(d.get("name", path.stem), "name"),
-        seed=ld.integer(d.get("seed", 0), "seed"),
+        seed=ld.integer(d.get("seed", 0), "seed", lo=0, hi=SEED_MAX),
         room=room, furniture=furniture, objects=objects, ceiling=ceiling, head=head,
         person=person, robot=robot,
         sonar=ld.sonar(d.get("sonar")),
@@ -364,6 +408,35 @@ def load_world(path: str | Path) -> WorldConfig:
         occupancy=occupancy,
         starts=ld.starts(d.get("starts"), room, furniture, objects, robot),
         narrow_path=ld.narrow_path(d.get("narrow_path"), room, furniture, objects, robot, person))
+
+
+#: Upper bounds of the room's lengths that differ from LENGTH_M, [m].
+_ROOM_HI: dict[str, float] = {"width": ROOM_SIDE_M, "depth": ROOM_SIDE_M, "wall_height": WALL_HEIGHT_M}
+
+
+def _read_world_text(path: Path, ld: _Loader) -> str:
+    """The world file's text, after checking it is a regular file of at most WORLD_FILE_BYTES."""
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        ld.fail("", "world file not found")
+    except (OSError, ValueError) as exc:
+        ld.fail("", f"cannot read the world file ({exc.__class__.__name__}: {exc})")
+    if not stat.S_ISREG(st.st_mode):
+        ld.fail("", "expected a regular YAML file, got a directory or special file")
+    if st.st_size > WORLD_FILE_BYTES:
+        ld.fail("", f"world file of {st.st_size} bytes is larger than the {WORLD_FILE_BYTES} bytes accepted")
+    try:
+        with path.open("rb") as f:
+            data = f.read(WORLD_FILE_BYTES + 1)
+    except OSError as exc:
+        ld.fail("", f"cannot read the world file ({exc.__class__.__name__}: {exc})")
+    if len(data) > WORLD_FILE_BYTES:
+        ld.fail("", f"world file is larger than the {WORLD_FILE_BYTES} bytes accepted")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        ld.fail("", f"not UTF-8 text (byte {exc.start}: {exc.reason})")
 
 
 def _show_box(poly: np.ndarray) -> str:
