@@ -91,6 +91,8 @@ TREE_DEPTH: int = 64
 TREE_ELEMENTS: int = 20_000
 #: Most behaviours of the executed tree after expanding every SubTree, [nodes].
 TREE_NODES: int = 20_000
+#: Deepest nesting of the executed tree after expanding every SubTree (elements plus SubTree wrappers), [levels].
+TREE_EXPANDED_DEPTH: int = 200
 #: Deepest nesting of SubTrees, [levels].
 SUBTREE_DEPTH: int = 32
 #: Deepest nesting of <include> files, [levels].

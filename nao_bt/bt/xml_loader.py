@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import os
 import re
+import stat
 import xml.parsers.expat
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -18,6 +20,8 @@ from nao_bt.bt.context import TreeContext
 from nao_bt.bt.nodes import NODES
 from nao_bt.bt.registry import BlackboardRef, NodeRegistry, NodeSpec, PortValueError, convert_port
 from nao_bt.errors import NaoBtError, TreeError
+from nao_bt.limits import (INCLUDE_DEPTH, SUBTREE_DEPTH, TREE_ATTR_CHARS, TREE_DEPTH, TREE_ELEMENTS,
+                           TREE_EXPANDED_DEPTH, TREE_FILE_BYTES, TREE_NODES)
 
 #: Tags of BTCPP's explicit form, ``<Action ID="X"/>``, and the kind each requires.
 EXPLICIT_TAGS: dict[str, str] = {
@@ -28,14 +32,17 @@ EXPLICIT_TAGS: dict[str, str] = {
 }
 #: Root-level elements that Groot2 writes and the loader skips.
 IGNORED_ROOT_TAGS: tuple[str, ...] = ("TreeNodesModel",)
-#: Largest tree file accepted, [bytes].
-MAX_FILE_BYTES: int = 2_000_000
+#: Largest tree file accepted, [bytes] (nao_bt.limits).
+MAX_FILE_BYTES: int = TREE_FILE_BYTES
 #: Deepest nesting of SubTrees accepted (a guard beside the cycle check).
-MAX_SUBTREE_DEPTH: int = 32
+MAX_SUBTREE_DEPTH: int = SUBTREE_DEPTH
 #: Deepest nesting of <include> files accepted.
-MAX_INCLUDE_DEPTH: int = 8
+MAX_INCLUDE_DEPTH: int = INCLUDE_DEPTH
+#: Encodings an XML declaration may name (expat decodes these itself; others are refused).
+ENCODINGS: tuple[str, ...] = ("utf-8", "utf8", "us-ascii", "ascii", "iso-8859-1", "latin-1", "latin1")
 
 _DECLARATION = re.compile(rb"<!\s*(DOCTYPE|ENTITY|ELEMENT|ATTLIST|NOTATION)", re.IGNORECASE)
+_XML_DECL_ENCODING = re.compile(rb"^\s*<\?xml[^>]*?\sencoding\s*=\s*(['\"])(.*?)\1", re.DOTALL)
 _REF = re.compile(r"^\{@?([A-Za-z_][A-Za-z0-9_/]*)\}$")
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -65,10 +72,11 @@ class XmlElement:
 class _Rejected(Exception):
     """Raised from inside expat's handlers to stop on a forbidden declaration."""
 
-    def __init__(self, what: str, line: int) -> None:
+    def __init__(self, what: str, line: int, declaration: bool = True) -> None:
         super().__init__(what)
         self.what = what
         self.line = line
+        self.declaration = declaration
 
 
 def parse_xml(data: bytes, source: str) -> XmlElement:
@@ -91,13 +99,30 @@ def parse_xml(data: bytes, source: str) -> XmlElement:
             f"{source}:{line}: <!{m.group(1).decode().upper()} ...> declarations are not allowed in tree files "
             "(they enable entity-expansion and external-entity attacks)"
         )
+    enc = _XML_DECL_ENCODING.match(data[:1024])
+    if enc and enc.group(2).decode("ascii", "replace").strip().lower() not in ENCODINGS:
+        shown = enc.group(2).decode("ascii", "replace")[:40]
+        raise TreeError(f"{source}:1: encoding {shown!r} in the XML declaration is not supported "
+                        f"(use UTF-8)")
     parser = xml.parsers.expat.ParserCreate()
     parser.SetParamEntityParsing(xml.parsers.expat.XML_PARAM_ENTITY_PARSING_NEVER)
     stack: list[XmlElement] = []
     roots: list[XmlElement] = []
 
+    count = [0]
+
     def start(tag: str, attrs: dict[str, str]) -> None:
-        el = XmlElement(tag, dict(attrs), parser.CurrentLineNumber, source=source)
+        line = parser.CurrentLineNumber
+        if len(stack) >= TREE_DEPTH:
+            raise _Rejected(f"elements nested deeper than {TREE_DEPTH} levels", line, declaration=False)
+        count[0] += 1
+        if count[0] > TREE_ELEMENTS:
+            raise _Rejected(f"more than {TREE_ELEMENTS} elements in one file", line, declaration=False)
+        for a, v in attrs.items():
+            if len(v) > TREE_ATTR_CHARS:
+                raise _Rejected(f"attribute {a[:40]!r} of {len(v)} characters, at most {TREE_ATTR_CHARS} accepted",
+                                line, declaration=False)
+        el = XmlElement(tag, dict(attrs), line, source=source)
         (stack[-1].children if stack else roots).append(el)
         stack.append(el)
 
@@ -120,7 +145,11 @@ def parse_xml(data: bytes, source: str) -> XmlElement:
     try:
         parser.Parse(data, True)
     except _Rejected as exc:
+        if not exc.declaration:
+            raise TreeError(f"{source}:{exc.line}: {exc.what}") from None
         raise TreeError(f"{source}:{exc.line}: {exc.what} declarations are not allowed in tree files") from None
+    except (LookupError, ValueError) as exc:  # an encoding expat cannot use
+        raise TreeError(f"{source}:1: cannot decode the file ({exc})") from None
     except xml.parsers.expat.ExpatError as exc:
         raise TreeError(
             f"{source}:{exc.lineno}: XML syntax error: {xml.parsers.expat.ErrorString(exc.code)} "
@@ -144,10 +173,24 @@ def read_tree_file(path: Path) -> XmlElement:
         TreeError: if the file is missing, unreadable, too large, or not safe, well-formed XML.
     """
     try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise TreeError(f"{path}: tree file of {size} bytes is larger than the {MAX_FILE_BYTES} bytes accepted")
-        data = path.read_bytes()
+        mode = path.stat().st_mode
+        if stat.S_ISDIR(mode):
+            raise IsADirectoryError(str(path))
+        if not stat.S_ISREG(mode):
+            raise TreeError(f"{path}: expected a regular tree XML file, got a device, FIFO or socket")
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as f:
+            st = os.fstat(f.fileno())
+            if not stat.S_ISREG(st.st_mode):
+                raise TreeError(f"{path}: expected a regular tree XML file, got a device, FIFO or socket")
+            if st.st_size > MAX_FILE_BYTES:
+                raise TreeError(
+                    f"{path}: tree file of {st.st_size} bytes is larger than the {MAX_FILE_BYTES} bytes accepted")
+            data = f.read(MAX_FILE_BYTES + 1)
+        if len(data) > MAX_FILE_BYTES:
+            raise TreeError(f"{path}: tree file is larger than the {MAX_FILE_BYTES} bytes accepted")
+    except ValueError as exc:  # e.g. an embedded NUL byte in the path
+        raise TreeError(f"{path!s:.200}: cannot open the tree file ({exc})") from None
     except FileNotFoundError:
         raise TreeError(f"{path}: tree file not found") from None
     except IsADirectoryError:
@@ -250,7 +293,14 @@ class _Checker:
         rel = el.attrs.get("path", "").strip()
         if not rel:
             raise self.error(el, "include", "missing required attribute path")
-        target = (path.parent / rel).resolve()
+        try:
+            target = (path.parent / rel).resolve()
+        except (OSError, ValueError, RuntimeError) as exc:
+            raise self.error(el, "include", f"cannot use path {rel[:80]!r} ({exc})") from None
+        folder = self.path.resolve().parent
+        if not target.is_relative_to(folder):
+            raise self.error(el, "include", f"path {rel[:80]!r} leaves the tree's folder {folder}; "
+                                            "only files inside it may be included")
         if target in chain:
             loop = " -> ".join(p.name for p in chain[chain.index(target) :] + (target,))
             raise self.error(el, "include", f"include cycle: {loop}")
@@ -291,7 +341,9 @@ class _Checker:
         doc = TreeDocument(self.path, trees, chosen)
         for tid, tree in trees.items():
             self.check_node(tree.children[0], doc)
-        self.check_cycles(doc)
+        self.check_sizes(doc, self.check_cycles(doc))
+        if doc.main:
+            self.check_passed_values(doc)
         return doc
 
     def resolve(self, el: XmlElement) -> tuple[NodeSpec, str, dict[str, str]]:
@@ -376,7 +428,8 @@ class _Checker:
             todo.extend(el.children)
         return out
 
-    def check_cycles(self, doc: TreeDocument) -> None:
+    def subtree_calls(self, doc: TreeDocument) -> dict[str, list[XmlElement]]:
+        """The SubTree elements of each BehaviorTree, in line order."""
         calls: dict[str, list[XmlElement]] = {}
         for tid, tree in doc.trees.items():
             found: list[XmlElement] = []
@@ -387,22 +440,87 @@ class _Checker:
                     found.append(el)
                 todo.extend(reversed(el.children))
             calls[tid] = sorted(found, key=lambda e: e.line)
-        state: dict[str, int] = {}  # 1: on the stack, 2: done
+        return calls
 
-        def visit(tid: str, chain: list[str]) -> None:
-            state[tid] = 1
-            for el in calls[tid]:
+    def check_cycles(self, doc: TreeDocument) -> list[str]:
+        """Refuse SubTree recursion; returns the tree IDs in an order where each comes after those it calls."""
+        calls = self.subtree_calls(doc)
+        state: dict[str, int] = {}  # 1: on the stack, 2: done
+        order: list[str] = []
+        for first in doc.trees:
+            if first in state:
+                continue
+            state[first] = 1
+            stack = [(first, iter(calls[first]))]
+            chain = [first]
+            while stack:  # iterative: a chain of thousands of SubTrees must not hit the recursion limit
+                tid, it = stack[-1]
+                el = next(it, None)
+                if el is None:
+                    state[tid] = 2
+                    order.append(tid)
+                    stack.pop()
+                    chain.pop()
+                    continue
                 sid = el.attrs["ID"]
                 if state.get(sid) == 1:
                     loop = " -> ".join(chain[chain.index(sid) :] + [sid])
                     raise self.error(el, f"SubTree ID={sid!r}", f"SubTree cycle (recursion): {loop}")
-                if state.get(sid) is None:
-                    visit(sid, chain + [sid])
-            state[tid] = 2
+                if sid not in state:
+                    state[sid] = 1
+                    stack.append((sid, iter(calls[sid])))
+                    chain.append(sid)
+        return order
 
-        for tid in doc.trees:
-            if tid not in state:
-                visit(tid, [tid])
+    def check_sizes(self, doc: TreeDocument, order: list[str]) -> None:
+        """Refuse a tree that expands (every SubTree inlined) beyond TREE_NODES, TREE_EXPANDED_DEPTH or SUBTREE_DEPTH."""
+        nodes: dict[str, int] = {}
+        depth: dict[str, int] = {}
+        nesting: dict[str, int] = {}
+        for tid in order:  # callees first
+            total, deepest, sub = 0, 0, 0
+            todo = [(doc.trees[tid].children[0], 1)]
+            while todo:
+                el, d = todo.pop()
+                total += 1
+                if el.tag == "SubTree":
+                    sid = el.attrs["ID"]
+                    total += nodes[sid]
+                    deepest = max(deepest, d + depth[sid])
+                    sub = max(sub, 1 + nesting[sid])
+                else:
+                    deepest = max(deepest, d)
+                    todo.extend((c, d + 1) for c in el.children)
+            nodes[tid], depth[tid], nesting[tid] = min(total, 10 * TREE_NODES), deepest, sub
+            root = doc.trees[tid]
+            if total > TREE_NODES:
+                raise self.error(root, f"BehaviorTree ID={tid!r}", f"expands to more than {TREE_NODES} nodes "
+                                                                   f"with its SubTrees inlined; at most {TREE_NODES} accepted")
+            if deepest > TREE_EXPANDED_DEPTH:
+                raise self.error(root, f"BehaviorTree ID={tid!r}", f"nests {deepest} levels deep with its SubTrees "
+                                                                   f"inlined; at most {TREE_EXPANDED_DEPTH} accepted")
+            if sub > SUBTREE_DEPTH:
+                raise self.error(root, f"BehaviorTree ID={tid!r}", f"SubTrees nested {sub} deep; at most "
+                                                                   f"{SUBTREE_DEPTH} accepted")
+
+    def check_passed_values(self, doc: TreeDocument) -> None:
+        """Convert every port of the main tree with the values its SubTrees pass in, as building will."""
+        todo: list[tuple[XmlElement, dict[str, str]]] = [(doc.trees[doc.main].children[0], {})]
+        while todo:  # bounded by check_sizes
+            el, subst = todo.pop()
+            if el.tag == "SubTree":
+                inner: dict[str, str] = {}
+                for a, v in el.attrs.items():
+                    if a in ("ID", "name", "_autoremap"):
+                        continue
+                    m = _REF.match(v.strip())
+                    inner[a] = subst.get(m.group(1), v) if m else v
+                todo.append((doc.trees[el.attrs["ID"]].children[0], inner))
+                continue
+            if subst:
+                spec, shown, attrs = self.resolve(el)
+                self.port_values(el, spec, shown, attrs, subst, building=True)
+            todo.extend((c, subst) for c in el.children)
 
     def port_values(
         self, el: XmlElement, spec: NodeSpec, shown: str, attrs: dict[str, str], subst: dict[str, str],

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import sys
 import time
+from array import array
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -14,7 +14,9 @@ import numpy as np
 from tqdm import tqdm
 
 from nao_bt.cli.common import run_main
+from nao_bt.csv_rows import csv_rows
 from nao_bt.errors import ConfigError, TrajectoryError
+from nao_bt.limits import CSV_COORD_ABS, CSV_TIME_ABS_S
 from nao_bt.model.config import MapConfig
 from nao_bt.model.persistence import save_map
 from nao_bt.model.sensorimotor_map import SensorimotorMap
@@ -36,46 +38,54 @@ def read_trajectory(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
             value (with its line number), a row with too few fields, or decreasing time.
     """
     p = Path(path)
-    if not p.is_file():
-        raise TrajectoryError(f"{p}: no such trajectory file")
-    try:
-        with p.open(newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise TrajectoryError(f"{p}: cannot read as CSV text ({exc})") from None
-    rows = [(k + 1, r) for k, r in enumerate(rows) if r and any(cell.strip() for cell in r)]
-    if not rows:
-        raise TrajectoryError(f"{p}: empty file, expected a header with columns t,x,y and samples")
-    header_line, header = rows[0]
-    names = [h.strip().lower() for h in header]
-    missing = [c for c in REQUIRED_COLUMNS if c not in names]
-    if missing:
-        raise TrajectoryError(f"{p}: line {header_line}: header {header!r} lacks column(s) {', '.join(missing)} "
-                              f"(expected t,x,y)")
-    cols = [names.index(c) for c in REQUIRED_COLUMNS]
-    if len(rows) < 2:
-        raise TrajectoryError(f"{p}: no samples after the header")
-    data = np.empty((len(rows) - 1, 3))
-    for k, (line, row) in enumerate(rows[1:]):
-        for j, (col, name) in enumerate(zip(cols, REQUIRED_COLUMNS)):
+    header: list[str] | None = None
+    cols: list[int] = []
+    data = array("d")
+    prev_t = -math.inf
+    for line, row in csv_rows(p):
+        if header is None:
+            header = row
+            names = [h.strip().lower() for h in header]
+            missing = [c for c in REQUIRED_COLUMNS if c not in names]
+            if missing:
+                raise TrajectoryError(f"{p}: line {line}: header {_show(header)} lacks column(s) "
+                                      f"{', '.join(missing)} (expected t,x,y)")
+            cols = [names.index(c) for c in REQUIRED_COLUMNS]
+            continue
+        vals = []
+        for col, name in zip(cols, REQUIRED_COLUMNS):
             if col >= len(row):
                 raise TrajectoryError(f"{p}: line {line}: no value for column {name!r} "
-                                      f"({len(row)} fields, header has {len(names)})")
+                                      f"({len(row)} fields, header has {len(header)})")
             cell = row[col].strip()
             try:
                 v = float(cell)
             except ValueError:
-                raise TrajectoryError(f"{p}: line {line}: column {name!r}: expected a number, got {cell!r}") from None
+                raise TrajectoryError(f"{p}: line {line}: column {name!r}: expected a number, "
+                                      f"got {_show([cell])}") from None
             if not math.isfinite(v):
                 raise TrajectoryError(f"{p}: line {line}: column {name!r}: expected a finite number, got {cell!r}")
-            data[k, j] = v
-    t = data[:, 0]
-    back = np.flatnonzero(np.diff(t) < 0)
-    if back.size:
-        line = rows[int(back[0]) + 2][0]
-        raise TrajectoryError(f"{p}: line {line}: column 't': time goes backwards "
-                              f"({t[back[0]]} then {t[back[0] + 1]})")
-    return t, data[:, 1:]
+            bound = CSV_TIME_ABS_S if name == "t" else CSV_COORD_ABS
+            if abs(v) > bound:
+                raise TrajectoryError(f"{p}: line {line}: column {name!r}: {cell} is out of range, "
+                                      f"|{name}| <= {bound:g} accepted")
+            vals.append(v)
+        if vals[0] < prev_t:
+            raise TrajectoryError(f"{p}: line {line}: column 't': time goes backwards ({prev_t} then {vals[0]})")
+        prev_t = vals[0]
+        data.extend(vals)
+    if header is None:
+        raise TrajectoryError(f"{p}: empty file, expected a header with columns t,x,y and samples")
+    if not data:
+        raise TrajectoryError(f"{p}: no samples after the header")
+    arr = np.frombuffer(data, dtype=np.float64).reshape(-1, 3)
+    return arr[:, 0].copy(), arr[:, 1:].copy()
+
+
+def _show(row: list[str]) -> str:
+    """Fields for messages, at most 60 characters."""
+    text = repr(",".join(row))
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def learn_map(t: np.ndarray, xy_px: np.ndarray, max_gap: float = 1.0, config: MapConfig | None = None,
@@ -133,7 +143,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise ConfigError(f"--max-gap: expected a positive number of seconds, got {args.max_gap}")
     t, xy = read_trajectory(args.trajectory)
     if args.metres_per_pixel is not None:
-        xy = xy / args.metres_per_pixel
+        with np.errstate(all="ignore"):  # checked just below
+            xy = xy / args.metres_per_pixel
+        if not np.all(np.abs(xy) <= CSV_COORD_ABS):
+            raise ConfigError(f"--metres-per-pixel {args.metres_per_pixel}: puts positions beyond "
+                              f"{CSV_COORD_ABS:g} px; expected a larger scale")
     smap, dt = learn_map(t, xy, args.max_gap, progress=not args.no_progress)
     save_map(out, smap)
     rate = len(t) / dt if dt > 0 else math.inf

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-import csv
 import math
+from array import array
 from pathlib import Path
 
 import numpy as np
 
+from nao_bt.csv_rows import csv_rows
 from nao_bt.errors import TrajectoryError
+from nao_bt.limits import CSV_COORD_ABS, CSV_TIME_ABS_S
 
 
 def load_trajectory(
@@ -29,37 +31,32 @@ def load_trajectory(
         TrajectoryError: missing file, no header, bad or non-increasing row; the message names file and line.
     """
     fp = Path(path)
-    try:
-        text = fp.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TrajectoryError(f"{fp}: cannot read trajectory CSV ({exc.__class__.__name__}: {exc})") from None
-    rows: list[tuple[int, list[str]]] = []
-    for lineno, row in enumerate(csv.reader(text.splitlines()), start=1):
-        if not row or not "".join(row).strip() or row[0].lstrip().startswith("#"):
+    rows = csv_rows(fp)
+    header: list[str] | None = None
+    data = array("d")
+    prev_t = -math.inf
+    for lineno, row in rows:
+        if row[0].lstrip().startswith("#"):
             continue
-        rows.append((lineno, row))
-    if not rows:
-        raise TrajectoryError(f"{fp}: empty trajectory CSV, expected a header 't,x,y' and at least one row")
-    lineno, header = rows[0]
-    names = [h.strip().lower() for h in header]
-    if names != ["t", "x", "y"]:
-        raise TrajectoryError(f"{fp}:{lineno}: expected the header 't,x,y', got {','.join(header)!r}")
-    if len(rows) < 2:
-        raise TrajectoryError(f"{fp}: no data rows after the header, expected at least one 't,x,y' row")
-    data = np.empty((len(rows) - 1, 3))
-    for k, (lineno, row) in enumerate(rows[1:]):
+        if header is None:
+            header = row
+            names = [h.strip().lower() for h in header]
+            if names != ["t", "x", "y"]:
+                raise TrajectoryError(f"{fp}:{lineno}: expected the header 't,x,y', got {_show(header)}")
+            continue
         if len(row) != 3:
-            raise TrajectoryError(f"{fp}:{lineno}: expected 3 values t,x,y, got {len(row)}: {','.join(row)!r}")
+            raise TrajectoryError(f"{fp}:{lineno}: expected 3 values t,x,y, got {len(row)}: {_show(row)}")
         try:
             vals = [float(v) for v in row]
         except ValueError:
-            raise TrajectoryError(f"{fp}:{lineno}: expected numbers t,x,y, got {','.join(row)!r}") from None
+            raise TrajectoryError(f"{fp}:{lineno}: expected numbers t,x,y, got {_show(row)}") from None
         if not all(math.isfinite(v) for v in vals):
-            raise TrajectoryError(f"{fp}:{lineno}: expected finite numbers, got {','.join(row)!r}")
-        if k > 0 and not vals[0] > data[k - 1, 0]:
-            raise TrajectoryError(
-                f"{fp}:{lineno}: time {vals[0]} s is not after the previous row's {data[k - 1, 0]} s"
-            )
+            raise TrajectoryError(f"{fp}:{lineno}: expected finite numbers, got {_show(row)}")
+        if abs(vals[0]) > CSV_TIME_ABS_S or abs(vals[1]) > CSV_COORD_ABS or abs(vals[2]) > CSV_COORD_ABS:
+            raise TrajectoryError(f"{fp}:{lineno}: out of range: |t| <= {CSV_TIME_ABS_S:g} s and |x|, |y| <= "
+                                  f"{CSV_COORD_ABS:g} m accepted, got {_show(row)}")
+        if not vals[0] > prev_t:
+            raise TrajectoryError(f"{fp}:{lineno}: time {vals[0]} s is not after the previous row's {prev_t} s")
         if room_size is not None:
             hw, hd = 0.5 * room_size[0], 0.5 * room_size[1]
             if not (-hw <= vals[1] <= hw and -hd <= vals[2] <= hd):
@@ -67,8 +64,20 @@ def load_trajectory(
                     f"{fp}:{lineno}: point ({vals[1]}, {vals[2]}) m is outside the room floor "
                     f"[{-hw}, {hw}] x [{-hd}, {hd}] m"
                 )
-        data[k] = vals
-    return data[:, 0].copy(), data[:, 1:].copy()
+        prev_t = vals[0]
+        data.extend(vals)
+    if header is None:
+        raise TrajectoryError(f"{fp}: empty trajectory CSV, expected a header 't,x,y' and at least one row")
+    if not data:
+        raise TrajectoryError(f"{fp}: no data rows after the header, expected at least one 't,x,y' row")
+    arr = np.frombuffer(data, dtype=np.float64).reshape(-1, 3)
+    return arr[:, 0].copy(), arr[:, 1:].copy()
+
+
+def _show(row: list[str]) -> str:
+    """A row for messages, at most 60 characters."""
+    text = repr(",".join(row))
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 class TrajectoryReplay:
