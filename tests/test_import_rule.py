@@ -11,7 +11,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1] / "nao_bt"
 MIND = ("model", "perception", "bt")
 FORBIDDEN = ("pybullet", "pybullet_data", "pybullet_utils", "nao_bt.sim")
-MODEL_ALLOWED = ("numpy", "scipy", "nao_bt.errors", "nao_bt.conventions", "nao_bt.io", "nao_bt.model")
+MODEL_ALLOWED = ("numpy", "scipy", "nao_bt.errors", "nao_bt.conventions", "nao_bt.io", "nao_bt.limits", "nao_bt.model")
 
 
 def _package_of(path: Path) -> str:
@@ -96,7 +96,7 @@ def test_mind_packages_do_not_import_the_simulator(sub: str) -> None:
 
 
 def test_model_imports_only_numpy_scipy_and_its_own() -> None:
-    """nao_bt/model imports only the stdlib, numpy, scipy, nao_bt.errors, nao_bt.conventions, nao_bt.io and nao_bt.model."""
+    """nao_bt/model imports only the stdlib, numpy, scipy, nao_bt.errors, nao_bt.conventions, nao_bt.io, nao_bt.limits (constants) and nao_bt.model."""
     problems = {
         str(p.relative_to(ROOT.parent)): bad
         for p in _sources("model")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,9 +12,12 @@ import cv2
 import numpy as np
 
 from nao_bt.errors import ConfigError, ImageError
+from nao_bt.image_header import image_size
+from nao_bt.limits import IMAGE_FILE_BYTES, QUERY_DECODE_PIXELS, QUERY_MAX_SIDE
 from nao_bt.model.appearance import AppearanceMemory
 from nao_bt.model.descriptors import FeatureSet
 from nao_bt.model.matching import match_scores
+from nao_bt.quiet import quiet_stderr
 
 #: Descriptor length of each kind: SIFT 128 floats, ORB 32 bytes (256 bits).
 DESCRIPTOR_DIM: dict[str, int] = {"sift": 128, "orb": 32}
@@ -124,32 +128,56 @@ def _to_grey(image: np.ndarray) -> np.ndarray:
 
 
 def load_query_image(path: str | os.PathLike[str]) -> np.ndarray:
-    """Read a user's PNG or JPEG as an RGB image.
+    """Read a user's PNG or JPEG as an RGB image, downscaled to at most QUERY_MAX_SIDE pixels on its longer side.
 
-    Grey images are expanded to RGB, an alpha channel is composited over white, 16-bit images are
-    scaled to 8 bits.
+    The file size (IMAGE_FILE_BYTES) and the pixel count its header declares (QUERY_DECODE_PIXELS) are
+    checked before decoding; a photo larger than QUERY_MAX_SIDE (e.g. 4000 x 3000) is shrunk with area
+    averaging, aspect ratio kept, so feature extraction stays fast and small. Grey images are expanded
+    to RGB, an alpha channel is composited over white, 16-bit images are scaled to 8 bits.
 
     Args:
         path: the image file.
 
     Returns:
-        RGB image, shape (h, w, 3), uint8.
+        RGB image, shape (h, w, 3), uint8, max(h, w) <= QUERY_MAX_SIDE.
 
     Raises:
-        ImageError: the file is missing, a directory, empty, not a decodable image, or has no pixels.
+        ImageError: the file is missing, a directory, empty, too large, not a PNG or JPEG, not
+            decodable, or has no pixels.
     """
     p = Path(path)
-    if not p.exists():
-        raise ImageError(f"{p}: query image not found")
-    if not p.is_file():
-        raise ImageError(f"{p}: expected an image file, got a directory or special file")
     try:
-        raw = np.fromfile(p, dtype=np.uint8)
+        st = p.stat()
+    except FileNotFoundError:
+        raise ImageError(f"{p}: query image not found") from None
+    except (OSError, ValueError) as exc:
+        raise ImageError(f"{str(p)[:200]}: cannot read the query image ({exc.__class__.__name__})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ImageError(f"{p}: expected an image file, got a directory or special file")
+    if st.st_size > IMAGE_FILE_BYTES:
+        raise ImageError(f"{p}: image file of {st.st_size} bytes, at most {IMAGE_FILE_BYTES} accepted")
+    try:
+        with p.open("rb") as f:
+            data = f.read(IMAGE_FILE_BYTES + 1)
     except OSError as exc:
         raise ImageError(f"{p}: cannot read the query image ({exc.strerror or exc})") from None
-    if raw.size == 0:
+    if not data:
         raise ImageError(f"{p}: empty file, expected a PNG or JPEG image")
-    img = cv2.imdecode(raw, cv2.IMREAD_UNCHANGED)
+    if len(data) > IMAGE_FILE_BYTES:
+        raise ImageError(f"{p}: image file larger than {IMAGE_FILE_BYTES} bytes")
+    head = image_size(data)
+    if head is None:
+        raise ImageError(f"{p}: not a readable image, expected a PNG or JPEG file")
+    _, w, h = head
+    if w < 1 or h < 1:
+        raise ImageError(f"{p}: image has no pixels, header says {w} x {h}")
+    if w * h > QUERY_DECODE_PIXELS:
+        raise ImageError(f"{p}: image of {w} x {h} pixels, at most {QUERY_DECODE_PIXELS} pixels accepted")
+    try:
+        with quiet_stderr():  # libpng and libjpeg write warnings straight to fd 2
+            img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    except cv2.error:
+        img = None
     if img is None:
         raise ImageError(f"{p}: not a readable image, expected a PNG or JPEG file")
     if img.size == 0 or img.shape[0] == 0 or img.shape[1] == 0:
@@ -158,6 +186,11 @@ def load_query_image(path: str | os.PathLike[str]) -> np.ndarray:
         img = (img >> 8).astype(np.uint8)
     elif img.dtype != np.uint8:
         raise ImageError(f"{p}: unsupported pixel type {img.dtype}, expected 8- or 16-bit")
+    longest = max(img.shape[0], img.shape[1])
+    if longest > QUERY_MAX_SIDE:
+        scale = QUERY_MAX_SIDE / longest
+        size = (max(1, round(img.shape[1] * scale)), max(1, round(img.shape[0] * scale)))
+        img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
     if img.ndim == 2:
         return cv2.cvtColor(img, cv2.COLOR_GRAY2RGB)
     if img.shape[2] == 4:
