@@ -2,16 +2,34 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 from collections.abc import Callable, Sequence
+from typing import NoReturn
 
 from nao_bt.errors import NaoBtError
 
 EXIT_BAD_INPUT = 2
+#: Longest error message printed, [characters] (the rest is cut, the line stays one line).
+MESSAGE_CHARS = 2000
+
+
+def one_line(message: str) -> str:
+    """A message as a single line: line breaks become spaces, and it is cut to MESSAGE_CHARS."""
+    text = " ".join(message.splitlines()).strip()
+    return text if len(text) <= MESSAGE_CHARS else text[:MESSAGE_CHARS - 3] + "..."
+
+
+def _argparse_error(self: argparse.ArgumentParser, message: str) -> NoReturn:
+    """argparse's error(), as one line (no usage block): 'error: PROG: MESSAGE', exit 2."""
+    self.exit(EXIT_BAD_INPUT, f"error: {self.prog}: {one_line(message)} (see --help)\n")
 
 
 def run_main(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None = None) -> int:
-    """Call ``main(argv)``; turn a NaoBtError into a message on stderr and exit code 2.
+    """Call ``main(argv)``; turn a NaoBtError into one line on stderr and exit code 2.
+
+    While ``main`` runs, a bad command-line option is also reported on one line (argparse's usage
+    block is left out; --help still shows it).
 
     Args:
         main: the command's main function, returning its exit code.
@@ -20,11 +38,15 @@ def run_main(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | 
     Returns:
         The exit code to pass to sys.exit.
     """
+    saved = argparse.ArgumentParser.error
+    argparse.ArgumentParser.error = _argparse_error  # type: ignore[method-assign]
     try:
         return main(argv)
     except NaoBtError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    finally:
+        argparse.ArgumentParser.error = saved  # type: ignore[method-assign]

@@ -75,6 +75,10 @@ def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         from nao_bt.perception.features import load_query_image
 
         query = load_query_image(args.query_image)
+    if args.out is not None:
+        existing = next((a for a in (args.out, *args.out.parents) if a.exists()), None)
+        if existing is not None and not existing.is_dir():
+            raise ConfigError(f"--out {args.out}: {existing} exists and is not a folder")
     if args.person_trials is not None and args.person_trials < 1:
         raise ConfigError(f"--person-trials: expected a positive integer, got {args.person_trials}")
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
@@ -205,9 +209,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     from nao_bt.experiment.session import Session
     from nao_bt.sim.world import World
 
+    wall0 = time.perf_counter()
+    # the world is built (and so every world-derived check made) before anything is created under --out
+    world = World(world_cfg, seed=args.seed)
     out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
     out = out.resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except BaseException:
+        world.close()
+        raise
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     umask = os.umask(0)
     os.umask(umask)
@@ -222,9 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         pcfg = dataclasses.replace(pcfg, person_trials=args.person_trials)
 
-    wall0 = time.perf_counter()
     viewer = None
-    world = World(world_cfg, seed=args.seed)
     try:
         if args.viz or args.record is not None:
             from nao_bt.viz.hook import RunViewer
