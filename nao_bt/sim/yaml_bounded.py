@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import yaml
 from yaml.composer import ComposerError
 from yaml.constructor import ConstructorError
@@ -126,12 +127,37 @@ def _size(node: Any, budget: int) -> int:
     return count
 
 
+def _check_flow_depth(text: str) -> None:
+    """Refuse text whose brackets ([ and {) nest deeper than YAML_DEPTH, before scanning it.
+
+    PyYAML's scanner costs time quadratic in the flow nesting depth, so a 20 kB file of brackets would
+    take a minute before the composer's own depth check is reached. Brackets inside quoted strings and
+    comments are counted too (a world file has no reason to hold 32 unclosed ones).
+    """
+    raw = np.frombuffer(text.encode("utf-8", "surrogatepass"), np.uint8)
+    step = np.isin(raw, _OPEN).astype(np.int32) - np.isin(raw, _CLOSE).astype(np.int32)
+    if not step.any():
+        return
+    depth = np.cumsum(step)
+    over = np.flatnonzero(depth > YAML_DEPTH)
+    if over.size:
+        breaks = np.flatnonzero(raw[:over[0]] == ord("\n"))
+        column = int(over[0]) - (int(breaks[-1]) + 1 if breaks.size else 0)
+        mark = yaml.Mark("<world>", int(over[0]), int(breaks.size), column, None, None)
+        raise ComposerError(None, None, f"brackets nested deeper than {YAML_DEPTH} levels", mark)
+
+
+_OPEN = np.frombuffer(b"[{", np.uint8)
+_CLOSE = np.frombuffer(b"]}", np.uint8)
+
+
 def bounded_safe_load(text: str) -> Any:
     """Parse one YAML document with BoundedSafeLoader.
 
     Raises:
         yaml.YAMLError: a syntax error or a bound exceeded, with the position where available.
     """
+    _check_flow_depth(text)
     loader = BoundedSafeLoader(text)
     try:
         return loader.get_single_data()
