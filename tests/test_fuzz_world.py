@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import random
 import struct
 import zlib
 from pathlib import Path
@@ -34,21 +36,38 @@ FIELDS = [("room", "width"), ("room", "depth"), ("room", "wall_height"), ("room"
           ("cameras", "ceiling"), ("cameras", "head"), ("person", "trajectory_csv"), ("person", "enabled"),
           ("person", "clearance"), ("sonar", "rays"), ("sonar", "range"), ("starts", "a"), ("narrow_path", "start"),
           ("seed", None), ("name", None), ("furniture", None), ("objects", None), ("room", None), ("unknown", None)]
-NASTY = st.sampled_from([10**400, -10**309, 2**64 - 1, 1e308, -1e308, float("nan"), float("inf"), 0, -1, 1e-300,
-                         "a\0b", "x" * 300, "../../../etc/passwd", "/dev/zero", "", "yes", True, None, [], {},
-                         [1e308, 1e308], [0, 0, 0], [40000, 40000], {"image_size": [100000, 100000]},
-                         {"rate_hz": 1e9}, "textures/none.png", "\u202e\u0000", 10 ** 18])
-VALUES = st.one_of(NASTY, st.integers(), st.floats(), st.text(max_size=20), st.booleans(),
-                   st.lists(st.one_of(st.floats(), st.integers()), max_size=4),
-                   st.dictionaries(st.text(max_size=8), st.one_of(st.integers(), st.floats(), st.text(max_size=5)),
-                                   max_size=3))
+NASTY = [10**400, -10**309, 2**64 - 1, 1e308, -1e308, float("nan"), float("inf"), 0, -1, 1e-300, "a\0b", "x" * 300,
+         "../../../etc/passwd", "/dev/zero", "", "yes", True, None, [], {}, [1e308, 1e308], [0, 0, 0], [40000, 40000],
+         {"image_size": [100000, 100000]}, {"rate_hz": 1e9}, "textures/none.png", "\u202e\u0000", 10**18, 0.5,
+         [1.0, 1.0], [0.5, 0.5, 0.5], 240, 10, 0.01]
+
+
+def value(rng: random.Random, depth: int = 0) -> Any:
+    """A random YAML value: a hostile special, a number, a string, a list or a mapping."""
+    k = rng.random()
+    if k < 0.45:
+        return rng.choice(NASTY)
+    if k < 0.6:
+        return rng.randint(-10**6, 10**6)
+    if k < 0.72:
+        return rng.choice([rng.uniform(-1e3, 1e3), rng.uniform(-1, 1) * 10.0 ** rng.randint(-320, 308)])
+    if k < 0.82:
+        return "".join(chr(rng.randint(1, 0x2FF)) for _ in range(rng.randint(0, 10)))
+    if k < 0.92 and depth < 3:
+        return [value(rng, depth + 1) for _ in range(rng.randint(0, 4))]
+    if depth < 3:
+        return {rng.choice(["a", "x", "rate_hz", "image_size", "height", "enabled"]): value(rng, depth + 1)
+                for _ in range(rng.randint(0, 3))}
+    return None
+
+
 YAML_CHARS = st.sampled_from(list("&*!|>-:[]{}#\n '\"%@`,?\t\\") + ["!!float ", "!!bool ", "!!python/object:os.system ",
                                                                       "*a ", "&a ", "<<: ", "\x00", "\ufeff", "9" * 400])
 
 
 def mutate(base: dict[str, Any], edits: list[tuple[tuple[str, str | None], Any]]) -> dict[str, Any]:
     """A copy of base with the given (section, key) -> value edits."""
-    world = yaml.safe_load(yaml.safe_dump(base))
+    world = copy.deepcopy(base)
     for (section, key), value in edits:
         if key is None:
             world[section] = value
@@ -61,7 +80,7 @@ def mutate(base: dict[str, Any], edits: list[tuple[tuple[str, str | None], Any]]
 
 
 def _dump(world: dict[str, Any]) -> str:
-    return yaml.safe_dump(world, allow_unicode=False)
+    return yaml.dump(world, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), allow_unicode=False)
 
 
 @pytest.fixture(scope="module")
@@ -83,8 +102,10 @@ def test_mutated_fields_load_or_raise_config_error(folder: Path) -> None:
     rss0 = peak_rss_bytes()
 
     @fuzz_settings(400)
-    @given(st.lists(st.tuples(st.sampled_from(FIELDS), VALUES), min_size=1, max_size=4))
-    def run(edits: list[tuple[tuple[str, str | None], Any]]) -> None:
+    @given(st.integers(0, 2**32 - 1))
+    def run(seed: int) -> None:
+        rng = random.Random(seed)
+        edits = [(rng.choice(FIELDS), value(rng)) for _ in range(rng.randint(1, 4))]
         path = folder / "mutated.yaml"
         path.write_text(_dump(mutate(BASE, edits)))
         res = outcome(load_world, path, name=str(path))
