@@ -121,6 +121,8 @@ MAP_DESCRIPTOR_DIM: int = 128
 MAP_POSITION_ABS: float = 1e6
 #: Largest magnitude of any other stored real number (counters, weights, activations, config), [field unit].
 MAP_VALUE_ABS: float = 1e9
+#: Largest magnitude of a stored integer counter (samples seen, transitions learned), [1].
+MAP_COUNT_MAX: int = 2**53
 #: Longest map config JSON text, [characters].
 MAP_CONFIG_CHARS: int = 100_000
 #: Deepest nesting of the map config JSON, [levels].

@@ -17,7 +17,7 @@ import numpy as np
 from nao_bt.errors import ConfigError, MapFileError
 from nao_bt.io import atomic_write_bytes
 from nao_bt.limits import (MAP_APPEARANCE_SETS, MAP_CONFIG_CHARS, MAP_CONFIG_DEPTH, MAP_DESCRIPTOR_DIM, MAP_DIRECTIONS,
-                           MAP_EDGES, MAP_FILE_BYTES, MAP_MEMBER_BYTES, MAP_MEMBERS, MAP_NEURON_DESCRIPTORS,
+                           MAP_COUNT_MAX, MAP_EDGES, MAP_FILE_BYTES, MAP_MEMBER_BYTES, MAP_MEMBERS, MAP_NEURON_DESCRIPTORS,
                            MAP_NEURONS, MAP_POSITION_ABS, MAP_SET_FEATURES, MAP_STORED_SETS, MAP_TOTAL_BYTES,
                            MAP_VALUE_ABS)
 from nao_bt.model.appearance import AppearanceMemory
@@ -132,6 +132,8 @@ class _Reader:
         a = self.get(key)
         if a.shape != () or a.dtype.kind not in "iu":
             raise self.fail(key, f"expected an integer scalar, got {a.dtype} {a.shape}")
+        if not -MAP_COUNT_MAX <= int(a) <= MAP_COUNT_MAX:
+            raise self.fail(key, f"{int(a)} is out of range, |value| <= {MAP_COUNT_MAX} accepted")
         return int(a)
 
     def text(self, key: str) -> str:
