@@ -54,6 +54,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     seeds = parse_seeds(args.seeds)
     if not args.world.is_file():
         raise ConfigError(f"--world: {args.world} does not exist")
+    if not args.summarize_only:
+        from nao_bt.sim.loader import load_world
+
+        load_world(args.world)  # a bad world is one line here, not one traceback per seed
     extra = ["--person-trials", str(args.person_trials)]
     info_file = args.runs / "info.json"  # wall times and provenance, so --summarize-only can still show them
     walls: dict[int, float] = {}
