@@ -74,17 +74,17 @@ class FieldReader:
 
     def number(self, value: Any, where: str, positive: bool = False, nonneg: bool = False,
                hi: float = WORLD_NUMBER_ABS, lo: float | None = None) -> float:
-        """Check value is a finite real number in [-WORLD_NUMBER_ABS, hi] (optionally > 0, >= 0 or >= lo)."""
+        """Check value is a finite real number, at most hi, at least lo (default -WORLD_NUMBER_ABS), optionally > 0 or >= 0."""
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             self.fail(where, f"expected a number, got {show_value(value)}")
-        if not -WORLD_NUMBER_ABS <= value <= hi:
-            self.fail(where, f"expected a number in [{-WORLD_NUMBER_ABS:g}, {hi:g}], got {show_value(value)}")
-        if lo is not None and value < lo:
-            self.fail(where, f"expected a number >= {lo:g}, got {show_value(value)}")
         if positive and value <= 0:
             self.fail(where, f"expected a positive number, got {show_value(value)}")
         if nonneg and value < 0:
             self.fail(where, f"expected a number >= 0, got {show_value(value)}")
+        low = lo if lo is not None else 0.0 if (positive or nonneg) else -WORLD_NUMBER_ABS
+        if not low <= value <= hi:
+            shown = f"(0, {hi:g}]" if positive and lo is None else f"[{low:g}, {hi:g}]"
+            self.fail(where, f"expected a number in {shown}, got {show_value(value)}")
         return float(value)
 
     def integer(self, value: Any, where: str, lo: int = -WORLD_INT_ABS, hi: int = WORLD_INT_ABS) -> int:
