@@ -17,6 +17,7 @@ import numpy as np
 
 from nao_bt.cli.common import run_main
 from nao_bt.errors import ConfigError
+from nao_bt.limits import SEED_MAX
 from nao_bt.io import atomic_write_bytes
 from nao_bt.sim.config import WorldConfig
 from nao_bt.sim.loader import load_world
@@ -124,6 +125,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not args.seconds > 0:
         raise ConfigError(f"--seconds: expected a positive number, got {args.seconds}")
+    if args.seed is not None and not 0 <= args.seed <= SEED_MAX:
+        raise ConfigError(f"--seed: expected an integer in [0, {SEED_MAX}], got {args.seed}")
     cfg = load_world(args.world)  # ConfigError -> exit 2 before anything is written
     if args.out.exists() and not args.out.is_dir():
         raise ConfigError(f"--out: {args.out} exists and is not a folder")

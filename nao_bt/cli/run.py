@@ -79,6 +79,10 @@ def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         existing = next((a for a in (args.out, *args.out.parents) if a.exists()), None)
         if existing is not None and not existing.is_dir():
             raise ConfigError(f"--out {args.out}: {existing} exists and is not a folder")
+    from nao_bt.limits import SEED_MAX
+
+    if not 0 <= args.seed <= SEED_MAX:
+        raise ConfigError(f"--seed: expected an integer in [0, {SEED_MAX}], got {args.seed}")
     if args.person_trials is not None and args.person_trials < 1:
         raise ConfigError(f"--person-trials: expected a positive integer, got {args.person_trials}")
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
