@@ -10,8 +10,8 @@ under a second and a few hundred MB.
 from __future__ import annotations
 
 # ---------------------------------------------------------------------------------------------- files
-#: Largest world YAML file, [bytes].
-WORLD_FILE_BYTES: int = 1_000_000
+#: Largest world YAML file, [bytes] (the shipped worlds are about 6 kB; PyYAML parses some 70 kB/s at worst).
+WORLD_FILE_BYTES: int = 128_000
 #: Largest tree XML file (each file, includes too), [bytes].
 TREE_FILE_BYTES: int = 2_000_000
 #: Largest map .npz file on disk, [bytes].
@@ -33,7 +33,7 @@ YAML_DEPTH: int = 32
 #: Most alias uses (``*name``) in a world file, [1]; aliases of mappings or lists count their whole size.
 YAML_ALIASES: int = 100
 #: Most nodes (scalars, lists, mappings) in a world file, counting each alias' expanded size, [1].
-YAML_NODES: int = 100_000
+YAML_NODES: int = 10_000
 #: Longest integer literal in a world file, [digits].
 YAML_INT_DIGITS: int = 20
 
@@ -73,12 +73,16 @@ WORLD_INT_ABS: int = 100_000
 SEED_MAX: int = (1 << 63) - 1
 #: Most pixels of a simulated camera image (width x height), [px].
 CAMERA_PIXELS: int = 4_194_304
-#: Most pieces of furniture plus objects plus named starts, [1].
-WORLD_ITEMS: int = 1_000
+#: Most pieces of furniture, and most objects, in one world, [1].
+WORLD_ITEMS: int = 200
+#: Most named robot starts in one world, [1] (each is checked against every piece of furniture).
+WORLD_STARTS: int = 50
 
 # ---------------------------------------------------------------------------------------------- images
 #: Most pixels (width x height, read from the file header before decoding) of a texture, [px].
 TEXTURE_PIXELS: int = 16_777_216
+#: Most pixels of all distinct textures of one world together, [px].
+TEXTURE_TOTAL_PIXELS: int = 67_108_864
 #: Most pixels of a query image, read from its header before decoding (a 12 MP photo is fine), [px].
 QUERY_DECODE_PIXELS: int = 50_000_000
 #: A query image is downscaled (aspect kept) so that its longer side is at most this before features, [px].
@@ -88,9 +92,9 @@ QUERY_MAX_SIDE: int = 1024
 #: Deepest element nesting in one tree file, [levels].
 TREE_DEPTH: int = 64
 #: Most elements in one tree file, [1].
-TREE_ELEMENTS: int = 20_000
+TREE_ELEMENTS: int = 10_000
 #: Most behaviours of the executed tree after expanding every SubTree, [nodes].
-TREE_NODES: int = 20_000
+TREE_NODES: int = 10_000
 #: Deepest nesting of the executed tree after expanding every SubTree (elements plus SubTree wrappers), [levels].
 TREE_EXPANDED_DEPTH: int = 200
 #: Deepest nesting of SubTrees, [levels].

@@ -15,7 +15,7 @@ import yaml
 
 from nao_bt.limits import (ANGLE_DEG, CELL_SIZE_MAX_M, CELL_SIZE_MIN_M, CONTROL_HZ, GRID_CELLS, LENGTH_M, MASS_KG,
                            IMAGE_FILE_BYTES, PHYSICS_HZ, ROOM_SIDE_M, SEED_MAX, TEXTURE_PIXELS, WALL_HEIGHT_M,
-                           WORLD_FILE_BYTES, WORLD_ITEMS)
+                           TEXTURE_TOTAL_PIXELS, WORLD_FILE_BYTES, WORLD_STARTS)
 from nao_bt.image_header import image_size
 from nao_bt.quiet import quiet_stderr
 from nao_bt.sim.config import (FURNITURE_KINDS, OBJECT_SHAPES, RESERVED_COLOURS, RESERVED_TEXTURE_SHARE, CameraSection,
@@ -27,7 +27,17 @@ from nao_bt.sim.yaml_bounded import bounded_safe_load
 
 
 class _Loader(FieldReader):
-    """Validates one world file; every error names the file and the field path."""
+    """Validates one world file; every error names the file and the field path.
+
+    Attributes:
+        images: textures decoded so far, by resolved path (each file is checked once).
+        texture_pixels: pixels of the distinct textures so far, [px].
+    """
+
+    def __init__(self, path: Path) -> None:
+        super().__init__(path)
+        self.images: dict[Path, np.ndarray] = {}
+        self.texture_pixels = 0
 
     def colour(self, value: Any, where: str) -> tuple[float, float, float]:
         """Check value is an RGB triple in [0, 1] that does not look like a tracker colour."""
@@ -45,7 +55,8 @@ class _Loader(FieldReader):
             return None
         path = self.file(value, where)
         img = self.image(path, where)
-        rgb = img[..., ::-1].astype(float) / 255.0 * np.asarray(colour)
+        step = max(1, math.ceil(math.sqrt(img.shape[0] * img.shape[1] / _SHARE_SAMPLE_PIXELS)))
+        rgb = img[::step, ::step, ::-1].astype(float) / 255.0 * np.asarray(colour)
         share = float(np.mean(reserved_colour_mask(rgb)))
         if share > RESERVED_TEXTURE_SHARE:
             self.fail(where, f"{share:.1%} of the texture's pixels look like a tracker colour "
@@ -56,6 +67,8 @@ class _Loader(FieldReader):
         """Decode a texture as BGR uint8 after checking its file size and header (PNG or JPEG, at most TEXTURE_PIXELS)."""
         import cv2  # local: only texture checks need OpenCV
 
+        if path in self.images:
+            return self.images[path]
         shown = show_value(str(path.relative_to(self.folder)) if path.is_relative_to(self.folder) else str(path))
         try:
             size = path.stat().st_size
@@ -71,6 +84,9 @@ class _Loader(FieldReader):
         if w < 1 or h < 1 or w * h > TEXTURE_PIXELS:
             self.fail(where, f"texture {shown} declares {w} x {h} pixels; at least 1 x 1 and at most "
                              f"{TEXTURE_PIXELS} pixels accepted")
+        self.texture_pixels += w * h
+        if self.texture_pixels > TEXTURE_TOTAL_PIXELS:
+            self.fail(where, f"the world's distinct textures have more than {TEXTURE_TOTAL_PIXELS} pixels together")
         try:
             with quiet_stderr():  # libpng and libjpeg warn on fd 2
                 img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
@@ -78,6 +94,7 @@ class _Loader(FieldReader):
             self.fail(where, f"texture {shown} cannot be decoded ({str(exc).strip().splitlines()[-1]})")
         if img is None or img.size == 0:
             self.fail(where, f"texture {shown} is not a readable image (PNG or JPEG expected)")
+        self.images[path] = img
         return img
 
     # -- sections ------------------------------------------------------------------------------
@@ -282,8 +299,8 @@ class _Loader(FieldReader):
                objects: Sequence[ObjectConfig], robot: RobotSection) -> Mapping[str, tuple[float, float, float]]:
         """Named robot start poses: name -> [x, y, yaw_deg], each clear like the robot's start."""
         d = self.mapping_any(raw, "starts")
-        if len(d) > WORLD_ITEMS:
-            self.fail("starts", f"{len(d)} starts, at most {WORLD_ITEMS} accepted")
+        if len(d) > WORLD_STARTS:
+            self.fail("starts", f"{len(d)} starts, at most {WORLD_STARTS} accepted")
         out: dict[str, tuple[float, float, float]] = {}
         for name, value in d.items():
             w = f"starts.{self.string(name, 'starts') if isinstance(name, str) else name}"
@@ -410,6 +427,8 @@ def load_world(path: str | Path) -> WorldConfig:
         narrow_path=ld.narrow_path(d.get("narrow_path"), room, furniture, objects, robot, person))
 
 
+#: A texture's reserved-colour share is measured on at most about this many pixels (an even grid of them), [px].
+_SHARE_SAMPLE_PIXELS: int = 262_144
 #: Upper bounds of the room's lengths that differ from LENGTH_M, [m].
 _ROOM_HI: dict[str, float] = {"width": ROOM_SIDE_M, "depth": ROOM_SIDE_M, "wall_height": WALL_HEIGHT_M}
 
