@@ -10,7 +10,7 @@ under a second and a few hundred MB.
 from __future__ import annotations
 
 # ---------------------------------------------------------------------------------------------- files
-#: Largest world YAML file, [bytes] (the shipped worlds are about 6 kB; PyYAML parses some 70 kB/s at worst).
+#: Largest world YAML file, [bytes] (the shipped worlds are about 6 kB; PyYAML reads some 300 kB/s).
 WORLD_FILE_BYTES: int = 128_000
 #: Largest tree XML file (each file, includes too), [bytes].
 TREE_FILE_BYTES: int = 2_000_000
@@ -74,9 +74,9 @@ SEED_MAX: int = (1 << 63) - 1
 #: Most pixels of a simulated camera image (width x height), [px].
 CAMERA_PIXELS: int = 4_194_304
 #: Most pieces of furniture, and most objects, in one world, [1].
-WORLD_ITEMS: int = 200
+WORLD_ITEMS: int = 100
 #: Most named robot starts in one world, [1] (each is checked against every piece of furniture).
-WORLD_STARTS: int = 50
+WORLD_STARTS: int = 20
 
 # ---------------------------------------------------------------------------------------------- images
 #: Most pixels (width x height, read from the file header before decoding) of a texture, [px].
