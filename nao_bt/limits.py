@@ -15,11 +15,11 @@ WORLD_FILE_BYTES: int = 128_000
 #: Largest tree XML file (each file, includes too), [bytes].
 TREE_FILE_BYTES: int = 2_000_000
 #: Largest map .npz file on disk, [bytes].
-MAP_FILE_BYTES: int = 1 << 30
+MAP_FILE_BYTES: int = 256 << 20
 #: Largest uncompressed member of a map .npz, from the zip header before reading it, [bytes].
-MAP_MEMBER_BYTES: int = 1 << 30
+MAP_MEMBER_BYTES: int = 256 << 20
 #: Largest sum of the uncompressed members of a map .npz, [bytes].
-MAP_TOTAL_BYTES: int = 3 << 29
+MAP_TOTAL_BYTES: int = 512 << 20
 #: Most members in a map .npz, [1].
 MAP_MEMBERS: int = 64
 #: Largest trajectory CSV file, [bytes].
@@ -105,17 +105,18 @@ INCLUDE_DEPTH: int = 8
 TREE_ATTR_CHARS: int = 4096
 
 # ---------------------------------------------------------------------------------------------- maps
-#: Most neurons of a map (also the largest initial capacity), [neurons].
-MAP_NEURONS: int = 200_000
+#: Most neurons of a map (also the largest initial capacity), [neurons] (learned maps have hundreds).
+MAP_NEURONS: int = 20_000
 #: Most edges of a map, [edges].
-MAP_EDGES: int = 2_000_000
+MAP_EDGES: int = 200_000
 #: Most action directions (and DNF neurons), [1].
-MAP_DIRECTIONS: int = 3600
+MAP_DIRECTIONS: int = 360
 #: Most appearance sets a memory may hold per neuron (capacity), [sets].
 MAP_APPEARANCE_SETS: int = 10_000
 #: Most stored appearance sets in a map file, [sets].
 MAP_STORED_SETS: int = 1_000_000
-#: Most keypoints of one appearance set, [1].
+#: Most keypoints of one appearance set, [1]; the memory rebuilt from a file (stored sets x this x descriptor
+#: bytes) must also fit in MAP_MEMBER_BYTES.
 MAP_SET_FEATURES: int = 4096
 #: Most descriptors per neuron, [1].
 MAP_NEURON_DESCRIPTORS: int = 1_000_000

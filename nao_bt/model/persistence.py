@@ -273,7 +273,7 @@ def _config(rd: _Reader) -> MapConfig:
         raise rd.fail("config", str(exc)) from None
 
 
-def _check_appearance(rd: _Reader, app_keys: dict[str, Any]) -> None:
+def _check_appearance(rd: _Reader, app_keys: dict[str, Any], config: MapConfig) -> None:
     """Bound the appearance memory's sizes before it is rebuilt (its own checks then see sane sizes)."""
     for key, hi in (("appearance_dim", MAP_DESCRIPTOR_DIM), ("appearance_n_neurons", MAP_NEURONS)):
         a = app_keys.get(key)
@@ -282,6 +282,12 @@ def _check_appearance(rd: _Reader, app_keys: dict[str, Any]) -> None:
     off = app_keys.get("appearance_offsets")
     if off is not None and off.size > MAP_STORED_SETS + 1:
         raise rd.fail("appearance_offsets", f"{off.size - 1} stored sets, at most {MAP_STORED_SETS} accepted")
+    dim = app_keys.get("appearance_dim")
+    if off is not None and dim is not None and dim.shape == () and dim.dtype.kind in "iu":
+        need = max(off.size - 1, 0) * config.appearance.max_features_per_set * max(int(dim), 1) * 4
+        if need > MAP_MEMBER_BYTES:
+            raise rd.fail("appearance_offsets", f"{off.size - 1} sets of up to {config.appearance.max_features_per_set}"
+                                                f" descriptors would take {need} bytes; at most {MAP_MEMBER_BYTES}")
     for key, a in app_keys.items():
         if a.dtype.kind == "f" and a.size and not np.all(np.abs(a) <= MAP_VALUE_ABS):
             raise rd.fail(key, f"expected finite values of magnitude at most {MAP_VALUE_ABS:g}")
@@ -328,7 +334,7 @@ def _load(rd: _Reader) -> SensorimotorMap:
     if n_samples < 0 or n_learned < 0:
         raise rd.fail("n_samples" if n_samples < 0 else "n_learned", "expected >= 0")
     app_keys = {k: rd.get(k) for k in rd.npz.files if k.startswith("appearance_")}
-    _check_appearance(rd, app_keys)
+    _check_appearance(rd, app_keys, config)
     try:
         appearance = AppearanceMemory.from_arrays(app_keys, config.appearance)
     except (MapFileError, ConfigError, ValueError) as exc:  # FeatureSet checks of the file's arrays
