@@ -101,6 +101,8 @@ TREE_EXPANDED_DEPTH: int = 200
 SUBTREE_DEPTH: int = 32
 #: Deepest nesting of <include> files, [levels].
 INCLUDE_DEPTH: int = 8
+#: Most distinct files one tree may include (directly or through other includes), [files].
+TREE_INCLUDES: int = 64
 #: Longest attribute value in a tree file, [characters].
 TREE_ATTR_CHARS: int = 4096
 

@@ -38,6 +38,7 @@ def place(tmp_path: Path) -> Path:
     (tmp_path / "cell10.yaml").write_text("room: {width: 4, depth: 4}\noccupancy: {cell_size: 10}\n")
     (tmp_path / "deep.yaml").write_text("room: " + "[" * 1000 + "]" * 1000 + "\n")
     (tmp_path / "bad.csv").write_text("t,x,y\n0,1e300,-1e300\n1,0,0\n")
+    (tmp_path / "good.csv").write_text("t,x,y\n0,10,10\n0.1,11,10\n0.2,12,10\n")
     (tmp_path / "bad.npz").write_bytes(b"PK\x03\x04" + b"\0" * 64)
     (tmp_path / "bad.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="M">' + "<Sequence>" * 500
                                       + "</Sequence>" * 500 + "</BehaviorTree></root>")
@@ -52,6 +53,9 @@ CASES = {
     "run: bad query image": ("nao_bt.run", HOME, "--task", "find_object", "--query-image", "bad.png", "--out", "out"),
     "run: unknown option": ("nao_bt.run", HOME, "--bogus", "--out", "out"),
     "learn: 1e300 coordinates": ("nao_bt.learn", "bad.csv", "--out", "old_map.npz", "--no-progress"),
+    "learn: --out is a folder": ("nao_bt.learn", "good.csv", "--out", "out", "--no-progress"),
+    "run: --out name too long": ("nao_bt.run", HOME, "--out", "o" * 300),
+    "run: negative seed": ("nao_bt.run", HOME, "--seed", "-1", "--out", "out"),
     "view: corrupt map": ("nao_bt.view", "bad.npz", "--html", "out/view.html"),
     "preview: bad world": ("nao_bt.preview", "cell10.yaml", "--out", "out"),
     "tree: 500-deep nesting": ("nao_bt.tree", "bad.xml", "--dot", "out/t.dot"),

@@ -21,7 +21,7 @@ from nao_bt.bt.nodes import NODES
 from nao_bt.bt.registry import BlackboardRef, NodeRegistry, NodeSpec, PortValueError, convert_port
 from nao_bt.errors import NaoBtError, TreeError
 from nao_bt.limits import (INCLUDE_DEPTH, SUBTREE_DEPTH, TREE_ATTR_CHARS, TREE_DEPTH, TREE_ELEMENTS,
-                           TREE_EXPANDED_DEPTH, TREE_FILE_BYTES, TREE_NODES)
+                           TREE_EXPANDED_DEPTH, TREE_FILE_BYTES, TREE_INCLUDES, TREE_NODES)
 
 #: Tags of BTCPP's explicit form, ``<Action ID="X"/>``, and the kind each requires.
 EXPLICIT_TAGS: dict[str, str] = {
@@ -306,6 +306,8 @@ class _Checker:
             raise self.error(el, "include", f"include cycle: {loop}")
         if target in self.included:
             return  # already merged through another include (a diamond, not a cycle)
+        if len(self.included) >= TREE_INCLUDES:
+            raise self.error(el, "include", f"more than {TREE_INCLUDES} included files")
         if len(chain) > MAX_INCLUDE_DEPTH:
             raise self.error(el, "include", f"includes nested deeper than {MAX_INCLUDE_DEPTH}")
         try:

@@ -135,8 +135,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; NaoBtError subclasses are turned into exit code 2 by run_main."""
     args = build_parser().parse_args(argv)
     out = Path(args.out)
-    if not out.parent.is_dir():
-        raise ConfigError(f"--out {out}: folder {out.parent} does not exist")
+    try:
+        if not out.parent.is_dir():
+            raise ConfigError(f"--out {out}: folder {out.parent} does not exist")
+        if out.exists() and not out.is_file():
+            raise ConfigError(f"--out {out}: exists and is not a regular file")
+    except (OSError, ValueError) as exc:  # a name too long, a NUL byte
+        raise ConfigError(f"--out {str(out)[:200]}: unusable path ({exc.__class__.__name__})") from None
     if args.metres_per_pixel is not None and not (math.isfinite(args.metres_per_pixel) and args.metres_per_pixel > 0):
         raise ConfigError(f"--metres-per-pixel: expected a positive number, got {args.metres_per_pixel}")
     if not (math.isfinite(args.max_gap) and args.max_gap > 0):

@@ -76,7 +76,10 @@ def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
 
         query = load_query_image(args.query_image)
     if args.out is not None:
-        existing = next((a for a in (args.out, *args.out.parents) if a.exists()), None)
+        try:
+            existing = next((a for a in (args.out, *args.out.parents) if a.exists()), None)
+        except (OSError, ValueError) as exc:  # a name too long, a NUL byte
+            raise ConfigError(f"--out {str(args.out)[:200]}: unusable path ({exc.__class__.__name__})") from None
         if existing is not None and not existing.is_dir():
             raise ConfigError(f"--out {args.out}: {existing} exists and is not a folder")
     from nao_bt.limits import SEED_MAX
