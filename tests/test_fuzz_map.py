@@ -239,3 +239,15 @@ def test_encrypted_flag_and_corrupt_deflate_are_map_file_errors(arrays: dict[str
     bad[start:start + 40] = b"\xff" * 40
     (tmp_path / "zlib.npz").write_bytes(bytes(bad))
     assert isinstance(outcome(load_map, tmp_path / "zlib.npz"), MapFileError)
+
+
+def test_positions_of_1e308_are_refused_without_numpy_warnings(arrays: dict[str, np.ndarray], tmp_path: Path) -> None:
+    """Finite but absurd neuron positions (1e308 px) are a MapFileError, and no numpy warning is raised first."""
+    a = dict(arrays)
+    a["positions"] = np.full_like(a["positions"], 1e308)
+    path = tmp_path / "far.npz"
+    path.write_bytes(_npz(a))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(MapFileError, match="positions"):
+            load_map(path)

@@ -29,7 +29,7 @@ TREES = Path(__file__).resolve().parents[1] / "trees"
 def value(rng: random.Random) -> str:
     """A random attribute value: a hostile special, a number, or random text."""
     k = rng.random()
-    if k < 0.5:
+    if k < 0.35:
         return rng.choice(SPECIAL)
     if k < 0.7:
         return str(rng.randint(-10**6, 10**6))
@@ -39,12 +39,26 @@ def value(rng: random.Random) -> str:
 
 
 def element(rng: random.Random, depth: int) -> str:
-    """A random XML element: tag, a few attributes (mostly real port names), up to 3 children."""
+    """A random XML element, mostly well-formed for its node kind (children count, its own ports), sometimes not."""
     tag = rng.choice(TAGS)
-    attrs = {rng.choice(PORTS): value(rng) for _ in range(rng.randint(0, 3))}
+    spec = REGISTRY.get(tag)
+    own = [p.name for p in spec.ports] if spec is not None else []
+    names = own if own and rng.random() < 0.8 else PORTS
+    count = rng.randint(0, 3) if own or rng.random() < 0.2 else 0
+    attrs = {}
+    for _ in range(count):
+        name = rng.choice(names)
+        port = spec.port(name) if spec is not None else None
+        typed = port is not None and getattr(port, "type", None) == "object" and rng.random() < 0.8
+        attrs[name] = "{" + name + "}" if typed else value(rng)
     if tag == "SubTree":
         attrs.setdefault("ID", f"T{rng.randint(0, 4)}")
-    kids = [element(rng, depth - 1) for _ in range(rng.randint(0, 3))] if depth > 0 else []
+    kind = spec.kind if spec is not None else "action"
+    if rng.random() < 0.1 or depth <= 0:
+        n = rng.randint(0, 3) if depth > 0 else 0
+    else:
+        n = {"action": 0, "condition": 0, "decorator": 1}.get(kind, rng.randint(1, 3))
+    kids = [element(rng, depth - 1) for _ in range(n)]
     a = "".join(f" {k}={quoteattr(v)}" for k, v in attrs.items())
     return f"<{tag}{a}>{''.join(kids)}</{tag}>" if kids else f"<{tag}{a}/>"
 
