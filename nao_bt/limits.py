@@ -60,6 +60,10 @@ ANGLE_DEG: float = 3600.0
 PHYSICS_HZ: float = 10_000.0
 #: Largest control (and camera) rate, [Hz].
 CONTROL_HZ: float = 1_000.0
+#: Smallest control rate, [Hz].
+CONTROL_HZ_MIN: float = 0.1
+#: Most physics steps per control tick, [1].
+STEPS_PER_TICK: int = 1_000
 #: Smallest and largest occupancy-grid cell, [m]; the grid must also have at most GRID_CELLS cells.
 CELL_SIZE_MIN_M: float = 0.005
 CELL_SIZE_MAX_M: float = 0.25

@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from nao_bt.limits import (ANGLE_DEG, CELL_SIZE_MAX_M, CELL_SIZE_MIN_M, CONTROL_HZ, GRID_CELLS, LENGTH_M, MASS_KG,
-                           IMAGE_FILE_BYTES, PHYSICS_HZ, ROOM_SIDE_M, SEED_MAX, TEXTURE_PIXELS, WALL_HEIGHT_M,
-                           TEXTURE_TOTAL_PIXELS, WORLD_FILE_BYTES, WORLD_STARTS)
+from nao_bt.limits import (ANGLE_DEG, CELL_SIZE_MAX_M, CELL_SIZE_MIN_M, CONTROL_HZ, CONTROL_HZ_MIN, GRID_CELLS,
+                           IMAGE_FILE_BYTES, LENGTH_M, MASS_KG, PHYSICS_HZ, ROOM_SIDE_M, SEED_MAX, STEPS_PER_TICK,
+                           TEXTURE_PIXELS, TEXTURE_TOTAL_PIXELS, WALL_HEIGHT_M, WORLD_FILE_BYTES, WORLD_STARTS)
 from nao_bt.image_header import image_size
 from nao_bt.quiet import quiet_stderr
 from nao_bt.sim.config import (FURNITURE_KINDS, OBJECT_SHAPES, RESERVED_COLOURS, RESERVED_TEXTURE_SHARE, CameraSection,
@@ -342,10 +342,15 @@ class _Loader(FieldReader):
                                    hi=PHYSICS_HZ),
             control_hz=self.number(d.get("control_hz", RatesConfig.control_hz), "rates.control_hz", positive=True,
                                    hi=CONTROL_HZ))
+        if rates.control_hz < CONTROL_HZ_MIN:
+            self.fail("rates.control_hz", f"expected at least {CONTROL_HZ_MIN} Hz, got {rates.control_hz}")
         ratio = rates.physics_hz / rates.control_hz
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             self.fail("rates.physics_hz", f"expected a whole multiple of control_hz ({rates.control_hz}), "
                                           f"got {rates.physics_hz}")
+        if ratio > STEPS_PER_TICK:
+            self.fail("rates.physics_hz", f"{ratio:.0f} physics steps per control tick; at most {STEPS_PER_TICK} "
+                                          "accepted")
         for cam, name in ((ceiling, "ceiling"), (head, "head")):
             if cam.rate_hz > rates.control_hz + 1e-9:
                 self.fail(f"cameras.{name}.rate_hz", f"at most one frame per control tick: expected <= "
