@@ -320,3 +320,41 @@ def test_person_favourites_are_parsed_and_checked(tmp_path: Path) -> None:
     w["person"] = {"favourites": [{"position": [0.5, -1.0], "weight": 2}]}
     msg = error_of(tmp_path, w)
     assert "person.favourites" in msg and "[0, 1]" in msg
+
+
+def test_cell_size_above_the_limit_names_the_field(tmp_path):
+    """An occupancy.cell_size of 10 m is refused at load time, naming occupancy.cell_size and the accepted range."""
+    w = minimal()
+    w["occupancy"] = {"cell_size": 10}
+    msg = error_of(tmp_path, w)
+    assert "occupancy.cell_size" in msg and "0.25" in msg
+
+
+def test_a_key_given_twice_is_refused(tmp_path):
+    """A section given twice (the second would silently win) is refused with the line of the second."""
+    msg = error_of(tmp_path, "room: {width: 4, depth: 4}\nrobot: {x: 0}\nroom: {width: 5, depth: 5}\n")
+    assert "line 3" in msg and "twice" in msg
+
+
+def test_numbers_have_upper_bounds(tmp_path):
+    """A room 1e300 m wide is refused with the field and the largest accepted value."""
+    w = minimal()
+    w["room"]["width"] = 1e300
+    msg = error_of(tmp_path, w)
+    assert "room.width" in msg and "100" in msg
+
+
+def test_texture_size_is_checked_from_its_header(tmp_path):
+    """A PNG whose header declares 40,000 x 40,000 pixels is refused without decoding it."""
+    import struct
+    import zlib
+
+    def chunk(tag: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
+
+    w = minimal()
+    path = write(tmp_path, w)
+    (path.parent / "tex.png").write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 40000, 40000,
+                                                                                            8, 2, 0, 0, 0)))
+    with pytest.raises(ConfigError, match=r"objects\[0\]\.texture.*40000 x 40000"):
+        load_world(path)

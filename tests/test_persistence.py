@@ -193,3 +193,26 @@ def test_saving_into_a_missing_folder_is_refused(learned, tmp_path):
     """save_map names a destination folder that does not exist."""
     with pytest.raises(MapFileError, match="does not exist"):
         save_map(tmp_path / "no" / "m.npz", learned[0])
+
+
+def test_a_counter_beyond_int64_range_is_refused(learned, tmp_path):
+    """A stored n_learned of 2^64 - 1 (uint64) is a MapFileError at load, not a crash at the next save."""
+    smap, _, _ = learned
+    arrays = map_arrays(smap)
+    arrays["n_learned"] = np.array(np.uint64(2**64 - 1))
+    write_arrays(tmp_path / "m.npz", arrays)
+    with pytest.raises(MapFileError, match="n_learned"):
+        load_map(tmp_path / "m.npz")
+
+
+def test_a_member_declaring_more_than_it_holds_is_refused(learned, tmp_path):
+    """An npy header declaring 2^60 rows is refused from the header, before any allocation."""
+    import io
+    import zipfile
+
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": "<f8", "fortran_order": False, "shape": (2**60, 2)})
+    with zipfile.ZipFile(tmp_path / "m.npz", "w") as zf:
+        zf.writestr("positions.npy", buf.getvalue() + b"\0" * 64)
+    with pytest.raises(MapFileError, match="declares shape"):
+        load_map(tmp_path / "m.npz")

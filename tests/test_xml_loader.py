@@ -493,3 +493,32 @@ def test_a_registry_passed_in_is_used_as_it_is(tmp_path):
     path = write(tmp_path, '<BehaviorTree ID="Main">\n<Broken error="tree"/>\n</BehaviorTree>')
     with pytest.raises(TreeError, match="exactly one"):
         load_tree(path, nodes=NodeRegistry(TEST_NODES))
+
+
+# ---- limits --------------------------------------------------------------------------------------
+
+
+def test_a_bad_value_passed_through_a_subtree_port_fails_the_pre_check(tmp_path):
+    """load_document (the run's pre-check) converts ports with the values SubTrees pass in, naming the passing."""
+    p = write(tmp_path, '<BehaviorTree ID="Main"><SubTree ID="S" n="abc"/></BehaviorTree>'
+                        '<BehaviorTree ID="S"><Repeat num_cycles="{n}"><AlwaysSuccess/></Repeat></BehaviorTree>')
+    with pytest.raises(TreeError, match=r"num_cycles.*passed as \{n\}"):
+        load_document(p)
+
+
+def test_includes_must_stay_in_the_trees_folder(tmp_path):
+    """An <include> of a file outside the tree's folder is refused before it is opened."""
+    (tmp_path / "sub").mkdir()
+    p = tmp_path / "sub" / "t.xml"
+    p.write_text('<root BTCPP_format="4" main_tree_to_execute="Main"><include path="/dev/zero"/>'
+                 '<BehaviorTree ID="Main"><AlwaysSuccess/></BehaviorTree></root>')
+    with pytest.raises(TreeError, match="leaves the tree's folder"):
+        load_document(p)
+
+
+def test_subtree_fan_out_is_counted_before_building(tmp_path):
+    """Six levels of ten SubTrees each (a million leaves from 1.5 kB) are refused by the expanded-size check."""
+    body = "".join(f'<BehaviorTree ID="F{i}"><Sequence>' + f'<SubTree ID="F{i + 1}"/>' * 10 + "</Sequence></BehaviorTree>"
+                   for i in range(6)) + '<BehaviorTree ID="F6"><AlwaysSuccess/></BehaviorTree>'
+    msg = error_of(tmp_path, body, head='<root BTCPP_format="4" main_tree_to_execute="F0">')
+    assert "expands to more than" in msg
