@@ -23,7 +23,7 @@ MAP_TOTAL_BYTES: int = 512 << 20
 #: Most members in a map .npz, [1].
 MAP_MEMBERS: int = 64
 #: Largest trajectory CSV file, [bytes].
-CSV_FILE_BYTES: int = 512_000_000
+CSV_FILE_BYTES: int = 100_000_000
 #: Largest image file (texture or query image), [bytes].
 IMAGE_FILE_BYTES: int = 64_000_000
 
@@ -140,8 +140,8 @@ MAP_CONFIG_CHARS: int = 100_000
 MAP_CONFIG_DEPTH: int = 8
 
 # ---------------------------------------------------------------------------------------------- CSV
-#: Most data rows of a trajectory CSV, [rows].
-CSV_ROWS: int = 5_000_000
+#: Most data rows of a trajectory CSV, [rows] (14 h at 10 Hz; read at some 150,000 rows/s).
+CSV_ROWS: int = 500_000
 #: Longest field of a trajectory CSV, [characters].
 CSV_FIELD_CHARS: int = 1_000
 #: Most fields of a trajectory CSV row, [1].
