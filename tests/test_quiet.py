@@ -25,3 +25,19 @@ def test_fd2_writes_inside_quiet_stderr_are_dropped_and_fd2_restored() -> None:
 def test_importing_the_simulator_prints_nothing() -> None:
     """Importing nao_bt.sim.world (and so pybullet) writes nothing on stderr (no build banner)."""
     assert _stderr_of("import nao_bt.sim.world") == ""
+
+
+def test_pybullet_is_imported_only_through_the_quiet_module() -> None:
+    """No nao_bt module but nao_bt/sim/_pybullet.py imports pybullet itself (each other import would print the banner)."""
+    import ast
+
+    offenders = []
+    for path in sorted((ROOT / "nao_bt").rglob("*.py")):
+        if path.name == "_pybullet.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            if any(n == "pybullet" or n.startswith("pybullet.") or n == "pybullet_data" for n in names):
+                offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    assert not offenders, f"import pybullet through nao_bt.sim._pybullet instead: {offenders}"
