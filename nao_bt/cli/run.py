@@ -92,6 +92,17 @@ def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
         from nao_bt.perception.features import load_query_image
 
         query = load_query_image(args.query_image)
+    if args.out is not None:
+        try:
+            existing = next((a for a in (args.out, *args.out.parents) if a.exists()), None)
+        except (OSError, ValueError) as exc:  # a name too long, a NUL byte
+            raise ConfigError(f"--out {str(args.out)[:200]}: unusable path ({exc.__class__.__name__})") from None
+        if existing is not None and not existing.is_dir():
+            raise ConfigError(f"--out {args.out}: {existing} exists and is not a folder")
+    from nao_bt.limits import SEED_MAX
+
+    if not 0 <= args.seed <= SEED_MAX:
+        raise ConfigError(f"--seed: expected an integer in [0, {SEED_MAX}], got {args.seed}")
     if args.person_trials is not None and args.person_trials < 1:
         raise ConfigError(f"--person-trials: expected a positive integer, got {args.person_trials}")
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
@@ -315,23 +326,31 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, map_cfg: Any, stop: StopFlag) -> int:
-    """Stage, run and finish (signals already deferred to ``stop``); returns the exit code."""
+    """Build the world, stage, run and finish (signals already deferred to ``stop``); returns the exit code."""
+    from nao_bt.sim.world import World
+
+    wall0 = time.perf_counter()
+    # the world is built (and so every world-derived check made) before anything is created under --out
+    world = World(world_cfg, seed=args.seed)
     out = args.out or Path("runs") / datetime.now().strftime("%Y%m%d-%H%M%S")
     out = out.resolve()
-    stage, lock = _open_stage(out)
     try:
-        return _run(args, world_cfg, smap, query, map_cfg, out, stage, stop)
+        stage, lock = _open_stage(out)
+    except BaseException:
+        world.close()
+        raise
+    try:
+        return _run(args, world, smap, query, map_cfg, out, stage, stop, wall0)
     finally:
         lock.release()
 
 
-def _run(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, map_cfg: Any, out: Path, stage: Path,
-         stop: StopFlag) -> int:
+def _run(args: argparse.Namespace, world: Any, smap: Any, query: Any, map_cfg: Any, out: Path, stage: Path,
+         stop: StopFlag, wall0: float) -> int:
     """Run into ``stage`` and move the results to ``out`` (see _finish); returns the exit code."""
     from nao_bt.experiment.protocol import Protocol, ProtocolConfig
     from nao_bt.experiment.run_config import run_config
     from nao_bt.experiment.session import Session
-    from nao_bt.sim.world import World
 
     pcfg = ProtocolConfig()
     if args.quick:
@@ -342,9 +361,7 @@ def _run(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, map_cf
 
         pcfg = dataclasses.replace(pcfg, person_trials=args.person_trials)
 
-    wall0 = time.perf_counter()
     viewer = None
-    world = World(world_cfg, seed=args.seed)
     try:
         if args.viz or args.record is not None:
             from nao_bt.viz.hook import RunViewer
