@@ -28,7 +28,7 @@ from nao_bt.model.config import GWRConfig, MapConfig
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.paths import TREES_DIR
 from nao_bt.perception.tracker import Hypotheses, TrackEstimate
-from nao_bt.types import Observation
+from nao_bt.types import HeadFrame, Observation
 
 
 def walk(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -62,7 +62,7 @@ def bench_ticks(smap: SensorimotorMap, ticks: int, rng: np.random.Generator) -> 
     angle, times = 0.0, []
     for k in range(ticks):
         t = 0.1 * k
-        obs = Observation(t, None, t, None, math.nan, np.full(2, 2.0))
+        obs = Observation(t, None, t, HeadFrame(), np.full(2, 2.0))
         est = TrackEstimate(t, one(person), one(robot), angle, 1.0)
         t0 = time.perf_counter()
         io.begin_tick(obs, est)

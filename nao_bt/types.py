@@ -2,9 +2,71 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+
+
+class HeadFrame:
+    """The head camera's frame of one control tick, rendered only when a consumer first reads it.
+
+    The world hands one HeadFrame per tick with every Observation. When the camera's rate allows
+    a frame this tick (``due``), the first ``get()`` renders it at the pose of this tick and every
+    later call (any leaf, the viewer) gets the same image; ``features(extractor)`` extracts its
+    features once. Once the world has stepped on, an unread frame can no longer be taken and
+    ``get()`` gives None. Which ticks have a frame depends only on the camera's rate, never on who
+    reads, so reading (or not) never changes what the robot sees.
+
+    Attributes:
+        stamp: when the image of this tick is (or, read now, would be) taken, [s]; on a tick with no
+            frame due, the time of the newest head image taken before (nan if none yet).
+        due: whether this tick has a frame.
+    """
+
+    def __init__(self, stamp: float = math.nan, render: Callable[[], np.ndarray | None] | None = None,
+                 image: np.ndarray | None = None) -> None:
+        """Args:
+            stamp: see Attributes, [s].
+            render: called once, at the first get(), for this tick's image (shape (240, 320, 3) uint8 RGB,
+                or None when it can no longer be taken); None: no frame due (unless ``image`` is given).
+            image: an image already taken (tests, replays), shape (H, W, 3) uint8.
+        """
+        self.stamp = float(stamp)
+        self._render = render
+        self._image = image
+        self._features: dict[int, Any] = {}
+        self.due = render is not None or image is not None
+
+    def __repr__(self) -> str:
+        state = "taken" if self._image is not None else ("due" if self.due else "none")
+        return f"HeadFrame(stamp={self.stamp:.2f}, {state})"
+
+    @property
+    def taken(self) -> bool:
+        """Whether this tick's image has been rendered (or was given)."""
+        return self._image is not None
+
+    def get(self) -> np.ndarray | None:
+        """This tick's head image (rendered at the first call), read-only, shape (240, 320, 3), uint8 RGB; None if none is due."""
+        if self._image is None and self._render is not None:
+            render, self._render = self._render, None
+            img = render()
+            if img is not None:
+                img.flags.writeable = False  # shared by every consumer of this tick
+            self._image = img
+            self.due = img is not None
+        return self._image
+
+    def features(self, extractor: Any) -> Any:
+        """Features of this tick's image by ``extractor`` (``extract(image)``), extracted once; None without an image."""
+        key = id(extractor)
+        if key not in self._features:
+            img = self.get()
+            self._features[key] = None if img is None else extractor.extract(img)
+        return self._features[key]
 
 
 @dataclass(frozen=True)
@@ -31,8 +93,8 @@ class Observation:
         ceiling_image: newest ceiling-camera image, shape (240, 320, 3), uint8 RGB, or None
             when no new frame was rendered this tick.
         ceiling_stamp: time the ceiling image was taken, [s] (nan if none yet).
-        head_image: newest head-camera image, shape (240, 320, 3), uint8 RGB, or None.
-        head_stamp: time the head image was taken, [s] (nan if none yet).
+        head: the head camera's frame of this tick, rendered only when read (HeadFrame.get());
+            ``head_stamp`` and ``head_image`` are shorthands.
         sonar_m: left and right sonar distances, shape (2,), [m] (normalized for Eq. 35 by
             nao_bt.model.obstacle.normalize_sonar).
         odometry: dead-reckoned pose.
@@ -42,11 +104,20 @@ class Observation:
     t: float
     ceiling_image: np.ndarray | None
     ceiling_stamp: float
-    head_image: np.ndarray | None
-    head_stamp: float
+    head: HeadFrame
     sonar_m: np.ndarray
     odometry: Odometry = field(default_factory=Odometry)
     holding: str | None = None
+
+    @property
+    def head_stamp(self) -> float:
+        """When the head image of this tick is taken (or the newest one before), [s] (nan if none yet)."""
+        return self.head.stamp
+
+    @property
+    def head_image(self) -> np.ndarray | None:
+        """This tick's head image, rendered on first read (the same as ``head.get()``), or None."""
+        return self.head.get()
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.perception.tracker import Hypotheses, TrackEstimate
-from nao_bt.types import Command, Observation
+from nao_bt.types import Command, HeadFrame, Observation
 
 CLEAR = (1.0, 1.0)  # normalized sonar readings with nothing in front
 
@@ -35,7 +35,7 @@ def observation(t: float, sonar: Sequence[float] = CLEAR, holding: str | None = 
                 ceiling_stamp: float = math.nan) -> Observation:
     """An Observation whose sonar distances have the given normalized readings (0.3 + 0.5 s metres; no images)."""
     s = np.asarray(sonar, dtype=float)
-    return Observation(t, None, ceiling_stamp, None, head_stamp, 0.3 + 0.5 * s, holding=holding)
+    return Observation(t, None, ceiling_stamp, HeadFrame(head_stamp), 0.3 + 0.5 * s, holding=holding)
 
 
 def walk(points: Sequence[Sequence[float]], step: float = 2.0) -> np.ndarray:

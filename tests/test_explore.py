@@ -27,7 +27,7 @@ def features(seed: int, n: int = 60) -> FeatureSet:
 def odo_obs(t: float, theta: float = 0.0, x: float = 0.0, head_stamp: float = math.nan) -> Observation:
     """An observation with the given odometry heading and forward position."""
     base = observation(t, head_stamp=head_stamp)
-    return Observation(base.t, None, base.ceiling_stamp, None, base.head_stamp, base.sonar_m,
+    return Observation(base.t, None, base.ceiling_stamp, base.head, base.sonar_m,
                        odometry=Odometry(x=x, y=0.0, theta=theta))
 
 

@@ -90,8 +90,10 @@ def test_observation_time_and_sonars(walked: tuple[World, list, list]) -> None:
 def test_images_shapes_and_change_when_robot_moves(fresh: World) -> None:
     """Both images are 240x320x3 uint8, stamped with the tick time, and change when the robot moves."""
     first = fresh.tick(Command(x=1.0, theta=0.5))
+    first.head.get()  # a head frame is rendered when read, while the world is at its tick
     for _ in range(5):
         last = fresh.tick(Command(x=1.0, theta=0.5))
+    last.head.get()
     for o in (first, last):
         assert o.ceiling_image.shape == (240, 320, 3) and o.ceiling_image.dtype == np.uint8
         assert o.head_image.shape == (240, 320, 3) and o.head_image.dtype == np.uint8
@@ -287,6 +289,37 @@ def test_person_cannot_stand_in_furniture(fresh: World) -> None:
     sofa = fresh.config.furniture_named("sofa")
     with pytest.raises(ValueError, match="not free floor"):
         fresh.set_person_walking(False, at=(sofa.x, sofa.y))
+
+
+def test_head_frame_is_rendered_only_when_read(fresh: World) -> None:
+    """A head frame nobody reads is never rendered; one read twice is rendered once; an unread one expires with the tick."""
+    before = fresh._head_cache.rendered + fresh._head_cache.reused
+    unread = fresh.tick(Command())
+    assert fresh._head_cache.rendered + fresh._head_cache.reused == before
+    read = fresh.tick(Command())
+    img = read.head.get()
+    assert read.head.get() is img and read.head_stamp == pytest.approx(read.t)
+    assert fresh._head_cache.rendered + fresh._head_cache.reused == before + 1
+    assert unread.head.due and unread.head.get() is None
+
+
+def test_head_frame_expires_when_the_robot_is_placed(fresh: World) -> None:
+    """A due head frame not yet read when the experimenter moves the robot can no longer be taken."""
+    obs = fresh.tick(Command())
+    fresh.teleport_robot(fresh.config.robot.x, fresh.config.robot.y, 1.0)
+    assert obs.head.get() is None
+
+
+def test_head_stamp_of_a_tick_without_a_frame_is_the_newest_taken(home_config: WorldConfig) -> None:
+    """With a 5 Hz head camera a tick between frames has no image and the stamp of the newest image taken."""
+    slow = dataclasses.replace(home_config, head=CameraSection(enabled=True, rate_hz=5.0, config=home_config.head.config))
+    with World(slow, seed=0) as world:
+        a = world.tick(Command())
+        a.head.get()
+        b = world.tick(Command())
+        c = world.tick(Command())
+    assert b.head.get() is None and b.head_stamp == pytest.approx(a.t)
+    assert c.head.due and c.head_stamp == pytest.approx(c.t)
 
 
 def test_camera_switch(fresh: World) -> None:

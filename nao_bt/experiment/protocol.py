@@ -136,7 +136,6 @@ class Protocol:
         """Watch the person walk until the map stops growing (or the time budget ends)."""
         world = self.session.world
         world.set_person_walking(True)
-        world.set_camera_enabled("head", False)
         t0 = world.t
         status = self._run("learn_map", self.config.learn_time, "learn_map")
         smap = self.session.map
@@ -155,10 +154,8 @@ class Protocol:
     def explore(self) -> None:
         """Walk to the parts of the map with no appearance yet, learning what they look like."""
         world = self.session.world
-        world.set_camera_enabled("head", True)
         t0, n_ev = world.t, len(self.session.log.events)
         status = self._run("explore", self.config.explore_time, "explore")
-        world.set_camera_enabled("head", False)
         smap = self.session.map
         n = 0 if smap is None else int(np.count_nonzero(smap.appearance.neurons_with_appearance(smap.n_neurons)))
         events = self.session.log.events[n_ev:]
@@ -262,7 +259,6 @@ class Protocol:
         world, session = self.session.world, self.session
         if session.map is not None and session.map.appearance.n_sets == 0:
             self.explore()  # a map from watching the person only: learn what the room looks like first
-        world.set_camera_enabled("head", True)
         names = [o.name for o in world.config.objects if o.graspable]
         details: list[dict[str, Any]] = []
         for name in names:
@@ -297,7 +293,6 @@ class Protocol:
             return
         goal = np.array(trial.person, float)
         world.set_person_walking(False, at=(float(goal[0]), float(goal[1])))
-        world.set_camera_enabled("head", False)  # go_to_person uses no head image
         times: list[float] = []
         lowered: list[dict[str, float]] = []  # after each trial: connections "i-j" with c < 0.95
         for _ in range(self.config.narrow_trials):
@@ -347,7 +342,6 @@ class Protocol:
         waits; the share of ticks within 0.5 m; the stops and their distance; the speeds).
         """
         world, session = self.session.world, self.session
-        world.set_camera_enabled("head", False)  # the follow tree uses no head image
         person = world.person
         saved = None
         if self.config.follow_lead and person is not None and person.config.trajectory_csv is None:
@@ -399,7 +393,6 @@ class Protocol:
             if task in PHASES + EXTRA_PHASES and query_image is None:
                 getattr(self, task)()
                 return self.result
-            session.world.set_camera_enabled("head", True)
             row, t0 = len(session.log.rows), session.world.t
             main = "FindObject" if task == "find_object" else None
             status = self._run(task, max_time or self.config.trial_time, Path(task).stem, main=main)

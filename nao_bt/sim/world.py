@@ -22,7 +22,7 @@ from nao_bt.sim.occupancy import CircleFootprint, OccupancyConfig, OccupancyGrid
 from nao_bt.sim.mannequin import Person
 from nao_bt.sim.person import PersonConfig, PersonWalker
 from nao_bt.sim.sonar import Sonars, SonarConfig
-from nao_bt.types import Command, Observation
+from nao_bt.types import Command, HeadFrame, Observation
 
 #: Index of each component's random stream (SeedSequence spawn key); never renumber, only append.
 STREAMS: dict[str, int] = {"robot": 0, "person": 1, "sonar": 2, "distractor": 3}
@@ -118,7 +118,9 @@ class World:
 
     Physics runs at rates.physics_hz with Nao.step before each stepSimulation; the person (massless,
     moved kinematically, touching nothing) is stepped once per tick; each camera renders at most once
-    per tick and only when its next frame is due.
+    per tick and only when its next frame is due. The ceiling camera renders every due frame; the
+    head camera's due frame is rendered only when a consumer reads it (Observation.head, a
+    HeadFrame), at the pose of its tick; which ticks have a frame depends only on the rate.
 
     Attributes:
         config: the world.
@@ -212,6 +214,7 @@ class World:
         self.head = HeadCamera(c, lambda: self.nao.link_pose("CameraTop"),
                                _as_config(HeadCameraConfig, cfg.head.config, f"{cfg.path}: cameras.head"))
         self._tick = 0
+        self._scene_version = 0  # bumped by every tick, teleport and person placement (head frames expire)
         self.t = 0.0
         first = self._steps * self._dt  # the end of the first tick
         self._next_frame = {"ceiling": first, "head": first}
@@ -298,22 +301,32 @@ class World:
             self.person.step(self._steps * self._dt)
         if self.distractor is not None:
             self._step_distractor()
-        ceiling_img = self._frame("ceiling", self._camera_on["ceiling"], self.render_ceiling)
-        head_img = self._frame("head", self._camera_on["head"], self._head_cache.render)
+        ceiling_img = self.render_ceiling() if self._due("ceiling") else None
+        if ceiling_img is not None:
+            self._stamp["ceiling"] = self.t
+        self._scene_version += 1
+        head = HeadFrame(self.t, self._head_render(self._scene_version)) if self._due("head") else HeadFrame(self._stamp["head"])
         metres = self.read_sonars()
         return Observation(t=self.t, ceiling_image=ceiling_img, ceiling_stamp=self._stamp["ceiling"],
-                           head_image=head_img, head_stamp=self._stamp["head"], sonar_m=metres,
-                           odometry=self.nao.odometry(), holding=self._holding)
+                           head=head, sonar_m=metres, odometry=self.nao.odometry(), holding=self._holding)
 
-    def _frame(self, which: str, enabled: bool, render: Any) -> np.ndarray | None:
-        """Render a camera when its frame is due (at most once per tick)."""
-        if not enabled or self.t + 1e-9 < self._next_frame[which]:
-            return None
+    def _due(self, which: str) -> bool:
+        """Whether a camera has a frame this tick (then its schedule moves on to the next one)."""
+        if not self._camera_on[which] or self.t + 1e-9 < self._next_frame[which]:
+            return False
         period = 1.0 / (self.config.ceiling.rate_hz if which == "ceiling" else self.config.head.rate_hz)
         while self._next_frame[which] <= self.t + 1e-9:  # frames at the first tick, then every period
             self._next_frame[which] += period
-        self._stamp[which] = self.t
-        return render()
+        return True
+
+    def _head_render(self, version: int) -> Any:
+        """The render callable of a head frame due now: it renders only while the scene is unchanged since."""
+        def render() -> np.ndarray | None:
+            if self._closed or self._scene_version != version:
+                return None  # the world has stepped or been rearranged: that frame can no longer be taken
+            self._stamp["head"] = self.t
+            return self._head_cache.render()
+        return render
 
     def _step_distractor(self) -> None:
         """Walk the distractor; it stays hidden under the floor (not walking) until its enter_time."""
@@ -510,6 +523,7 @@ class World:
         self._check_open()
         if self.person is None:
             return
+        self._scene_version += 1
         logic = self.person.logic
         if walking:
             if isinstance(logic, StandingPerson):
@@ -539,6 +553,7 @@ class World:
     def teleport_robot(self, x: float, y: float, yaw: float) -> None:
         """Put the robot at (x [m], y [m], yaw [rad]) at rest."""
         self._check_open()
+        self._scene_version += 1
         self.nao.teleport(x, y, yaw)
 
     def _check_open(self) -> None:

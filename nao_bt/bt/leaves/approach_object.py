@@ -153,8 +153,8 @@ class ApproachSeenObject(NaoLeaf):
     def _look(self, obs: Observation, heading: float) -> int:
         """Match a new head image; update the bearing. Returns the number of matches (-1: no new image)."""
         view = self.get(bbk.FEATURES)
-        if view is None and obs.head_image is not None and self.context.extractor is not None:
-            view = self.context.extractor.extract(obs.head_image)  # the run loop extracts only on request
+        if view is None and self.context.extractor is not None:
+            view = obs.head.features(self.context.extractor)  # renders and extracts only now, once per frame
         query = self._query()
         if view is None or query is None:
             return -1

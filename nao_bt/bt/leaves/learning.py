@@ -244,8 +244,8 @@ class LearnAppearance(NaoLeaf):
         if where is None:
             return Status.RUNNING
         features = self.get(bbk.FEATURES)
-        if features is None and obs.head_image is not None and self.context.extractor is not None:
-            features = self.context.extractor.extract(obs.head_image)
+        if features is None and self.context.extractor is not None:
+            features = obs.head.features(self.context.extractor)  # renders and extracts only now, once per frame
         if features is None:
             return Status.RUNNING
         self.last_stamp = stamp
