@@ -97,3 +97,57 @@ def test_realtime_ticks_take_a_control_period_each(world: World) -> None:
         s.tick(command=STOP, record=False)
     assert time.perf_counter() - t0 >= 3 * period - 1e-3
     assert s.pacer.ticks == 4
+
+
+class LookAndSteer(py_trees.behaviour.Behaviour):
+    """A leaf that reads the head image every third tick and turns by its brightness (what it sees steers it)."""
+
+    def __init__(self) -> None:
+        super().__init__("LookAndSteer")
+        self.bb = self.attach_blackboard_client(namespace="/nao")
+        self.bb.register_key("command", access=py_trees.common.Access.WRITE)
+        self.bb.register_key("observation", access=py_trees.common.Access.READ)
+        self.seen: list[tuple[float, float]] = []
+        self.turn = 0.5
+
+    def update(self) -> py_trees.common.Status:
+        obs = self.bb.observation
+        if round(obs.t * 10) % 3 == 0:
+            img = obs.head.get()
+            if img is not None:
+                self.seen.append((obs.head_stamp, float(img.mean())))
+                self.turn = 0.8 if img.mean() > self.seen[0][1] else -0.8
+        self.bb.command = Command(x=0.6, theta=self.turn)
+        return py_trees.common.Status.RUNNING
+
+
+class HeadViewer:
+    """A viewer-like consumer that shows the head image of every tick."""
+
+    def __init__(self) -> None:
+        self.frames = 0
+
+    def update(self, session: Session) -> None:
+        if session.observation.head.get() is not None:
+            self.frames += 1
+
+
+def _steered_run(viewer: HeadViewer | None) -> tuple[list[tuple[float, float]], list[tuple]]:
+    with World(load_world(WORLDS_DIR / "home.yaml"), seed=3) as w:
+        s = Session(w, seed=3, viewer=viewer)
+        leaf = LookAndSteer()
+        tree = py_trees.trees.BehaviourTree(leaf)
+        tree.setup()
+        for _ in range(24):
+            s.tick(tree)
+        return leaf.seen, s.log.rows
+
+
+def test_a_viewer_reading_head_images_changes_nothing_the_robot_sees() -> None:
+    """Same seed, same head images at the same stamps and the same trajectory with and without a head viewer."""
+    viewer = HeadViewer()
+    seen_alone, rows_alone = _steered_run(None)
+    seen_watched, rows_watched = _steered_run(viewer)
+    assert viewer.frames == 24 and len(seen_alone) == 8
+    assert seen_watched == seen_alone
+    assert rows_watched == rows_alone
