@@ -110,6 +110,7 @@ class LayeredCeiling:
 
     Attributes:
         world: the world whose ceiling camera this renders.
+        reused: windows served from the cache of a body that had not moved.
     """
 
     #: Margin added around a moving body's collision boxes, [m].
@@ -119,6 +120,9 @@ class LayeredCeiling:
     #: A movable body counts as moved once its position or quaternion differs by more than this
     #: (resting objects settle by about 0.1 mm and 1e-3 in the quaternion), [m] and [1].
     SETTLE: float = 2e-3
+    #: A moving body counts as still (its cached window render is reused) while its base pose and its
+    #: links' boxes differ by at most this from that render's, [m] and [1].
+    STILL: float = 1e-6
 
     def __init__(self, world: "World") -> None:
         """Args: world: the world (its ceiling camera, bodies and client)."""
@@ -130,6 +134,8 @@ class LayeredCeiling:
         self._bg: tuple[np.ndarray, np.ndarray] | None = None
         self._rest: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = {}
         self._moving: set[int] = set()
+        self._patches: dict[int, tuple[tuple[int, int, int, int], np.ndarray, Any]] = {}  # body -> window, state, grab
+        self.reused = 0
 
     def __repr__(self) -> str:
         return f"LayeredCeiling(render={self._size[0]}x{self._size[1]}, cached={self._bg is not None})"
@@ -168,11 +174,12 @@ class LayeredCeiling:
             self._rest = {b: _pose(w.client, b) for b in w.movable_bodies if b not in self._moving}
         return self._bg
 
-    def _boxes(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        """World-axis boxes (low (3,), high (3,)) holding every moving body, [m].
+    def _boxes(self) -> list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
+        """Every moving body with the world-axis box holding it: (body, low (3,), high (3,), state), [m].
 
-        Each is the union of the body's links' collision boxes, padded by PAD_M (visual shapes may
-        reach a little past the collision shapes).
+        Each box is the union of the body's links' collision boxes, padded by PAD_M (visual shapes
+        may reach a little past the collision shapes); ``state`` (its base pose and its links' boxes)
+        tells whether the body has moved since an earlier frame.
         """
         w = self.world
         bodies = [w.nao.body_id] + [q.body_id for q in _people(w) if not q.hidden] + sorted(self._moving)
@@ -180,24 +187,32 @@ class LayeredCeiling:
         for b in bodies:
             links = range(-1, p.getNumJoints(b, physicsClientId=w.client))
             aabbs = np.array([p.getAABB(b, k, physicsClientId=w.client) for k in links], float)  # (n, 2, 3)
-            boxes.append((aabbs[:, 0].min(axis=0) - self.PAD_M, aabbs[:, 1].max(axis=0) + self.PAD_M))
+            pos, q = _pose(w.client, b)
+            state = np.concatenate([pos, q, aabbs.reshape(-1)])
+            boxes.append((b, aabbs[:, 0].min(axis=0) - self.PAD_M, aabbs[:, 1].max(axis=0) + self.PAD_M, state))
         return boxes
 
     def windows(self) -> list[tuple[int, int, int, int]]:
         """Pixel windows (u0, u1, v0, v1) of the wide render that the moving bodies can cover (merged)."""
+        return [r for r, _ in self._windows()]
+
+    def _windows(self) -> list[tuple[tuple[int, int, int, int], list[tuple[int, np.ndarray]]]]:
+        """The merged windows, each with the (body, state) of the moving bodies it holds."""
         W, H = self._size
         rects: list[list[int]] = []
-        for lo, hi in self._boxes():
+        owners: list[list[tuple[int, np.ndarray]]] = []
+        for body, lo, hi, state in self._boxes():
             corners = np.array([[a, b, c, 1.0] for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])])
             clip = corners @ self._pv.T
             if np.any(clip[:, 3] <= 1e-6):  # a corner at or above the camera: redraw everything
-                return [(0, W, 0, H)]
+                return [((0, W, 0, H), [])]
             u = (clip[:, 0] / clip[:, 3] + 1.0) * 0.5 * W
             v = (1.0 - clip[:, 1] / clip[:, 3]) * 0.5 * H
             r = [max(0, int(math.floor(u.min())) - self.PAD), min(W, int(math.ceil(u.max())) + self.PAD),
                  max(0, int(math.floor(v.min())) - self.PAD), min(H, int(math.ceil(v.max())) + self.PAD)]
             if r[0] < r[1] and r[2] < r[3]:
                 rects.append(r)
+                owners.append([(body, state)])
         merged = True
         while merged:  # merge overlapping windows so that no pixel is drawn twice
             merged = False
@@ -206,12 +221,13 @@ class LayeredCeiling:
                     a, b = rects[i], rects[j]
                     if a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3]:
                         rects[i] = [min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3])]
-                        del rects[j]
+                        owners[i] += owners[j]
+                        del rects[j], owners[j]
                         merged = True
                         break
                 if merged:
                     break
-        return [tuple(r) for r in rects]  # type: ignore[misc]
+        return [(tuple(r), o) for r, o in zip(rects, owners)]  # type: ignore[misc]
 
     def _window_projection(self, u0: int, u1: int, v0: int, v1: int) -> list[float]:
         """Projection matrix (column-major, 16) showing only pixels [u0, u1) x [v0, v1) of the wide render."""
@@ -223,16 +239,36 @@ class LayeredCeiling:
         return (s @ np.asarray(self._proj, float).reshape(4, 4).T).T.reshape(-1).tolist()
 
     def render(self) -> np.ndarray:
-        """A ceiling frame, shape (240, 320, 3), uint8 RGB."""
+        """A ceiling frame, shape (240, 320, 3), uint8 RGB.
+
+        A window holding one body that has not moved since it was last rendered in the same window
+        (its base pose and link boxes agree within STILL) is not rendered again: its cached render is
+        pasted (nothing else can show in it: the room is cached and the other moving bodies' windows
+        do not overlap it). A person standing while the robot walks costs nothing.
+        """
         bg_rgb, bg_z = self.background()
         wide = bg_rgb.copy()
-        windows = self.windows()
-        w = self.world
-        with _Shifted(w.client, w.static_bodies + [b for b in w.movable_bodies if b not in self._moving]):
-            for u0, u1, v0, v1 in windows:
-                rgb, z, ids = self._grab(self._window_projection(u0, u1, v0, v1), u1 - u0, v1 - v0, True)
-                mask = (ids >= 0) & (z < bg_z[v0:v1, u0:u1])
-                wide[v0:v1, u0:u1][mask] = rgb[mask]
+        todo, patches = [], []
+        for rect, owners in self._windows():
+            hit = self._patches.get(owners[0][0]) if len(owners) == 1 else None
+            if hit is not None and hit[0] == rect and hit[1].shape == owners[0][1].shape \
+                    and np.all(np.abs(hit[1] - owners[0][1]) <= self.STILL):
+                patches.append((rect, hit[2]))
+            else:
+                todo.append((rect, owners))
+        self.reused += len(patches)
+        if todo:
+            w = self.world
+            with _Shifted(w.client, w.static_bodies + [b for b in w.movable_bodies if b not in self._moving]):
+                for rect, owners in todo:
+                    u0, u1, v0, v1 = rect
+                    grab = self._grab(self._window_projection(u0, u1, v0, v1), u1 - u0, v1 - v0, True)
+                    patches.append((rect, grab))
+                    if len(owners) == 1:
+                        self._patches[owners[0][0]] = (rect, owners[0][1], grab)
+        for (u0, u1, v0, v1), (rgb, z, ids) in patches:
+            mask = (ids >= 0) & (z < bg_z[v0:v1, u0:u1])
+            wide[v0:v1, u0:u1][mask] = rgb[mask]
         return self.world.ceiling.remap(wide)
 
 
