@@ -211,3 +211,21 @@ def test_bad_camera_config_is_rejected(make, field: str) -> None:
     with pytest.raises(ConfigError, match=field):
         make()
 
+
+
+@pytest.mark.parametrize("model", ["fisheye", "pinhole"])
+def test_remap_region_equals_a_full_remap(scene, model: str) -> None:
+    """Redoing only the pixels that read a changed rectangle of the render gives exactly the full remap of the new render."""
+    cid, _ = scene
+    cam = CeilingCamera(cid, CeilingCameraConfig(model=model), ROOM)
+    w, h = cam.render_size
+    rng = np.random.default_rng(0)
+    old = rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    out = cam.remap(old)
+    for rect in [(w // 3, w // 3 + 30, h // 4, h // 4 + 20), (0, 9, 0, 7), (w - 17, w, h - 5, h)]:
+        u0, u1, v0, v1 = rect
+        new = old.copy()
+        new[v0:v1, u0:u1] = rng.integers(0, 256, (v1 - v0, u1 - u0, 3), dtype=np.uint8)
+        cam.remap_region(new, out, rect)
+        assert np.array_equal(out, cam.remap(new))
+        old = new

@@ -136,6 +136,32 @@ def test_layered_ceiling_matches_full_render(fresh: World) -> None:
     assert differ < 0.01
 
 
+def test_layered_ceiling_reuses_a_standing_persons_window(fresh: World) -> None:
+    """While the person stands and the robot walks, the person's window is not rendered again and the frame is unchanged by it."""
+    layers = fresh._ceiling_layers
+    fresh.set_person_walking(False)
+    fresh.tick(Command(x=1.0))
+    before = layers.reused
+    for _ in range(3):
+        obs = fresh.tick(Command(x=1.0))
+    assert layers.reused - before >= 3
+    layers._patches.clear()
+    assert np.array_equal(obs.ceiling_image, fresh.render_ceiling())
+
+
+def test_layered_ceiling_redraws_a_person_who_walks_on(fresh: World) -> None:
+    """Once the standing person walks again, the cached window is not reused: the frame equals an uncached one."""
+    layers = fresh._ceiling_layers
+    fresh.set_person_walking(False)
+    for _ in range(2):
+        fresh.tick(Command())
+    fresh.set_person_walking(True)
+    for _ in range(3):
+        obs = fresh.tick(Command())
+    layers._patches.clear()
+    assert np.array_equal(obs.ceiling_image, fresh.render_ceiling())
+
+
 def test_robot_hidden_under_table_top_in_ceiling_view(fresh: World) -> None:
     """A robot standing under the dining table is hidden by its top, as in a full render."""
     table = fresh.config.furniture_named("dining_table")

@@ -316,6 +316,61 @@ class CeilingCamera:
         return cv2.remap(wide, self._maps[0], self._maps[1], cv2.INTER_LINEAR,
                          borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0))
 
+    def remap_region(self, wide: np.ndarray, out: np.ndarray, rect: tuple[int, int, int, int]) -> None:
+        """Redo ``remap`` in place for the image pixels that read any pixel of ``rect`` of the render.
+
+        Every other pixel of ``out`` is left as it is: with ``out = remap(old)`` and ``wide`` differing
+        from ``old`` only inside ``rect``, ``out`` becomes exactly ``remap(wide)``.
+
+        Args:
+            wide: the new intermediate render, shape (render height, render width, 3), uint8.
+            out: the fish-eye image to update, shape (height, width, 3), uint8.
+            rect: (u0, u1, v0, v1), the changed pixels [u0, u1) x [v0, v1) of the render, [px].
+        """
+        if self.config.model != "fisheye":
+            u0, u1, v0, v1 = rect
+            out[v0:v1, u0:u1] = wide[v0:v1, u0:u1]
+            return
+        lo, hi = self._region_tables()
+        u0, u1, v0, v1 = rect
+        t = self._REGION_TILE
+        tiles = (slice(max(v0, 0) // t, (max(v1, 1) - 1) // t + 1), slice(max(u0, 0) // t, (max(u1, 1) - 1) // t + 1))
+        x0, y0 = lo[0][tiles].min(), lo[1][tiles].min()
+        x1, y1 = hi[0][tiles].max(), hi[1][tiles].max()
+        if x0 > x1 or y0 > y1:
+            return  # no image pixel reads this part of the render
+        m1, m2 = self._maps[0][y0:y1 + 1, x0:x1 + 1], self._maps[1][y0:y1 + 1, x0:x1 + 1]
+        out[y0:y1 + 1, x0:x1 + 1] = cv2.remap(wide, m1, m2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                                              borderValue=(0, 0, 0))
+
+    #: Side of the render's tiles in remap_region's tables, [px].
+    _REGION_TILE: int = 8
+
+    def _region_tables(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """Per tile of the render: lowest (x, y) and highest (x, y) image pixel reading it (made once).
+
+        An image pixel whose bilinear source starts at render pixel (a, b) reads (a..a+1, b..b+1).
+        """
+        if getattr(self, "_tables", None) is None:
+            wr, hr = self._render_size
+            t = self._REGION_TILE
+            nx, ny = -(-wr // t), -(-hr // t)
+            src = self._maps[0].astype(np.int64)  # (h, w, 2): integer source (a, b)
+            ys, xs = np.mgrid[0:self._h, 0:self._w]
+            lo = (np.full((ny, nx), self._w, np.int64), np.full((ny, nx), self._h, np.int64))
+            hi = (np.full((ny, nx), -1, np.int64), np.full((ny, nx), -1, np.int64))
+            for da in (0, 1):
+                for db in (0, 1):
+                    a, b = src[..., 0] + da, src[..., 1] + db
+                    ok = (a >= 0) & (a < wr) & (b >= 0) & (b < hr)
+                    ti, tj = b[ok] // t, a[ok] // t
+                    np.minimum.at(lo[0], (ti, tj), xs[ok])
+                    np.minimum.at(lo[1], (ti, tj), ys[ok])
+                    np.maximum.at(hi[0], (ti, tj), xs[ok])
+                    np.maximum.at(hi[1], (ti, tj), ys[ok])
+            self._tables = (lo, hi)
+        return self._tables
+
     def render(self) -> np.ndarray:
         """Render a frame.
 

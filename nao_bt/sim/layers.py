@@ -136,6 +136,10 @@ class LayeredCeiling:
         self._moving: set[int] = set()
         self._patches: dict[int, tuple[tuple[int, int, int, int], np.ndarray, Any]] = {}  # body -> window, state, grab
         self.reused = 0
+        self._wide: np.ndarray | None = None  # the last composite before the remap
+        self._out: np.ndarray | None = None  # the last frame (callers get copies)
+        self._out_bg: np.ndarray | None = None  # the background they were made on
+        self._last: dict[tuple[tuple[int, int, int, int], int], tuple[tuple[int, int, int, int], Any]] = {}
 
     def __repr__(self) -> str:
         return f"LayeredCeiling(render={self._size[0]}x{self._size[1]}, cached={self._bg is not None})"
@@ -247,7 +251,6 @@ class LayeredCeiling:
         do not overlap it). A person standing while the robot walks costs nothing.
         """
         bg_rgb, bg_z = self.background()
-        wide = bg_rgb.copy()
         todo, patches = [], []
         for rect, owners in self._windows():
             hit = self._patches.get(owners[0][0]) if len(owners) == 1 else None
@@ -266,10 +269,42 @@ class LayeredCeiling:
                     patches.append((rect, grab))
                     if len(owners) == 1:
                         self._patches[owners[0][0]] = (rect, owners[0][1], grab)
-        for (u0, u1, v0, v1), (rgb, z, ids) in patches:
+        return self._composite(bg_rgb, bg_z, patches)
+
+    def _composite(self, bg_rgb: np.ndarray, bg_z: np.ndarray,
+                   patches: list[tuple[tuple[int, int, int, int], Any]]) -> np.ndarray:
+        """Paste the windows' renders over the room and remap, redoing only what changed since the last frame.
+
+        A window is unchanged when the last frame pasted the same render (the same cached grab) at the
+        same place; the last frame's other windows get the room back, the new ones are pasted, and only
+        the image pixels that read them are remapped. The windows of one frame never overlap, so this
+        gives exactly the frame a full composite and remap would. A new background redoes everything.
+        """
+        cam = self.world.ceiling
+        now = {(rect, id(grab)): (rect, grab) for rect, grab in patches}
+        full = self._wide is None or self._out_bg is not bg_rgb
+        if full:
+            self._wide = bg_rgb.copy()
+            new, changed = list(now.values()), []
+        else:
+            gone = [rect for key, (rect, _) in self._last.items() if key not in now]
+            for u0, u1, v0, v1 in gone:
+                self._wide[v0:v1, u0:u1] = bg_rgb[v0:v1, u0:u1]
+            new = [patch for key, patch in now.items() if key not in self._last]
+            changed = gone + [rect for rect, _ in new]
+        wide = self._wide
+        for (u0, u1, v0, v1), (rgb, z, ids) in new:
             mask = (ids >= 0) & (z < bg_z[v0:v1, u0:u1])
             wide[v0:v1, u0:u1][mask] = rgb[mask]
-        return self.world.ceiling.remap(wide)
+        if full:
+            self._out = cam.remap(wide)
+            if self._out is wide:  # the pinhole model's remap is the identity
+                self._out = wide.copy()
+        else:
+            for rect in dict.fromkeys(changed):
+                cam.remap_region(wide, self._out, rect)
+        self._out_bg, self._last = bg_rgb, now  # keeping the grabs alive keeps their ids theirs
+        return self._out.copy()
 
 
 class HeadFrameCache:
