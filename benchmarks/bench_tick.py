@@ -87,6 +87,7 @@ class Profiler:
         self.times: dict[str, dict[str, float]] = defaultdict(lambda: defaultdict(float))
         self.calls: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
         self.phase = ""
+        self.phase_of: Callable[[], str] | None = None  # when set: the phase of each call (overrides phase)
         self._stack: list[float] = []  # CPU time spent in nested timed calls, per open call
         self._saved: list[tuple[type, str, Any]] = []
 
@@ -115,9 +116,10 @@ class Profiler:
                 nested = self._stack.pop()
                 if self._stack:
                     self._stack[-1] += spent
-                if self.phase:
-                    self.times[self.phase][label] += spent - nested
-                    self.calls[self.phase][label] += 1
+                phase = self.phase_of() if self.phase_of is not None else self.phase
+                if phase:
+                    self.times[phase][label] += spent - nested
+                    self.calls[phase][label] += 1
         return wrapper
 
     @contextmanager
@@ -179,23 +181,38 @@ def ticks_mode(args: argparse.Namespace) -> None:
 
 
 def protocol_mode(args: argparse.Namespace) -> None:
-    """Run the whole protocol for one seed and print simulated / CPU seconds."""
+    """Run the whole protocol for one seed; print simulated / CPU seconds and each phase's tick breakdown."""
     cfg = load_world(args.world)
     pcfg = ProtocolConfig()
     if args.quick:  # the same as `python -m nao_bt.run --quick`
         pcfg = ProtocolConfig(learn_time=150.0, explore_time=240.0, person_trials=2, narrow_trials=2,
                               trial_time=120.0, follow_time=30.0)
-    c0, w0 = time.process_time(), time.perf_counter()
-    with World(cfg, seed=args.seed) as world:
-        session = Session(world, seed=args.seed)
-        Protocol(session, pcfg).run()
-        sim = world.t
-        head = world._head_cache
-    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    prof = Profiler()
+    prof.install()
+    try:
+        c0, w0 = time.process_time(), time.perf_counter()
+        with World(cfg, seed=args.seed) as world:
+            session = Session(world, seed=args.seed)
+            prof.phase_of = lambda: session.phase or "setup"
+            Protocol(session, pcfg).run()
+            sim = world.t
+            head = world._head_cache
+        cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    finally:
+        prof.uninstall()
     print(f"protocol{' --quick' if args.quick else ''}, seed {args.seed}: {sim:.0f} s simulated, "
           f"{cpu:.0f} s CPU, {wall:.0f} s wall (load {os.getloadavg()[0]:.1f}); "
           f"real-time factor (CPU) {sim / cpu:.1f}x; target >= 10x: {'met' if sim / cpu >= 10 else 'NOT met'}")
     print(f"head frames: {head.rendered} rendered, {head.reused} reused, over {int(round(sim * 10))} ticks")
+    labels = [label for _, _, label in PARTS]
+    short = {lab: lab.replace("world: ", "").replace("model: ", "").replace("session: rest", "rest")[:8] for lab in labels}
+    print(f"\nms per tick (CPU) by phase (ticks of every phase, the experimenter's settling included):")
+    print(f"  {'phase':<15}{'ticks':>6}{'CPU s':>7}{'x real':>7}" + "".join(f"{short[lab]:>9}" for lab in labels))
+    for phase, times in prof.times.items():
+        ticks = max(1, prof.calls[phase]["session: rest"])
+        total = sum(times.values())
+        print(f"  {phase:<15}{ticks:>6}{total:>7.0f}{ticks * cfg.rates.control_period / max(total, 1e-9):>7.1f}"
+              + "".join(f"{times.get(lab, 0.0) / ticks * 1e3:>9.2f}" for lab in labels))
 
 
 def main() -> None:

@@ -3,7 +3,8 @@
     /work/venv/bin/python benchmarks/bench_world.py [--world worlds/home.yaml] [--seconds 10] [--repeats 2]
 
 Cases (the person walks in all of them; 240 Hz physics, 10 Hz control):
-  cameras on     robot walking, ceiling and head camera both at 10 Hz (target >= 3x real time)
+  cameras on     robot walking, ceiling and head camera both at 10 Hz, every head frame read (target >= 3x)
+  head unread    robot walking, ceiling at 10 Hz, head frames due but never read (never rendered)
   cameras off    robot walking, no rendering (target >= 20x)
   robot standing cameras on, the robot still (the head frame is reused while the person is out of view)
 and the cost of the parts: one physics step (Nao.step + stepSimulation), one head render, one
@@ -38,8 +39,8 @@ def cameras(cfg: WorldConfig, on: bool) -> WorldConfig:
                                head=dataclasses.replace(cfg.head, enabled=on))
 
 
-def run(cfg: WorldConfig, seconds: float, walk: bool, seed: int = 1) -> tuple[float, float]:
-    """Real-time factors (wall, CPU) of `seconds` simulated seconds after a 1 s warm-up."""
+def run(cfg: WorldConfig, seconds: float, walk: bool, seed: int = 1, read_head: bool = True) -> tuple[float, float]:
+    """Real-time factors (wall, CPU) of `seconds` simulated seconds after a 1 s warm-up (reading every head frame or none)."""
     with World(cfg, seed) as world:
         hz = cfg.rates.control_hz
         for k in range(int(hz)):
@@ -48,7 +49,9 @@ def run(cfg: WorldConfig, seconds: float, walk: bool, seed: int = 1) -> tuple[fl
         ticks = int(round(seconds * hz))
         for k in range(ticks):
             turn = 0.3 if (k // 30) % 2 == 0 else -0.3
-            world.tick(Command(x=0.8, theta=turn) if walk else Command())
+            obs = world.tick(Command(x=0.8, theta=turn) if walk else Command())
+            if read_head:
+                obs.head.get()  # head frames are rendered only when read
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     sim = ticks / hz
     return sim / wall, sim / cpu
@@ -61,6 +64,19 @@ def per_call(fn: Callable[[], object], n: int) -> float:
     for _ in range(n):
         fn()
     return (time.process_time() - t) / n * 1000.0
+
+
+def while_walking(world: World, fn: Callable[[], object], n: int) -> float:
+    """Mean CPU time of one call of fn after each of n ticks of a walking robot (the tick not counted), [ms]."""
+    spent = 0.0
+    world.set_camera_enabled("ceiling", False)  # fn alone renders each frame
+    for k in range(n):
+        world.tick(Command(x=0.8, theta=0.3))
+        t = time.process_time()
+        fn()
+        spent += time.process_time() - t
+    world.set_camera_enabled("ceiling", True)
+    return spent / n * 1000.0
 
 
 def parts(cfg: WorldConfig) -> dict[str, float]:
@@ -77,7 +93,8 @@ def parts(cfg: WorldConfig) -> dict[str, float]:
         return {
             "physics step (Nao.step + stepSimulation)": per_call(physics, 480),
             "head render": per_call(world.head.render, 20),
-            "ceiling frame (layered)": per_call(world.render_ceiling, 20),
+            "ceiling frame (layered, robot and person walking)": while_walking(world, world.render_ceiling, 20),
+            "ceiling frame (layered, nothing moved)": per_call(world.render_ceiling, 20),
             "ceiling frame (full render)": per_call(world.ceiling.render, 10),
             "sonar read": per_call(world.read_sonars, 100),
         }
@@ -93,15 +110,16 @@ def main() -> None:
     print(f"world {cfg.name!r}: physics {cfg.rates.physics_hz:g} Hz, control {cfg.rates.control_hz:g} Hz, "
           f"ceiling {cfg.ceiling.rate_hz:g} Hz, head {cfg.head.rate_hz:g} Hz; "
           f"load average before: {os.getloadavg()[0]:.2f}")
-    for name, c, walk, aim in (("cameras on, robot walking", cameras(cfg, True), True, 3.0),
-                               ("cameras off, robot walking", cameras(cfg, False), True, 20.0),
-                               ("cameras on, robot standing", cameras(cfg, True), False, None)):
-        runs = [run(c, args.seconds, walk) for _ in range(max(1, args.repeats))]
+    for name, c, walk, read, aim in (("cameras on, robot walking", cameras(cfg, True), True, True, 3.0),
+                                     ("head unread, robot walking", cameras(cfg, True), True, False, None),
+                                     ("cameras off, robot walking", cameras(cfg, False), True, False, 20.0),
+                                     ("cameras on, robot standing", cameras(cfg, True), False, True, None)):
+        runs = [run(c, args.seconds, walk, read_head=read) for _ in range(max(1, args.repeats))]
         wall, cpu = max(r[0] for r in runs), max(r[1] for r in runs)
         target = f"  (aim >= {aim:g}x)" if aim else ""
         print(f"{name:30s} real-time factor {wall:6.2f}x wall, {cpu:6.2f}x CPU{target}")
     for name, ms in parts(cameras(cfg, True)).items():
-        print(f"  {name:42s} {ms:7.2f} ms CPU")
+        print(f"  {name:50s} {ms:7.2f} ms CPU")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 
