@@ -106,7 +106,8 @@ def measure_speed(world: "object", seconds: float) -> tuple[float, float]:
     ticks = max(1, int(round(seconds * world.config.rates.control_hz)))  # type: ignore[attr-defined]
     t0 = time.perf_counter()
     for k in range(ticks):
-        world.tick(Command(x=0.8, theta=0.3 if (k // 20) % 2 == 0 else -0.3))  # type: ignore[attr-defined]
+        obs = world.tick(Command(x=0.8, theta=0.3 if (k // 20) % 2 == 0 else -0.3))  # type: ignore[attr-defined]
+        obs.head.get()  # head frames are rendered only when read: time them as a leaf reading every one
     wall = time.perf_counter() - t0
     return ticks / world.config.rates.control_hz, wall  # type: ignore[attr-defined]
 
