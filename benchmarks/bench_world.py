@@ -6,7 +6,7 @@ Cases (the person walks in all of them; 240 Hz physics, 10 Hz control):
   cameras on     robot walking, ceiling and head camera both at 10 Hz, every head frame read (target >= 3x)
   head unread    robot walking, ceiling at 10 Hz, head frames due but never read (never rendered)
   cameras off    robot walking, no rendering (target >= 20x)
-  robot standing cameras on, the robot still (the head frame is reused while the person is out of view)
+  robot standing cameras on, the robot still (a head frame is reused only if nothing moved at all)
 and the cost of the parts: one physics step (Nao.step + stepSimulation), one head render, one
 layered ceiling frame and one full ceiling render for comparison.
 

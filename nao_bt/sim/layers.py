@@ -310,10 +310,11 @@ class LayeredCeiling:
 class HeadFrameCache:
     """Reuses the last head frame when nothing it shows can have changed.
 
-    A frame is reused when the camera has not moved (1e-4 m, 1e-4 in the quaternion), no movable
-    body has moved, and the person is outside the camera's view (widened by 5 deg) both now and in
-    the reused frame. While the robot stands and watches the person walk elsewhere, this saves the
-    head render (the costliest part of a tick).
+    A frame is reused when the camera and every movable body are exactly where they were (_TOL = 0),
+    and the person is outside the camera's view (widened by 5 deg) both now and in the reused frame:
+    the reused frame is then the frame a render would give, so which ticks were rendered before (a
+    viewer reading frames the robot does not) never changes an image. (A standing Nao sways by about
+    5e-7 m, so this rarely applies now that head frames are rendered only when read.)
 
     Attributes:
         world: the world whose head camera this renders.
@@ -321,7 +322,7 @@ class HeadFrameCache:
         rendered: frames rendered.
     """
 
-    _TOL: float = 1e-4
+    _TOL: float = 0.0  # [m] and [1]: exact
 
     def __init__(self, world: "World") -> None:
         """Args: world: the world (its head camera, robot and person)."""
