@@ -57,7 +57,6 @@ class HeadFrame:
             if img is not None:
                 img.flags.writeable = False  # shared by every consumer of this tick
             self._image = img
-            self.due = img is not None
         return self._image
 
     def features(self, extractor: Any) -> Any:
