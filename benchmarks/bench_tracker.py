@@ -12,6 +12,14 @@ staged by painting the background over the person. The frames are recorded once 
            person-like walker (same orange shirt, other trousers, dark hair; person.distractor) walks in at
            t = 5 s on its own random stream. Scored as above, plus how often and how long the person's
            track sat on the distractor instead of the person (captures()).
+  lighting the "floor" tracker on the plain recording relit: from a quarter of the run the frames are
+           30 % brighter, from half 30 % darker (than the original), from three quarters at the original
+           brightness with a lamp switched on (a radial gain of +60 % at the image centre, 1/6 of the image
+           width wide, as a light adds to the irradiance); clipped to 0..255. Per change: the person's error
+           before and after, the time until it is within 10 px again and until the foreground (outside the
+           agents) is back to what it was before the change.
+The tracker learns its background from the frames, as the robot does; --given-background starts it from
+the simulator's render of the empty room instead (for comparison).
 Errors count only frames where the agent is visible: its reference point lies inside the image (15 px
 margin for the person, 4 px for the marker) and a ray from the camera reaches it unobstructed.
 Orientation is scored against the image direction of a small step along the robot's true heading.
@@ -19,7 +27,7 @@ Orientation is scored against the image direction of a small step along the robo
 Ground truth is used here for scoring only; the tracker sees images and times.
 
 Run: /work/venv/bin/python benchmarks/bench_tracker.py [--seconds 150] [--models fisheye pinhole] [--seed 0]
-     [--distractor-only]   (--seconds 60 for a brief run)
+     [--distractor-only] [--given-background] [--no-lighting]   (--seconds 60 for a brief run)
 """
 
 from __future__ import annotations
@@ -164,18 +172,66 @@ def record(model: str, seconds: float, seed: int, kidnap_every: float = 25.0,
     return rec
 
 
-def track(rec: Recording, calibrated: bool, frames: list[np.ndarray] | None = None, seed: int = 0) -> dict:
-    """Run a tracker over the frames; return estimates and timings."""
+def track(rec: Recording, calibrated: bool, frames: list[np.ndarray] | None = None, seed: int = 0,
+          given_background: bool = False) -> dict:
+    """Run a tracker over the frames (background learnt, or given: the empty-room render); return estimates,
+    timings and each frame's foreground share."""
     cfg = TrackerConfig(calibration=rec.calibration if calibrated else None)
-    tracker = CeilingTracker(cfg, rec.background, np.random.default_rng(seed))
-    est, ms, cpu = [], [], []
+    tracker = CeilingTracker(cfg, np.random.default_rng(seed), rec.background if given_background else None)
+    est, ms, cpu, fg = [], [], [], []
     for f, t in zip(frames if frames is not None else rec.frames, rec.t):
         t0, c0 = time.perf_counter(), time.thread_time()
         e = tracker.update(f, float(t))
         cpu.append(1e3 * (time.thread_time() - c0))
         ms.append(1e3 * (time.perf_counter() - t0))
         est.append(e)
-    return {"est": est, "ms": np.asarray(ms), "cpu": np.asarray(cpu)}
+        fg.append(float(tracker.last_detections.foreground.mean()) if tracker.last_detections is not None else 1.0)
+    return {"est": est, "ms": np.asarray(ms), "cpu": np.asarray(cpu), "fg": np.asarray(fg)}
+
+
+def lamp_gain(shape: tuple[int, ...], centre: tuple[float, float], sigma: float, peak: float) -> np.ndarray:
+    """A lamp's radial gain 1 + peak exp(-r^2 / 2 sigma^2) per pixel, shape (h, w, 1) ([px] for centre, sigma)."""
+    yy, xx = np.mgrid[: shape[0], : shape[1]]
+    r2 = (xx - centre[0]) ** 2 + (yy - centre[1]) ** 2
+    return (1.0 + peak * np.exp(-r2 / (2.0 * sigma**2)))[..., None]
+
+
+def relight(rec: Recording) -> tuple[list[np.ndarray], list[tuple[str, float]]]:
+    """The recording's frames under changing light (see the module docstring); returns frames and (change, time)."""
+    t_end = float(rec.t[-1])
+    changes = [("+30 %", 0.25 * t_end), ("-30 %", 0.5 * t_end), ("lamp on", 0.75 * t_end)]
+    h, w = rec.frames[0].shape[:2]
+    lamp = lamp_gain((h, w), (0.5 * w, 0.5 * h), w / 6.0, 0.6)
+    out = []
+    for f, t in zip(rec.frames, rec.t):
+        if t < changes[0][1]:
+            out.append(f)
+            continue
+        g = 1.3 if t < changes[1][1] else 0.7 if t < changes[2][1] else lamp
+        out.append(np.clip(f * g, 0, 255).astype(np.uint8))
+    return out, changes
+
+
+def lighting_report(rec: Recording, run: dict, changes: list[tuple[str, float]]) -> list[dict]:
+    """Per lighting change: person error before / after, time to be within 10 px again and to a clean foreground."""
+    pp = np.array([_best(e.person) for e in run["est"]])
+    pe = np.linalg.norm(pp - rec.person_floor, axis=1)
+    vis = rec.person_visible
+    out = []
+    for name, tc in changes:
+        before = vis & (rec.t >= tc - 5.0) & (rec.t < tc)
+        after = vis & (rec.t >= tc) & (rec.t < tc + 5.0)
+        idx = np.flatnonzero((rec.t >= tc) & (rec.t < tc + 5.0))
+        bad = idx[vis[idx] & ~(pe[idx] < 10.0)]
+        recover = 0.0 if bad.size == 0 else float(rec.t[bad[-1]] - tc + 0.1)
+        fg_before = float(np.median(run["fg"][(rec.t >= tc - 5.0) & (rec.t < tc)]))
+        clean = idx[run["fg"][idx] <= 2.0 * fg_before + 0.005]
+        out.append({"change": name, "t": tc, "before_median": float(np.nanmedian(pe[before])),
+                    "before_max": float(np.nanmax(pe[before])), "after_median": float(np.nanmedian(pe[after])),
+                    "after_max": float(np.nanmax(pe[after])), "over_10px_until": recover,
+                    "fg_before": fg_before, "fg_peak": float(run["fg"][idx].max()),
+                    "fg_clean_after": float(rec.t[clean[0]] - tc) if clean.size else np.inf})
+    return out
 
 
 def _best(h) -> np.ndarray:
@@ -269,7 +325,11 @@ def main() -> None:
     ap.add_argument("--models", nargs="+", default=["fisheye", "pinhole"])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--distractor-only", action="store_true", help="skip the recording without the distractor")
+    ap.add_argument("--given-background", action="store_true",
+                    help="start the trackers from the simulator's empty-room render instead of learning it")
+    ap.add_argument("--no-lighting", action="store_true", help="skip the relit replay of the plain recording")
     args = ap.parse_args()
+    given = args.given_background
     keys = ["person_median", "person_p95", "robot_median", "robot_p95", "orient_median", "orient_p95",
             "kidnap_reacquire_max", "occlusion_reacquire_max", "reappear_reacquire_max", "ms_median", "ms_p95",
             "cpu_ms_median", "cpu_ms_p95"]
@@ -288,11 +348,25 @@ def main() -> None:
                   f"{rec.person_visible.mean():.0%}, robot visible {rec.robot_visible.mean():.0%}{extra}; "
                   f"{len(rec.kidnaps)} kidnaps, {len(rec.occlusions)} staged occlusions")
             if not distractor:
-                results["seen"] = score(rec, track(rec, False, seed=args.seed), False)
-                results["floor"] = score(rec, track(rec, True, seed=args.seed), True)
+                results["seen"] = score(rec, track(rec, False, seed=args.seed, given_background=given), False)
+                results["floor"] = score(rec, track(rec, True, seed=args.seed, given_background=given), True)
+                if not args.no_lighting:
+                    frames, changes = relight(rec)
+                    run = track(rec, True, frames, seed=args.seed, given_background=given)
+                    light = lighting_report(rec, run, changes)
+                    print(f"\n{model} relit (floor): cpu ms median {np.median(run['cpu']):.2f}, p95 "
+                          f"{np.percentile(run['cpu'], 95):.2f}")
+                    print(f"  {'change':8s} {'t [s]':>6s} {'err before med/max [px]':>24s} "
+                          f"{'err after med/max [px]':>23s} {'>10px until [s]':>16s} {'fg before/peak':>15s} "
+                          f"{'fg clean after [s]':>19s}")
+                    for r in light:
+                        print(f"  {r['change']:8s} {r['t']:6.1f} {r['before_median']:11.2f} / {r['before_max']:6.2f}"
+                              f"       {r['after_median']:10.2f} / {r['after_max']:6.2f}     "
+                              f"{r['over_10px_until']:12.1f}     {r['fg_before']:6.3f} / {r['fg_peak']:.3f}"
+                              f"   {r['fg_clean_after']:14.1f}")
                 continue
-            d_runs = [track(rec, True, seed=s) for s in range(args.seed, args.seed + 3)]
-            results["seen+distractor"] = score(rec, track(rec, False, seed=args.seed), False)
+            d_runs = [track(rec, True, seed=s, given_background=given) for s in range(args.seed, args.seed + 3)]
+            results["seen+distractor"] = score(rec, track(rec, False, seed=args.seed, given_background=given), False)
             results["floor+distractor"] = score(rec, d_runs[0], True)
             caps = [captures(rec, r) for r in d_runs]
         print(f"\n{model}: {'metric':28s}" + "".join(f"{name:>18s}" for name in results))
@@ -302,7 +376,8 @@ def main() -> None:
         longest = ", ".join(f"{c['longest_capture']:.1f}" for c in caps)
         print(f"distractor, tracker seeds {args.seed}..{args.seed + 2}: the person's track on it instead of the "
               f"person in {frac} of the frames both are visible; longest such stretch {longest} s")
-        print(f"(ms = wall time per frame, cpu_ms = the tracking thread's CPU time; load average "
+        print(f"(background {'given: the empty-room render' if given else 'learnt from the frames'}; "
+              f"ms = wall time per frame, cpu_ms = the tracking thread's CPU time; load average "
               f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
 
 

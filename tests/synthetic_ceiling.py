@@ -13,13 +13,15 @@ def _pt(xy: np.ndarray | tuple[float, float]) -> tuple[int, int]:
     return int(round((xy[0] + 0.5) * SS - 0.5)), int(round((xy[1] + 0.5) * SS - 0.5))
 
 
-def background(seed: int = 0, w: int = 320, h: int = 240, orange_furniture: bool = False) -> np.ndarray:
+def background(seed: int = 0, w: int = 320, h: int = 240, orange_furniture: bool = False,
+               table: tuple[int, int, int] = (140, 90, 50)) -> np.ndarray:
     """An empty room: floor, three pieces of furniture, a lighting gradient and sensor noise.
 
     Args:
         seed: noise seed.
         w, h: image size, [px].
         orange_furniture: add an orange-ish cushion (a colour the detector must reject by the background).
+        table: RGB colour of the top-left table (the default brown has the shirt's hue and saturation).
 
     Returns:
         The image, shape (h, w, 3), uint8 RGB.
@@ -27,7 +29,7 @@ def background(seed: int = 0, w: int = 320, h: int = 240, orange_furniture: bool
     rng = np.random.default_rng(seed)
     img = np.zeros((h * SS, w * SS, 3), np.uint8)
     img[:] = (150, 140, 120)
-    cv2.rectangle(img, _pt((40, 30)), _pt((110, 80)), (140, 90, 50), -1)
+    cv2.rectangle(img, _pt((40, 30)), _pt((110, 80)), table, -1)
     cv2.rectangle(img, _pt((200, 150)), _pt((300, 190)), (90, 90, 100), -1)
     cv2.rectangle(img, _pt((220, 20)), _pt((260, 100)), (60, 70, 120), -1)
     if orange_furniture:
@@ -86,3 +88,15 @@ def render(
     lay = cv2.resize(layer, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32)
     al = cv2.resize(alpha, (w, h), interpolation=cv2.INTER_AREA).astype(np.float32)[..., None] / 255.0
     return np.clip(bg.astype(np.float32) * (1.0 - al) + lay, 0, 255).astype(np.uint8)
+
+
+def relight(img: np.ndarray, gain: float | np.ndarray) -> np.ndarray:
+    """The frame under another light: scaled by a gain (a number, or per pixel of shape (h, w, 1)) and clipped."""
+    return np.clip(img.astype(np.float32) * gain, 0, 255).astype(np.uint8)
+
+
+def lamp(shape: tuple[int, ...], centre: tuple[float, float], sigma: float = 40.0, peak: float = 0.6) -> np.ndarray:
+    """A lamp's radial gain 1 + peak exp(-r^2 / 2 sigma^2), shape (h, w, 1) (centre and sigma in [px])."""
+    yy, xx = np.mgrid[: shape[0], : shape[1]]
+    r2 = (xx - centre[0]) ** 2 + (yy - centre[1]) ** 2
+    return (1.0 + peak * np.exp(-r2 / (2.0 * sigma**2)))[..., None].astype(np.float32)

@@ -25,7 +25,7 @@ Scene = Callable[[float], dict]
 
 def _run(bg: np.ndarray, scene: Scene, duration: float, seed: int = 0) -> list[tuple[float, dict, object]]:
     """Render a synthetic scene at 10 Hz and track it; returns (t, truth, estimate) per frame."""
-    tracker = CeilingTracker(TrackerConfig(), bg, np.random.default_rng(seed))
+    tracker = CeilingTracker(TrackerConfig(), np.random.default_rng(seed), bg)
     out = []
     for k in range(int(round(duration / DT))):
         t = k * DT
@@ -131,7 +131,7 @@ def test_crossing_distractor_does_not_capture_the_person(bg: np.ndarray) -> None
 
 def test_predict_only_frames_keep_the_estimate_moving(bg: np.ndarray) -> None:
     """With image None the person's estimate moves on along its velocity."""
-    tracker = CeilingTracker(TrackerConfig(), bg, np.random.default_rng(0))
+    tracker = CeilingTracker(TrackerConfig(), np.random.default_rng(0), bg)
     for k in range(30):
         e = tracker.update(sc.render(bg, person=_walk(k * DT)["person"]), k * DT)
     x0 = e.person.best()[0]
@@ -149,7 +149,7 @@ def test_same_seed_same_estimates(bg: np.ndarray) -> None:
 
 def test_never_seen_agent_has_no_hypotheses(bg: np.ndarray) -> None:
     """In an empty room both agents have no hypotheses, zero confidence and an unknown orientation."""
-    tracker = CeilingTracker(TrackerConfig(), bg, np.random.default_rng(0))
+    tracker = CeilingTracker(TrackerConfig(), np.random.default_rng(0), bg)
     e = tracker.update(bg.copy(), 0.0)
     assert len(e.person) == 0 and len(e.robot) == 0 and e.person.confidence == 0.0
     assert np.isnan(e.robot_orientation)
@@ -157,7 +157,7 @@ def test_never_seen_agent_has_no_hypotheses(bg: np.ndarray) -> None:
 
 def test_bad_frame_raises_image_error(bg: np.ndarray) -> None:
     """A grey frame is rejected with ImageError rather than crashing inside OpenCV."""
-    tracker = CeilingTracker(TrackerConfig(), bg, np.random.default_rng(0))
+    tracker = CeilingTracker(TrackerConfig(), np.random.default_rng(0), bg)
     with pytest.raises(ImageError):
         tracker.update(np.zeros((240, 320), np.uint8), 0.0)
 

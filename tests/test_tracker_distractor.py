@@ -72,7 +72,7 @@ def meeting() -> dict:
 
 def _track(meeting: dict, config: TrackerConfig) -> np.ndarray:
     """The person's best hypothesis per frame, shape (n, 2), [px]."""
-    tracker = CeilingTracker(config, meeting["background"], np.random.default_rng(0))
+    tracker = CeilingTracker(config, np.random.default_rng(0))
     out = []
     for f, t in zip(meeting["frames"], meeting["t"]):
         out.append(tracker.update(f, float(t)).person.best())

@@ -95,7 +95,7 @@ class Session:
         seq = np.random.SeedSequence(seed, spawn_key=(100,))
         tracker_seq, exp_seq = seq.spawn(2)
         self.tracker = CeilingTracker(TrackerConfig(calibration=ceiling_calibration(world)),
-                                      world.render_empty_ceiling(), np.random.default_rng(tracker_seq))
+                                      np.random.default_rng(tracker_seq))
         self.extractor = FeatureExtractor(features or FeatureConfig())
         self.rng = np.random.default_rng(exp_seq)
         self.io = RunLoopIO()

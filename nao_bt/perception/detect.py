@@ -1,4 +1,4 @@
-"""Colour blobs against an empty-room background: candidate detections of the person and the robot's head marker."""
+"""Colour blobs against a background of the room: candidate detections of the person and the robot's head marker."""
 
 from __future__ import annotations
 
@@ -9,6 +9,9 @@ import numpy as np
 
 from nao_bt.conventions import image_angle
 from nao_bt.errors import ImageError
+from nao_bt.perception.background import BackgroundModel, check_image
+
+__all__ = ["BackgroundModel", "Blobs", "Detections", "DetectorConfig", "HueBand", "Markers", "check_image", "detect"]
 
 
 @dataclass(frozen=True)
@@ -121,8 +124,8 @@ class Detections:
         cyan: cyan blobs (back of the robot's marker).
         markers: robot-marker candidates assembled from the two colours.
         foreground: boolean mask of pixels that differ from the background, shape (h, w).
-        agent_colour: boolean mask of pixels with any agent colour, background or not, shape (h, w)
-            (kept out of background learning); None unless asked for.
+        agent_colour: boolean mask of pixels with any agent colour, shape (h, w) (kept out of background
+            learning): over the whole frame when asked for, else only inside the foreground's bounding box.
     """
 
     person: Blobs
@@ -130,93 +133,7 @@ class Detections:
     cyan: Blobs
     markers: Markers
     foreground: np.ndarray
-    agent_colour: np.ndarray | None
-
-
-def check_image(image: np.ndarray, name: str = "image") -> np.ndarray:
-    """Check that an array is an RGB uint8 image.
-
-    Args:
-        image: the array to check, shape (h, w, 3), uint8.
-        name: what to call it in the error message.
-
-    Returns:
-        The same array.
-
-    Raises:
-        ImageError: when it is not an (h, w, 3) uint8 array with h, w > 0.
-    """
-    if not isinstance(image, np.ndarray) or image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
-        got = getattr(image, "shape", type(image).__name__), getattr(image, "dtype", "")
-        raise ImageError(f"{name}: expected an RGB uint8 array of shape (h, w, 3), got {got}")
-    if image.shape[0] == 0 or image.shape[1] == 0:
-        raise ImageError(f"{name}: image is empty, shape {image.shape}")
-    return image
-
-
-class BackgroundModel:
-    """The empty room as the camera sees it, optionally adapted slowly where no agent is.
-
-    Attributes:
-        image: current background estimate, shape (h, w, 3), float32, [0..255].
-        rate: blending factor per update where the scene matches the background, [1].
-        edge: 1 at pixels on or next to the image border or unlit pixels (fish-eye corners), else 0,
-            shape (h, w), float64.
-    """
-
-    def __init__(self, background: np.ndarray, rate: float = 0.0) -> None:
-        """Start from an image of the empty room.
-
-        Args:
-            background: the empty room, shape (h, w, 3), uint8 RGB.
-            rate: per-update blending factor in [0, 1) for pixels that look like background (0 = fixed).
-        """
-        check_image(background, "background")
-        if not 0.0 <= rate < 1.0:
-            raise ValueError(f"background rate: expected a value in [0, 1), got {rate}")
-        self.image = background.astype(np.float32)
-        self._u8 = background.copy()
-        self.rate = float(rate)
-        # Pixels next to the image border or to unlit (exactly black) pixels such as fish-eye corners.
-        dead = (background.max(axis=2) == 0).astype(np.uint8)
-        dead[0, :] = dead[-1, :] = 1
-        dead[:, 0] = dead[:, -1] = 1
-        self.edge = cv2.dilate(dead, np.ones((3, 3), np.uint8)).astype(np.float64)
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        """Image shape (h, w, 3)."""
-        return self.image.shape
-
-    def foreground(self, image: np.ndarray, threshold: int) -> np.ndarray:
-        """Pixels that differ from the background by at least a threshold in some channel.
-
-        Args:
-            image: current frame, shape (h, w, 3), uint8 RGB.
-            threshold: smallest absolute channel difference that counts, [0..255].
-
-        Returns:
-            Foreground mask, shape (h, w), uint8 (255 = foreground, 0 = background).
-        """
-        d = cv2.absdiff(image, self._u8)
-        t = max(int(threshold) - 1, 0)
-        return cv2.bitwise_not(cv2.inRange(d, (0, 0, 0), (t, t, t)))
-
-    def update(self, image: np.ndarray, keep_out: np.ndarray) -> None:
-        """Blend the frame into the background outside a keep-out mask (agents, foreground).
-
-        Args:
-            image: current frame, shape (h, w, 3), uint8 RGB.
-            keep_out: True where the background must not learn, shape (h, w), bool.
-        """
-        if self.rate <= 0.0:
-            return
-        mask = (~keep_out).astype(np.uint8)
-        cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
-        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
-
-    def __repr__(self) -> str:
-        return f"BackgroundModel(shape={self.image.shape}, rate={self.rate})"
+    agent_colour: np.ndarray
 
 
 def _empty_blobs() -> Blobs:
@@ -333,10 +250,10 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
 
     Args:
         image: ceiling-camera frame, shape (h, w, 3), uint8 RGB, same shape as the background.
-        background: the empty-room model.
+        background: the model of the room without the agents.
         config: colours and sizes to look for.
-        colour_mask: also return the mask of agent-coloured pixels over the whole frame (for background
-            learning; costs about 0.5 ms).
+        colour_mask: return the mask of agent-coloured pixels over the whole frame, not only inside the
+            foreground's bounding box (for background learning; costs about 0.5 ms).
 
     Returns:
         The detections of this frame.
@@ -357,12 +274,18 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
     # Colour work only inside the foreground's bounding box.
     x, y, w, h = cv2.boundingRect(fg)
     if w == 0 or h == 0:
+        if any_colour is None:
+            any_colour = np.zeros(fg.shape, bool)
         return Detections(_empty_blobs(), _empty_blobs(), _empty_blobs(), _empty_markers(), fg > 0, any_colour)
     win = (slice(y, y + h), slice(x, x + w))
     hsv = cv2.cvtColor(image[win], cv2.COLOR_RGB2HSV)
     sat = hsv[..., 1]
     fg_win = fg[win]
-    both = [cv2.bitwise_and(_colour_mask(hsv, band), fg_win) for band in bands]
+    col = [_colour_mask(hsv, band) for band in bands]
+    if any_colour is None:
+        any_colour = np.zeros(fg.shape, bool)
+        any_colour[win] = cv2.bitwise_or(cv2.bitwise_or(col[0], col[1]), col[2]) > 0
+    both = [cv2.bitwise_and(c, fg_win) for c in col]
     e = background.edge[win]
     o = (x, y)
     person = _blobs(both[0], sat, config.orange, config.person_area, config.max_blobs, e, o)

@@ -29,6 +29,11 @@ class SignatureConfig:
             (both discs' radii added), [1].
         min_model_distance: the signatures are used only while the person's and the others' models are at
             least this far apart (Bhattacharyya): two people who look alike are told apart by motion alone, [1].
+        saturated: under a changed light pixels with a channel at or above this are left out: clipped, their
+            colour cannot be relit, [0..255].
+        light_ring: under a changed light, the light at a blob is measured in a ring this wide around its
+            disc (median of frame / reference per channel), [px].
+        light_min_pixels: fewer usable ring pixels than this: the light at the blob is taken as the reference, [px].
     """
 
     bins: int = 4  # [1]
@@ -39,6 +44,24 @@ class SignatureConfig:
     ready_after: int = 10  # [frames]
     isolation: float = 1.2  # [1]
     min_model_distance: float = 0.35  # [1]
+    saturated: int = 250  # [0..255]
+    light_ring: float = 6.0  # [px]
+    light_min_pixels: int = 12  # [px]
+
+
+@dataclass(frozen=True)
+class ReferenceLight:
+    """The room under the light the signatures were learnt in, for comparing a frame taken under another light.
+
+    Attributes:
+        image: the room without the agents under the reference light, shape (h, w, 3), float32, [0..255].
+        known: pixels of ``image`` that show the room, shape (h, w), bool.
+        threshold: smallest channel difference to the relit room that counts as the person, [0..255].
+    """
+
+    image: np.ndarray
+    known: np.ndarray
+    threshold: int
 
 
 def bhattacharyya(p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -55,16 +78,22 @@ def bhattacharyya(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     return np.sqrt(np.clip(1.0 - bc, 0.0, 1.0))
 
 
-def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig) -> tuple[np.ndarray, np.ndarray]:
+def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
+                    light: ReferenceLight | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Colour histograms of the non-shirt foreground around each person blob.
 
     Each blob's pixels are the foreground pixels within its disc that are nearer to its centroid than to any
     other person blob's (so a neighbour does not leak in) and are not of an agent colour (shirt, marker).
+    Under a changed light (``light`` given) the light at each blob is measured in a ring around its disc
+    relative to the reference; the disc's pixels are foreground when they differ from the reference room
+    under that light, and are divided by it (unclipped ones only), so a person looks the same under a lamp
+    or a brighter light.
 
     Args:
         image: the ceiling frame, shape (h, w, 3), uint8 RGB.
         det: its detections (person blobs and foreground mask).
         config: signature parameters.
+        light: the room under the reference light; None: the light has not changed (use det.foreground).
 
     Returns:
         histograms, shape (n, bins^3), each summing to 1 (zeros when unknown); and whether each is known
@@ -82,24 +111,37 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig)
     for i in range(n):
         cx, cy = blobs.centroids[i]
         r = radii[i]
-        x0, x1 = max(int(cx - r), 0), min(int(cx + r) + 1, w)
-        y0, y1 = max(int(cy - r), 0), min(int(cy + r) + 1, h)
+        reach = r if light is None else r + config.light_ring
+        x0, x1 = max(int(cx - reach), 0), min(int(cx + reach) + 1, w)
+        y0, y1 = max(int(cy - reach), 0), min(int(cy + reach) + 1, h)
         if x1 <= x0 or y1 <= y0:
             continue
         yy, xx = np.ogrid[y0:y1, x0:x1]
         d2 = (xx - cx) ** 2 + (yy - cy) ** 2
-        mask = det.foreground[y0:y1, x0:x1] & (d2 <= r * r)
+        nearer = np.ones(d2.shape, bool)
         for j in range(n):
             if j != i:
                 ox, oy = blobs.centroids[j]
-                mask &= d2 < (xx - ox) ** 2 + (yy - oy) ** 2
+                nearer &= d2 < (xx - ox) ** 2 + (yy - oy) ** 2
         win = image[y0:y1, x0:x1]
         hsv = cv2.cvtColor(win, cv2.COLOR_RGB2HSV)
         # Agent colours (saturated orange, magenta, cyan) are left out: shared by every candidate, or the robot.
         agent = cv2.inRange(hsv, (0, 110, 40), (24, 255, 255)) | cv2.inRange(hsv, (78, 110, 40), (102, 255, 255)) \
             | cv2.inRange(hsv, (136, 110, 40), (180, 255, 255))
-        mask &= agent == 0
-        px = win[mask]
+        mask = (d2 <= r * r) & nearer & (agent == 0)
+        if light is None:
+            mask &= det.foreground[y0:y1, x0:x1]
+            px = win[mask]
+        else:
+            ref = light.image[y0:y1, x0:x1]
+            room = light.known[y0:y1, x0:x1] & (ref.min(axis=2) >= 1.0)
+            ring = (d2 > r * r) & nearer & (agent == 0) & room & (win.max(axis=2) < config.saturated)
+            gain = np.ones(3, np.float32)
+            if int(ring.sum()) >= config.light_min_pixels:
+                gain = np.median(win[ring] / ref[ring], axis=0).astype(np.float32)
+            differs = (np.abs(win - ref * gain) >= light.threshold).any(axis=2)
+            mask &= room & differs & (win.max(axis=2) < config.saturated)
+            px = np.clip(win[mask] / np.maximum(gain, 1e-3), 0.0, 255.0)
         if px.shape[0] < config.min_pixels:
             continue
         q = (px // step).astype(np.int64)

@@ -10,9 +10,11 @@ import numpy as np
 from nao_bt.conventions import image_angle, wrap_angle
 from nao_bt.geometry import CeilingCameraModel
 from nao_bt.perception.association import AssociationConfig, TargetTrack
-from nao_bt.perception.detect import BackgroundModel, DetectorConfig, Detections, check_image, detect
+from nao_bt.perception.background import BackgroundConfig, BackgroundModel
+from nao_bt.perception.detect import DetectorConfig, Detections, check_image, detect
 from nao_bt.perception.particle_filter import ParticleFilterConfig
-from nao_bt.perception.signature import SignatureConfig, SignatureModel, bhattacharyya, blob_signatures, isolated
+from nao_bt.perception.signature import (ReferenceLight, SignatureConfig, SignatureModel, bhattacharyya, blob_signatures,
+                                         isolated)
 
 
 @dataclass(frozen=True)
@@ -94,8 +96,9 @@ class TrackerConfig:
         truncated_sigma: measurement sigma of a blob cut by the image border, [px].
         person_filter: particle filter of the person.
         robot_filter: particle filter of the robot.
-        background_rate: blending of the background per frame where no agent is, [1] (0 = fixed background).
-        background_every: the background learns on every n-th frame only (with n times the rate), [frames].
+        background_rate: blending of the background per frame where no agent is, [1] (0 = no slow blending).
+        background_every: the background blends on every n-th frame only (with n times the rate), [frames].
+        background: lighting and absorption of the learnt background.
         keep_out_radius: radius around each tracked agent the background never learns, [px].
         association: gating, distractors, merges, re-acquisition and confidence (both agents).
         lone_half_sigma: measurement sigma of a marker candidate made of one colour half only, [px].
@@ -118,6 +121,7 @@ class TrackerConfig:
     robot_filter: ParticleFilterConfig = field(default_factory=_robot_filter)
     background_rate: float = 0.01  # [1]
     background_every: int = 10  # [frames]
+    background: BackgroundConfig = field(default_factory=BackgroundConfig)
     keep_out_radius: tuple[float, float] = (40.0, 20.0)  # person, robot [px]
     association: AssociationConfig = field(default_factory=AssociationConfig)
     lone_half_sigma: float = 3.5  # [px]
@@ -172,38 +176,44 @@ class _OrientationFilter:
 class CeilingTracker:
     """Tracks the person and the robot in ceiling-camera images (numpy + OpenCV only, no simulator state).
 
-    Each frame: colour blobs against the background (detect.py), one gated particle filter per agent,
-    the robot's heading from the two-colour head marker (magenta front, cyan back) filtered over time and
-    refined by the direction of motion when the marker is unclear.
+    Each frame: the background follows the lighting (background.py), colour blobs against it (detect.py),
+    one gated particle filter per agent, the robot's heading from the two-colour head marker (magenta
+    front, cyan back) filtered over time and refined by the direction of motion when the marker is unclear;
+    then the background learns from the frame away from the agents. Without a given background it starts
+    from nothing: until the room behind an agent has been seen, its pixels count as foreground, so the
+    agents are found by their colours alone in the first frame.
 
     Attributes:
         config: the tracker's parameters.
-        background: the background model (empty room, slowly adapted).
+        background: the background model (learnt from the frames, or started from a given image of the empty
+            room); None before the first frame when none was given.
         last_detections: detections of the most recent frame (None before the first frame).
         person_signature: colour signature of the tracked person (None without signatures).
         others_signature: colour signature of the other person-like candidates seen apart from the person.
         last_appearance: appearance score of each person blob of the last frame (see _appearance), shape (n,).
     """
 
-    def __init__(self, config: TrackerConfig, background: np.ndarray, rng: np.random.Generator) -> None:
+    def __init__(self, config: TrackerConfig, rng: np.random.Generator, background: np.ndarray | None = None) -> None:
         """Create a tracker.
 
         Args:
             config: parameters.
-            background: the empty room as the ceiling camera sees it, shape (h, w, 3), uint8 RGB.
             rng: generator for the particle filters (seed it from the run's seed).
+            background: an image of the empty room to start from, shape (h, w, 3), uint8 RGB; None (what the
+                robot has): the background is learnt from the frames.
         """
-        check_image(background, "background")
-        h, w = background.shape[:2]
         self.config = config
-        rate = min(config.background_rate * max(config.background_every, 1), 0.5)
-        self.background = BackgroundModel(background, rate)
+        self._rate = min(config.background_rate * max(config.background_every, 1), 0.5)
+        self.background: BackgroundModel | None = None
+        self._rng = rng
+        if background is not None:
+            check_image(background, "background")
+            self.background = BackgroundModel(background, self._rate, config=config.background)
+            bounds = (float(background.shape[1]), float(background.shape[0]))
+        else:
+            bounds = config.person_filter.bounds
         self._frames = 0
-        bounds = (float(w), float(h))
-        pcfg = _with_bounds(config.person_filter, bounds)
-        rcfg = _with_bounds(config.robot_filter, bounds)
-        self._person = TargetTrack(pcfg, config.association, rng)
-        self._robot = TargetTrack(rcfg, config.association, rng)
+        self._make_tracks(bounds)
         self._heading = _OrientationFilter(config.turn_accel_sigma)
         sig = config.signature
         self.person_signature = None if sig is None else SignatureModel(sig)
@@ -213,6 +223,23 @@ class CeilingTracker:
 
     def __repr__(self) -> str:
         return f"CeilingTracker(person={self._person.pf!r}, robot={self._robot.pf!r})"
+
+    def _make_tracks(self, bounds: tuple[float, float]) -> None:
+        """One track per agent whose particles stay inside an image of (width, height) [px]."""
+        cfg = self.config
+        self._person = TargetTrack(_with_bounds(cfg.person_filter, bounds), cfg.association, self._rng)
+        self._robot = TargetTrack(_with_bounds(cfg.robot_filter, bounds), cfg.association, self._rng)
+
+    def _start(self, image: np.ndarray) -> BackgroundModel:
+        """The background model, created at the first frame (nothing known) when none was given."""
+        if self.background is None:
+            check_image(image)
+            h, w = image.shape[:2]
+            self.background = BackgroundModel(image, self._rate, known=np.zeros((h, w), bool),
+                                               config=self.config.background)
+            if (float(w), float(h)) != tuple(self.config.person_filter.bounds):
+                self._make_tracks((float(w), float(h)))  # no frame seen yet: nothing to lose
+        return self.background
 
     def update(self, image: np.ndarray | None, t: float) -> TrackEstimate:
         """Advance to time t and, when an image is given, correct with its detections.
@@ -233,8 +260,11 @@ class CeilingTracker:
         marker_angle = np.nan
         marker_sigma = np.inf
         if image is not None:
-            learn = self.background.rate > 0.0 and (self._frames + 1) % max(cfg.background_every, 1) == 0
-            det = detect(image, self.background, cfg.detector, colour_mask=learn)
+            bg = self._start(image)
+            if image.shape == bg.shape:
+                bg.follow_light(image)
+            learn = bg.rate > 0.0 and (self._frames + 1) % max(cfg.background_every, 1) == 0
+            det = detect(image, bg, cfg.detector, colour_mask=learn)
             self.last_detections = det
             z, sig = self._person_measurements(det)
             hists, known, app = self._appearance(image, det)
@@ -251,7 +281,7 @@ class CeilingTracker:
                 marker_angle = float(angles[k])
                 # Angular noise of the cyan->magenta vector from the two centroids' noise.
                 marker_sigma = float(np.sqrt(2.0) * cfg.centroid_sigma / max(seps[k], 0.5))
-            self._learn_background(image, det)
+            self._learn_background(image, det, learn)
         self._update_heading(marker_angle, marker_sigma)
         return TrackEstimate(
             t=float(t),
@@ -275,7 +305,9 @@ class CeilingTracker:
         if m is None or o is None or self.config.signature is None:
             self.last_appearance = np.full(len(det.person), np.nan)
             return np.zeros((len(det.person), 0)), np.zeros(len(det.person), bool), None
-        hists, known = blob_signatures(image, det, self.config.signature)
+        bg = self.background
+        light = None if bg is None else ReferenceLight(bg.reference(), bg.known, self.config.detector.diff_threshold)
+        hists, known = blob_signatures(image, det, self.config.signature, light)
         d_self = m.distances(hists, known)
         d_other = o.distances(hists, known) if o.ready else np.full(len(known), self.config.solo_reference)
         app = d_self - d_other
@@ -360,11 +392,19 @@ class CeilingTracker:
         s = self._heading.std / self.config.orientation_conf_sigma
         return float(np.exp(-0.5 * s * s))
 
-    def _learn_background(self, image: np.ndarray, det: Detections) -> None:
+    def _learn_background(self, image: np.ndarray, det: Detections, blend: bool) -> None:
+        """Let the background learn from the frame, keeping out discs around the tracked agents.
+
+        The slow blending and the first sight of a pixel keep ``keep_out_radius`` away from each agent's
+        modes; a lasting change (a lamp, a moved chair) is absorbed up to half that distance.
+        """
         self._frames += 1
-        if det.agent_colour is None:
-            return
-        keep = cv2.dilate(det.agent_colour.astype(np.uint8), np.ones((9, 9), np.uint8))
+        bg = self.background
+        if bg is None:
+            raise RuntimeError("tracker: learning before the background exists")
+        colour = cv2.dilate(det.agent_colour.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
+        keep = np.zeros(det.foreground.shape, np.uint8)
+        hold = np.zeros(det.foreground.shape, np.uint8)
         cfg = self.config
         heights = (cfg.person_height, cfg.marker_height)
         for track, r, h in zip((self._person, self._robot), cfg.keep_out_radius, heights):
@@ -373,8 +413,10 @@ class CeilingTracker:
                 if cfg.calibration is not None:
                     pos = cfg.calibration.from_floor(pos, h)
                 for x, y in pos:
-                    cv2.circle(keep, (int(round(x)), int(round(y))), int(r), 1, -1)
-        self.background.update(image, keep.astype(bool))
+                    centre = (int(round(x)), int(round(y)))
+                    cv2.circle(keep, centre, int(r), 1, -1)
+                    cv2.circle(hold, centre, int(r) // 2, 1, -1)
+        bg.learn(image, det.foreground, keep.astype(bool), colour, blend, hold.astype(bool))
 
 
 def _with_bounds(c: ParticleFilterConfig, bounds: tuple[float, float]) -> ParticleFilterConfig:

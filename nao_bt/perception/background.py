@@ -1,0 +1,288 @@
+"""The room without the agents, learnt from the ceiling-image stream: masked running average, lighting gain, absorption."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from nao_bt.errors import ImageError
+
+
+@dataclass(frozen=True)
+class BackgroundConfig:
+    """How the background follows the room and its lighting.
+
+    Attributes:
+        gain_step: the lighting gain is estimated on every n-th pixel of every n-th row, [px].
+        gain_levels: background values (per channel) whose ratio to the frame counts for the gain; darker
+            pixels are noisy and brighter ones clip under a 30 % brighter light, [0..255].
+        gain_min_samples: fewer usable sample pixels than this: the gain is taken as 1, [1].
+        gain_tolerance: a per-channel gain further than this from 1 rescales the background at once, [1].
+        absorb_frames: a pixel away from the agents that differs from the background in this many
+            consecutive frames (a lamp switched on, a moved chair) is taken into the background, [frames].
+        absorb_colour_frames: the same for a pixel of an agent colour that no track is near (agent-coloured
+            furniture seen from the start), [frames] (at most 255).
+        relearn_share: when more than this share of the pixels away from the agents is foreground (a lighting
+            change that is not a gain), the background is re-learnt from the frame at once, [1].
+        light_agreement: a pixel's change counts as a change of light (kept in ``illumination``) only when its
+            three channel ratios agree within this factor (a white or tinted light, not a moved object), [1].
+    """
+
+    gain_step: int = 6  # [px]
+    gain_levels: tuple[int, int] = (20, 190)  # [0..255]
+    gain_min_samples: int = 200  # [1]
+    gain_tolerance: float = 0.04  # [1]
+    absorb_frames: int = 5  # [frames]
+    absorb_colour_frames: int = 200  # [frames]
+    relearn_share: float = 0.3  # [1]
+    light_agreement: float = 1.3  # [1]
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.absorb_frames <= self.absorb_colour_frames <= 255:
+            raise ValueError(f"background absorb frames: expected 1 <= {self.absorb_frames} <= "
+                             f"{self.absorb_colour_frames} <= 255")
+
+
+def check_image(image: np.ndarray, name: str = "image") -> np.ndarray:
+    """Check that an array is an RGB uint8 image.
+
+    Args:
+        image: the array to check, shape (h, w, 3), uint8.
+        name: what to call it in the error message.
+
+    Returns:
+        The same array.
+
+    Raises:
+        ImageError: when it is not an (h, w, 3) uint8 array with h, w > 0.
+    """
+    if not isinstance(image, np.ndarray) or image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
+        got = getattr(image, "shape", type(image).__name__), getattr(image, "dtype", "")
+        raise ImageError(f"{name}: expected an RGB uint8 array of shape (h, w, 3), got {got}")
+    if image.shape[0] == 0 or image.shape[1] == 0:
+        raise ImageError(f"{name}: image is empty, shape {image.shape}")
+    return image
+
+
+class BackgroundModel:
+    """The room as the camera sees it without the agents: given, or learnt from the frames.
+
+    A pixel not yet seen as background (``known`` False: under an agent since the first frame) counts as
+    foreground. ``learn`` fills such pixels as soon as no agent covers them, blends the others slowly,
+    and takes a lasting change away from the agents (a lamp, a moved chair) in after ``absorb_frames``.
+    ``follow_light`` rescales the background by the frame's per-channel gain (global brightness).
+
+    Attributes:
+        image: current background estimate, shape (h, w, 3), float32, [0..255] (0 where not known).
+        known: pixels seen as background at least once, shape (h, w), bool.
+        rate: blending factor per slow update where the scene matches the background, [1].
+        config: lighting and absorption parameters.
+        edge: 1 at pixels on or next to the image border or unlit pixels (fish-eye corners), else 0,
+            shape (h, w), float64.
+        gain: the last lighting gain applied per channel (R, G, B), [1] (1 = no change).
+        illumination: the light now relative to the light when the model started, per pixel and channel,
+            shape (h, w, 3), float32, [1]: the product of the gains applied and, where a lasting change
+            was absorbed and looked like light (channel ratios agreeing), of the ratio new / old.
+        relit: whether ``illumination`` differs from 1 anywhere.
+        relearned: number of times the whole background was re-learnt (relearn_share exceeded), [1].
+    """
+
+    def __init__(self, background: np.ndarray, rate: float = 0.0, known: np.ndarray | None = None,
+                 config: BackgroundConfig | None = None) -> None:
+        """Start from an image of the room.
+
+        Args:
+            background: the empty room, or the first frame, shape (h, w, 3), uint8 RGB.
+            rate: per-update blending factor in [0, 1) for pixels that look like background (0 = fixed).
+            known: pixels of ``background`` that show the room, shape (h, w), bool; None: all of them.
+                Exactly black pixels (unlit fish-eye corners) of ``background`` are always known.
+            config: lighting and absorption parameters (None: defaults).
+        """
+        check_image(background, "background")
+        if not 0.0 <= rate < 1.0:
+            raise ValueError(f"background rate: expected a value in [0, 1), got {rate}")
+        h, w = background.shape[:2]
+        self.config = config or BackgroundConfig()
+        self.rate = float(rate)
+        # Pixels next to the image border or to unlit (exactly black) pixels such as fish-eye corners.
+        unlit = background.max(axis=2) == 0
+        dead = unlit.astype(np.uint8)
+        dead[0, :] = dead[-1, :] = 1
+        dead[:, 0] = dead[:, -1] = 1
+        self.edge = cv2.dilate(dead, np.ones((3, 3), np.uint8)).astype(np.float64)
+        self.known = np.ones((h, w), bool) if known is None else (np.asarray(known, bool) | unlit)
+        if self.known.shape != (h, w):
+            raise ValueError(f"background known mask: expected shape {(h, w)}, got {self.known.shape}")
+        self.image = np.where(self.known[..., None], background, 0).astype(np.float32)
+        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+        self._unknown = np.where(self.known, 0, 255).astype(np.uint8)
+        self._count = np.zeros((h, w), np.uint8)
+        s = self.config.gain_step
+        self._grid = (slice(s // 2, None, s), slice(s // 2, None, s))
+        self.gain = np.ones(3)
+        self.illumination = np.ones((h, w, 3), np.float32)
+        self.relit = False
+        self.relearned = 0
+        self._reference: np.ndarray | None = None
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Image shape (h, w, 3)."""
+        return self.image.shape
+
+    @property
+    def complete(self) -> bool:
+        """Whether every pixel has been seen as background."""
+        return bool(self.known.all())
+
+    def reference(self) -> np.ndarray:
+        """The background under the light the model started in (image / illumination), shape (h, w, 3), float32."""
+        if self._reference is None:
+            self._reference = self.image / self.illumination if self.relit else self.image.copy()
+        return self._reference
+
+    def foreground(self, image: np.ndarray, threshold: int) -> np.ndarray:
+        """Pixels that differ from the background by at least a threshold in some channel, or are not known yet.
+
+        Args:
+            image: current frame, shape (h, w, 3), uint8 RGB.
+            threshold: smallest absolute channel difference that counts, [0..255].
+
+        Returns:
+            Foreground mask, shape (h, w), uint8 (255 = foreground, 0 = background).
+        """
+        d = cv2.absdiff(image, self._u8)
+        t = max(int(threshold) - 1, 0)
+        fg = cv2.bitwise_not(cv2.inRange(d, (0, 0, 0), (t, t, t)))
+        if not self.known.all():
+            fg = cv2.bitwise_or(fg, self._unknown)
+        return fg
+
+    def estimate_gain(self, image: np.ndarray) -> np.ndarray:
+        """Per-channel brightness of the frame relative to the background (median ratio over a pixel grid).
+
+        Args:
+            image: current frame, shape (h, w, 3), uint8 RGB.
+
+        Returns:
+            Gain per channel (R, G, B), shape (3,), [1]; 1 where too few pixels are usable.
+        """
+        c = self.config
+        bg = self.image[self._grid]
+        fr = image[self._grid].astype(np.float32)
+        lo, hi = c.gain_levels
+        ok = (bg >= lo) & (bg <= hi) & self.known[self._grid][..., None]
+        gain = np.ones(3)
+        for ch in range(3):
+            m = ok[..., ch]
+            if int(m.sum()) >= c.gain_min_samples:
+                gain[ch] = float(np.median(fr[..., ch][m] / bg[..., ch][m]))
+        return gain
+
+    def follow_light(self, image: np.ndarray) -> bool:
+        """Rescale the background when the frame's global brightness changed (per channel, clipped to 255).
+
+        Args:
+            image: current frame, shape (h, w, 3), uint8 RGB.
+
+        Returns:
+            Whether the background was rescaled.
+        """
+        g = self.estimate_gain(image)
+        if not np.any(np.abs(g - 1.0) > self.config.gain_tolerance):
+            return False
+        self.gain = g
+        self.illumination *= g.astype(np.float32)
+        self.relit = True
+        np.minimum(self.image * g.astype(np.float32), 255.0, out=self.image)
+        self._reference = None
+        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+        return True
+
+    def learn(self, image: np.ndarray, foreground: np.ndarray, keep_out: np.ndarray, agent_colour: np.ndarray,
+              blend: bool, hold: np.ndarray | None = None) -> None:
+        """Take what the frame shows of the room into the background, never where the agents are.
+
+        Unknown pixels outside ``keep_out`` are copied (of an agent colour: after ``absorb_colour_frames``);
+        a pixel outside ``hold`` that has been foreground for ``absorb_frames`` consecutive frames
+        (``absorb_colour_frames`` if of an agent colour) is copied; with
+        ``blend`` the known pixels outside ``keep_out`` and away from agent colours are blended at ``rate``.
+        When more than ``relearn_share`` of the known pixels outside ``hold`` are foreground, all of them are
+        copied at once.
+
+        Args:
+            image: current frame, shape (h, w, 3), uint8 RGB.
+            foreground: this frame's foreground (see ``foreground``), shape (h, w), uint8 or bool.
+            keep_out: True around tracked agents (generously), shape (h, w), bool.
+            agent_colour: True at and next to pixels of an agent colour (at least where foreground), shape
+                (h, w), bool: never blended, absorbed only after ``absorb_colour_frames``.
+            blend: also do the slow blending update (every few frames).
+            hold: True where the agents themselves may be (tighter than ``keep_out``), shape (h, w), bool;
+                None: ``keep_out``.
+        """
+        c = self.config
+        free = ~keep_out
+        unheld = free if hold is None else ~hold
+        moving = np.asarray(foreground, bool) & unheld & self.known
+        if np.count_nonzero(moving) > c.relearn_share * max(int(np.count_nonzero(unheld & self.known)), 1):
+            self._copy(image, unheld | (free & ~self.known))
+            self._count[:] = 0
+            self.relearned += 1
+            return
+        # Agent colours never seen as background wait like a lasting change of an agent colour.
+        unknown = ~self.known & free
+        waiting = moving | (unknown & agent_colour)
+        count = self._count
+        count += waiting
+        count *= waiting
+        copy = unknown & ~agent_colour
+        if int(count.max()) >= c.absorb_frames:
+            ready = count >= c.absorb_frames
+            ready &= ~agent_colour | (count >= c.absorb_colour_frames)
+            copy |= ready
+            count[ready] = 0
+        if blend and self.rate > 0.0:
+            mask = (free & self.known & ~agent_colour & ~copy).astype(np.uint8)
+            cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
+            self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+            self._reference = None
+        if copy.any():
+            self._copy(image, copy)
+
+    def update(self, image: np.ndarray, keep_out: np.ndarray) -> None:
+        """Blend the frame into the known background outside a keep-out mask (agents, foreground).
+
+        Args:
+            image: current frame, shape (h, w, 3), uint8 RGB.
+            keep_out: True where the background must not learn, shape (h, w), bool.
+        """
+        if self.rate <= 0.0:
+            return
+        mask = (~keep_out & self.known).astype(np.uint8)
+        cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
+        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+        self._reference = None
+
+    def _copy(self, image: np.ndarray, where: np.ndarray) -> None:
+        """Set the background to the frame at some pixels and mark them known; keep changes of light."""
+        old = where & self.known
+        if old.any():
+            before = self.image[old]
+            ratio = (image[old].astype(np.float32) + 8.0) / (before + 8.0)
+            light = ratio.max(axis=1) <= self.config.light_agreement * ratio.min(axis=1)
+            if light.any():
+                idx = np.flatnonzero(old.ravel())[light]
+                illum = self.illumination.reshape(-1, 3)
+                illum[idx] *= ratio[light]
+                self.relit = True
+        self.image[where] = image[where]
+        self._u8[where] = image[where]
+        self._reference = None
+        self.known |= where
+        self._unknown[where] = 0
+
+    def __repr__(self) -> str:
+        return (f"BackgroundModel(shape={self.image.shape}, rate={self.rate}, "
+                f"known={self.known.mean():.0%}, gain={np.round(self.gain, 2).tolist()})")
