@@ -81,14 +81,14 @@ def test_a_lamp_is_absorbed_after_absorb_frames(room: np.ndarray) -> None:
 
 
 def test_a_lamp_near_an_agent_is_not_absorbed_where_the_agent_is(room: np.ndarray) -> None:
-    """Pixels inside the hold mask never join the background, however long they differ."""
+    """Pixels inside the keep-out never join the background, however long they differ."""
     model = BackgroundModel(room)
     lit = sc.relight(room, sc.lamp(room.shape, (160.0, 120.0)))
     keep = _nobody(room.shape)
     keep[110:130, 150:170] = True
     for _ in range(3 * model.config.absorb_frames):
         fg = model.foreground(lit, THRESHOLD) > 0
-        model.learn(lit, fg, keep, _nobody(room.shape), blend=True, hold=keep)
+        model.learn(lit, fg, keep, _nobody(room.shape), blend=True)
     fg = model.foreground(lit, THRESHOLD) > 0
     assert fg[120, 160] and not fg[~keep].any()
 

@@ -27,8 +27,13 @@ def _walk(t: float) -> dict:
 
 
 def _run(bg: np.ndarray, duration: float, light: Callable[[float, np.ndarray], np.ndarray] | None = None,
-         scene: Callable[[float], dict] = _walk, seed: int = 0) -> list[tuple[float, dict, object, float]]:
-    """Track a synthetic scene from nothing (no background given); returns (t, truth, estimate, fg share)."""
+         scene: Callable[[float], dict] = _walk, seed: int = 0) -> list[tuple[float, dict, object, float, float]]:
+    """Track a synthetic scene from nothing (no background given).
+
+    Returns:
+        Per frame: t, truth, estimate, foreground share and the share of pixels away from the agents that
+        differ from the background (waiting to be absorbed), both [1].
+    """
     tracker = CeilingTracker(TrackerConfig(), np.random.default_rng(seed))
     out = []
     for k in range(int(round(duration / DT))):
@@ -39,8 +44,12 @@ def _run(bg: np.ndarray, duration: float, light: Callable[[float, np.ndarray], n
             img = light(t, img)
         e = tracker.update(img, t)
         fg = float(tracker.last_detections.foreground.mean())
-        out.append((t, truth, e, fg))
+        out.append((t, truth, e, fg, tracker.background.waiting / fg_size(img)))
     return out
+
+
+def fg_size(img: np.ndarray) -> int:
+    return img.shape[0] * img.shape[1]
 
 
 def _err(h, xy) -> float:
@@ -63,8 +72,8 @@ LIGHTS = {
 def test_both_agents_are_found_in_the_first_frame_without_a_background(bg: np.ndarray) -> None:
     """With no background given, from the first frame the person is within 3 px and the robot within 2 px."""
     frames = _run(bg, 1.0)
-    assert all(_err(e.person, tr["person"]) < 3.0 for _, tr, e, _ in frames)
-    assert all(_err(e.robot, tr["robot"]) < 2.0 for _, tr, e, _ in frames)
+    assert all(_err(e.person, tr["person"]) < 3.0 for _, tr, e, _, _ in frames)
+    assert all(_err(e.robot, tr["robot"]) < 2.0 for _, tr, e, _, _ in frames)
 
 
 def test_the_room_behind_the_agents_is_learnt_once_they_moved(bg: np.ndarray) -> None:
@@ -80,18 +89,23 @@ def test_person_and_robot_tracks_survive_a_lighting_change(bg: np.ndarray, name:
     """Through a +30 % or -30 % brightness step or a lamp switched on, the person stays within 4 px, the robot 2 px."""
     light = _lamp_on(bg) if name == "lamp on" else LIGHTS[name]
     frames = [f for f in _run(bg, CHANGE + 3.0, light) if f[0] >= 1.0]
-    assert max(_err(e.person, tr["person"]) for _, tr, e, _ in frames) < 4.0
-    assert max(_err(e.robot, tr["robot"]) for _, tr, e, _ in frames) < 2.0
+    assert max(_err(e.person, tr["person"]) for _, tr, e, _, _ in frames) < 4.0
+    assert max(_err(e.robot, tr["robot"]) for _, tr, e, _, _ in frames) < 2.0
 
 
-@pytest.mark.parametrize("name", sorted(LIGHTS) + ["lamp on"])
-def test_background_recovers_within_a_second_of_a_lighting_change(bg: np.ndarray, name: str) -> None:
-    """1 s after the change the foreground share is back within 1 % of the image of what it was before."""
-    light = _lamp_on(bg) if name == "lamp on" else LIGHTS[name]
-    frames = _run(bg, CHANGE + 1.5, light)
-    before = max(fg for t, _, _, fg in frames if CHANGE - 1.0 <= t < CHANGE)
-    after = [fg for t, _, _, fg in frames if t >= CHANGE + 1.0]
-    assert max(after) <= before + 0.01
+@pytest.mark.parametrize("name", sorted(LIGHTS))
+def test_a_global_brightness_step_needs_no_relearning(bg: np.ndarray, name: str) -> None:
+    """From the frame of a +30 % or -30 % step on, under 0.5 % of the image differs away from the agents."""
+    frames = _run(bg, CHANGE + 1.0, LIGHTS[name])
+    assert max(w for t, _, _, _, w in frames if t >= CHANGE) <= 0.005
+
+
+def test_a_lamp_is_absorbed_within_a_second(bg: np.ndarray) -> None:
+    """A lamp over 9 % of the image differs away from the agents at first; 1 s later less than a quarter of that."""
+    frames = _run(bg, CHANGE + 1.5, _lamp_on(bg))
+    peak = max(w for t, _, _, _, w in frames if t >= CHANGE)
+    assert peak > 0.05
+    assert max(w for t, _, _, _, w in frames if t >= CHANGE + 1.0) < 0.25 * peak
 
 
 def test_a_two_second_dropout_is_survived(bg: np.ndarray) -> None:

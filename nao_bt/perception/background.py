@@ -24,19 +24,22 @@ class BackgroundConfig:
             consecutive frames (a lamp switched on, a moved chair) is taken into the background, [frames].
         absorb_colour_frames: the same for a pixel of an agent colour that no track is near (agent-coloured
             furniture seen from the start), [frames] (at most 255).
-        relearn_share: when more than this share of the pixels away from the agents is foreground (a lighting
-            change that is not a gain), the background is re-learnt from the frame at once, [1].
+        relearn_share: when more than this share of the image's pixels is known, foreground and away from the
+            agents (a lighting change that is not a gain), the background is re-learnt from the frame at once, [1].
+        calm_share: while at most this share of the image's pixels wait to be absorbed (and the light never
+            changed), the model reports itself calm (a frame can be compared with it directly), [1].
         light_agreement: a pixel's change counts as a change of light (kept in ``illumination``) only when its
             three channel ratios agree within this factor (a white or tinted light, not a moved object), [1].
     """
 
-    gain_step: int = 6  # [px]
+    gain_step: int = 8  # [px]
     gain_levels: tuple[int, int] = (20, 190)  # [0..255]
     gain_min_samples: int = 200  # [1]
     gain_tolerance: float = 0.04  # [1]
     absorb_frames: int = 5  # [frames]
-    absorb_colour_frames: int = 200  # [frames]
+    absorb_colour_frames: int = 100  # [frames]
     relearn_share: float = 0.3  # [1]
+    calm_share: float = 0.01  # [1]
     light_agreement: float = 1.3  # [1]
 
     def __post_init__(self) -> None:
@@ -86,6 +89,7 @@ class BackgroundModel:
             shape (h, w, 3), float32, [1]: the product of the gains applied and, where a lasting change
             was absorbed and looked like light (channel ratios agreeing), of the ratio new / old.
         relit: whether ``illumination`` differs from 1 anywhere.
+        waiting: pixels that differed in the last frame and wait to be absorbed, [px].
         relearned: number of times the whole background was re-learnt (relearn_share exceeded), [1].
     """
 
@@ -124,8 +128,10 @@ class BackgroundModel:
         self.gain = np.ones(3)
         self.illumination = np.ones((h, w, 3), np.float32)
         self.relit = False
+        self.waiting = 0
         self.relearned = 0
-        self._reference: np.ndarray | None = None
+        self._count_win: tuple[slice, slice] | None = None
+        self._samples: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -137,11 +143,11 @@ class BackgroundModel:
         """Whether every pixel has been seen as background."""
         return bool(self.known.all())
 
-    def reference(self) -> np.ndarray:
-        """The background under the light the model started in (image / illumination), shape (h, w, 3), float32."""
-        if self._reference is None:
-            self._reference = self.image / self.illumination if self.relit else self.image.copy()
-        return self._reference
+    @property
+    def calm(self) -> bool:
+        """Whether the light never changed and little is waiting to be absorbed (frames compare with it directly)."""
+        h, w = self.known.shape
+        return not self.relit and self.waiting <= self.config.calm_share * h * w
 
     def foreground(self, image: np.ndarray, threshold: int) -> np.ndarray:
         """Pixels that differ from the background by at least a threshold in some channel, or are not known yet.
@@ -170,15 +176,24 @@ class BackgroundModel:
             Gain per channel (R, G, B), shape (3,), [1]; 1 where too few pixels are usable.
         """
         c = self.config
-        bg = self.image[self._grid]
-        fr = image[self._grid].astype(np.float32)
-        lo, hi = c.gain_levels
-        ok = (bg >= lo) & (bg <= hi) & self.known[self._grid][..., None]
+        if self._samples is None:
+            bg = self.image[self._grid].reshape(-1, 3)
+            lo, hi = c.gain_levels
+            ok = (bg >= lo) & (bg <= hi) & self.known[self._grid].reshape(-1, 1)
+            self._samples = (bg, ok)
+        bg, ok = self._samples
+        fr = image[self._grid].reshape(-1, 3).astype(np.float32)
         gain = np.ones(3)
+        # One median over the channels' sum first: under a steady light it is 1 and the rest is skipped.
+        both = ok.all(axis=1)
+        if int(np.count_nonzero(both)) >= c.gain_min_samples:
+            grey = float(np.median(fr[both].sum(axis=1) / bg[both].sum(axis=1)))
+            if abs(grey - 1.0) <= 0.5 * c.gain_tolerance:
+                return gain
         for ch in range(3):
-            m = ok[..., ch]
-            if int(m.sum()) >= c.gain_min_samples:
-                gain[ch] = float(np.median(fr[..., ch][m] / bg[..., ch][m]))
+            m = ok[:, ch]
+            if int(np.count_nonzero(m)) >= c.gain_min_samples:
+                gain[ch] = float(np.median(fr[m, ch] / bg[m, ch]))
         return gain
 
     def follow_light(self, image: np.ndarray) -> bool:
@@ -197,20 +212,20 @@ class BackgroundModel:
         self.illumination *= g.astype(np.float32)
         self.relit = True
         np.minimum(self.image * g.astype(np.float32), 255.0, out=self.image)
-        self._reference = None
+        self._samples = None
         self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
         return True
 
     def learn(self, image: np.ndarray, foreground: np.ndarray, keep_out: np.ndarray, agent_colour: np.ndarray,
-              blend: bool, hold: np.ndarray | None = None) -> None:
+              blend: bool) -> None:
         """Take what the frame shows of the room into the background, never where the agents are.
 
         Unknown pixels outside ``keep_out`` are copied (of an agent colour: after ``absorb_colour_frames``);
-        a pixel outside ``hold`` that has been foreground for ``absorb_frames`` consecutive frames
+        a pixel outside ``keep_out`` that has been foreground for ``absorb_frames`` consecutive frames
         (``absorb_colour_frames`` if of an agent colour) is copied; with
         ``blend`` the known pixels outside ``keep_out`` and away from agent colours are blended at ``rate``.
-        When more than ``relearn_share`` of the known pixels outside ``hold`` are foreground, all of them are
-        copied at once.
+        When more than ``relearn_share`` of the image's pixels are known, foreground and outside ``keep_out``,
+        all of them are copied at once.
 
         Args:
             image: current frame, shape (h, w, 3), uint8 RGB.
@@ -219,37 +234,48 @@ class BackgroundModel:
             agent_colour: True at and next to pixels of an agent colour (at least where foreground), shape
                 (h, w), bool: never blended, absorbed only after ``absorb_colour_frames``.
             blend: also do the slow blending update (every few frames).
-            hold: True where the agents themselves may be (tighter than ``keep_out``), shape (h, w), bool;
-                None: ``keep_out``.
         """
         c = self.config
-        free = ~keep_out
-        unheld = free if hold is None else ~hold
-        moving = np.asarray(foreground, bool) & unheld & self.known
-        if np.count_nonzero(moving) > c.relearn_share * max(int(np.count_nonzero(unheld & self.known)), 1):
-            self._copy(image, unheld | (free & ~self.known))
-            self._count[:] = 0
-            self.relearned += 1
-            return
-        # Agent colours never seen as background wait like a lasting change of an agent colour.
-        unknown = ~self.known & free
-        waiting = moving | (unknown & agent_colour)
+        fg = np.asarray(foreground, bool)
         count = self._count
-        count += waiting
-        count *= waiting
-        copy = unknown & ~agent_colour
-        if int(count.max()) >= c.absorb_frames:
-            ready = count >= c.absorb_frames
-            ready &= ~agent_colour | (count >= c.absorb_colour_frames)
-            copy |= ready
-            count[ready] = 0
+        x, y, w, h = cv2.boundingRect(fg.view(np.uint8))
+        win = (slice(y, y + h), slice(x, x + w))
+        # Counts live only inside the foreground's bounding box: outside it nothing differs.
+        if self._count_win is not None:
+            kept = count[win].copy()
+            count[self._count_win] = 0
+            count[win] = kept
+        self._count_win = win if w and h else None
+        self.waiting = 0
+        if w and h:
+            free = ~keep_out[win]
+            known, colour = self.known[win], agent_colour[win]
+            moving = fg[win] & free & known
+            if np.count_nonzero(moving) > c.relearn_share * fg.size:
+                self._copy(image, win, free)
+                count[win] = 0
+                self.relearned += 1
+                return
+            # Agent colours never seen as background wait like a lasting change of an agent colour (an agent
+            # passing over them does not restart the wait; they are taken only once no agent is near).
+            waiting = moving | (~known & colour)
+            cnt = count[win]
+            cnt += waiting
+            cnt *= waiting
+            self.waiting = int(np.count_nonzero(waiting))
+            copy = ~known & free & ~colour
+            if int(cnt.max()) >= c.absorb_frames:
+                ready = cnt >= c.absorb_frames
+                ready &= free & (~colour | (cnt >= c.absorb_colour_frames))
+                copy |= ready
+                cnt[ready] = 0
         if blend and self.rate > 0.0:
-            mask = (free & self.known & ~agent_colour & ~copy).astype(np.uint8)
+            mask = (~keep_out & self.known & ~agent_colour).astype(np.uint8)
             cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
             self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
-            self._reference = None
-        if copy.any():
-            self._copy(image, copy)
+            self._samples = None
+        if w and h and copy.any():
+            self._copy(image, win, copy)
 
     def update(self, image: np.ndarray, keep_out: np.ndarray) -> None:
         """Blend the frame into the known background outside a keep-out mask (agents, foreground).
@@ -263,25 +289,32 @@ class BackgroundModel:
         mask = (~keep_out & self.known).astype(np.uint8)
         cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
         self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
-        self._reference = None
+        self._samples = None
 
-    def _copy(self, image: np.ndarray, where: np.ndarray) -> None:
-        """Set the background to the frame at some pixels and mark them known; keep changes of light."""
-        old = where & self.known
+    def _copy(self, image: np.ndarray, win: tuple[slice, slice], where: np.ndarray) -> None:
+        """Set the background to the frame at some pixels of a window and mark them known; keep changes of light.
+
+        Args:
+            image: current frame, shape (h, w, 3), uint8 RGB.
+            win: the window (rows, columns).
+            where: pixels of the window to copy, shape of the window, bool.
+        """
+        frame = image[win]
+        known = self.known[win]
+        old = where & known
         if old.any():
-            before = self.image[old]
-            ratio = (image[old].astype(np.float32) + 8.0) / (before + 8.0)
+            ratio = (frame[old].astype(np.float32) + 8.0) / (self.image[win][old] + 8.0)
             light = ratio.max(axis=1) <= self.config.light_agreement * ratio.min(axis=1)
             if light.any():
-                idx = np.flatnonzero(old.ravel())[light]
-                illum = self.illumination.reshape(-1, 3)
-                illum[idx] *= ratio[light]
+                sel = old.copy()
+                sel[old] = light
+                self.illumination[win][sel] *= ratio[light]
                 self.relit = True
-        self.image[where] = image[where]
-        self._u8[where] = image[where]
-        self._reference = None
-        self.known |= where
-        self._unknown[where] = 0
+        self.image[win][where] = frame[where]
+        self._u8[win][where] = frame[where]
+        known |= where
+        self._unknown[win][where] = 0
+        self._samples = None
 
     def __repr__(self) -> str:
         return (f"BackgroundModel(shape={self.image.shape}, rate={self.rate}, "

@@ -51,15 +51,18 @@ class SignatureConfig:
 
 @dataclass(frozen=True)
 class ReferenceLight:
-    """The room under the light the signatures were learnt in, for comparing a frame taken under another light.
+    """The room without the agents and the light it was seen in, for comparing a frame taken under another light.
 
     Attributes:
-        image: the room without the agents under the reference light, shape (h, w, 3), float32, [0..255].
+        image: the room without the agents (the background), shape (h, w, 3), float32, [0..255].
+        illumination: the light ``image`` was seen in relative to the reference light (when the signatures
+            started), per pixel and channel, shape (h, w, 3), [1]; None: the reference light everywhere.
         known: pixels of ``image`` that show the room, shape (h, w), bool.
         threshold: smallest channel difference to the relit room that counts as the person, [0..255].
     """
 
     image: np.ndarray
+    illumination: np.ndarray | None
     known: np.ndarray
     threshold: int
 
@@ -93,7 +96,8 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
         image: the ceiling frame, shape (h, w, 3), uint8 RGB.
         det: its detections (person blobs and foreground mask).
         config: signature parameters.
-        light: the room under the reference light; None: the light has not changed (use det.foreground).
+        light: the room and its light; None: the room is known everywhere and the light has not changed
+            (use det.foreground).
 
     Returns:
         histograms, shape (n, bins^3), each summing to 1 (zeros when unknown); and whether each is known
@@ -134,6 +138,8 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
             px = win[mask]
         else:
             ref = light.image[y0:y1, x0:x1]
+            if light.illumination is not None:
+                ref = ref / light.illumination[y0:y1, x0:x1]
             room = light.known[y0:y1, x0:x1] & (ref.min(axis=2) >= 1.0)
             ring = (d2 > r * r) & nearer & (agent == 0) & room & (win.max(axis=2) < config.saturated)
             gain = np.ones(3, np.float32)

@@ -281,12 +281,15 @@ class CeilingTracker:
                 marker_angle = float(angles[k])
                 # Angular noise of the cyan->magenta vector from the two centroids' noise.
                 marker_sigma = float(np.sqrt(2.0) * cfg.centroid_sigma / max(seps[k], 0.5))
-            self._learn_background(image, det, learn)
+        person = Hypotheses(*self._person.summary(t))
+        robot = Hypotheses(*self._robot.summary(t))
+        if image is not None:
+            self._learn_background(image, det, learn, (person.positions, robot.positions))
         self._update_heading(marker_angle, marker_sigma)
         return TrackEstimate(
             t=float(t),
-            person=Hypotheses(*self._person.summary(t)),
-            robot=Hypotheses(*self._robot.summary(t)),
+            person=person,
+            robot=robot,
             robot_orientation=float(self._heading.x[0]) if self._heading.initialized else float("nan"),
             orientation_confidence=self._orientation_confidence(t),
         )
@@ -306,7 +309,12 @@ class CeilingTracker:
             self.last_appearance = np.full(len(det.person), np.nan)
             return np.zeros((len(det.person), 0)), np.zeros(len(det.person), bool), None
         bg = self.background
-        light = None if bg is None else ReferenceLight(bg.reference(), bg.known, self.config.detector.diff_threshold)
+        light = None
+        if bg is not None and not bg.calm:
+            light = ReferenceLight(bg.image, bg.illumination if bg.relit else None, bg.known,
+                                   self.config.detector.diff_threshold)
+        elif bg is not None and not bg.complete:
+            det = replace(det, foreground=det.foreground & bg.known)  # unknown pixels: not known to be the person
         hists, known = blob_signatures(image, det, self.config.signature, light)
         d_self = m.distances(hists, known)
         d_other = o.distances(hists, known) if o.ready else np.full(len(known), self.config.solo_reference)
@@ -392,11 +400,16 @@ class CeilingTracker:
         s = self._heading.std / self.config.orientation_conf_sigma
         return float(np.exp(-0.5 * s * s))
 
-    def _learn_background(self, image: np.ndarray, det: Detections, blend: bool) -> None:
-        """Let the background learn from the frame, keeping out discs around the tracked agents.
+    def _learn_background(self, image: np.ndarray, det: Detections, blend: bool,
+                          modes: tuple[np.ndarray, np.ndarray]) -> None:
+        """Let the background learn from the frame, nothing within ``keep_out_radius`` of each agent's modes.
 
-        The slow blending and the first sight of a pixel keep ``keep_out_radius`` away from each agent's
-        modes; a lasting change (a lamp, a moved chair) is absorbed up to half that distance.
+        Args:
+            image: the frame, shape (h, w, 3), uint8 RGB.
+            det: its detections.
+            blend: also blend slowly (every ``background_every`` frames).
+            modes: the person's and the robot's hypothesis positions, shapes (n, 2), [px] (floor pixels when
+                calibrated).
         """
         self._frames += 1
         bg = self.background
@@ -404,19 +417,14 @@ class CeilingTracker:
             raise RuntimeError("tracker: learning before the background exists")
         colour = cv2.dilate(det.agent_colour.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
         keep = np.zeros(det.foreground.shape, np.uint8)
-        hold = np.zeros(det.foreground.shape, np.uint8)
         cfg = self.config
         heights = (cfg.person_height, cfg.marker_height)
-        for track, r, h in zip((self._person, self._robot), cfg.keep_out_radius, heights):
-            if track.pf.initialized:
-                pos = track.pf.modes()[0]
-                if cfg.calibration is not None:
-                    pos = cfg.calibration.from_floor(pos, h)
-                for x, y in pos:
-                    centre = (int(round(x)), int(round(y)))
-                    cv2.circle(keep, centre, int(r), 1, -1)
-                    cv2.circle(hold, centre, int(r) // 2, 1, -1)
-        bg.learn(image, det.foreground, keep.astype(bool), colour, blend, hold.astype(bool))
+        for pos, r, h in zip(modes, cfg.keep_out_radius, heights):
+            if pos.shape[0] and cfg.calibration is not None:
+                pos = cfg.calibration.from_floor(pos, h)
+            for x, y in pos:
+                cv2.circle(keep, (int(round(x)), int(round(y))), int(r), 1, -1)
+        bg.learn(image, det.foreground, keep.astype(bool), colour, blend)
 
 
 def _with_bounds(c: ParticleFilterConfig, bounds: tuple[float, float]) -> ParticleFilterConfig:
