@@ -17,7 +17,9 @@ staged by painting the background over the person. The frames are recorded once 
            brightness with a lamp switched on (a radial gain of +60 % at the image centre, 1/6 of the image
            width wide, as a light adds to the irradiance); clipped to 0..255. Per change: the person's error
            before and after, the time until it is within 10 px again and until the foreground (outside the
-           agents) is back to what it was before the change.
+           agents) is back to what it was before the change ("fg clean": at most twice the share before
+           plus 0.5 % of the image; "away from agents": at most 0.5 % of the image differs outside the
+           agents' keep-out discs, i.e. the change was absorbed).
 The tracker learns its background from the frames, as the robot does; --given-background starts it from
 the simulator's render of the empty room instead (for comparison).
 Errors count only frames where the agent is visible: its reference point lies inside the image (15 px
@@ -175,10 +177,10 @@ def record(model: str, seconds: float, seed: int, kidnap_every: float = 25.0,
 def track(rec: Recording, calibrated: bool, frames: list[np.ndarray] | None = None, seed: int = 0,
           given_background: bool = False) -> dict:
     """Run a tracker over the frames (background learnt, or given: the empty-room render); return estimates,
-    timings and each frame's foreground share."""
+    timings, each frame's foreground share and the share of pixels away from the agents waiting to be absorbed."""
     cfg = TrackerConfig(calibration=rec.calibration if calibrated else None)
     tracker = CeilingTracker(cfg, np.random.default_rng(seed), rec.background if given_background else None)
-    est, ms, cpu, fg = [], [], [], []
+    est, ms, cpu, fg, waiting = [], [], [], [], []
     for f, t in zip(frames if frames is not None else rec.frames, rec.t):
         t0, c0 = time.perf_counter(), time.thread_time()
         e = tracker.update(f, float(t))
@@ -186,7 +188,10 @@ def track(rec: Recording, calibrated: bool, frames: list[np.ndarray] | None = No
         ms.append(1e3 * (time.perf_counter() - t0))
         est.append(e)
         fg.append(float(tracker.last_detections.foreground.mean()) if tracker.last_detections is not None else 1.0)
-    return {"est": est, "ms": np.asarray(ms), "cpu": np.asarray(cpu), "fg": np.asarray(fg)}
+        bg = tracker.background
+        waiting.append(1.0 if bg is None else bg.waiting / float(f.shape[0] * f.shape[1]))
+    return {"est": est, "ms": np.asarray(ms), "cpu": np.asarray(cpu), "fg": np.asarray(fg),
+            "waiting": np.asarray(waiting)}
 
 
 def lamp_gain(shape: tuple[int, ...], centre: tuple[float, float], sigma: float, peak: float) -> np.ndarray:
@@ -226,11 +231,13 @@ def lighting_report(rec: Recording, run: dict, changes: list[tuple[str, float]])
         recover = 0.0 if bad.size == 0 else float(rec.t[bad[-1]] - tc + 0.1)
         fg_before = float(np.median(run["fg"][(rec.t >= tc - 5.0) & (rec.t < tc)]))
         clean = idx[run["fg"][idx] <= 2.0 * fg_before + 0.005]
+        absorbed = idx[run["waiting"][idx] <= 0.005]
         out.append({"change": name, "t": tc, "before_median": float(np.nanmedian(pe[before])),
                     "before_max": float(np.nanmax(pe[before])), "after_median": float(np.nanmedian(pe[after])),
                     "after_max": float(np.nanmax(pe[after])), "over_10px_until": recover,
                     "fg_before": fg_before, "fg_peak": float(run["fg"][idx].max()),
-                    "fg_clean_after": float(rec.t[clean[0]] - tc) if clean.size else np.inf})
+                    "fg_clean_after": float(rec.t[clean[0]] - tc) if clean.size else np.inf,
+                    "absorbed_after": float(rec.t[absorbed[0]] - tc) if absorbed.size else np.inf})
     return out
 
 
@@ -358,12 +365,12 @@ def main() -> None:
                           f"{np.percentile(run['cpu'], 95):.2f}")
                     print(f"  {'change':8s} {'t [s]':>6s} {'err before med/max [px]':>24s} "
                           f"{'err after med/max [px]':>23s} {'>10px until [s]':>16s} {'fg before/peak':>15s} "
-                          f"{'fg clean after [s]':>19s}")
+                          f"{'fg clean after [s]':>19s} {'away from agents [s]':>21s}")
                     for r in light:
                         print(f"  {r['change']:8s} {r['t']:6.1f} {r['before_median']:11.2f} / {r['before_max']:6.2f}"
                               f"       {r['after_median']:10.2f} / {r['after_max']:6.2f}     "
                               f"{r['over_10px_until']:12.1f}     {r['fg_before']:6.3f} / {r['fg_peak']:.3f}"
-                              f"   {r['fg_clean_after']:14.1f}")
+                              f"   {r['fg_clean_after']:14.1f}   {r['absorbed_after']:18.1f}")
                 continue
             d_runs = [track(rec, True, seed=s, given_background=given) for s in range(args.seed, args.seed + 3)]
             results["seen+distractor"] = score(rec, track(rec, False, seed=args.seed, given_background=given), False)

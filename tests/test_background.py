@@ -94,7 +94,7 @@ def test_a_lamp_near_an_agent_is_not_absorbed_where_the_agent_is(room: np.ndarra
 
 
 def test_agent_colours_are_absorbed_only_after_the_longer_wait(room: np.ndarray) -> None:
-    """An agent-coloured change away from the tracks is still foreground after absorb_frames, gone after the colour wait."""
+    """An agent-coloured change is still foreground after absorb_frames and gone after absorb_colour_frames."""
     cfg = BackgroundConfig(absorb_frames=3, absorb_colour_frames=12)
     model = BackgroundModel(room, config=cfg)
     img = room.copy()

@@ -52,7 +52,6 @@ def meeting() -> dict:
         world.person.step(0.0)
         world.distractor.step(0.0)
         cam = world.ceiling
-        background = world.render_empty_ceiling()
         frames, t, person, distractor = [], [], [], []
         for _ in range(int(SECONDS * 10)):
             obs = world.tick(Command())
@@ -66,7 +65,7 @@ def meeting() -> dict:
                                  float(cam.config.height))
     finally:
         world.close()
-    return {"background": background, "frames": frames, "t": np.asarray(t), "person": np.asarray(person),
+    return {"frames": frames, "t": np.asarray(t), "person": np.asarray(person),
             "distractor": np.asarray(distractor), "calibration": cal}
 
 

@@ -10,6 +10,8 @@ from typing import Any
 
 #: Public name -> the module that defines it.
 _LAZY: dict[str, str] = {
+    "BackgroundConfig": "nao_bt.perception.background",
+    "BackgroundModel": "nao_bt.perception.background",
     "CeilingCalibration": "nao_bt.perception.calibration",
     "CeilingTracker": "nao_bt.perception.tracker",
     "TrackerConfig": "nao_bt.perception.tracker",
@@ -19,7 +21,7 @@ _LAZY: dict[str, str] = {
     "load_query_image": "nao_bt.perception.features",
 }
 
-__all__ = ["CeilingCalibration", "CeilingTracker", "TrackerConfig", "TrackEstimate", "FeatureConfig", "FeatureExtractor", "load_query_image"]
+__all__ = ["BackgroundConfig", "BackgroundModel", "CeilingCalibration", "CeilingTracker", "TrackerConfig", "TrackEstimate", "FeatureConfig", "FeatureExtractor", "load_query_image"]
 
 
 def __getattr__(name: str) -> Any:

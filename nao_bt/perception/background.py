@@ -1,4 +1,4 @@
-"""The room without the agents, learnt from the ceiling-image stream: masked running average, lighting gain, absorption."""
+"""The room without the agents, learnt from the ceiling frames: masked running average, light gain, absorption."""
 
 from __future__ import annotations
 

@@ -13,8 +13,8 @@ from nao_bt.perception.association import AssociationConfig, TargetTrack
 from nao_bt.perception.background import BackgroundConfig, BackgroundModel
 from nao_bt.perception.detect import DetectorConfig, Detections, check_image, detect
 from nao_bt.perception.particle_filter import ParticleFilterConfig
-from nao_bt.perception.signature import (ReferenceLight, SignatureConfig, SignatureModel, bhattacharyya, blob_signatures,
-                                         isolated)
+from nao_bt.perception.signature import (ReferenceLight, SignatureConfig, SignatureModel, bhattacharyya,
+                                         blob_signatures, isolated)
 
 
 @dataclass(frozen=True)
