@@ -217,6 +217,12 @@ def relight(rec: Recording) -> tuple[list[np.ndarray], list[tuple[str, float]]]:
     return out, changes
 
 
+def _stat(f, x: np.ndarray) -> float:
+    """A statistic of the finite values of x, nan when there are none (the person out of view)."""
+    x = x[np.isfinite(x)]
+    return float(f(x)) if x.size else float("nan")
+
+
 def lighting_report(rec: Recording, run: dict, changes: list[tuple[str, float]]) -> list[dict]:
     """Per lighting change: person error before / after, time to be within 10 px again and to a clean foreground."""
     pp = np.array([_best(e.person) for e in run["est"]])
@@ -232,9 +238,9 @@ def lighting_report(rec: Recording, run: dict, changes: list[tuple[str, float]])
         fg_before = float(np.median(run["fg"][(rec.t >= tc - 5.0) & (rec.t < tc)]))
         clean = idx[run["fg"][idx] <= 2.0 * fg_before + 0.005]
         absorbed = idx[run["waiting"][idx] <= 0.005]
-        out.append({"change": name, "t": tc, "before_median": float(np.nanmedian(pe[before])),
-                    "before_max": float(np.nanmax(pe[before])), "after_median": float(np.nanmedian(pe[after])),
-                    "after_max": float(np.nanmax(pe[after])), "over_10px_until": recover,
+        out.append({"change": name, "t": tc, "before_median": _stat(np.nanmedian, pe[before]),
+                    "before_max": _stat(np.nanmax, pe[before]), "after_median": _stat(np.nanmedian, pe[after]),
+                    "after_max": _stat(np.nanmax, pe[after]), "over_10px_until": recover,
                     "fg_before": fg_before, "fg_peak": float(run["fg"][idx].max()),
                     "fg_clean_after": float(rec.t[clean[0]] - tc) if clean.size else np.inf,
                     "absorbed_after": float(rec.t[absorbed[0]] - tc) if absorbed.size else np.inf})

@@ -89,7 +89,8 @@ class BackgroundModel:
             shape (h, w, 3), float32, [1]: the product of the gains applied and, where a lasting change
             was absorbed and looked like light (channel ratios agreeing), of the ratio new / old.
         relit: whether ``illumination`` differs from 1 anywhere.
-        waiting: pixels that differed in the last frame and wait to be absorbed, [px].
+        waiting: pixels away from the agents and not of an agent colour that differed from the background in
+            the last frame (waiting to be absorbed: a lamp, a moved chair), [px].
         relearned: number of times the whole background was re-learnt (relearn_share exceeded), [1].
     """
 
@@ -217,12 +218,12 @@ class BackgroundModel:
         return True
 
     def learn(self, image: np.ndarray, foreground: np.ndarray, keep_out: np.ndarray, agent_colour: np.ndarray,
-              blend: bool) -> None:
+              blend: bool, hold: np.ndarray | None = None) -> None:
         """Take what the frame shows of the room into the background, never where the agents are.
 
         Unknown pixels outside ``keep_out`` are copied (of an agent colour: after ``absorb_colour_frames``);
-        a pixel outside ``keep_out`` that has been foreground for ``absorb_frames`` consecutive frames
-        (``absorb_colour_frames`` if of an agent colour) is copied; with
+        a pixel outside ``keep_out`` that has been foreground for ``absorb_frames`` consecutive frames is
+        copied, one of an agent colour outside ``hold`` after ``absorb_colour_frames``; with
         ``blend`` the known pixels outside ``keep_out`` and away from agent colours are blended at ``rate``.
         When more than ``relearn_share`` of the image's pixels are known, foreground and outside ``keep_out``,
         all of them are copied at once.
@@ -234,6 +235,8 @@ class BackgroundModel:
             agent_colour: True at and next to pixels of an agent colour (at least where foreground), shape
                 (h, w), bool: never blended, absorbed only after ``absorb_colour_frames``.
             blend: also do the slow blending update (every few frames).
+            hold: True around the tracked agents only (a subset of ``keep_out``, which also covers other
+                candidates), shape (h, w), bool; None: ``keep_out``.
         """
         c = self.config
         fg = np.asarray(foreground, bool)
@@ -249,24 +252,25 @@ class BackgroundModel:
         self.waiting = 0
         if w and h:
             free = ~keep_out[win]
-            known, colour = self.known[win], agent_colour[win]
-            moving = fg[win] & free & known
-            if np.count_nonzero(moving) > c.relearn_share * fg.size:
+            unheld = free if hold is None else ~hold[win]
+            known, colour, f = self.known[win], agent_colour[win], fg[win]
+            if np.count_nonzero(f & free & known) > c.relearn_share * fg.size:
                 self._copy(image, win, free)
                 count[win] = 0
                 self.relearned += 1
                 return
-            # Agent colours never seen as background wait like a lasting change of an agent colour (an agent
-            # passing over them does not restart the wait; they are taken only once no agent is near).
-            waiting = moving | (~known & colour)
+            moving = f & free & known & ~colour
+            # Agent colours no track holds wait longer; never-seen ones keep counting while an agent passes
+            # over them, and are taken only once no track is near.
+            colour_wait = f & colour & (unheld | ~known)
+            waiting = moving | colour_wait
             cnt = count[win]
             cnt += waiting
             cnt *= waiting
-            self.waiting = int(np.count_nonzero(waiting))
+            self.waiting = int(np.count_nonzero(moving))
             copy = ~known & free & ~colour
             if int(cnt.max()) >= c.absorb_frames:
-                ready = cnt >= c.absorb_frames
-                ready &= free & (~colour | (cnt >= c.absorb_colour_frames))
+                ready = (moving & (cnt >= c.absorb_frames)) | (colour_wait & unheld & (cnt >= c.absorb_colour_frames))
                 copy |= ready
                 cnt[ready] = 0
         if blend and self.rate > 0.0:
@@ -308,7 +312,8 @@ class BackgroundModel:
             if light.any():
                 sel = old.copy()
                 sel[old] = light
-                self.illumination[win][sel] *= ratio[light]
+                ill = self.illumination[win]
+                ill[sel] = np.clip(ill[sel] * ratio[light], 0.25, 4.0)
                 self.relit = True
         self.image[win][where] = frame[where]
         self._u8[win][where] = frame[where]

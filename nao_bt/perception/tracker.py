@@ -402,7 +402,11 @@ class CeilingTracker:
 
     def _learn_background(self, image: np.ndarray, det: Detections, blend: bool,
                           modes: tuple[np.ndarray, np.ndarray]) -> None:
-        """Let the background learn from the frame, nothing within ``keep_out_radius`` of each agent's modes.
+        """Let the background learn from the frame, nothing within ``keep_out_radius`` of the agents.
+
+        Kept out: discs around each track's hypotheses and around every person and marker candidate of the
+        frame (so a second person is not learnt either); agent colours that no track holds (a candidate that
+        never moves) are learnt after ``absorb_colour_frames``.
 
         Args:
             image: the frame, shape (h, w, 3), uint8 RGB.
@@ -417,14 +421,18 @@ class CeilingTracker:
             raise RuntimeError("tracker: learning before the background exists")
         colour = cv2.dilate(det.agent_colour.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
         keep = np.zeros(det.foreground.shape, np.uint8)
+        hold = np.zeros(det.foreground.shape, np.uint8)
         cfg = self.config
         heights = (cfg.person_height, cfg.marker_height)
-        for pos, r, h in zip(modes, cfg.keep_out_radius, heights):
+        for pos, seen, r, h in zip(modes, (det.person.centroids, det.markers.centres), cfg.keep_out_radius, heights):
             if pos.shape[0] and cfg.calibration is not None:
                 pos = cfg.calibration.from_floor(pos, h)
             for x, y in pos:
+                cv2.circle(hold, (int(round(x)), int(round(y))), int(r), 1, -1)
+            for x, y in seen:
                 cv2.circle(keep, (int(round(x)), int(round(y))), int(r), 1, -1)
-        bg.learn(image, det.foreground, keep.astype(bool), colour, blend)
+        keep |= hold
+        bg.learn(image, det.foreground, keep.astype(bool), colour, blend, hold.astype(bool))
 
 
 def _with_bounds(c: ParticleFilterConfig, bounds: tuple[float, float]) -> ParticleFilterConfig:
