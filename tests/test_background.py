@@ -129,3 +129,13 @@ def test_absorbed_light_is_kept_in_the_illumination_but_a_moved_object_is_not(ro
         _learn(model, img)
     np.testing.assert_allclose(model.illumination[120, 160], gain[120, 160, 0], atol=0.05)
     np.testing.assert_allclose(model.illumination[30, 265], 1.0)
+
+
+def test_nothing_outside_the_simulator_uses_the_empty_room_render() -> None:
+    """No module of nao_bt outside nao_bt/sim calls World.render_empty_ceiling (the background is learnt)."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "nao_bt"
+    users = [p.relative_to(root).as_posix() for p in root.rglob("*.py")
+             if p.relative_to(root).parts[0] != "sim" and "render_empty_ceiling" in p.read_text(encoding="utf-8")]
+    assert users == []
