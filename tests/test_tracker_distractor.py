@@ -52,7 +52,6 @@ def meeting() -> dict:
         world.person.step(0.0)
         world.distractor.step(0.0)
         cam = world.ceiling
-        background = world.render_empty_ceiling()
         frames, t, person, distractor = [], [], [], []
         for _ in range(int(SECONDS * 10)):
             obs = world.tick(Command())
@@ -66,13 +65,13 @@ def meeting() -> dict:
                                  float(cam.config.height))
     finally:
         world.close()
-    return {"background": background, "frames": frames, "t": np.asarray(t), "person": np.asarray(person),
+    return {"frames": frames, "t": np.asarray(t), "person": np.asarray(person),
             "distractor": np.asarray(distractor), "calibration": cal}
 
 
 def _track(meeting: dict, config: TrackerConfig) -> np.ndarray:
     """The person's best hypothesis per frame, shape (n, 2), [px]."""
-    tracker = CeilingTracker(config, meeting["background"], np.random.default_rng(0))
+    tracker = CeilingTracker(config, np.random.default_rng(0))
     out = []
     for f, t in zip(meeting["frames"], meeting["t"]):
         out.append(tracker.update(f, float(t)).person.best())
