@@ -438,7 +438,7 @@ class World:
         return self._ceiling_layers.render()
 
     def render_empty_ceiling(self) -> np.ndarray:
-        """A ceiling frame of the room with the robot and the person hidden (the tracker's background).
+        """A ceiling frame of the room with the robot and the person hidden (ground truth: tests and benchmarks only).
 
         Returns:
             RGB image like ceiling.render(), shape (240, 320, 3), uint8.
