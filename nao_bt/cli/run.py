@@ -46,6 +46,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--quick", action="store_true", help="short protocol (fewer and shorter trials)")
     ap.add_argument("--person-trials", type=int, default=None, help="go_to_person trials (default 5)")
     ap.add_argument("--time", type=float, default=None, help="time budget of a single task, [s] simulated")
+    ap.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                    help="inject a fault, e.g. camera_dropout:at=30,duration=2 (repeatable; kinds and keys as in a "
+                         "world file's faults: list, worlds/README.md)")
     return ap.parse_args(argv)
 
 
@@ -54,7 +57,9 @@ def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     from nao_bt.experiment.protocol import tree_path
     from nao_bt.sim.loader import load_world
 
-    world_cfg = load_world(args.world)
+    from nao_bt.sim.loader import with_faults
+
+    world_cfg = with_faults(load_world(args.world), args.fault)
     task = str(args.task)
     if task not in TASKS and not task.endswith(".xml"):
         raise ConfigError(f"--task: expected one of {', '.join(TASKS)} or a tree file ending in .xml, got {task!r}")
@@ -119,7 +124,7 @@ def _command_line(args: argparse.Namespace) -> dict[str, Any]:
     """The command-line values that shape a run (for metrics.json's config; --out and the viewer's are left out)."""
     return {"task": args.task, "seed": args.seed, "quick": args.quick, "person_trials": args.person_trials,
             "time": args.time, "map": args.map, "query_image": args.query_image, "realtime": args.realtime,
-            "viz": args.viz, "fast": args.fast}
+            "viz": args.viz, "fast": args.fast, "fault": list(args.fault)}
 
 
 def _summary_table(metrics: dict[str, Any]) -> str:

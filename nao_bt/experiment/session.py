@@ -141,6 +141,7 @@ class Session:
         if command is not None:
             self.command = command
         obs = self.world.tick(self.command)
+        self.log.events.extend(self.world.faults.drain_events())
         est = self.tracker.update(obs.ceiling_image, obs.t)
         if obs.ceiling_image is not None:
             self.log.last_ceiling = obs.ceiling_image

@@ -256,6 +256,7 @@ class WorldConfig:
         occupancy: occupancy-grid settings.
         starts: named robot start poses, name -> (x [m], y [m], yaw [rad]).
         narrow_path: the Fig. 7 trial, or None.
+        faults: faults injected during the run (nao_bt.sim.faults), in file order then --fault order.
     """
 
     path: Path
@@ -273,6 +274,7 @@ class WorldConfig:
     occupancy: OccupancySection = field(default_factory=OccupancySection)
     starts: Mapping[str, tuple[float, float, float]] = field(default_factory=lambda: types.MappingProxyType({}))
     narrow_path: NarrowPathTrial | None = None
+    faults: tuple["FaultConfig", ...] = ()
 
     def furniture_named(self, name: str) -> FurnitureConfig:
         """The piece of furniture with this name (KeyError if none)."""
@@ -280,6 +282,61 @@ class WorldConfig:
             if f.name == name:
                 return f
         raise KeyError(name)
+
+
+# ----------------------------------------------------------------------------------------------
+# Faults (a world file's `faults:` list and nao_bt.run --fault; applied by nao_bt.sim.faults)
+# ----------------------------------------------------------------------------------------------
+
+#: Fault kind -> the keys it takes besides `kind` and `at`, with their defaults (None: required for
+#: obstacle's x/y; for kidnap's x/y/yaw None means a random free spot). Units: duration [s], x, y, size,
+#: height [m], yaw [deg in the file, rad in FaultConfig], theta_rate [rad/s], x_rate [m/s].
+FAULT_KINDS: dict[str, dict[str, float | None]] = {
+    "camera_dropout": {"duration": 2.0},
+    "person_occluded": {"duration": 3.0, "size": 0.8},
+    "sonar_dropout": {"duration": 3.0},
+    "sonar_stuck": {"duration": 3.0},
+    "kidnap": {"x": None, "y": None, "yaw": None},
+    "obstacle": {"duration": 20.0, "x": None, "y": None, "size": 0.3, "height": 0.5},
+    "odometry_bias": {"duration": math.inf, "theta_rate": 0.02, "x_rate": 0.0},
+}
+#: Keys an obstacle fault must give.
+FAULT_REQUIRED: dict[str, tuple[str, ...]] = {"obstacle": ("x", "y")}
+#: Longest fault duration or latest start a file may give, [s] (one simulated day).
+FAULT_MAX_TIME_S: float = 86400.0
+
+
+@dataclass(frozen=True)
+class FaultConfig:
+    """One fault injected into the run by the World (the robot only sees its effect on the sensors).
+
+    Attributes:
+        kind: a key of FAULT_KINDS.
+        at: simulation time the fault begins, [s].
+        duration: how long it lasts, [s] (0 for kidnap, which is instantaneous; inf: to the end).
+        x, y: kidnap target or obstacle centre, [m]; None for a kidnap: a random free spot.
+        yaw: kidnap heading, [rad]; None: random.
+        size: obstacle side or occluder side, [m] (nan where unused).
+        height: obstacle height, [m] (nan where unused).
+        theta_rate: odometry heading drift, [rad/s].
+        x_rate: odometry forward drift, [m/s].
+    """
+
+    kind: str
+    at: float  # [s]
+    duration: float = 0.0  # [s]
+    x: float | None = None  # [m]
+    y: float | None = None  # [m]
+    yaw: float | None = None  # [rad]
+    size: float = math.nan  # [m]
+    height: float = math.nan  # [m]
+    theta_rate: float = 0.0  # [rad/s]
+    x_rate: float = 0.0  # [m/s]
+
+    @property
+    def end(self) -> float:
+        """Time the fault ends, [s]."""
+        return self.at + self.duration
 
 
 # ----------------------------------------------------------------------------------------------

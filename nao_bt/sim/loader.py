@@ -12,11 +12,13 @@ from typing import Any
 import numpy as np
 import yaml
 
+from nao_bt.errors import ConfigError
 from nao_bt.sim.config import (FURNITURE_KINDS, OBJECT_SHAPES, RESERVED_COLOURS, RESERVED_TEXTURE_SHARE, CameraSection,
                                FurnitureConfig, NarrowPathTrial, ObjectConfig, OccupancySection, PersonSection,
                                RatesConfig, RobotSection, RoomConfig, WorldConfig, distance_to_polygon,
                                reserved_colour_mask)
-from nao_bt.sim.fields import FieldReader, external_config_class, show_value
+from nao_bt.sim.config import FAULT_KINDS, FAULT_MAX_TIME_S, FAULT_REQUIRED, FaultConfig, footprint_polygon
+from nao_bt.sim.fields import FieldReader, external_config_class, join_path, show_value
 
 
 class _Loader(FieldReader):
@@ -342,7 +344,7 @@ def load_world(path: str | Path) -> WorldConfig:
     if raw is None:
         ld.fail("", "the file is empty; a world needs at least a room")
     top = ["name", "seed", "room", "furniture", "objects", "cameras", "person", "robot", "sonar", "rates",
-           "occupancy", "starts", "narrow_path"]
+           "occupancy", "starts", "narrow_path", "faults"]
     d = ld.mapping(raw, "", top)
     room = ld.room(d.get("room"))
     furniture = ld.furniture(d.get("furniture"), room)
@@ -353,7 +355,7 @@ def load_world(path: str | Path) -> WorldConfig:
                                                      "occupancy.cell_size", positive=True))
     person = ld.person(d.get("person"), room)
     robot = ld.robot(d.get("robot"), room, furniture, objects)
-    return WorldConfig(
+    world = WorldConfig(
         path=path.resolve(),
         name=ld.string(d.get("name", path.stem), "name"),
         seed=ld.integer(d.get("seed", 0), "seed"),
@@ -364,6 +366,108 @@ def load_world(path: str | Path) -> WorldConfig:
         occupancy=occupancy,
         starts=ld.starts(d.get("starts"), room, furniture, objects, robot),
         narrow_path=ld.narrow_path(d.get("narrow_path"), room, furniture, objects, robot, person))
+    return _with_file_faults(ld, d.get("faults"), world)
+
+
+# -- faults: a world file's `faults:` list and nao_bt.run --fault -------------------------------------
+
+#: Longest --fault SPEC accepted, [characters].
+FAULT_SPEC_MAX_CHARS: int = 500
+
+
+def _fault(ld: _Loader, raw: Any, where: str, world: WorldConfig) -> FaultConfig:
+    """One fault mapping {kind, at, ...} checked against FAULT_KINDS and the world (targets on free floor)."""
+    d = ld.mapping_any(raw, where)
+    kind = ld.string(d.get("kind"), join_path(where, "kind"), list(FAULT_KINDS))
+    keys = FAULT_KINDS[kind]
+    d = ld.mapping(d, where, ["kind", "at", *keys])
+    if "at" not in d:
+        ld.fail(where, f"missing key 'at' (the time the {kind} fault begins, s)")
+    for req in FAULT_REQUIRED.get(kind, ()):
+        if req not in d:
+            ld.fail(where, f"missing key '{req}' (an {kind} fault needs x and y, m)")
+    at = ld.number(d["at"], join_path(where, "at"), nonneg=True)
+    if at > FAULT_MAX_TIME_S:
+        ld.fail(join_path(where, "at"), f"expected at most {FAULT_MAX_TIME_S:.0f} s, got {at}")
+    vals: dict[str, Any] = {}
+    for key, default in keys.items():
+        w = join_path(where, key)
+        if key not in d or d[key] is None:
+            vals[key] = default
+            continue
+        v = ld.number(d[key], w, positive=key in ("duration", "size", "height"))
+        if key == "duration" and v > FAULT_MAX_TIME_S:
+            ld.fail(w, f"expected at most {FAULT_MAX_TIME_S:.0f} s, got {v}")
+        if key in ("size", "height") and v > 2.0:
+            ld.fail(w, f"expected at most 2 m, got {v}")
+        if key in ("theta_rate", "x_rate") and abs(v) > 1.0:
+            ld.fail(w, f"expected a drift of at most 1 ({'rad' if key == 'theta_rate' else 'm'}/s), got {v}")
+        vals[key] = math.radians(v) if key == "yaw" else v
+    if kind == "kidnap" and (vals["x"] is None) != (vals["y"] is None):
+        ld.fail(where, "a kidnap gives both x and y (m) or neither (a random free spot)")
+    if kind == "kidnap" and vals["x"] is not None:
+        ld.clear_spot(vals["x"], vals["y"], world.robot.clearance, world.room, world.furniture, world.objects,
+                      where, "robot", "kidnap target")
+    if kind == "obstacle":
+        poly = footprint_polygon(False, vals["x"], vals["y"], 0.0, vals["size"], vals["size"])
+        ld.inside_room(poly, world.room, where, "the obstacle")
+    return FaultConfig(kind=kind, at=at, duration=0.0 if kind == "kidnap" else vals["duration"],
+                       **{k: v for k, v in vals.items() if k != "duration"})
+
+
+def _with_file_faults(ld: _Loader, raw: Any, world: WorldConfig) -> WorldConfig:
+    """The world with its file's `faults:` list checked and attached."""
+    items = ld.listing(raw, "faults")
+    faults = tuple(_fault(ld, f, f"faults[{i}]", world) for i, f in enumerate(items))
+    return dataclasses.replace(world, faults=faults) if faults else world
+
+
+def parse_fault_spec(spec: str) -> dict[str, Any]:
+    """A --fault SPEC 'kind:key=value,key=value' as a mapping (values as numbers where they parse).
+
+    Raises:
+        ConfigError: the spec is too long or not of the form kind[:key=value,...].
+    """
+    shown = spec if len(spec) <= 60 else spec[:57] + "..."
+    if len(spec) > FAULT_SPEC_MAX_CHARS:
+        raise ConfigError(f"--fault {shown!r}: expected at most {FAULT_SPEC_MAX_CHARS} characters, got {len(spec)}")
+    kind, _, rest = spec.partition(":")
+    out: dict[str, Any] = {"kind": kind.strip()}
+    for part in filter(None, (x.strip() for x in rest.split(","))):
+        key, eq, value = part.partition("=")
+        if not eq or not key.strip():
+            raise ConfigError(f"--fault {shown!r}: expected kind:key=value,key=value (e.g. camera_dropout:at=30,"
+                              f"duration=2), got {part!r}")
+        value = value.strip()
+        try:
+            out[key.strip()] = int(value) if value.lstrip("+-").isdigit() and len(value) < 20 else float(value)
+        except ValueError:
+            out[key.strip()] = None if value in ("null", "none", "") else value
+    return out
+
+
+def with_faults(world: WorldConfig, specs: Sequence[str]) -> WorldConfig:
+    """The world with --fault SPECs added after its file's faults, each checked like a file's.
+
+    Args:
+        world: a world from load_world.
+        specs: --fault values, e.g. ["camera_dropout:at=30,duration=2", "kidnap:at=40"].
+
+    Returns:
+        The world with ``faults`` extended (the same object when specs is empty).
+
+    Raises:
+        ConfigError: a spec is malformed, names an unknown kind or key, or gives a value out of range
+            (the message names --fault, the spec and the key).
+    """
+    if not specs:
+        return world
+    added = []
+    for spec in specs:
+        ld = _Loader(world.path)
+        ld.shown = f"--fault {spec if len(spec) <= 60 else spec[:57] + '...'!r}"
+        added.append(_fault(ld, parse_fault_spec(spec), "", world))
+    return dataclasses.replace(world, faults=world.faults + tuple(added))
 
 
 def _show_box(poly: np.ndarray) -> str:

@@ -16,6 +16,7 @@ from nao_bt.paths import NAO_URDF
 from nao_bt.sim.builder import SceneBuilder
 from nao_bt.sim.cameras import CeilingCamera, CeilingCameraConfig, HeadCamera, HeadCameraConfig, render_view
 from nao_bt.sim.config import WorldConfig
+from nao_bt.sim.faults import FaultSchedule
 from nao_bt.sim.layers import HeadFrameCache, Hide, LayeredCeiling
 from nao_bt.sim.nao import Nao, WalkConfig
 from nao_bt.sim.occupancy import CircleFootprint, OccupancyConfig, OccupancyGrid, RectFootprint
@@ -25,7 +26,7 @@ from nao_bt.sim.sonar import Sonars, SonarConfig
 from nao_bt.types import Command, Observation
 
 #: Index of each component's random stream (SeedSequence spawn key); never renumber, only append.
-STREAMS: dict[str, int] = {"robot": 0, "person": 1, "sonar": 2, "distractor": 3}
+STREAMS: dict[str, int] = {"robot": 0, "person": 1, "sonar": 2, "distractor": 3, "faults": 4}
 #: The hand reaches an object whose centre is at most this far (horizontally) from the torso, [m].
 GRASP_REACH: float = 0.45
 #: The walking person starts at least this far from the robot, [m] (if the free floor allows).
@@ -130,6 +131,7 @@ class World:
         ceiling: the ceiling camera.
         head: the head camera.
         sonars: the left and right sonar cones.
+        faults: the run's fault schedule (nao_bt.sim.faults), applied to every observation.
         static_bodies: bodies that never move (floor, walls, static furniture, fixed objects).
         movable_bodies: graspable objects and non-static furniture.
         t: simulation time, [s].
@@ -228,6 +230,7 @@ class World:
         self.static_bodies, self.movable_bodies = static, movable
         self._ceiling_layers = LayeredCeiling(self) if LayeredCeiling.supported(self.ceiling) else None
         self._head_cache = HeadFrameCache(self)
+        self.faults = FaultSchedule(cfg.faults, component_rng(self.seed, "faults"))  # applied at the end of tick
 
     def _build_distractor(self, pcfg: PersonConfig) -> None:
         """The second walker: its own random stream, start away from the person and the robot, hidden until it enters."""
@@ -301,9 +304,10 @@ class World:
         ceiling_img = self._frame("ceiling", self._camera_on["ceiling"], self.render_ceiling)
         head_img = self._frame("head", self._camera_on["head"], self._head_cache.render)
         metres = self.read_sonars()
-        return Observation(t=self.t, ceiling_image=ceiling_img, ceiling_stamp=self._stamp["ceiling"],
-                           head_image=head_img, head_stamp=self._stamp["head"], sonar_m=metres,
-                           odometry=self.nao.odometry(), holding=self._holding)
+        obs = Observation(t=self.t, ceiling_image=ceiling_img, ceiling_stamp=self._stamp["ceiling"],
+                          head_image=head_img, head_stamp=self._stamp["head"], sonar_m=metres,
+                          odometry=self.nao.odometry(), holding=self._holding)
+        return self.faults.apply(self, obs)
 
     def _frame(self, which: str, enabled: bool, render: Any) -> np.ndarray | None:
         """Render a camera when its frame is due (at most once per tick)."""
