@@ -1,0 +1,191 @@
+"""Faults: one go_to_person trial per fault on one map and one start, and how long the robot takes to recover.
+
+    PYTHONPATH=. python benchmarks/bench_faults.py [--world worlds/home.yaml] [--seed 1]
+
+The map is learned from a synthetic walk (benchmarks/bench_soak.py's walk_pixels; a fresh copy per
+trial, since the reflex adapts it). Every trial starts the robot at START facing west, the person
+standing at PERSON_AT (2.7 m away), and runs trees/go_to_person.xml (GoToPerson) for at most --budget
+simulated seconds; the faults are given as --fault would give them (times from the world's t = 0; the
+trial starts at 0.5 s). The obstacle is put where the fault-free trial's robot was at 12 s (on the path
+the map led it along). Recovery, from the run's own log: the tracker's estimate back within 0.2 m of
+the truth (robot, person) after the fault ends; for the obstacle, the connections whose weight the
+reflex lowered while the box stood (Eq. 38), how far they were from it, and how far they came back after
+it was removed (Eq. 39). One line per fault.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from py_trees.common import Status
+
+from bench_soak import walk_pixels
+from nao_bt.bt.xml_loader import load_tree
+from nao_bt.experiment.protocol import Protocol, ProtocolConfig, tree_path
+from nao_bt.experiment.session import TRAJECTORY_COLUMNS, Session
+from nao_bt.experiment.trial_scoring import PERSON_SUCCESS_M
+from nao_bt.model.config import MapConfig
+from nao_bt.model.sensorimotor_map import SensorimotorMap
+from nao_bt.sim.loader import load_world, with_faults
+from nao_bt.sim.world import World
+from nao_bt.types import STOP
+
+START = (1.2, -0.4, math.pi)  # [m, m, rad]
+PERSON_AT = (-1.2, 0.9)  # [m]
+RECOVERED_M = 0.2  # [m] an estimate this close to the truth counts as re-acquired
+FAULTS: dict[str, str] = {
+    "none": "",
+    "camera_dropout": "camera_dropout:at=8,duration=2",
+    "person_occluded": "person_occluded:at=8,duration=3",
+    "sonar_dropout": "sonar_dropout:at=8,duration=3",
+    "sonar_stuck": "sonar_stuck:at=8,duration=3",
+    "kidnap": "kidnap:at=8,x=1.8,y=-1.2,yaw=0",
+    "obstacle": "obstacle:at=5,duration=20,x={x:.2f},y={y:.2f}",
+    "odometry_bias": "odometry_bias:at=0,theta_rate=0.05,x_rate=0.01",
+}
+
+
+def trial(cfg: Any, walk: np.ndarray, spec: str, seed: int, budget: float) -> dict[str, Any]:
+    """One go_to_person trial with the fault ``spec`` (or none); the log, events and per-tick weights."""
+    world = World(with_faults(cfg, [spec] if spec else []), seed=seed)
+    try:
+        world.set_camera_enabled("head", False)
+        world.set_person_walking(False, at=PERSON_AT)
+        smap = SensorimotorMap(MapConfig())
+        smap.learn_trajectory(walk)
+        s = Session(world, seed=seed, sensorimotor_map=smap)
+        protocol = Protocol(s, ProtocolConfig(trial_time=budget))
+        world.teleport_robot(*START)
+        for _ in range(5):
+            s.tick(command=STOP, record=False)
+        tree = load_tree(tree_path("go_to_person"), protocol.context, main_tree="GoToPerson")
+        tree.setup()
+        t0, wall0 = world.t, time.perf_counter()
+        status, weights = Status.RUNNING, []
+        while world.t < t0 + budget - 1e-9 and status == Status.RUNNING:
+            status = s.tick(tree)
+            weights.append(np.array(smap.graph.weights(), float))
+        tree.interrupt()
+        gt = world.ground_truth()
+        d = math.hypot(gt.robot_x - gt.person_x, gt.robot_y - gt.person_y)
+        nodes = world.ceiling.pixel_to_floor(smap.graph.positions()[:, :2])
+        return {"status": status, "success": status == Status.SUCCESS and d <= PERSON_SUCCESS_M, "distance": d,
+                "time": world.t - t0, "wall": time.perf_counter() - wall0, "events": list(s.log.events),
+                "rows": list(s.log.rows), "weights": np.stack(weights), "edges": smap.graph.edges(),
+                "nodes": nodes, "pixel_to_floor": world.ceiling.pixel_to_floor,
+                "floor_to_pixel": world.ceiling.floor_to_pixel}
+    finally:
+        world.close()
+
+
+def _col(rows: list[tuple[Any, ...]], name: str) -> np.ndarray:
+    i = TRAJECTORY_COLUMNS.index(name)
+    return np.array([r[i] for r in rows], float)
+
+
+def errors(r: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per logged tick: time [s], robot estimate error [m], person estimate error [m] (inf without one)."""
+    rows = r["rows"]
+    t = _col(rows, "t")
+    er = np.hypot(_col(rows, "est_robot_x") - _col(rows, "robot_x"), _col(rows, "est_robot_y") - _col(rows, "robot_y"))
+    uv = np.stack([_col(rows, "est_person_u"), _col(rows, "est_person_v")], axis=1)
+    ok = np.all(np.isfinite(uv), axis=1)
+    pxy = np.full((len(rows), 2), np.nan)
+    if ok.any():
+        pxy[ok] = r["pixel_to_floor"](uv[ok])
+    ep = np.hypot(pxy[:, 0] - _col(rows, "person_x"), pxy[:, 1] - _col(rows, "person_y"))
+    return t, np.nan_to_num(er, nan=np.inf), np.nan_to_num(ep, nan=np.inf)
+
+
+def recovery(t: np.ndarray, err: np.ndarray, after: float) -> float:
+    """Time from ``after`` until the error is first under RECOVERED_M, [s] (nan if never)."""
+    k = np.flatnonzero((t >= after - 1e-9) & (err < RECOVERED_M))
+    return float(t[k[0]] - after) if k.size else math.nan
+
+
+def fault_times(r: dict[str, Any]) -> tuple[float, float]:
+    """Start and end of the trial's fault, [s] (end = start for a kidnap)."""
+    start = next(e["t"] for e in r["events"] if e["event"] == "fault_start")
+    end = next((e["t"] for e in r["events"] if e["event"] == "fault_end"), start)
+    return start, end
+
+
+def describe(kind: str, r: dict[str, Any], spec: str) -> tuple[str, str]:
+    """What the robot did and how long it took to recover, for one fault's trial."""
+    t, er, ep = errors(r)
+    reflex = [e for e in r["events"] if e["event"] == "reflex_on"]
+    if kind == "none":
+        return "baseline", "-"
+    a, b = fault_times(r)
+    during = sum(1 for e in reflex if a <= e["t"] < b + 1e-9)
+    if kind == "camera_dropout":
+        return ("keeps walking on the last command while the tracker predicts; both tracks back on the first frame",
+                f"robot {recovery(t, er, b):.1f} s, person {recovery(t, ep, b):.1f} s after frames return")
+    if kind == "person_occluded":
+        lost = float(np.max(ep[(t >= a) & (t < b)])) if np.any((t >= a) & (t < b)) else math.nan
+        return (f"person track drifts (worst {lost:.2f} m off) while the box covers the person",
+                f"person {recovery(t, ep, b):.1f} s after the box is lifted")
+    if kind == "kidnap":
+        to = next(e["to"] for e in r["events"] if e["event"] == "fault_start")
+        return (f"robot carried to ({to[0]:.2f}, {to[1]:.2f}); the tracker jumps to it and the plan starts from there",
+                f"robot {recovery(t, er, a + 0.1):.1f} s after being put down")
+    if kind in ("sonar_dropout", "sonar_stuck"):
+        after = [e for e in reflex if e["t"] >= b]
+        return (f"reflex activations during the fault {during}, after it {len(after)}",
+                "readings live again on the next tick (0.1 s)")
+    if kind == "obstacle":
+        w, edges, nodes = r["weights"], r["edges"], r["nodes"]
+        xy = np.array([float(v.split("=")[1]) for v in spec.split(",")[2:4]])
+        tt = t[: len(w)]
+        k_rm = max(int(np.searchsorted(tt, b)), 1)
+        lowered = np.flatnonzero(w[:k_rm].min(axis=0) < w[0] - 0.01)
+        if lowered.size == 0:
+            return f"reflex fired {during} times while the box stood; no connection weight lowered", "-"
+        gap = np.linalg.norm(nodes[edges[lowered]].mean(axis=1) - xy, axis=1)
+        lowest = w[:k_rm, lowered].min(axis=0)
+        back = np.flatnonzero(np.all(w[:, lowered] >= 0.9 * w[0, lowered], axis=1) & (tt >= b))
+        rec = f"{tt[back[0]] - b:.1f} s" if back.size else "not within the trial"
+        return (f"reflex fired {during} times while the box stood; {lowered.size} connection(s) "
+                f"{np.round(gap, 2).tolist()} m from it lowered {np.round(w[0, lowered], 2).tolist()} -> "
+                f"{np.round(lowest, 2).tolist()}",
+                f"back to 90 % {rec}; at the trial's end {np.round(w[-1, lowered], 2).tolist()} (Eq. 39, tau_2 = "
+                f"0.003/step: recovery needs minutes of clear readings near them)")
+    if kind == "odometry_bias":
+        return "steers by the ceiling estimate: odometry is used only for backing off", "none needed"
+    return "", ""
+
+
+def main() -> None:
+    """Run the baseline and one trial per fault; print one line each."""
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--world", type=Path, default=Path("worlds/home.yaml"))
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--budget", type=float, default=90.0, help="trial budget, [s] simulated")
+    ap.add_argument("--faults", nargs="+", default=list(FAULTS), choices=list(FAULTS))
+    args = ap.parse_args()
+    cfg = load_world(args.world)
+    world = World(cfg, seed=args.seed)
+    try:
+        walk = walk_pixels(world, np.random.default_rng(args.seed))
+    finally:
+        world.close()
+    base = trial(cfg, walk, "", args.seed, args.budget)
+    k = int(np.searchsorted(_col(base["rows"], "t"), 12.0))
+    ox, oy = _col(base["rows"], "robot_x")[k], _col(base["rows"], "robot_y")[k]
+    print(f"world {args.world}, seed {args.seed}, start {START[:2]} -> person {PERSON_AT}, budget {args.budget:.0f} s")
+    print(f"{'fault':<16} {'spec':<46} {'success':>7} {'time [s]':>8} {'end d [m]':>9}  what the robot did | recovery")
+    for kind in args.faults:
+        spec = FAULTS[kind].format(x=ox, y=oy)
+        r = base if kind == "none" else trial(cfg, walk, spec, args.seed, args.budget)
+        did, rec = describe(kind, r, spec)
+        print(f"{kind:<16} {spec or '-':<46} {str(r['success']):>7} {r['time']:>8.1f} {r['distance']:>9.2f}  "
+              f"{did} | {rec}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
