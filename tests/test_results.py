@@ -60,3 +60,11 @@ def test_summary_says_how_a_failed_narrow_trial_ended() -> None:
                 "extra": {"narrow_path": {"oracle_time_s": 28.0}}}}
     text = summarize(runs)
     assert "| 1 | not reached: 120 s, 1.63 m left (9) | 40.0 (2) |  | 28.0 |" in text
+
+
+def test_summary_declares_the_versions_the_runs_recorded() -> None:
+    """The page lists the package versions from the runs' metrics.json, each seed's where they differ."""
+    runs = {1: {"world": "w", "map": {}, "trials": [], "config": {"versions": {"python": "3.11.7", "numpy": "2.4.6"}}},
+            2: {"world": "w", "map": {}, "trials": [], "config": {"versions": {"python": "3.11.7", "numpy": "2.3.0"}}}}
+    text = summarize(runs)
+    assert "## Versions" in text and "| python | 3.11.7 |" in text and "| numpy | 2.3.0, 2.4.6 |" in text

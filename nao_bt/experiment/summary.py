@@ -123,7 +123,39 @@ def summarize(runs: dict[int, dict[str, Any]], walls: dict[int, float] | None = 
         for s in seeds:
             if s in walls:
                 out.append(f"| {s} | {walls[s] / 60:.1f} | {_fmt(runs[s].get('sim_time_s', math.nan) / 60, '.1f')} |")
+    out += versions_section(runs)
     return "\n".join(out) + "\n"
+
+
+def versions_section(runs: dict[int, dict[str, Any]]) -> list[str]:
+    """Markdown lines declaring the Python and package versions the runs were measured with.
+
+    The versions come from each run's metrics.json (config.versions, read with importlib.metadata by
+    the process that measured); runs without them fall back to this environment's
+    (run_config.package_versions). A package whose version differs between seeds lists each.
+
+    Args:
+        runs: seed -> parsed metrics.json.
+
+    Returns:
+        The section's lines (heading, sentence, table).
+    """
+    from nao_bt.experiment.run_config import package_versions
+
+    recorded = {s: (r.get("config") or {}).get("versions") for s, r in runs.items()}
+    missing = [s for s, v in recorded.items() if not v]
+    here = package_versions() if missing else {}
+    per_seed = {s: v or here for s, v in recorded.items()}
+    names = list(dict.fromkeys(k for v in per_seed.values() for k in v))
+    source = ("as each run's metrics.json records them (config.versions, read with importlib.metadata)"
+              if not missing else f"read with importlib.metadata in the environment that wrote this page (the runs "
+              f"of seed(s) {', '.join(map(str, sorted(missing)))} recorded none)")
+    out = ["", "## Versions", "", f"The results were measured with these versions, {source}:", "",
+           "| package | version |", "|---|---|"]
+    for name in names:
+        found = sorted({str(v.get(name) or "n/a") for v in per_seed.values()})
+        out.append(f"| {name} | {', '.join(found) if len(found) > 1 else found[0]} |")
+    return out
 
 
 def _narrow_cell(t: dict[str, Any]) -> str:
