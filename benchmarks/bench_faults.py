@@ -123,17 +123,22 @@ def describe(kind: str, r: dict[str, Any], spec: str) -> tuple[str, str]:
         return "baseline", "-"
     a, b = fault_times(r)
     during = sum(1 for e in reflex if a <= e["t"] < b + 1e-9)
+    inside = (t >= a) & (t < b)
     if kind == "camera_dropout":
-        return ("keeps walking on the last command while the tracker predicts; both tracks back on the first frame",
+        x, y = _col(r["rows"], "robot_x"), _col(r["rows"], "robot_y")
+        k = np.flatnonzero(inside)
+        walked = float(np.sum(np.hypot(np.diff(x[k]), np.diff(y[k])))) if k.size > 1 else 0.0
+        return (f"walks {walked:.2f} m on the tracker's prediction (worst error robot {er[inside].max():.2f} m, "
+                f"person {ep[inside].max():.2f} m)",
                 f"robot {recovery(t, er, b):.1f} s, person {recovery(t, ep, b):.1f} s after frames return")
     if kind == "person_occluded":
-        lost = float(np.max(ep[(t >= a) & (t < b)])) if np.any((t >= a) & (t < b)) else math.nan
-        return (f"person track drifts (worst {lost:.2f} m off) while the box covers the person",
+        return (f"the person track drifts (worst {ep[inside].max():.2f} m off) while the box covers the person",
                 f"person {recovery(t, ep, b):.1f} s after the box is lifted")
     if kind == "kidnap":
         to = next(e["to"] for e in r["events"] if e["event"] == "fault_start")
-        return (f"robot carried to ({to[0]:.2f}, {to[1]:.2f}); the tracker jumps to it and the plan starts from there",
-                f"robot {recovery(t, er, a + 0.1):.1f} s after being put down")
+        return (f"carried to ({to[0]:.2f}, {to[1]:.2f}); re-plans from there and stops "
+                f"{r['time'] + 0.5 - a:.1f} s after being put down",
+                f"robot track {recovery(t, er, a + 0.1):.1f} s after being put down")
     if kind in ("sonar_dropout", "sonar_stuck"):
         after = [e for e in reflex if e["t"] >= b]
         return (f"reflex activations during the fault {during}, after it {len(after)}",

@@ -67,3 +67,11 @@ def test_metrics_record_the_full_configuration(tmp_path: Path) -> None:
     assert {"trees/learn_map.xml", "trees/go_to_person.xml"} <= set(cfg["trees"])
     assert metrics["pacing"]["late_ticks"] == 0 and metrics["pacing"]["realtime"] is False
     assert "map" in metrics and "trials" in metrics  # the earlier fields stay
+
+
+def test_a_bad_fault_option_exits_2_before_anything_runs(tmp_path: Path) -> None:
+    """A --fault with an unknown key is rejected with a line naming --fault and the key, and no output folder."""
+    out = tmp_path / "out"
+    r = _run([str(HOME_WORLD), "--fault", "camera_dropout:at=3,lenght=2", "--out", str(out)])
+    assert r.returncode == 2 and "--fault" in r.stderr and "lenght" in r.stderr
+    assert "Traceback" not in r.stderr and not out.exists()
