@@ -30,6 +30,7 @@ from nao_bt.experiment.protocol import Protocol, ProtocolConfig, tree_path
 from nao_bt.experiment.session import TRAJECTORY_COLUMNS, Session
 from nao_bt.experiment.trial_scoring import PERSON_SUCCESS_M
 from nao_bt.model.config import MapConfig
+from nao_bt.model.reflex import Reflex
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.sim.loader import load_world, with_faults
 from nao_bt.sim.world import World
@@ -38,20 +39,52 @@ from nao_bt.types import STOP
 START = (1.2, -0.4, math.pi)  # [m, m, rad]
 PERSON_AT = (-1.2, 0.9)  # [m]
 RECOVERED_M = 0.2  # [m] an estimate this close to the truth counts as re-acquired
+RECOVERED_WEIGHT = 0.9  # a lowered connection has recovered at this fraction of its weight before the box
+RECOVER_MAX_S = 900.0  # [s] longest the robot stands at a lowered connection waiting for it to recover
 FAULTS: dict[str, str] = {
     "none": "",
     "camera_dropout": "camera_dropout:at=8,duration=2",
     "person_occluded": "person_occluded:at=8,duration=3",
-    "sonar_dropout": "sonar_dropout:at=8,duration=3",
-    "sonar_stuck": "sonar_stuck:at=8,duration=3",
+    "sonar_dropout": "sonar_dropout:at=24,duration=3",
+    "sonar_stuck": "sonar_stuck:at=24,duration=3",
     "kidnap": "kidnap:at=8,x=1.8,y=-1.2,yaw=0",
     "obstacle": "obstacle:at=5,duration=20,x={x:.2f},y={y:.2f}",
     "odometry_bias": "odometry_bias:at=0,theta_rate=0.05,x_rate=0.01",
 }
 
 
+def stand_until_recovered(s: Session, smap: SensorimotorMap, edges: np.ndarray, target: np.ndarray) -> list[float]:
+    """Stand the robot at each lowered connection's middle until its weight is back to target (Eq. 39).
+
+    The reflex runs on every reading exactly as the SonarReflex leaf runs it (Reflex.step with the
+    tracker's robot hypotheses), without a tree: the robot stands still with clear sonars.
+
+    Returns:
+        Per edge, the simulated time it took, [s] (nan if not within RECOVER_MAX_S or no free spot).
+    """
+    world, out = s.world, []
+    grid = world.occupancy("robot")
+    for e, goal in zip(edges, target):
+        ends = world.ceiling.pixel_to_floor(smap.graph.positions()[smap.graph.edges()[e]])
+        mid = ends.mean(axis=0)
+        if not bool(grid.is_free(mid[None])[0]):
+            out.append(math.nan)
+            continue
+        world.teleport_robot(float(mid[0]), float(mid[1]), 0.0)
+        reflex, t0, dt = Reflex(), world.t, world.config.rates.control_period
+        while world.t < t0 + RECOVER_MAX_S and smap.graph.weights()[e] < goal:
+            s.tick(command=STOP, record=False)
+            reflex.step(s.observation.sonar_m, world.t, dt, smap=smap, robot=s.estimate.robot,
+                        heading=float(s.estimate.robot_orientation))
+        out.append(world.t - t0 if smap.graph.weights()[e] >= goal else math.nan)
+    return out
+
+
 def trial(cfg: Any, walk: np.ndarray, spec: str, seed: int, budget: float) -> dict[str, Any]:
-    """One go_to_person trial with the fault ``spec`` (or none); the log, events and per-tick weights."""
+    """One go_to_person trial with the fault ``spec`` (or none); the log, events and per-tick weights.
+
+    After an obstacle trial the robot also stands at each connection the reflex lowered until it recovers.
+    """
     world = World(with_faults(cfg, [spec] if spec else []), seed=seed)
     try:
         world.set_camera_enabled("head", False)
@@ -74,9 +107,13 @@ def trial(cfg: Any, walk: np.ndarray, spec: str, seed: int, budget: float) -> di
         gt = world.ground_truth()
         d = math.hypot(gt.robot_x - gt.person_x, gt.robot_y - gt.person_y)
         nodes = world.ceiling.pixel_to_floor(smap.graph.positions()[:, :2])
-        return {"status": status, "success": status == Status.SUCCESS and d <= PERSON_SUCCESS_M, "distance": d,
+        w = np.stack(weights)
+        lowered = np.flatnonzero(w.min(axis=0) < w[0] - 0.01)
+        recovered = (stand_until_recovered(s, smap, lowered, RECOVERED_WEIGHT * w[0, lowered])
+                     if spec.startswith("obstacle") else [])
+        return {"lowered": lowered, "recovered_s": recovered,"status": status, "success": status == Status.SUCCESS and d <= PERSON_SUCCESS_M, "distance": d,
                 "time": world.t - t0, "wall": time.perf_counter() - wall0, "events": list(s.log.events),
-                "rows": list(s.log.rows), "weights": np.stack(weights), "edges": smap.graph.edges(),
+                "rows": list(s.log.rows), "weights": w, "edges": smap.graph.edges(),
                 "nodes": nodes, "pixel_to_floor": world.ceiling.pixel_to_floor,
                 "floor_to_pixel": world.ceiling.floor_to_pixel}
     finally:
@@ -110,7 +147,7 @@ def recovery(t: np.ndarray, err: np.ndarray, after: float) -> float:
 
 def fault_times(r: dict[str, Any]) -> tuple[float, float]:
     """Start and end of the trial's fault, [s] (end = start for a kidnap)."""
-    start = next(e["t"] for e in r["events"] if e["event"] == "fault_start")
+    start = next((e["t"] for e in r["events"] if e["event"] == "fault_start"), math.nan)
     end = next((e["t"] for e in r["events"] if e["event"] == "fault_end"), start)
     return start, end
 
@@ -122,6 +159,8 @@ def describe(kind: str, r: dict[str, Any], spec: str) -> tuple[str, str]:
     if kind == "none":
         return "baseline", "-"
     a, b = fault_times(r)
+    if math.isnan(a):
+        return "the trial ended before the fault began", "-"
     during = sum(1 for e in reflex if a <= e["t"] < b + 1e-9)
     inside = (t >= a) & (t < b)
     if kind == "camera_dropout":
@@ -141,25 +180,31 @@ def describe(kind: str, r: dict[str, Any], spec: str) -> tuple[str, str]:
                 f"robot track {recovery(t, er, a + 0.1):.1f} s after being put down")
     if kind in ("sonar_dropout", "sonar_stuck"):
         after = [e for e in reflex if e["t"] >= b]
-        return (f"reflex activations during the fault {during}, after it {len(after)}",
+        sl, sr = _col(r["rows"], "sonar_left"), _col(r["rows"], "sonar_right")
+        k = np.flatnonzero(inside)
+        seen = f"sonars read {min(sl[k].min(), sr[k].min()):.2f}-{max(sl[k].max(), sr[k].max()):.2f} m" if k.size \
+            else "the trial ended before it"
+        dist = np.hypot(_col(r["rows"], "robot_x") - _col(r["rows"], "person_x"),
+                        _col(r["rows"], "robot_y") - _col(r["rows"], "person_y"))
+        closest = f", closest to the person {dist[k].min():.2f} m" if k.size else ""
+        return (f"{seen} during the fault{closest}; reflex activations during it {during}, after it {len(after)}",
                 "readings live again on the next tick (0.1 s)")
     if kind == "obstacle":
         w, edges, nodes = r["weights"], r["edges"], r["nodes"]
         xy = np.array([float(v.split("=")[1]) for v in spec.split(",")[2:4]])
         tt = t[: len(w)]
         k_rm = max(int(np.searchsorted(tt, b)), 1)
-        lowered = np.flatnonzero(w[:k_rm].min(axis=0) < w[0] - 0.01)
+        lowered = r["lowered"]
         if lowered.size == 0:
             return f"reflex fired {during} times while the box stood; no connection weight lowered", "-"
         gap = np.linalg.norm(nodes[edges[lowered]].mean(axis=1) - xy, axis=1)
         lowest = w[:k_rm, lowered].min(axis=0)
-        back = np.flatnonzero(np.all(w[:, lowered] >= 0.9 * w[0, lowered], axis=1) & (tt >= b))
-        rec = f"{tt[back[0]] - b:.1f} s" if back.size else "not within the trial"
+        rec = ", ".join(f"not within {RECOVER_MAX_S:.0f} s (or no free spot)" if math.isnan(x) else f"{x:.0f} s" for x in r["recovered_s"])
         return (f"reflex fired {during} times while the box stood; {lowered.size} connection(s) "
                 f"{np.round(gap, 2).tolist()} m from it lowered {np.round(w[0, lowered], 2).tolist()} -> "
-                f"{np.round(lowest, 2).tolist()}",
-                f"back to 90 % {rec}; at the trial's end {np.round(w[-1, lowered], 2).tolist()} (Eq. 39, tau_2 = "
-                f"0.003/step: recovery needs minutes of clear readings near them)")
+                f"{np.round(lowest, 2).tolist()}, at the trial's end {np.round(w[-1, lowered], 2).tolist()}",
+                f"back to {RECOVERED_WEIGHT:.0%} of their weight {rec} with the robot standing at each "
+                f"(Eq. 39, tau_2 = 0.003 per 0.5 s step)")
     if kind == "odometry_bias":
         return "steers by the ceiling estimate: odometry is used only for backing off", "none needed"
     return "", ""
