@@ -60,15 +60,19 @@ def stand_until_recovered(s: Session, smap: SensorimotorMap, edges: np.ndarray, 
     tracker's robot hypotheses), without a tree: the robot stands still with clear sonars.
 
     Returns:
-        Per edge, the simulated time it took, [s] (nan if not within RECOVER_MAX_S or no free spot).
+        Per edge, the simulated time from the start of standing until it had recovered, [s] (nan if not
+        within RECOVER_MAX_S or no free spot; standing at one connection also recovers its neighbours).
     """
     world, out = s.world, []
-    grid = world.occupancy("robot")
+    grid, start = world.occupancy("robot"), world.t
     for e, goal in zip(edges, target):
         ends = world.ceiling.pixel_to_floor(smap.graph.positions()[smap.graph.edges()[e]])
         mid = ends.mean(axis=0)
         if not bool(grid.is_free(mid[None])[0]):
             out.append(math.nan)
+            continue
+        if smap.graph.weights()[e] >= goal:
+            out.append(world.t - start)
             continue
         world.teleport_robot(float(mid[0]), float(mid[1]), 0.0)
         reflex, t0, dt = Reflex(), world.t, world.config.rates.control_period
@@ -76,7 +80,7 @@ def stand_until_recovered(s: Session, smap: SensorimotorMap, edges: np.ndarray, 
             s.tick(command=STOP, record=False)
             reflex.step(s.observation.sonar_m, world.t, dt, smap=smap, robot=s.estimate.robot,
                         heading=float(s.estimate.robot_orientation))
-        out.append(world.t - t0 if smap.graph.weights()[e] >= goal else math.nan)
+        out.append(world.t - start if smap.graph.weights()[e] >= goal else math.nan)
     return out
 
 
@@ -106,13 +110,14 @@ def trial(cfg: Any, walk: np.ndarray, spec: str, seed: int, budget: float) -> di
         tree.interrupt()
         gt = world.ground_truth()
         d = math.hypot(gt.robot_x - gt.person_x, gt.robot_y - gt.person_y)
+        took, wall = world.t - t0, time.perf_counter() - wall0
         nodes = world.ceiling.pixel_to_floor(smap.graph.positions()[:, :2])
         w = np.stack(weights)
         lowered = np.flatnonzero(w.min(axis=0) < w[0] - 0.01)
         recovered = (stand_until_recovered(s, smap, lowered, RECOVERED_WEIGHT * w[0, lowered])
                      if spec.startswith("obstacle") else [])
         return {"lowered": lowered, "recovered_s": recovered,"status": status, "success": status == Status.SUCCESS and d <= PERSON_SUCCESS_M, "distance": d,
-                "time": world.t - t0, "wall": time.perf_counter() - wall0, "events": list(s.log.events),
+                "time": took, "wall": wall, "events": list(s.log.events),
                 "rows": list(s.log.rows), "weights": w, "edges": smap.graph.edges(),
                 "nodes": nodes, "pixel_to_floor": world.ceiling.pixel_to_floor,
                 "floor_to_pixel": world.ceiling.floor_to_pixel}
@@ -203,7 +208,7 @@ def describe(kind: str, r: dict[str, Any], spec: str) -> tuple[str, str]:
         return (f"reflex fired {during} times while the box stood; {lowered.size} connection(s) "
                 f"{np.round(gap, 2).tolist()} m from it lowered {np.round(w[0, lowered], 2).tolist()} -> "
                 f"{np.round(lowest, 2).tolist()}, at the trial's end {np.round(w[-1, lowered], 2).tolist()}",
-                f"back to {RECOVERED_WEIGHT:.0%} of their weight {rec} with the robot standing at each "
+                f"back to {RECOVERED_WEIGHT:.0%} of their weight after {rec} of the robot standing at them "
                 f"(Eq. 39, tau_2 = 0.003 per 0.5 s step)")
     if kind == "odometry_bias":
         return "steers by the ceiling estimate: odometry is used only for backing off", "none needed"
