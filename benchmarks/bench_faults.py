@@ -10,7 +10,8 @@ trial starts at 0.5 s). The obstacle is put where the fault-free trial's robot w
 the map led it along). Recovery, from the run's own log: the tracker's estimate back within 0.2 m of
 the truth (robot, person) after the fault ends; for the obstacle, the connections whose weight the
 reflex lowered while the box stood (Eq. 38), how far they were from it, and how far they came back after
-it was removed (Eq. 39). One line per fault.
+it was removed (Eq. 39), with the robot standing at them after the trial. Two more rows stand the robot
+at a wall with the reflex running through a sonar dropout and a stuck sonar (no trial). One line per fault.
 """
 
 from __future__ import annotations
@@ -50,7 +51,13 @@ FAULTS: dict[str, str] = {
     "kidnap": "kidnap:at=8,x=1.8,y=-1.2,yaw=0",
     "obstacle": "obstacle:at=5,duration=20,x={x:.2f},y={y:.2f}",
     "odometry_bias": "odometry_bias:at=0,theta_rate=0.05,x_rate=0.01",
+    "sonar_dropout_at_wall": "sonar_dropout:at=1,duration=2",
+    "sonar_stuck_at_wall": "sonar_stuck:at=1,duration=2",
 }
+#: The robot's pose for the two at-wall rows: facing the east wall 0.4 m away (the reflex fires), [m, m, rad];
+#: the stuck row carries it to OPEN_FLOOR 0.5 s into the fault.
+AT_WALL = (2.1, 0.0, 0.0)
+OPEN_FLOOR = (0.0, 0.3, math.pi / 2)
 
 
 def stand_until_recovered(s: Session, smap: SensorimotorMap, edges: np.ndarray, target: np.ndarray) -> list[float]:
@@ -82,6 +89,42 @@ def stand_until_recovered(s: Session, smap: SensorimotorMap, edges: np.ndarray, 
                         heading=float(s.estimate.robot_orientation))
         out.append(world.t - start if smap.graph.weights()[e] >= goal else math.nan)
     return out
+
+
+def at_wall(cfg: Any, spec: str, seed: int) -> dict[str, Any]:
+    """The robot stands facing a wall with the reflex running (Reflex.step as the SonarReflex leaf runs it)
+    through a sonar fault; a stuck sonar's robot is carried to open floor 0.5 s into it."""
+    world = World(with_faults(cfg, [spec]), seed=seed)
+    try:
+        world.set_camera_enabled("head", False)
+        s = Session(world, seed=seed)
+        world.teleport_robot(*AT_WALL)
+        reflex, dt, rows = Reflex(), world.config.rates.control_period, []
+        f = world.config.faults[0]
+        while world.t < f.end + 2.0:
+            if abs(world.t - (f.at + 0.5)) < dt / 2 and f.kind == "sonar_stuck":
+                world.teleport_robot(*OPEN_FLOOR)
+            s.tick(command=STOP, record=False)
+            rows.append((world.t, reflex.step(s.observation.sonar_m, world.t, dt).active))
+        return {"rows": rows, "fault": f, "events": list(s.log.events)}
+    finally:
+        world.close()
+
+
+def describe_at_wall(r: dict[str, Any]) -> tuple[str, str]:
+    """What the reflex did through the fault and when it was back to the live readings."""
+    f, rows = r["fault"], r["rows"]
+    before = [on for t, on in rows if t < f.at - 1e-9]
+    during = [on for t, on in rows if f.at <= t < f.end - 1e-9]
+    after = [(t, on) for t, on in rows if t >= f.end - 1e-9]
+    if f.kind == "sonar_dropout":
+        back = next((t - f.end for t, on in after if on), math.nan)
+        return (f"at a wall: reflex on {sum(before)} of {len(before)} ticks before, {sum(during)} of {len(during)} "
+                f"during the dropout (no echo)",
+                f"fires again {back:.1f} s after the sonars are back")
+    off = next((t - f.end for t, on in after if not on), math.nan)
+    return (f"frozen at a wall, then carried to open floor: reflex held on {sum(during)} of {len(during)} ticks "
+            f"while stuck", f"lets go {off:.1f} s after the sonar is freed")
 
 
 def trial(cfg: Any, walk: np.ndarray, spec: str, seed: int, budget: float) -> dict[str, Any]:
@@ -236,6 +279,10 @@ def main() -> None:
     print(f"{'fault':<16} {'spec':<46} {'success':>7} {'time [s]':>8} {'end d [m]':>9}  what the robot did | recovery")
     for kind in args.faults:
         spec = FAULTS[kind].format(x=ox, y=oy)
+        if kind.endswith("_at_wall"):
+            did, rec = describe_at_wall(at_wall(cfg, spec, args.seed))
+            print(f"{kind:<16} {spec:<46} {'-':>7} {'-':>8} {'-':>9}  {did} | {rec}", flush=True)
+            continue
         r = base if kind == "none" else trial(cfg, walk, spec, args.seed, args.budget)
         did, rec = describe(kind, r, spec)
         print(f"{kind:<16} {spec or '-':<46} {str(r['success']):>7} {r['time']:>8.1f} {r['distance']:>9.2f}  "
