@@ -6,7 +6,8 @@ One world (worlds/home.yaml, head camera off, ceiling camera at its 10 Hz), one 
 a synthetic walk of the person (the tracker's view of a walk along shortest paths between random free
 points), then ``--episodes`` go_to_person trials of the protocol (random standing person, random start)
 with ``--budget`` simulated seconds each. The run log's rows and events and the drawn trajectories are
-cleared after each episode (a real run keeps them for trajectory.csv: about 0.5 KB per tick by design),
+cleared after each episode (a real run keeps them for trajectory.csv and events.json: they grow with
+the run by design),
 so what grows is what leaks. Every 10 episodes a line: resident memory (psutil), successes so far, and
 whether every map array (node positions, connection weights, action weights, habituation) is finite.
 At the end: RSS at episode 10 and at the last one and the growth in %, pass if < 10 %, no NaN, no crash.
