@@ -7,8 +7,7 @@ a synthetic walk of the person (the tracker's view of a walk along shortest path
 points), then ``--episodes`` go_to_person trials of the protocol (random standing person, random start)
 with ``--budget`` simulated seconds each. The run log's rows and events and the drawn trajectories are
 cleared after each episode (a real run keeps them for trajectory.csv and events.json: they grow with
-the run by design),
-so what grows is what leaks. Every 10 episodes a line: resident memory (psutil), successes so far, and
+the run by design), so what grows is what leaks. Every 10 episodes a line: resident memory (psutil), successes so far, and
 whether every map array (node positions, connection weights, action weights, habituation) is finite.
 At the end: RSS at episode 10 and at the last one and the growth in %, pass if < 10 %, no NaN, no crash.
 """
@@ -88,7 +87,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--world", type=Path, default=Path("worlds/home.yaml"))
     ap.add_argument("--episodes", type=int, default=200)
-    ap.add_argument("--budget", type=float, default=45.0, help="time budget of one episode, [s] simulated")
+    ap.add_argument("--budget", type=float, default=30.0, help="time budget of one episode, [s] simulated")
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
     wall0 = time.perf_counter()
