@@ -152,3 +152,11 @@ def test_out_inside_a_file_is_one_config_error(tmp_path: Path) -> None:
     (tmp_path / "file").write_text("x")
     with pytest.raises(ConfigError, match="--out"):
         _open_stage(tmp_path / "file" / "out")
+
+
+def test_a_bad_fault_option_exits_2_before_anything_runs(tmp_path: Path) -> None:
+    """A --fault with an unknown key is rejected with a line naming --fault and the key, and no output folder."""
+    out = tmp_path / "out"
+    r = _run([str(HOME_WORLD), "--fault", "camera_dropout:at=3,lenght=2", "--out", str(out)])
+    assert r.returncode == 2 and "--fault" in r.stderr and "lenght" in r.stderr
+    assert "Traceback" not in r.stderr and not out.exists()

@@ -50,6 +50,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--model-override", default=None, metavar="JSON",
                     help='MapConfig fields to change for a map learned in this run, as sections of fields, '
                          'e.g. \'{"planning": {"discount": 0.8}}\' (used by python -m nao_bt.sweep)')
+    ap.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                    help="inject a fault, e.g. camera_dropout:at=30,duration=2 (repeatable; kinds and keys as in a "
+                         "world file's faults: list, worlds/README.md)")
     return ap.parse_args(argv)
 
 
@@ -71,7 +74,9 @@ def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
     from nao_bt.experiment.protocol import tree_path
     from nao_bt.sim.loader import load_world
 
-    world_cfg = load_world(args.world)
+    from nao_bt.sim.loader import with_faults
+
+    world_cfg = with_faults(load_world(args.world), args.fault)
     task = str(args.task)
     if task not in TASKS and not task.endswith(".xml"):
         raise ConfigError(f"--task: expected one of {', '.join(TASKS)} or a tree file ending in .xml, got {task!r}")
@@ -160,7 +165,8 @@ def _command_line(args: argparse.Namespace) -> dict[str, Any]:
     """The command-line values that shape a run (for metrics.json's config; --out and the viewer's are left out)."""
     return {"task": args.task, "seed": args.seed, "quick": args.quick, "person_trials": args.person_trials,
             "time": args.time, "map": args.map, "query_image": args.query_image, "realtime": args.realtime,
-            "viz": args.viz, "fast": args.fast, "model_override": model_override(args.model_override)[1]}
+            "viz": args.viz, "fast": args.fast, "model_override": model_override(args.model_override)[1],
+            "fault": list(args.fault)}
 
 
 def _summary_table(metrics: dict[str, Any]) -> str:
