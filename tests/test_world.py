@@ -310,6 +310,18 @@ def test_person_stands_where_told_and_walks_again(fresh: World) -> None:
     assert math.hypot(g.person_x - spot[0], g.person_y - spot[1]) > 0.3
 
 
+def test_person_standing_on_blocked_floor_walks_on_from_the_nearest_free_spot(fresh: World) -> None:
+    """A standing person whose pose lies in a blocked cell walks on from the nearest free cell instead of failing."""
+    from nao_bt.sim.world import StandingPerson
+
+    sofa = fresh.config.furniture_named("sofa")
+    fresh.set_person_walking(False)
+    fresh.person.logic = StandingPerson(float(sofa.x), float(sofa.y), 0.0)  # as if pushed into the sofa
+    fresh.set_person_walking(True)
+    g = fresh.ground_truth()
+    assert bool(fresh.occupancy("person").is_free(np.array([[g.person_x, g.person_y]]))[0])
+
+
 def test_person_cannot_stand_in_furniture(fresh: World) -> None:
     """Parking the person inside the sofa raises ValueError."""
     sofa = fresh.config.furniture_named("sofa")

@@ -535,8 +535,11 @@ class World:
                 if paused is not None and not isinstance(paused, PersonWalker) and at is None:
                     self.person.logic = paused  # a replay resumes where it was paused
                 else:
-                    start = np.array(at if at is not None else logic.pose()[:2], float)
-                    self._check_person_spot(start)
+                    if at is not None:
+                        start = np.array(at, float)
+                        self._check_person_spot(start)
+                    else:  # from where it stands: a pose on a cell's border may lie in a blocked cell
+                        start = self._grids["person"].nearest_free(np.array(logic.pose()[:2], float))
                     self.person.logic = PersonWalker(self._grids["person"], self.person.config, self._person_rng,
                                                      start_xy=start)
             self.person.step(0.0)
