@@ -44,6 +44,16 @@ class AssociationConfig:
     appearance_reject: float = 0.05  # [1]
 
 
+def _min_of_others(x: np.ndarray) -> np.ndarray:
+    """For each element the smallest of the other elements (inf when there is none), shape (m,)."""
+    out = np.full(x.shape[0], np.inf)
+    if x.shape[0] >= 2:
+        first, second = np.argpartition(x, 1)[:2]
+        out[:] = x[first]
+        out[first] = x[second]
+    return out
+
+
 class DistractorTracks:
     """Nearest-neighbour tracks of the detections a target did not take (e.g. a second person).
 
@@ -119,6 +129,8 @@ class DistractorTracks:
                 the main track's gate is established from birth.
         """
         n_old = self.pos.shape[0]
+        if n_old == 0 and z.shape[0] == 0:
+            return  # nothing to continue, coast, start or forget
         matched = np.zeros(n_old, bool)
         for i in range(z.shape[0]):
             j = owner[i]
@@ -246,7 +258,7 @@ class TargetTrack:
                 looks_wrong = app > cfg.appearance_reject
                 # Like the target, and clearly more so than every other detection (two alike: motion decides).
                 known = np.where(np.isfinite(app), app, np.inf)
-                others_best = np.array([np.min(np.delete(known, i), initial=np.inf) for i in range(z.shape[0])])
+                others_best = _min_of_others(known)
                 looks_right = (app < -cfg.appearance_margin) & (app < others_best - cfg.appearance_margin)
             owner, dist = self.distractors.match(z, dt)
             # A blob much bigger than the target may be the target merged with someone: its colours are mixed,
@@ -261,13 +273,15 @@ class TargetTrack:
             expected = np.zeros(z.shape[0], bool)
             ok = np.zeros(z.shape[0], bool)
             if self.pf.initialized:
-                lik = self.pf.predictive_likelihood(z, cfg.gate_sigma)
+                dz = self.pf.particle_distances(z)  # shared by the three likelihoods below
+                lik = self.pf.predictive_likelihood(z, cfg.gate_sigma, distances=dz)
                 ok = lik >= cfg.gate_min
                 # A blob a known distractor is in may be the two merged: it holds the target anywhere in it.
                 radius = np.where(est, np.sqrt(areas / np.pi), 0.0)
-                lik_blob = self.pf.predictive_likelihood(z, cfg.gate_sigma, radius)
+                lik_blob = self.pf.predictive_likelihood(z, cfg.gate_sigma, radius, distances=dz)
                 ok |= est & (lik_blob >= cfg.gate_min)
-                expected = ok | (self.pf.predictive_likelihood(z, 3.0 * cfg.gate_sigma) >= cfg.gate_min)
+                wide = self.pf.predictive_likelihood(z, 3.0 * cfg.gate_sigma, distances=dz)
+                expected = ok | (wide >= cfg.gate_min)
                 ok &= ~looks_wrong  # someone else, however well placed
                 if ok.any():
                     # A gated detection that an established distractor explains better stays the distractor's,
@@ -315,7 +329,7 @@ class TargetTrack:
                                and int(ok.sum()) == 1)
                 # Split and told apart by their look: the chosen blob looks like the target, or not unlike it
                 # while another blob looks like someone else.
-                others_wrong = bool(np.delete(looks_wrong, chosen).any())
+                others_wrong = int(np.count_nonzero(looks_wrong)) > int(looks_wrong[chosen])
                 if looks_right[chosen] or (others_wrong and bool(app[chosen] <= 0.0)):
                     merged = False
             self.merged = merged

@@ -69,6 +69,14 @@ def check_image(image: np.ndarray, name: str = "image") -> np.ndarray:
     return image
 
 
+def _to_u8(image: np.ndarray) -> np.ndarray:
+    """A float32 image [0..255] rounded to the nearest integer (ties to even) and saturated to uint8.
+
+    The same as ``np.clip(np.rint(image), 0, 255).astype(np.uint8)`` for non-negative values, five times faster.
+    """
+    return cv2.convertScaleAbs(image)
+
+
 class BackgroundModel:
     """The room as the camera sees it without the agents: given, or learnt from the frames.
 
@@ -121,18 +129,20 @@ class BackgroundModel:
         if self.known.shape != (h, w):
             raise ValueError(f"background known mask: expected shape {(h, w)}, got {self.known.shape}")
         self.image = np.where(self.known[..., None], background, 0).astype(np.float32)
-        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+        self._u8 = _to_u8(self.image)
         self._unknown = np.where(self.known, 0, 255).astype(np.uint8)
+        self._complete = bool(self.known.all())  # kept up to date where ``known`` changes (_copy)
         self._count = np.zeros((h, w), np.uint8)
         s = self.config.gain_step
         self._grid = (slice(s // 2, None, s), slice(s // 2, None, s))
+        self._grid_px = np.arange(h * w).reshape(h, w)[self._grid].ravel()  # flat pixel indices of the grid
         self.gain = np.ones(3)
         self.illumination = np.ones((h, w, 3), np.float32)
         self.relit = False
         self.waiting = 0
         self.relearned = 0
         self._count_win: tuple[slice, slice] | None = None
-        self._samples: tuple[np.ndarray, np.ndarray] | None = None
+        self._samples: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -142,7 +152,7 @@ class BackgroundModel:
     @property
     def complete(self) -> bool:
         """Whether every pixel has been seen as background."""
-        return bool(self.known.all())
+        return self._complete
 
     @property
     def calm(self) -> bool:
@@ -163,7 +173,7 @@ class BackgroundModel:
         d = cv2.absdiff(image, self._u8)
         t = max(int(threshold) - 1, 0)
         fg = cv2.bitwise_not(cv2.inRange(d, (0, 0, 0), (t, t, t)))
-        if not self.known.all():
+        if not self._complete:
             fg = cv2.bitwise_or(fg, self._unknown)
         return fg
 
@@ -181,16 +191,19 @@ class BackgroundModel:
             bg = self.image[self._grid].reshape(-1, 3)
             lo, hi = c.gain_levels
             ok = (bg >= lo) & (bg <= hi) & self.known[self._grid].reshape(-1, 1)
-            self._samples = (bg, ok)
-        bg, ok = self._samples
-        fr = image[self._grid].reshape(-1, 3).astype(np.float32)
+            both = np.flatnonzero(ok.all(axis=1))  # samples usable in every channel
+            self._samples = (bg, ok, self._grid_px[both], bg[both].sum(axis=1))
+        bg, ok, both_px, bg_sum = self._samples
+        pixels = image.reshape(-1, 3)
         gain = np.ones(3)
         # One median over the channels' sum first: under a steady light it is 1 and the rest is skipped.
-        both = ok.all(axis=1)
-        if int(np.count_nonzero(both)) >= c.gain_min_samples:
-            grey = float(np.median(fr[both].sum(axis=1) / bg[both].sum(axis=1)))
+        if both_px.size >= c.gain_min_samples:
+            # Channel sums of uint8 values are exact in float32, as the float32 sum of the three.
+            fr_sum = pixels[both_px].sum(axis=1, dtype=np.int32).astype(np.float32)
+            grey = float(np.median(fr_sum / bg_sum))
             if abs(grey - 1.0) <= 0.5 * c.gain_tolerance:
                 return gain
+        fr = pixels[self._grid_px].astype(np.float32)
         for ch in range(3):
             m = ok[:, ch]
             if int(np.count_nonzero(m)) >= c.gain_min_samples:
@@ -214,7 +227,7 @@ class BackgroundModel:
         self.relit = True
         np.minimum(self.image * g.astype(np.float32), 255.0, out=self.image)
         self._samples = None
-        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+        self._u8 = _to_u8(self.image)
         return True
 
     def learn(self, image: np.ndarray, foreground: np.ndarray, keep_out: np.ndarray, agent_colour: np.ndarray,
@@ -254,12 +267,13 @@ class BackgroundModel:
             free = ~keep_out[win]
             unheld = free if hold is None else ~hold[win]
             known, colour, f = self.known[win], agent_colour[win], fg[win]
-            if np.count_nonzero(f & free & known) > c.relearn_share * fg.size:
+            changed = f & free & known
+            if np.count_nonzero(changed) > c.relearn_share * fg.size:
                 self._copy(image, win, free)
                 count[win] = 0
                 self.relearned += 1
                 return
-            moving = f & free & known & ~colour
+            moving = changed & ~colour
             # Agent colours no track holds wait longer; never-seen ones keep counting while an agent passes
             # over them, and are taken only once no track is near.
             colour_wait = f & colour & (unheld | ~known)
@@ -276,7 +290,7 @@ class BackgroundModel:
         if blend and self.rate > 0.0:
             mask = (~keep_out & self.known & ~agent_colour).astype(np.uint8)
             cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
-            self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+            self._u8 = _to_u8(self.image)
             self._samples = None
         if w and h and copy.any():
             self._copy(image, win, copy)
@@ -292,7 +306,7 @@ class BackgroundModel:
             return
         mask = (~keep_out & self.known).astype(np.uint8)
         cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
-        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+        self._u8 = _to_u8(self.image)
         self._samples = None
 
     def _copy(self, image: np.ndarray, win: tuple[slice, slice], where: np.ndarray) -> None:
@@ -319,6 +333,7 @@ class BackgroundModel:
         self._u8[win][where] = frame[where]
         known |= where
         self._unknown[win][where] = 0
+        self._complete = bool(self.known.all())
         self._samples = None
 
     def __repr__(self) -> str:

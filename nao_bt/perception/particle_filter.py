@@ -129,19 +129,32 @@ class ParticleFilter:
         self._clip()
 
     def _clip(self) -> None:
-        for j in (0, 1):
-            col = self.particles[:, j]
-            np.maximum(col, 0.0, out=col)
-            np.minimum(col, self._hi[j], out=col)
+        xy = self.particles[:, 0:2]
+        np.clip(xy, 0.0, self._hi, out=xy)
 
     # ------------------------------------------------------------ measurement
-    def predictive_likelihood(self, z: np.ndarray, sigma: float, radius: np.ndarray | float = 0.0) -> np.ndarray:
+    def particle_distances(self, z: np.ndarray) -> np.ndarray:
+        """Distance of every particle to each candidate position (to share between predictive_likelihood calls).
+
+        Args:
+            z: candidate positions, shape (m, 2), [px].
+
+        Returns:
+            Distances, shape (m, n_particles), [px].
+        """
+        z = np.asarray(z, float).reshape(-1, 2)
+        return np.sqrt(((self.particles[None, :, 0:2] - z[:, None, :]) ** 2).sum(axis=2))
+
+    def predictive_likelihood(self, z: np.ndarray, sigma: float, radius: np.ndarray | float = 0.0,
+                              distances: np.ndarray | None = None) -> np.ndarray:
         """How well the current belief explains candidate detections (used for gating and association).
 
         Args:
             z: candidate positions, shape (m, 2), [px].
             sigma: width of the kernel around each particle, [px].
             radius: each candidate's extent, scalar or shape (m,), [px]; distances within it count as 0.
+            distances: ``particle_distances(z)`` of the current particles when already computed, shape
+                (m, n_particles), [px]; None: computed here.
 
         Returns:
             For each candidate the weighted mean of exp(-d^2 / (2 sigma^2)) over particles, shape (m,), in [0, 1].
@@ -149,8 +162,10 @@ class ParticleFilter:
         z = np.asarray(z, float).reshape(-1, 2)
         if z.shape[0] == 0 or not self.initialized:
             return np.zeros(z.shape[0])
-        d = np.sqrt(((self.particles[None, :, 0:2] - z[:, None, :]) ** 2).sum(axis=2))
-        d = np.maximum(d - np.broadcast_to(np.asarray(radius, float), (z.shape[0],))[:, None], 0.0)
+        d = self.particle_distances(z) if distances is None else distances
+        r = np.broadcast_to(np.asarray(radius, float), (z.shape[0],))
+        if r.any():  # a zero radius leaves the (non-negative) distances as they are
+            d = np.maximum(d - r[:, None], 0.0)
         return np.exp(-0.5 * (d * d) / (sigma * sigma)) @ self.weights
 
     def update(self, z: np.ndarray, sigma: float | None = None, radius: float = 0.0) -> float:

@@ -419,7 +419,7 @@ class CeilingTracker:
         bg = self.background
         if bg is None:
             raise RuntimeError("tracker: learning before the background exists")
-        colour = cv2.dilate(det.agent_colour.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)
+        colour = _near(det.agent_colour, 4, None if blend else det.foreground)
         keep = np.zeros(det.foreground.shape, np.uint8)
         hold = np.zeros(det.foreground.shape, np.uint8)
         cfg = self.config
@@ -432,7 +432,32 @@ class CeilingTracker:
             for x, y in seen:
                 cv2.circle(keep, (int(round(x)), int(round(y))), int(r), 1, -1)
         keep |= hold
-        bg.learn(image, det.foreground, keep.astype(bool), colour, blend, hold.astype(bool))
+        bg.learn(image, det.foreground, keep.view(bool), colour, blend, hold.view(bool))
+
+
+def _near(mask: np.ndarray, reach: int, within: np.ndarray | None = None) -> np.ndarray:
+    """Pixels within ``reach`` pixels (a square) of a True pixel of a mask (a dilation).
+
+    Args:
+        mask: the mask, shape (h, w), bool.
+        reach: half the side of the square, [px].
+        within: a mask that holds every True pixel of ``mask`` (e.g. the foreground the colour mask was taken
+            in), shape (h, w), bool; the dilation is then done only around its bounding box. None: everywhere.
+
+    Returns:
+        The dilated mask, shape (h, w), bool.
+    """
+    kernel = np.ones((2 * reach + 1, 2 * reach + 1), np.uint8)
+    m = np.ascontiguousarray(mask).view(np.uint8)
+    if within is None:
+        return cv2.dilate(m, kernel).view(bool)
+    x, y, w, h = cv2.boundingRect(np.ascontiguousarray(within).view(np.uint8))
+    out = np.zeros(mask.shape, np.uint8)
+    if w and h:
+        hh, ww = mask.shape
+        x0, y0, x1, y1 = max(x - reach, 0), max(y - reach, 0), min(x + w + reach, ww), min(y + h + reach, hh)
+        out[y0:y1, x0:x1] = cv2.dilate(m[y0:y1, x0:x1], kernel)
+    return out.view(bool)
 
 
 def _with_bounds(c: ParticleFilterConfig, bounds: tuple[float, float]) -> ParticleFilterConfig:
