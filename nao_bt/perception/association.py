@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -395,5 +396,5 @@ class TargetTrack:
         if pos.shape[0] == 0:
             return np.zeros((0, 2)), np.zeros(0), 0.0
         lost = max(0.0, t - self.last_support)
-        conf = float(np.clip(self.quality * np.exp(-lost / self.cfg.confidence_tau), 0.0, 1.0))
+        conf = min(max(self.quality * math.exp(-lost / self.cfg.confidence_tau), 0.0), 1.0)
         return pos, w, conf

@@ -77,6 +77,16 @@ def _to_u8(image: np.ndarray) -> np.ndarray:
     return cv2.convertScaleAbs(image)
 
 
+def _median(x: np.ndarray) -> float:
+    """Median of a 1-d float32 array without NaNs, as np.median computes it (mean of the two middle values)."""
+    n = x.shape[0]
+    k = n // 2
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    p = np.partition(x, [k - 1, k])
+    return float((p[k - 1] + p[k]) / x.dtype.type(2))
+
+
 class BackgroundModel:
     """The room as the camera sees it without the agents: given, or learnt from the frames.
 
@@ -200,7 +210,7 @@ class BackgroundModel:
         if both_px.size >= c.gain_min_samples:
             # Channel sums of uint8 values are exact in float32, as the float32 sum of the three.
             fr_sum = pixels[both_px].sum(axis=1, dtype=np.int32).astype(np.float32)
-            grey = float(np.median(fr_sum / bg_sum))
+            grey = _median(fr_sum / bg_sum)
             if abs(grey - 1.0) <= 0.5 * c.gain_tolerance:
                 return gain
         fr = pixels[self._grid_px].astype(np.float32)

@@ -180,10 +180,13 @@ def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[f
     mass, cx, cy, count, at_edge = mass[keep], cx[keep], cy[keep], count[keep], at_edge[keep]
     purity = mass / np.maximum(count, 1.0)
     size_ok = np.where(mass <= hi, 1.0, hi / mass)
-    scores = np.clip(purity * size_ok, 0.0, 1.0)
+    scores = np.minimum(np.maximum(purity * size_ok, 0.0), 1.0)
     order = np.argsort(-mass)[:max_blobs]
-    cent = np.stack([cx / mass + (x0 + offset[0]), cy / mass + (y0 + offset[1])], axis=1)[order]
-    return Blobs(cent, mass[order], scores[order], at_edge[order])
+    mass = mass[order]
+    cent = np.empty((order.size, 2))
+    cent[:, 0] = cx[order] / mass + (x0 + offset[0])
+    cent[:, 1] = cy[order] / mass + (y0 + offset[1])
+    return Blobs(cent, mass, scores[order], at_edge[order])
 
 
 def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
@@ -267,6 +270,7 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
     fg = background.foreground(image, config.diff_threshold)
     bands = (config.orange, config.magenta, config.cyan)
     any_colour = None
+    hsv_full = None
     if colour_mask:
         hsv_full = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
         m = [_colour_mask(hsv_full, band) for band in bands]
@@ -278,7 +282,7 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
             any_colour = np.zeros(fg.shape, bool)
         return Detections(_empty_blobs(), _empty_blobs(), _empty_blobs(), _empty_markers(), fg > 0, any_colour)
     win = (slice(y, y + h), slice(x, x + w))
-    hsv = cv2.cvtColor(image[win], cv2.COLOR_RGB2HSV)
+    hsv = cv2.cvtColor(image[win], cv2.COLOR_RGB2HSV) if hsv_full is None else hsv_full[win]
     sat = hsv[..., 1]
     fg_win = fg[win]
     col = [_colour_mask(hsv, band) for band in bands]

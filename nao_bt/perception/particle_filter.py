@@ -130,7 +130,8 @@ class ParticleFilter:
 
     def _clip(self) -> None:
         xy = self.particles[:, 0:2]
-        np.clip(xy, 0.0, self._hi, out=xy)
+        np.maximum(xy, 0.0, out=xy)
+        np.minimum(xy, self._hi, out=xy)
 
     # ------------------------------------------------------------ measurement
     def particle_distances(self, z: np.ndarray) -> np.ndarray:
@@ -163,9 +164,9 @@ class ParticleFilter:
         if z.shape[0] == 0 or not self.initialized:
             return np.zeros(z.shape[0])
         d = self.particle_distances(z) if distances is None else distances
-        r = np.broadcast_to(np.asarray(radius, float), (z.shape[0],))
+        r = np.asarray(radius, float)
         if r.any():  # a zero radius leaves the (non-negative) distances as they are
-            d = np.maximum(d - r[:, None], 0.0)
+            d = np.maximum(d - (r[:, None] if r.ndim else r), 0.0)
         return np.exp(-0.5 * (d * d) / (sigma * sigma)) @ self.weights
 
     def update(self, z: np.ndarray, sigma: float | None = None, radius: float = 0.0) -> float:

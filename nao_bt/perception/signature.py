@@ -120,7 +120,7 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
         y0, y1 = max(int(cy - reach), 0), min(int(cy + reach) + 1, h)
         if x1 <= x0 or y1 <= y0:
             continue
-        yy, xx = np.ogrid[y0:y1, x0:x1]
+        yy, xx = np.arange(y0, y1)[:, None], np.arange(x0, x1)[None, :]
         d2 = (xx - cx) ** 2 + (yy - cy) ** 2
         nearer = np.ones(d2.shape, bool)
         for j in range(n):

@@ -366,10 +366,13 @@ class CeilingTracker:
         if cfg.calibration is None:
             return m.centres, m.orientations, m.separations
         cal, h = cfg.calibration, cfg.marker_height
-        centres = cal.to_floor(m.centres, h)
         paired = m.separations > 0
-        d = cal.to_floor(np.where(paired[:, None], m.fronts, 0.0), h) - cal.to_floor(
-            np.where(paired[:, None], m.backs, 0.0), h)
+        n = len(m)
+        # One call for centres, fronts and backs (the model works pixel by pixel).
+        moved = cal.to_floor(np.concatenate([m.centres, np.where(paired[:, None], m.fronts, 0.0),
+                                             np.where(paired[:, None], m.backs, 0.0)]).reshape(-1, 2), h)
+        centres = moved[:n]
+        d = moved[n:2 * n] - moved[2 * n:]
         angles = np.where(paired, image_angle(d[:, 0], d[:, 1]), np.nan)
         seps = np.where(paired, np.hypot(d[:, 0], d[:, 1]), 0.0)
         return centres, angles, seps
