@@ -182,7 +182,11 @@ class BackgroundModel:
         """
         d = cv2.absdiff(image, self._u8)
         t = max(int(threshold) - 1, 0)
-        fg = cv2.bitwise_not(cv2.inRange(d, (0, 0, 0), (t, t, t)))
+        h, w = d.shape[:2]
+        # 255 in each channel that differs by more than t; the grey of a pixel is then 0 only when none does
+        # (the smallest channel weight, blue's, makes 255 into 29). Faster than inRange on three channels.
+        over = cv2.threshold(d.reshape(h, w * 3), t, 255, cv2.THRESH_BINARY)[1].reshape(h, w, 3)
+        fg = cv2.threshold(cv2.cvtColor(over, cv2.COLOR_RGB2GRAY), 0, 255, cv2.THRESH_BINARY)[1]
         if not self._complete:
             fg = cv2.bitwise_or(fg, self._unknown)
         return fg

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass, field
 
 import cv2
@@ -150,6 +152,15 @@ def _colour_mask(hsv: np.ndarray, band: HueBand) -> np.ndarray:
     return cv2.inRange(hsv, (band.hue_lo, band.sat_min, band.val_min), (band.hue_hi, 255, 255))
 
 
+@functools.lru_cache(maxsize=16)
+def _membership(sat_min: int, sat_full: int) -> np.ndarray:
+    """Soft colour membership of each saturation 0..255 (see _blobs), shape (256,), float64, read-only."""
+    span = float(max(sat_full - sat_min, 1))
+    w = np.minimum((np.arange(256).astype(np.float64) - sat_min + 1.0) / span, 1.0)
+    w.flags.writeable = False
+    return w
+
+
 def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[float, float],
            max_blobs: int, edge: np.ndarray, offset: tuple[int, int] = (0, 0)) -> Blobs:
     """Connected components of a colour mask with centroids weighted by soft colour membership.
@@ -166,8 +177,7 @@ def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[f
     pts = cv2.findNonZero(mask).reshape(-1, 2)
     xs, ys = pts[:, 0], pts[:, 1]
     lab = labels[ys, xs]
-    span = float(max(band.sat_full - band.sat_min, 1))
-    w = np.minimum((sat[ys, xs].astype(np.float64) - band.sat_min + 1.0) / span, 1.0)
+    w = _membership(band.sat_min, band.sat_full)[sat[ys, xs]]
     mass = np.bincount(lab, weights=w, minlength=n)[1:]
     cx = np.bincount(lab, weights=w * xs, minlength=n)[1:]
     cy = np.bincount(lab, weights=w * ys, minlength=n)[1:]
@@ -201,7 +211,8 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
     used_c = np.zeros(len(cyan), bool)
     used_m = np.zeros(len(magenta), bool)
     if len(magenta) and len(cyan):
-        d = np.linalg.norm(magenta.centroids[:, None, :] - cyan.centroids[None, :, :], axis=2)
+        diff = magenta.centroids[:, None, :] - cyan.centroids[None, :, :]
+        d = np.sqrt((diff * diff).sum(axis=2))  # = np.linalg.norm(diff, axis=2)
         # Greedy: closest pairs first.
         for flat in np.argsort(d, axis=None):
             i, j = np.unravel_index(flat, d.shape)
@@ -218,8 +229,10 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
             areas.append(float(magenta.areas[i] + cyan.areas[j]))
             angles.append(float(image_angle(m[0] - c[0], m[1] - c[1])))
             seps.append(float(d[i, j]))
-            balance = min(magenta.areas[i], cyan.areas[j]) / max(magenta.areas[i], cyan.areas[j])
-            scores.append(float(np.clip(0.5 + 0.5 * balance, 0, 1) * np.sqrt(magenta.scores[i] * cyan.scores[j])))
+            ma, ca = float(magenta.areas[i]), float(cyan.areas[j])
+            balance = min(ma, ca) / max(ma, ca)
+            scores.append(min(max(0.5 + 0.5 * balance, 0.0), 1.0)
+                          * math.sqrt(float(magenta.scores[i]) * float(cyan.scores[j])))
     nan2 = np.full(2, np.nan)
     for blobs, used, is_front in ((magenta, used_m, True), (cyan, used_c, False)):
         for i in np.flatnonzero(~used):
