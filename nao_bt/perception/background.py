@@ -290,23 +290,23 @@ class BackgroundModel:
             moving = changed & ~colour
             # Agent colours no track holds wait longer; never-seen ones keep counting while an agent passes
             # over them, and are taken only once no track is near.
-            colour_wait = f & colour & (unheld | ~known)
+            colour_wait = f & colour & (unheld if self._complete else unheld | ~known)
             waiting = moving | colour_wait
             cnt = count[win]
             cnt += waiting
             cnt *= waiting
             self.waiting = int(np.count_nonzero(moving))
-            copy = ~known & free & ~colour
+            copy = None if self._complete else ~known & free & ~colour  # None: nothing to copy
             if int(cnt.max()) >= c.absorb_frames:
                 ready = (moving & (cnt >= c.absorb_frames)) | (colour_wait & unheld & (cnt >= c.absorb_colour_frames))
-                copy |= ready
+                copy = ready if copy is None else copy | ready
                 cnt[ready] = 0
         if blend and self.rate > 0.0:
             mask = (~keep_out & self.known & ~agent_colour).astype(np.uint8)
             cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
             self._u8 = _to_u8(self.image)
             self._samples = None
-        if w and h and copy.any():
+        if w and h and copy is not None and copy.any():
             self._copy(image, win, copy)
 
     def update(self, image: np.ndarray, keep_out: np.ndarray) -> None:

@@ -40,6 +40,23 @@ class ParticleFilterConfig:
     min_mode_weight: float = 0.03  # [1]
 
 
+def _squared_distances(points: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Squared distances dx^2 + dy^2 of points (their first two columns) to positions.
+
+    The same values as ``((points[..., 0:2] - q) ** 2).sum(axis=-1)``, without numpy's reduction over a length-2 axis.
+
+    Args:
+        points: shape (n, k >= 2), [px].
+        q: positions broadcasting against (n, 2), e.g. shape (2,) or (m, 1, 2), [px].
+
+    Returns:
+        Squared distances, shape of the broadcast without its last axis, [px^2].
+    """
+    dx = points[:, 0] - q[..., 0]
+    dy = points[:, 1] - q[..., 1]
+    return dx * dx + dy * dy
+
+
 class ParticleFilter:
     """Sequential importance resampling over (x, y, vx, vy) with systematic resampling.
 
@@ -144,7 +161,7 @@ class ParticleFilter:
             Distances, shape (m, n_particles), [px].
         """
         z = np.asarray(z, float).reshape(-1, 2)
-        return np.sqrt(((self.particles[None, :, 0:2] - z[:, None, :]) ** 2).sum(axis=2))
+        return np.sqrt(_squared_distances(self.particles, z[:, None, :]))
 
     def predictive_likelihood(self, z: np.ndarray, sigma: float, radius: np.ndarray | float = 0.0,
                               distances: np.ndarray | None = None) -> np.ndarray:
@@ -182,7 +199,7 @@ class ParticleFilter:
             The effective sample size after weighting (before resampling), [particles].
         """
         s = self.config.measurement_sigma if sigma is None else float(sigma)
-        d2 = ((self.particles[:, 0:2] - np.asarray(z, float)) ** 2).sum(axis=1)
+        d2 = _squared_distances(self.particles, np.asarray(z, float))
         if radius > 0.0:
             d2 = np.maximum(np.sqrt(d2) - radius, 0.0) ** 2
         logw = np.log(np.maximum(self.weights, 1e-300)) - 0.5 * d2 / (s * s)
@@ -237,7 +254,7 @@ class ParticleFilter:
         p = self.particles[:, 0:2]
         w = self.weights.copy()
         mean = w @ p
-        if np.sqrt(w @ ((p - mean) ** 2).sum(axis=1)) <= 0.4 * c.mode_radius:
+        if np.sqrt(w @ _squared_distances(p, mean)) <= 0.4 * c.mode_radius:
             return mean[None, :], np.ones(1)  # one tight cloud: a single mode at its mean
         r2 = c.mode_radius**2
         cell = 4.0
@@ -252,11 +269,11 @@ class ParticleFilter:
             best = int(np.argmax(hist))
             centre = np.array([(best % nx + 0.5) * cell, (best // nx + 0.5) * cell])
             for _step in range(2):
-                near = free & (((p - centre) ** 2).sum(axis=1) <= r2)
+                near = free & (_squared_distances(p, centre) <= r2)
                 if not near.any():
                     break
                 centre = w[near] @ p[near] / w[near].sum()
-            near = free & (((p - centre) ** 2).sum(axis=1) <= r2)
+            near = free & (_squared_distances(p, centre) <= r2)
             if not near.any():
                 break
             centres.append(centre)
