@@ -30,6 +30,11 @@ Ground truth is used here for scoring only; the tracker sees images and times.
 
 Run: /work/venv/bin/python benchmarks/bench_tracker.py [--seconds 150] [--models fisheye pinhole] [--seed 0]
      [--distractor-only] [--given-background] [--no-lighting]   (--seconds 60 for a brief run)
+     /work/venv/bin/python benchmarks/bench_tracker.py --cost [--seconds 30] [--reps 5] [--cprofile]
+  --cost: only the tracker's CPU cost: one recording per model (with the distractor, the busier scene) replayed
+  --reps times through the calibrated tracker; per frame the smallest CPU time (time.process_time) over the
+  replays (the least disturbed by other processes), then its median, 95th percentile and mean over the frames
+  (the first 10 frames left out); --cprofile adds the functions with the most own time in one replay.
 """
 
 from __future__ import annotations
@@ -332,16 +337,53 @@ def score(rec: Recording, run: dict, calibrated: bool) -> dict:
     return out
 
 
+def cost(model: str, seconds: float, seed: int, reps: int, profile: bool) -> None:
+    """Print the calibrated tracker's CPU time per frame over a recording with the distractor (see --cost)."""
+    rec = record(model, seconds, seed, distractor=True)
+    cfg = TrackerConfig(calibration=rec.calibration)
+    cpu = np.zeros((reps, len(rec.frames)))
+    for r in range(reps):
+        tracker = CeilingTracker(cfg, np.random.default_rng(seed))
+        for i, (f, t) in enumerate(zip(rec.frames, rec.t)):
+            c0 = time.process_time()
+            tracker.update(f, float(t))
+            cpu[r, i] = 1e3 * (time.process_time() - c0)
+    best = cpu.min(axis=0)[10:]
+    print(f"{model} + distractor, {len(rec.frames)} frames x {reps} replays: tracker CPU per frame (least of the "
+          f"replays) median {np.median(best):.2f} ms, p95 {np.percentile(best, 95):.2f} ms, mean {best.mean():.2f} ms; "
+          f"mean of all replays {cpu[:, 10:].mean():.2f} ms (load average {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} cores)")
+    if profile:
+        import cProfile
+        import pstats
+
+        tracker = CeilingTracker(cfg, np.random.default_rng(seed))
+        prof = cProfile.Profile()
+        prof.enable()
+        for f, t in zip(rec.frames, rec.t):
+            tracker.update(f, float(t))
+        prof.disable()
+        pstats.Stats(prof).sort_stats("tottime").print_stats(15)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=150.0)
+    ap.add_argument("--seconds", type=float, default=None, help="simulated seconds (default 150; with --cost 30)")
     ap.add_argument("--models", nargs="+", default=["fisheye", "pinhole"])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--distractor-only", action="store_true", help="skip the recording without the distractor")
     ap.add_argument("--given-background", action="store_true",
                     help="start the trackers from the simulator's empty-room render instead of learning it")
     ap.add_argument("--no-lighting", action="store_true", help="skip the relit replay of the plain recording")
+    ap.add_argument("--cost", action="store_true", help="only the tracker's CPU time per frame (see the docstring)")
+    ap.add_argument("--reps", type=int, default=5, help="with --cost: replays of the recording")
+    ap.add_argument("--cprofile", action="store_true", help="with --cost: also profile one replay")
     args = ap.parse_args()
+    if args.cost:
+        for model in args.models:
+            cost(model, args.seconds or 30.0, args.seed, max(args.reps, 1), args.cprofile)
+        return
+    args.seconds = args.seconds or 150.0
     given = args.given_background
     keys = ["person_median", "person_p95", "robot_median", "robot_p95", "orient_median", "orient_p95",
             "kidnap_reacquire_max", "occlusion_reacquire_max", "reappear_reacquire_max", "ms_median", "ms_p95",
