@@ -363,7 +363,7 @@ def cost(model: str, seconds: float, seed: int, reps: int, profile: bool) -> Non
         for f, t in zip(rec.frames, rec.t):
             tracker.update(f, float(t))
         prof.disable()
-        pstats.Stats(prof).sort_stats("tottime").print_stats(15)
+        pstats.Stats(prof).sort_stats("tottime").print_stats(30)
 
 
 def main() -> None:

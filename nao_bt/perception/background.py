@@ -69,12 +69,16 @@ def check_image(image: np.ndarray, name: str = "image") -> np.ndarray:
     return image
 
 
-def _to_u8(image: np.ndarray) -> np.ndarray:
+def _to_u8(image: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """A float32 image [0..255] rounded to the nearest integer (ties to even) and saturated to uint8.
 
     The same as ``np.clip(np.rint(image), 0, 255).astype(np.uint8)`` for non-negative values, five times faster.
+
+    Args:
+        image: shape (h, w, 3), float32, non-negative.
+        out: where to write it, shape (h, w, 3), uint8; None: a new array.
     """
-    return cv2.convertScaleAbs(image)
+    return cv2.convertScaleAbs(image) if out is None else cv2.convertScaleAbs(image, dst=out)
 
 
 def _median(x: np.ndarray) -> float:
@@ -143,6 +147,9 @@ class BackgroundModel:
         self._unknown = np.where(self.known, 0, 255).astype(np.uint8)
         self._complete = bool(self.known.all())  # kept up to date where ``known`` changes (_copy)
         self._count = np.zeros((h, w), np.uint8)
+        self._diff = np.empty((h, w, 3), np.uint8)  # buffers of foreground()
+        self._grey = np.empty((h, w), np.uint8)
+        self._frame = np.empty((h, w, 3), np.float32)  # buffer of learn()
         s = self.config.gain_step
         self._grid = (slice(s // 2, None, s), slice(s // 2, None, s))
         self._grid_px = np.arange(h * w).reshape(h, w)[self._grid].ravel()  # flat pixel indices of the grid
@@ -180,13 +187,17 @@ class BackgroundModel:
         Returns:
             Foreground mask, shape (h, w), uint8 (255 = foreground, 0 = background).
         """
-        d = cv2.absdiff(image, self._u8)
+        if image.shape != self._diff.shape:
+            raise ImageError(f"image: expected shape {self._diff.shape} like the background, got {image.shape}")
+        # Into buffers kept between frames: fresh large arrays cost page faults every frame.
+        d = cv2.absdiff(image, self._u8, dst=self._diff)
         t = max(int(threshold) - 1, 0)
         h, w = d.shape[:2]
         # 255 in each channel that differs by more than t; the grey of a pixel is then 0 only when none does
         # (the smallest channel weight, blue's, makes 255 into 29). Faster than inRange on three channels.
-        over = cv2.threshold(d.reshape(h, w * 3), t, 255, cv2.THRESH_BINARY)[1].reshape(h, w, 3)
-        fg = cv2.threshold(cv2.cvtColor(over, cv2.COLOR_RGB2GRAY), 0, 255, cv2.THRESH_BINARY)[1]
+        flat = d.reshape(h, w * 3)
+        cv2.threshold(flat, t, 255, cv2.THRESH_BINARY, dst=flat)
+        fg = cv2.threshold(cv2.cvtColor(d, cv2.COLOR_RGB2GRAY, dst=self._grey), 0, 255, cv2.THRESH_BINARY)[1]
         if not self._complete:
             fg = cv2.bitwise_or(fg, self._unknown)
         return fg
@@ -302,9 +313,10 @@ class BackgroundModel:
                 copy = ready if copy is None else copy | ready
                 cnt[ready] = 0
         if blend and self.rate > 0.0:
-            mask = (~keep_out & self.known & ~agent_colour).astype(np.uint8)
-            cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
-            self._u8 = _to_u8(self.image)
+            mask = (~keep_out & self.known & ~agent_colour).view(np.uint8)
+            np.copyto(self._frame, image)  # the frame in float32, in a buffer kept between blends
+            cv2.accumulateWeighted(self._frame, self.image, self.rate, mask=mask)
+            _to_u8(self.image, self._u8)
             self._samples = None
         if w and h and copy is not None and copy.any():
             self._copy(image, win, copy)
