@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from nao_bt.perception.association import AssociationConfig, DistractorTracks, TargetTrack
+from nao_bt.perception.association import AssociationConfig, DistractorTracks, TargetTrack, _min_of_others
 from nao_bt.perception.particle_filter import ParticleFilterConfig
 
 
@@ -93,3 +93,12 @@ def test_two_blobs_that_look_alike_leave_the_choice_to_motion() -> None:
     for k in range(5):
         _frame(tr, [[100.0 + 3 * k, 100.0], [220.0, 160.0]], 0.1 * k, appearance=[-0.3, -0.25])
     assert _frame(tr, [[115.0, 100.0], [220.0, 160.0]], 0.5, appearance=[-0.3, -0.35]) == 0
+
+
+def test_min_of_others_leaves_out_each_element_itself() -> None:
+    """Each element's value is the smallest of the other elements (inf for a lone one), ties included."""
+    x = np.array([3.0, 1.0, np.inf, 1.0, 7.0])
+    expected = [min(np.delete(x, i), default=np.inf) for i in range(len(x))]
+    np.testing.assert_array_equal(_min_of_others(x), expected)
+    np.testing.assert_array_equal(_min_of_others(np.array([2.0])), [np.inf])
+    np.testing.assert_array_equal(_min_of_others(np.array([5.0, 4.0, 6.0])), [4.0, 5.0, 4.0])

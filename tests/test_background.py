@@ -139,3 +139,34 @@ def test_nothing_outside_the_simulator_uses_the_empty_room_render() -> None:
     users = [p.relative_to(root).as_posix() for p in root.rglob("*.py")
              if p.relative_to(root).parts[0] != "sim" and "render_empty_ceiling" in p.read_text(encoding="utf-8")]
     assert users == []
+
+
+@pytest.mark.parametrize("threshold", [1, 25, 200])
+def test_foreground_is_a_channel_difference_of_at_least_the_threshold(room: np.ndarray, threshold: int) -> None:
+    """A pixel is foreground exactly when some channel differs from the background by the threshold or more."""
+    rng = np.random.default_rng(5)
+    frame = rng.integers(0, 256, room.shape, dtype=np.uint8)
+    model = BackgroundModel(room)
+    diff = np.abs(frame.astype(int) - room.astype(int)).max(axis=2)
+    assert np.array_equal(model.foreground(frame, threshold) > 0, diff >= threshold)
+
+
+def test_foreground_of_a_frame_is_not_changed_by_the_next_frame(room: np.ndarray) -> None:
+    """The mask returned for one frame stays as it was after the foreground of another frame is taken."""
+    model = BackgroundModel(room)
+    other = np.clip(room.astype(int) + 60, 0, 255).astype(np.uint8)
+    first = model.foreground(room, THRESHOLD).copy()
+    kept = model.foreground(room, THRESHOLD)
+    model.foreground(other, THRESHOLD)
+    assert np.array_equal(kept, first)
+
+
+def test_blending_moves_the_background_towards_the_frame_by_the_rate(room: np.ndarray) -> None:
+    """One blend at rate a moves a background value b towards the frame's f to (1 - a) b + a f, to the nearest level."""
+    model = BackgroundModel(room, rate=0.5)
+    frame = np.full(room.shape, 200, np.uint8)
+    nobody = _nobody(room.shape)
+    model.learn(frame, nobody, nobody, nobody, blend=True)
+    expected = np.rint(0.5 * room.astype(float) + 0.5 * 200.0)
+    got = model.foreground(np.clip(expected, 0, 255).astype(np.uint8), 1)
+    assert not got.any()

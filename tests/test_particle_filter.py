@@ -109,3 +109,25 @@ def test_partial_reinitialization_keeps_the_old_belief() -> None:
     f.initialize(np.array([250.0, 200.0]), fraction=0.4)
     near_new = np.linalg.norm(f.particles[:, 0:2] - (250.0, 200.0), axis=1) < 10
     assert abs(f.weights[near_new].sum() - 0.4) < 0.02
+
+
+def test_particle_distances_are_euclidean() -> None:
+    """particle_distances gives each particle's Euclidean distance to each candidate."""
+    f = _pf(3)
+    f.initialize(np.array([50.0, 60.0]))
+    z = np.array([[10.0, 20.0], [55.0, 61.0]])
+    d = f.particle_distances(z)
+    ref = np.hypot(f.particles[None, :, 0] - z[:, None, 0], f.particles[None, :, 1] - z[:, None, 1])
+    np.testing.assert_allclose(d, ref, rtol=1e-12)
+
+
+def test_shared_distances_give_the_same_likelihoods() -> None:
+    """Predictive likelihoods from precomputed particle distances equal those computed from the positions."""
+    f = _pf(4)
+    f.initialize(np.array([50.0, 60.0]))
+    z = np.array([[48.0, 58.0], [70.0, 60.0], [50.0, 90.0]])
+    d = f.particle_distances(z)
+    radius = np.array([0.0, 5.0, 0.0])
+    for sigma, r in ((6.0, 0.0), (6.0, radius), (18.0, 0.0)):
+        np.testing.assert_array_equal(f.predictive_likelihood(z, sigma, r, distances=d),
+                                      f.predictive_likelihood(z, sigma, r))
