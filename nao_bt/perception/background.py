@@ -69,6 +69,28 @@ def check_image(image: np.ndarray, name: str = "image") -> np.ndarray:
     return image
 
 
+def _to_u8(image: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """A float32 image [0..255] rounded to the nearest integer (ties to even) and saturated to uint8.
+
+    The same as ``np.clip(np.rint(image), 0, 255).astype(np.uint8)`` for non-negative values, five times faster.
+
+    Args:
+        image: shape (h, w, 3), float32, non-negative.
+        out: where to write it, shape (h, w, 3), uint8; None: a new array.
+    """
+    return cv2.convertScaleAbs(image) if out is None else cv2.convertScaleAbs(image, dst=out)
+
+
+def _median(x: np.ndarray) -> float:
+    """Median of a 1-d float32 array without NaNs, as np.median computes it (mean of the two middle values)."""
+    n = x.shape[0]
+    k = n // 2
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    p = np.partition(x, [k - 1, k])
+    return float((p[k - 1] + p[k]) / x.dtype.type(2))
+
+
 class BackgroundModel:
     """The room as the camera sees it without the agents: given, or learnt from the frames.
 
@@ -121,18 +143,23 @@ class BackgroundModel:
         if self.known.shape != (h, w):
             raise ValueError(f"background known mask: expected shape {(h, w)}, got {self.known.shape}")
         self.image = np.where(self.known[..., None], background, 0).astype(np.float32)
-        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+        self._u8 = _to_u8(self.image)
         self._unknown = np.where(self.known, 0, 255).astype(np.uint8)
+        self._complete = bool(self.known.all())  # kept up to date where ``known`` changes (_copy)
         self._count = np.zeros((h, w), np.uint8)
+        self._diff = np.empty((h, w, 3), np.uint8)  # buffers of foreground()
+        self._grey = np.empty((h, w), np.uint8)
+        self._frame = np.empty((h, w, 3), np.float32)  # buffer of learn()
         s = self.config.gain_step
         self._grid = (slice(s // 2, None, s), slice(s // 2, None, s))
+        self._grid_px = np.arange(h * w).reshape(h, w)[self._grid].ravel()  # flat pixel indices of the grid
         self.gain = np.ones(3)
         self.illumination = np.ones((h, w, 3), np.float32)
         self.relit = False
         self.waiting = 0
         self.relearned = 0
         self._count_win: tuple[slice, slice] | None = None
-        self._samples: tuple[np.ndarray, np.ndarray] | None = None
+        self._samples: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -142,7 +169,7 @@ class BackgroundModel:
     @property
     def complete(self) -> bool:
         """Whether every pixel has been seen as background."""
-        return bool(self.known.all())
+        return self._complete
 
     @property
     def calm(self) -> bool:
@@ -160,10 +187,18 @@ class BackgroundModel:
         Returns:
             Foreground mask, shape (h, w), uint8 (255 = foreground, 0 = background).
         """
-        d = cv2.absdiff(image, self._u8)
+        if image.shape != self._diff.shape:
+            raise ImageError(f"image: expected shape {self._diff.shape} like the background, got {image.shape}")
+        # Into buffers kept between frames: fresh large arrays cost page faults every frame.
+        d = cv2.absdiff(image, self._u8, dst=self._diff)
         t = max(int(threshold) - 1, 0)
-        fg = cv2.bitwise_not(cv2.inRange(d, (0, 0, 0), (t, t, t)))
-        if not self.known.all():
+        h, w = d.shape[:2]
+        # 255 in each channel that differs by more than t; the grey of a pixel is then 0 only when none does
+        # (the smallest channel weight, blue's, makes 255 into 29). Faster than inRange on three channels.
+        flat = d.reshape(h, w * 3)
+        cv2.threshold(flat, t, 255, cv2.THRESH_BINARY, dst=flat)
+        fg = cv2.threshold(cv2.cvtColor(d, cv2.COLOR_RGB2GRAY, dst=self._grey), 0, 255, cv2.THRESH_BINARY)[1]
+        if not self._complete:
             fg = cv2.bitwise_or(fg, self._unknown)
         return fg
 
@@ -181,16 +216,19 @@ class BackgroundModel:
             bg = self.image[self._grid].reshape(-1, 3)
             lo, hi = c.gain_levels
             ok = (bg >= lo) & (bg <= hi) & self.known[self._grid].reshape(-1, 1)
-            self._samples = (bg, ok)
-        bg, ok = self._samples
-        fr = image[self._grid].reshape(-1, 3).astype(np.float32)
+            both = np.flatnonzero(ok.all(axis=1))  # samples usable in every channel
+            self._samples = (bg, ok, self._grid_px[both], bg[both].sum(axis=1))
+        bg, ok, both_px, bg_sum = self._samples
+        pixels = image.reshape(-1, 3)
         gain = np.ones(3)
         # One median over the channels' sum first: under a steady light it is 1 and the rest is skipped.
-        both = ok.all(axis=1)
-        if int(np.count_nonzero(both)) >= c.gain_min_samples:
-            grey = float(np.median(fr[both].sum(axis=1) / bg[both].sum(axis=1)))
+        if both_px.size >= c.gain_min_samples:
+            # Channel sums of uint8 values are exact in float32, as the float32 sum of the three.
+            fr_sum = pixels[both_px].sum(axis=1, dtype=np.int32).astype(np.float32)
+            grey = _median(fr_sum / bg_sum)
             if abs(grey - 1.0) <= 0.5 * c.gain_tolerance:
                 return gain
+        fr = pixels[self._grid_px].astype(np.float32)
         for ch in range(3):
             m = ok[:, ch]
             if int(np.count_nonzero(m)) >= c.gain_min_samples:
@@ -214,7 +252,7 @@ class BackgroundModel:
         self.relit = True
         np.minimum(self.image * g.astype(np.float32), 255.0, out=self.image)
         self._samples = None
-        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+        self._u8 = _to_u8(self.image)
         return True
 
     def learn(self, image: np.ndarray, foreground: np.ndarray, keep_out: np.ndarray, agent_colour: np.ndarray,
@@ -254,31 +292,33 @@ class BackgroundModel:
             free = ~keep_out[win]
             unheld = free if hold is None else ~hold[win]
             known, colour, f = self.known[win], agent_colour[win], fg[win]
-            if np.count_nonzero(f & free & known) > c.relearn_share * fg.size:
+            changed = f & free & known
+            if np.count_nonzero(changed) > c.relearn_share * fg.size:
                 self._copy(image, win, free)
                 count[win] = 0
                 self.relearned += 1
                 return
-            moving = f & free & known & ~colour
+            moving = changed & ~colour
             # Agent colours no track holds wait longer; never-seen ones keep counting while an agent passes
             # over them, and are taken only once no track is near.
-            colour_wait = f & colour & (unheld | ~known)
+            colour_wait = f & colour & (unheld if self._complete else unheld | ~known)
             waiting = moving | colour_wait
             cnt = count[win]
             cnt += waiting
             cnt *= waiting
             self.waiting = int(np.count_nonzero(moving))
-            copy = ~known & free & ~colour
+            copy = None if self._complete else ~known & free & ~colour  # None: nothing to copy
             if int(cnt.max()) >= c.absorb_frames:
                 ready = (moving & (cnt >= c.absorb_frames)) | (colour_wait & unheld & (cnt >= c.absorb_colour_frames))
-                copy |= ready
+                copy = ready if copy is None else copy | ready
                 cnt[ready] = 0
         if blend and self.rate > 0.0:
-            mask = (~keep_out & self.known & ~agent_colour).astype(np.uint8)
-            cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
-            self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+            mask = (~keep_out & self.known & ~agent_colour).view(np.uint8)
+            np.copyto(self._frame, image)  # the frame in float32, in a buffer kept between blends
+            cv2.accumulateWeighted(self._frame, self.image, self.rate, mask=mask)
+            _to_u8(self.image, self._u8)
             self._samples = None
-        if w and h and copy.any():
+        if w and h and copy is not None and copy.any():
             self._copy(image, win, copy)
 
     def update(self, image: np.ndarray, keep_out: np.ndarray) -> None:
@@ -292,7 +332,7 @@ class BackgroundModel:
             return
         mask = (~keep_out & self.known).astype(np.uint8)
         cv2.accumulateWeighted(image.astype(np.float32), self.image, self.rate, mask=mask)
-        self._u8 = np.clip(np.rint(self.image), 0, 255).astype(np.uint8)
+        self._u8 = _to_u8(self.image)
         self._samples = None
 
     def _copy(self, image: np.ndarray, win: tuple[slice, slice], where: np.ndarray) -> None:
@@ -319,6 +359,7 @@ class BackgroundModel:
         self._u8[win][where] = frame[where]
         known |= where
         self._unknown[win][where] = 0
+        self._complete = bool(self.known.all())
         self._samples = None
 
     def __repr__(self) -> str:

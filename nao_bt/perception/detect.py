@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass, field
 
 import cv2
@@ -150,6 +152,15 @@ def _colour_mask(hsv: np.ndarray, band: HueBand) -> np.ndarray:
     return cv2.inRange(hsv, (band.hue_lo, band.sat_min, band.val_min), (band.hue_hi, 255, 255))
 
 
+@functools.lru_cache(maxsize=16)
+def _membership(sat_min: int, sat_full: int) -> np.ndarray:
+    """Soft colour membership of each saturation 0..255 (see _blobs), shape (256,), float64, read-only."""
+    span = float(max(sat_full - sat_min, 1))
+    w = np.minimum((np.arange(256).astype(np.float64) - sat_min + 1.0) / span, 1.0)
+    w.flags.writeable = False
+    return w
+
+
 def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[float, float],
            max_blobs: int, edge: np.ndarray, offset: tuple[int, int] = (0, 0)) -> Blobs:
     """Connected components of a colour mask with centroids weighted by soft colour membership.
@@ -166,8 +177,7 @@ def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[f
     pts = cv2.findNonZero(mask).reshape(-1, 2)
     xs, ys = pts[:, 0], pts[:, 1]
     lab = labels[ys, xs]
-    span = float(max(band.sat_full - band.sat_min, 1))
-    w = np.minimum((sat[ys, xs].astype(np.float64) - band.sat_min + 1.0) / span, 1.0)
+    w = _membership(band.sat_min, band.sat_full)[sat[ys, xs]]
     mass = np.bincount(lab, weights=w, minlength=n)[1:]
     cx = np.bincount(lab, weights=w * xs, minlength=n)[1:]
     cy = np.bincount(lab, weights=w * ys, minlength=n)[1:]
@@ -180,10 +190,13 @@ def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[f
     mass, cx, cy, count, at_edge = mass[keep], cx[keep], cy[keep], count[keep], at_edge[keep]
     purity = mass / np.maximum(count, 1.0)
     size_ok = np.where(mass <= hi, 1.0, hi / mass)
-    scores = np.clip(purity * size_ok, 0.0, 1.0)
+    scores = np.minimum(np.maximum(purity * size_ok, 0.0), 1.0)
     order = np.argsort(-mass)[:max_blobs]
-    cent = np.stack([cx / mass + (x0 + offset[0]), cy / mass + (y0 + offset[1])], axis=1)[order]
-    return Blobs(cent, mass[order], scores[order], at_edge[order])
+    mass = mass[order]
+    cent = np.empty((order.size, 2))
+    cent[:, 0] = cx[order] / mass + (x0 + offset[0])
+    cent[:, 1] = cy[order] / mass + (y0 + offset[1])
+    return Blobs(cent, mass, scores[order], at_edge[order])
 
 
 def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
@@ -198,7 +211,8 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
     used_c = np.zeros(len(cyan), bool)
     used_m = np.zeros(len(magenta), bool)
     if len(magenta) and len(cyan):
-        d = np.linalg.norm(magenta.centroids[:, None, :] - cyan.centroids[None, :, :], axis=2)
+        diff = magenta.centroids[:, None, :] - cyan.centroids[None, :, :]
+        d = np.sqrt((diff * diff).sum(axis=2))  # = np.linalg.norm(diff, axis=2)
         # Greedy: closest pairs first.
         for flat in np.argsort(d, axis=None):
             i, j = np.unravel_index(flat, d.shape)
@@ -215,8 +229,10 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
             areas.append(float(magenta.areas[i] + cyan.areas[j]))
             angles.append(float(image_angle(m[0] - c[0], m[1] - c[1])))
             seps.append(float(d[i, j]))
-            balance = min(magenta.areas[i], cyan.areas[j]) / max(magenta.areas[i], cyan.areas[j])
-            scores.append(float(np.clip(0.5 + 0.5 * balance, 0, 1) * np.sqrt(magenta.scores[i] * cyan.scores[j])))
+            ma, ca = float(magenta.areas[i]), float(cyan.areas[j])
+            balance = min(ma, ca) / max(ma, ca)
+            scores.append(min(max(0.5 + 0.5 * balance, 0.0), 1.0)
+                          * math.sqrt(float(magenta.scores[i]) * float(cyan.scores[j])))
     nan2 = np.full(2, np.nan)
     for blobs, used, is_front in ((magenta, used_m, True), (cyan, used_c, False)):
         for i in np.flatnonzero(~used):
@@ -267,6 +283,7 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
     fg = background.foreground(image, config.diff_threshold)
     bands = (config.orange, config.magenta, config.cyan)
     any_colour = None
+    hsv_full = None
     if colour_mask:
         hsv_full = cv2.cvtColor(image, cv2.COLOR_RGB2HSV)
         m = [_colour_mask(hsv_full, band) for band in bands]
@@ -278,7 +295,7 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
             any_colour = np.zeros(fg.shape, bool)
         return Detections(_empty_blobs(), _empty_blobs(), _empty_blobs(), _empty_markers(), fg > 0, any_colour)
     win = (slice(y, y + h), slice(x, x + w))
-    hsv = cv2.cvtColor(image[win], cv2.COLOR_RGB2HSV)
+    hsv = cv2.cvtColor(image[win], cv2.COLOR_RGB2HSV) if hsv_full is None else hsv_full[win]
     sat = hsv[..., 1]
     fg_win = fg[win]
     col = [_colour_mask(hsv, band) for band in bands]

@@ -40,6 +40,23 @@ class ParticleFilterConfig:
     min_mode_weight: float = 0.03  # [1]
 
 
+def _squared_distances(points: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Squared distances dx^2 + dy^2 of points (their first two columns) to positions.
+
+    The same values as ``((points[..., 0:2] - q) ** 2).sum(axis=-1)``, without numpy's reduction over a length-2 axis.
+
+    Args:
+        points: shape (n, k >= 2), [px].
+        q: positions broadcasting against (n, 2), e.g. shape (2,) or (m, 1, 2), [px].
+
+    Returns:
+        Squared distances, shape of the broadcast without its last axis, [px^2].
+    """
+    dx = points[:, 0] - q[..., 0]
+    dy = points[:, 1] - q[..., 1]
+    return dx * dx + dy * dy
+
+
 class ParticleFilter:
     """Sequential importance resampling over (x, y, vx, vy) with systematic resampling.
 
@@ -129,19 +146,33 @@ class ParticleFilter:
         self._clip()
 
     def _clip(self) -> None:
-        for j in (0, 1):
-            col = self.particles[:, j]
-            np.maximum(col, 0.0, out=col)
-            np.minimum(col, self._hi[j], out=col)
+        xy = self.particles[:, 0:2]
+        np.maximum(xy, 0.0, out=xy)
+        np.minimum(xy, self._hi, out=xy)
 
     # ------------------------------------------------------------ measurement
-    def predictive_likelihood(self, z: np.ndarray, sigma: float, radius: np.ndarray | float = 0.0) -> np.ndarray:
+    def particle_distances(self, z: np.ndarray) -> np.ndarray:
+        """Distance of every particle to each candidate position (to share between predictive_likelihood calls).
+
+        Args:
+            z: candidate positions, shape (m, 2), [px].
+
+        Returns:
+            Distances, shape (m, n_particles), [px].
+        """
+        z = np.asarray(z, float).reshape(-1, 2)
+        return np.sqrt(_squared_distances(self.particles, z[:, None, :]))
+
+    def predictive_likelihood(self, z: np.ndarray, sigma: float, radius: np.ndarray | float = 0.0,
+                              distances: np.ndarray | None = None) -> np.ndarray:
         """How well the current belief explains candidate detections (used for gating and association).
 
         Args:
             z: candidate positions, shape (m, 2), [px].
             sigma: width of the kernel around each particle, [px].
             radius: each candidate's extent, scalar or shape (m,), [px]; distances within it count as 0.
+            distances: ``particle_distances(z)`` of the current particles when already computed, shape
+                (m, n_particles), [px]; None: computed here.
 
         Returns:
             For each candidate the weighted mean of exp(-d^2 / (2 sigma^2)) over particles, shape (m,), in [0, 1].
@@ -149,8 +180,10 @@ class ParticleFilter:
         z = np.asarray(z, float).reshape(-1, 2)
         if z.shape[0] == 0 or not self.initialized:
             return np.zeros(z.shape[0])
-        d = np.sqrt(((self.particles[None, :, 0:2] - z[:, None, :]) ** 2).sum(axis=2))
-        d = np.maximum(d - np.broadcast_to(np.asarray(radius, float), (z.shape[0],))[:, None], 0.0)
+        d = self.particle_distances(z) if distances is None else distances
+        r = np.asarray(radius, float)
+        if r.any():  # a zero radius leaves the (non-negative) distances as they are
+            d = np.maximum(d - (r[:, None] if r.ndim else r), 0.0)
         return np.exp(-0.5 * (d * d) / (sigma * sigma)) @ self.weights
 
     def update(self, z: np.ndarray, sigma: float | None = None, radius: float = 0.0) -> float:
@@ -166,7 +199,7 @@ class ParticleFilter:
             The effective sample size after weighting (before resampling), [particles].
         """
         s = self.config.measurement_sigma if sigma is None else float(sigma)
-        d2 = ((self.particles[:, 0:2] - np.asarray(z, float)) ** 2).sum(axis=1)
+        d2 = _squared_distances(self.particles, np.asarray(z, float))
         if radius > 0.0:
             d2 = np.maximum(np.sqrt(d2) - radius, 0.0) ** 2
         logw = np.log(np.maximum(self.weights, 1e-300)) - 0.5 * d2 / (s * s)
@@ -221,7 +254,7 @@ class ParticleFilter:
         p = self.particles[:, 0:2]
         w = self.weights.copy()
         mean = w @ p
-        if np.sqrt(w @ ((p - mean) ** 2).sum(axis=1)) <= 0.4 * c.mode_radius:
+        if np.sqrt(w @ _squared_distances(p, mean)) <= 0.4 * c.mode_radius:
             return mean[None, :], np.ones(1)  # one tight cloud: a single mode at its mean
         r2 = c.mode_radius**2
         cell = 4.0
@@ -236,11 +269,11 @@ class ParticleFilter:
             best = int(np.argmax(hist))
             centre = np.array([(best % nx + 0.5) * cell, (best // nx + 0.5) * cell])
             for _step in range(2):
-                near = free & (((p - centre) ** 2).sum(axis=1) <= r2)
+                near = free & (_squared_distances(p, centre) <= r2)
                 if not near.any():
                     break
                 centre = w[near] @ p[near] / w[near].sum()
-            near = free & (((p - centre) ** 2).sum(axis=1) <= r2)
+            near = free & (_squared_distances(p, centre) <= r2)
             if not near.any():
                 break
             centres.append(centre)
