@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import signal
 import argparse
+import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from typing import NoReturn
@@ -49,5 +50,10 @@ def run_main(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | 
     except KeyboardInterrupt as exc:  # Ctrl-C, or a StopRequested of SIGTERM/SIGHUP (nao_bt.cli.signals)
         print("interrupted", file=sys.stderr)
         return 128 + int(getattr(exc, "signum", signal.SIGINT))
+    except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): stop quietly, as cat does
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # the interpreter's final flush must not fail again
+        os.close(devnull)
+        return 128 + int(signal.SIGPIPE)
     finally:
         argparse.ArgumentParser.error = saved  # type: ignore[method-assign]
