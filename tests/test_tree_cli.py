@@ -13,7 +13,8 @@ from nao_bt.cli.common import run_main
 from nao_bt.cli.tree import dot_text, main
 from nao_bt.paths import TREES_DIR
 
-TREE_FILES = sorted(TREES_DIR.glob("*.xml"))
+#: The tree files (trees/nodes_model.xml is the Groot2 palette, no tree: tests/test_groot.py).
+TREE_FILES = sorted(p for p in TREES_DIR.glob("*.xml") if p.name != "nodes_model.xml")
 GOOD = (
     '<root BTCPP_format="4"><BehaviorTree ID="Main">'
     '<Sequence name="top"><Wait seconds="1"/></Sequence></BehaviorTree></root>'
