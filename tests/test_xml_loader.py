@@ -522,3 +522,11 @@ def test_subtree_fan_out_is_counted_before_building(tmp_path):
                    for i in range(6)) + '<BehaviorTree ID="F6"><AlwaysSuccess/></BehaviorTree>'
     msg = error_of(tmp_path, body, head='<root BTCPP_format="4" main_tree_to_execute="F0">')
     assert "expands to more than" in msg
+
+
+@pytest.mark.parametrize("tid", ["Explore", "Sequence", "Trial", "SubTree"])
+def test_tree_id_that_is_a_node_name_is_refused(tmp_path, tid):
+    """A BehaviorTree whose ID is a node type's name is refused, as BehaviorTree.CPP does, naming file and line."""
+    body = f'\n<BehaviorTree ID="{tid}"><StandStill/></BehaviorTree>'
+    msg = error_of(tmp_path, body, head=f'<root BTCPP_format="4" main_tree_to_execute="{tid}">')
+    assert msg.startswith(f"{tmp_path / 't.xml'}:3:") and "name of a node type" in msg

@@ -4,11 +4,11 @@
      along the map's connections), look around again, until every neuron was seen. Meanwhile
      LearnAppearance stores a head-camera view every 20 deg of turn or 0.25 m of walk at the neuron the
      robot looks at, 40 px ahead (assign="robot" is the paper's: at the robot's own neuron). -->
-<root BTCPP_format="4" main_tree_to_execute="Explore">
+<root BTCPP_format="4" main_tree_to_execute="ExploreForViews">
   <include path="common.xml"/>
   <include path="learn_map.xml"/>
 
-  <BehaviorTree ID="Explore">
+  <BehaviorTree ID="ExploreForViews">
     <Sequence name="Explore">
       <SubTree ID="EnsureMap"/>
       <Phase label="explore"/>

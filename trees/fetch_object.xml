@@ -11,7 +11,7 @@
 
   <BehaviorTree ID="FetchObjectTask">
     <Sequence name="FetchObjectTask">
-      <SubTree ID="Explore"/>
+      <SubTree ID="ExploreForViews"/>
       <Phase label="fetch_object"/>
       <SubTree ID="FetchObject"/>
     </Sequence>

@@ -8,7 +8,7 @@
 
   <BehaviorTree ID="FindObjectTask">
     <Sequence name="FindObjectTask">
-      <SubTree ID="Explore"/>
+      <SubTree ID="ExploreForViews"/>
       <Phase label="find_object"/>
       <SubTree ID="FindObject"/>
     </Sequence>

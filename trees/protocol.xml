@@ -14,7 +14,7 @@
     <Sequence name="Protocol">
       <SubTree ID="EnsureMap"/>
       <ForceSuccess>
-        <SubTree ID="Explore"/>
+        <SubTree ID="ExploreForViews"/>
       </ForceSuccess>
       <Phase label="go_to_person"/>
       <SubTree ID="GoToPersonTrials" trials="20"/>

@@ -273,6 +273,12 @@ class _Checker:
             for a in child.attrs:
                 if a not in ("ID", "_description"):
                     raise self.error(child, f"BehaviorTree ID={tid!r}", f"unknown attribute {a!r}")
+            if tid in self.nodes or tid == "SubTree":
+                # BehaviorTree.CPP's rule: "The attribute [ID] of tag <BehaviorTree> must not use the name of a
+                # registered Node" (a <Tag/> would be ambiguous between the node and the SubTree)
+                raise self.error(child, f"BehaviorTree ID={tid!r}",
+                                 f"a tree ID may not be the name of a node type ({tid!r} is one); "
+                                 "BehaviorTree.CPP refuses it too: rename the tree")
             if tid in trees:
                 first = trees[tid]
                 raise self.error(
