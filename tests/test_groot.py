@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
 
 from nao_bt.bt.nodes import NODES
 from nao_bt.bt.registry import BlackboardRef, NodeRegistry
+from nao_bt.bt.xml_loader import load_document
 from nao_bt.cli.common import run_main
 from nao_bt.cli.tree import BTCPP_BUILTINS, main, nodes_model_xml
 from nao_bt.paths import TREES_DIR
 
 SHIPPED_MODEL = TREES_DIR / "nodes_model.xml"
+TREE_FILES = sorted(p for p in TREES_DIR.glob("*.xml") if p != SHIPPED_MODEL)
 KIND_TAGS = {"action": "Action", "condition": "Condition", "control": "Control", "decorator": "Decorator"}
 DIRECTION_TAGS = {"input": "input_port", "output": "output_port", "inout": "inout_port"}
 
@@ -74,3 +79,48 @@ def test_tree_command_accepts_the_palette_file(capsys):
     """python -m nao_bt.tree on trees/nodes_model.xml reports a palette and exits 0 (no tree to load)."""
     assert run_main(main, [str(SHIPPED_MODEL)]) == 0
     assert "palette" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("path", TREE_FILES, ids=lambda p: p.name)
+def test_every_shipped_tree_includes_the_palette(path):
+    """Every shipped tree file includes trees/nodes_model.xml, so Groot2 shows it with nao_bt's node types."""
+    root = ET.parse(path).getroot()
+    assert any(el.tag == "include" and el.get("path") == "nodes_model.xml" for el in root), path.name
+
+
+def _strip_our_attributes(src: Path, dst: Path, ours: set[str]) -> None:
+    """Copy a tree file, leaving out the attributes (ports) of nao_bt's own node types: the bindings cannot declare them."""
+    tree = ET.parse(src)
+    for el in tree.iter():
+        name = el.get("ID") if el.tag in ("Action", "Condition", "Control", "Decorator") else el.tag
+        if name in ours:
+            for a in [a for a in el.attrib if a not in ("name", "ID")]:
+                del el.attrib[a]
+    tree.write(dst, encoding="utf-8", xml_declaration=True)
+
+
+def test_behaviortree_cpp_builds_every_shipped_tree(tmp_path):
+    """BehaviorTree.CPP v4 itself (behaviortreepy) builds every BehaviorTree of every shipped file, includes resolved."""
+    bt = pytest.importorskip("behaviortreepy", reason="BehaviorTree.CPP's Python bindings (pip install behaviortreepy) "
+                                                      "are not installed")
+    kinds = {s.name: s.kind for s in NodeRegistry(NODES).specs() if s.name not in BTCPP_BUILTINS}
+    for src in sorted(TREES_DIR.glob("*.xml")):
+        _strip_our_attributes(src, tmp_path / src.name, set(kinds))
+
+    def tick(node: object) -> object:
+        return bt.NodeStatus.SUCCESS
+
+    built = []
+    for path in TREE_FILES:
+        for tree_id in load_document(path).trees:
+            factory = bt.BehaviorTreeFactory()
+            for name, kind in kinds.items():
+                register = {"action": factory.register_simple_action, "condition": factory.register_simple_condition,
+                            "decorator": factory.register_simple_decorator}[kind]
+                register(name, tick)
+            wrapper = tmp_path / f"_main_{tree_id}.xml"
+            wrapper.write_text(f'<root BTCPP_format="4" main_tree_to_execute="{tree_id}">'
+                               f'<include path="{path.name}"/></root>', encoding="utf-8")
+            factory.create_tree_from_file(str(wrapper))  # raises RuntimeError naming BT.CPP's rule if refused
+            built.append((path.name, tree_id))
+    assert {name for name, _ in built} == {p.name for p in TREE_FILES}

@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Building blocks shared by the task trees (included with <include path="common.xml"/>). -->
 <root BTCPP_format="4">
+  <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
 
   <!-- The reactive arbitration: the sonar reflex is evaluated first on every tick; on the tick it
        fires, the ReactiveFallback stops (terminates) the running navigation; once the way is

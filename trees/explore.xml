@@ -5,6 +5,7 @@
      LearnAppearance stores a head-camera view every 20 deg of turn or 0.25 m of walk at the neuron the
      robot looks at, 40 px ahead (assign="robot" is the paper's: at the robot's own neuron). -->
 <root BTCPP_format="4" main_tree_to_execute="ExploreForViews">
+  <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
   <include path="common.xml"/>
   <include path="learn_map.xml"/>
 

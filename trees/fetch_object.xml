@@ -5,6 +5,7 @@
      query's keypoints are in view, walks at them and closes in once the sonar sees the support
      just ahead. A failed grasp tries the approach once more (closing in again). -->
 <root BTCPP_format="4" main_tree_to_execute="FetchObjectTask">
+  <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
   <include path="common.xml"/>
   <include path="explore.xml"/>
   <include path="go_to_person.xml"/>

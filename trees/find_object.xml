@@ -3,6 +3,7 @@
      (Eq. 28) and the robot walks there. The query is /nao/query (the run loop puts the features of
      __query-image there); FindAllObjects takes the queries of /nao/queries one after another. -->
 <root BTCPP_format="4" main_tree_to_execute="FindObjectTask">
+  <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
   <include path="common.xml"/>
   <include path="explore.xml"/>
 

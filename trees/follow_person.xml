@@ -8,6 +8,7 @@
      the map) at the walk engine's full turn rate, backing out from anything nearer than the person; when it
      cannot (person or robot not tracked, no node in view) NavigateDNF re-plans every tick (Eqs. 27, 34). -->
 <root BTCPP_format="4" main_tree_to_execute="FollowPersonTask">
+  <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
   <include path="common.xml"/>
   <include path="learn_map.xml"/>
 

@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Navigate to the person (Section 6.2): the person target is refreshed every tick. -->
 <root BTCPP_format="4" main_tree_to_execute="GoToPersonTask">
+  <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
   <include path="common.xml"/>
   <include path="learn_map.xml"/>
 

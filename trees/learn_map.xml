@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Learn the sensorimotor map by watching the person walk, until the map stops growing (Section 6.1). -->
 <root BTCPP_format="4" main_tree_to_execute="LearnMap">
+  <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
 
   <BehaviorTree ID="LearnMap">
     <Sequence name="LearnMap">

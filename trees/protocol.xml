@@ -4,6 +4,7 @@
      each object from a photo of it (6.3), and repeat the narrow-path trial from the same start
      while the map adapts (6.4). Each phase after learning may fail without stopping the protocol. -->
 <root BTCPP_format="4" main_tree_to_execute="Protocol">
+  <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
   <include path="common.xml"/>
   <include path="learn_map.xml"/>
   <include path="explore.xml"/>
