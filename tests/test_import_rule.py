@@ -11,7 +11,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1] / "nao_bt"
 MIND = ("model", "perception", "bt")
 FORBIDDEN = ("pybullet", "pybullet_data", "pybullet_utils", "nao_bt.sim")
-MODEL_ALLOWED = ("numpy", "scipy", "nao_bt.errors", "nao_bt.conventions", "nao_bt.io", "nao_bt.limits", "nao_bt.model")
+MODEL_ALLOWED = ("numpy", "scipy", "nao_bt.errors", "nao_bt.conventions", "nao_bt.io", "nao_bt.lazy", "nao_bt.limits", "nao_bt.model")
 
 
 def _package_of(path: Path) -> str:

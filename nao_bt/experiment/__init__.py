@@ -9,7 +9,7 @@ from nao_bt.experiment.metrics import TrialResult, path_length, score_trial, sof
 from nao_bt.experiment.pacing import Pacer
 from nao_bt.experiment.protocol import EXTRA_PHASES, PHASES, Protocol, ProtocolResult, tree_path
 from nao_bt.experiment.run_config import run_config
-from nao_bt.experiment.session import TRAJECTORY_COLUMNS, RunLog, Session, ceiling_calibration, image_angle_to_yaw
+from nao_bt.experiment.session import TRAJECTORY_COLUMNS, RunLog, Session, ceiling_calibration
 from nao_bt.experiment.summary import summarize
 from nao_bt.experiment.trial_scoring import (
     GOAL_SUCCESS_M,
@@ -40,7 +40,6 @@ __all__ = [
     "drive_oracle",
     "fetch_stages",
     "follow_figures",
-    "image_angle_to_yaw",
     "leading_config",
     "map_coverage",
     "open_spot",

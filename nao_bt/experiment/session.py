@@ -33,12 +33,10 @@ def ceiling_calibration(world: World) -> CeilingCalibration:
     """The ceiling camera's calibration as an installer would measure it once (model, focal, centre, height).
 
     This is knowledge about the sensor, not about the agents: it lets the tracker move the shirt and the
-    head marker, seen at different heights, to the pixel of the floor point below them.
+    head marker, seen at different heights, to the pixel of the floor point below them. The simulated
+    camera's own projection is that calibration.
     """
-    cam = world.ceiling
-    centre = cam.floor_to_pixel(np.zeros((1, 2)))[0]
-    return CeilingCalibration(model=cam.config.model, focal=float(cam.focal),
-                              centre=(float(centre[0]), float(centre[1])), height=float(cam.config.height))
+    return world.ceiling.camera_model
 
 
 @dataclass

@@ -5,8 +5,7 @@ Importing the package is cheap: each name is imported from its module on first u
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from nao_bt.lazy import lazy_exports
 
 #: Public name -> the module that defines it.
 _LAZY: dict[str, str] = {
@@ -21,16 +20,5 @@ _LAZY: dict[str, str] = {
     "load_query_image": "nao_bt.perception.features",
 }
 
-__all__ = ["BackgroundConfig", "BackgroundModel", "CeilingCalibration", "CeilingTracker", "TrackerConfig", "TrackEstimate", "FeatureConfig", "FeatureExtractor", "load_query_image"]
-
-
-def __getattr__(name: str) -> Any:
-    """Import a public name from its module on first use (OpenCV and scipy load only then)."""
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    """The module's names and the public names (for completion)."""
-    return sorted(list(globals()) + __all__)
+__all__ = list(_LAZY)
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY)

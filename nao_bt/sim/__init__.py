@@ -5,8 +5,7 @@ Importing the package is cheap: each name is imported from its module on first u
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from nao_bt.lazy import lazy_exports
 
 #: Public name -> the module that defines it.
 _LAZY: dict[str, str] = {
@@ -19,16 +18,5 @@ _LAZY: dict[str, str] = {
     "OccupancyGrid": "nao_bt.sim.occupancy",
 }
 
-__all__ = ["World", "GroundTruth", "WorldConfig", "load_world", "CeilingCamera", "HeadCamera", "OccupancyGrid"]
-
-
-def __getattr__(name: str) -> Any:
-    """Import a public name from its module on first use (PyBullet loads only then)."""
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    """The module's names and the public names (for completion)."""
-    return sorted(list(globals()) + __all__)
+__all__ = list(_LAZY)
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY)
