@@ -25,6 +25,7 @@ import psutil
 
 from nao_bt.experiment.protocol import Protocol, ProtocolConfig
 from nao_bt.experiment.session import Session
+from nao_bt.experiment.sweep.tables import wilson
 from nao_bt.model.config import MapConfig
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 from nao_bt.sim.loader import load_world
@@ -65,16 +66,6 @@ def map_finite(smap: SensorimotorMap) -> dict[str, bool]:
     arrays = {"positions": g.pos[:m], "habituation": g.h[:m], "weights": g.edge_c[:e],
               "action_fwd": g.w_fwd[:e], "action_bwd": g.w_bwd[:e]}
     return {k: bool(np.all(np.isfinite(v))) for k, v in arrays.items()}
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a rate k/n, [1] (nan, nan for n = 0)."""
-    if n == 0:
-        return math.nan, math.nan
-    p = k / n
-    c = (p + z * z / (2 * n)) / (1 + z * z / n)
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, c - h), min(1.0, c + h)
 
 
 def rss_mb() -> float:

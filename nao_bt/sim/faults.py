@@ -41,7 +41,6 @@ class FaultSchedule:
     Attributes:
         faults: the faults, in the order given.
         events: events not yet drained.
-        log: every event so far (also the drained ones).
     """
 
     def __init__(self, faults: Sequence[FaultConfig], rng: np.random.Generator) -> None:
@@ -51,7 +50,6 @@ class FaultSchedule:
         """
         self.faults = tuple(faults)
         self.events: list[dict[str, Any]] = []
-        self.log: list[dict[str, Any]] = []
         self._rng = rng
         self._state = ["pending"] * len(self.faults)
         self._stuck: dict[int, np.ndarray] = {}
@@ -97,7 +95,6 @@ class FaultSchedule:
     def _event(self, t: float, name: str, i: int, f: FaultConfig, **data: Any) -> None:
         ev = {"t": round(float(t), 4), "leaf": "world", "event": name, "kind": f.kind, "fault": i, **data}
         self.events.append(ev)
-        self.log.append(ev)
 
     def _begin(self, world: Any, i: int, f: FaultConfig, obs: Observation) -> None:
         self._state[i] = "active"
