@@ -1,12 +1,12 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Follow the walking person for two minutes: the target moves and is reset every tick (SetTargetPerson
-     under ReactiveSequence). The robot stands still while close enough (PersonNear: 0.75 m on the floor from
-     the ceiling estimates, then until the person is 0.9 m away; or the sonars see the person just ahead
-     within 0.8 m): the stop comes before the sonar reflex (0.52-0.63 m from the person's centre), so the
-     robot does not back away. Otherwise the reflex first, then SteerToPerson walks straight at the person
-     (or at the map node with the most reward, Eqs. 29-33, that is in plain view when the straight line leaves
-     the map) at the walk engine's full turn rate, backing out from anything nearer than the person; when it
-     cannot (person or robot not tracked, no node in view) NavigateDNF re-plans every tick (Eqs. 27, 34). -->
+<!-- Follow the walking person (Section 6.2, the paper's following): the person's position is the target,
+     set again on every tick (SetTargetPerson under ReactiveSequence), so the reward spreads from where the
+     person is now and NavigateDNF re-plans on every tick (Eqs. 27, 29-34, 14, 21-26); the sonar reflex
+     (Eqs. 35-39) pre-empts it. When the robot is close the navigation is achieved and it stands still
+     (PersonNear: 0.75 m on the floor from the ceiling estimates, then until the person is 0.9 m away; or the
+     sonars see the person just ahead within 0.8 m), before the reflex would back it away from the person
+     (0.52-0.63 m from the person's centre). No other controller: follow_person_steer.xml is our engineering
+     version with SteerToPerson. -->
 <root BTCPP_format="4" main_tree_to_execute="FollowPersonTask">
   <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
   <include path="common.xml"/>
@@ -34,17 +34,7 @@
                 </ReactiveFallback>
                 <StandStill/>
               </ReactiveSequence>
-              <ReactiveFallback name="ReflexOverFollowing">
-                <SonarReflex/>
-                <SteerToPerson max_distance_m="8.0" corridor_px="6" backout_speed="1.0" handover_seconds="1.5"/>
-                <!-- the shipped-tree rule: every NavigateDNF sits right after a SonarReflex. This one is
-                     ticked only on ticks the first found clear (same sonar), so it never fires; adapt off
-                     so Eq. 39 does not run twice a tick. -->
-                <ReactiveFallback name="ReflexOverNavigation">
-                  <SonarReflex adapt="false"/>
-                  <NavigateDNF goal_distance="0"/>
-                </ReactiveFallback>
-              </ReactiveFallback>
+              <SubTree ID="SafeNavigation" goal_px="0"/>
             </ReactiveFallback>
           </ReactiveSequence>
         </Timeout>

@@ -24,8 +24,8 @@ from nao_bt.errors import ConfigError
 from nao_bt.io import OutputLock, atomic_write_text, make_stage, remove_stale
 from nao_bt.stop import StopFlag
 
-TASKS: tuple[str, ...] = ("protocol", "learn_map", "explore", "go_to_person", "follow_person", "find_object",
-                          "fetch_object", "narrow_path")
+TASKS: tuple[str, ...] = ("protocol", "learn_map", "explore", "go_to_person", "follow_person", "follow_person_steer",
+                          "find_object", "fetch_object", "narrow_path")
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
@@ -46,31 +46,30 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--fast", action="store_true", help="with --viz: run as fast as possible")
     ap.add_argument("--quick", action="store_true", help="short protocol (fewer and shorter trials)")
     ap.add_argument("--person-trials", type=int, default=None, help="go_to_person trials (default 5)")
-    ap.add_argument("--time", type=float, default=None, help="time budget of a single task, [s] simulated")
+    ap.add_argument("--time", type=float, default=None,
+                    help="time budget of a single task, [s] simulated: of learn_map, explore or a tree file, of "
+                         "each trial of go_to_person, find_object or narrow_path, of each fetch, of a follow phase")
+    ap.add_argument("--model", default=None, metavar="PRESET",
+                    help="the model's configuration: paper (every equation and value as printed), tuned (our "
+                         "departures, the default for a map learned in the run) or a YAML file of MapConfig "
+                         "sections; with --map it replaces the loaded map's configuration (its learned state is "
+                         "kept); without --model a loaded map keeps its own")
     ap.add_argument("--model-override", default=None, metavar="JSON",
-                    help='MapConfig fields to change for a map learned in this run, as sections of fields, '
-                         'e.g. \'{"planning": {"discount": 0.8}}\' (used by python -m nao_bt.sweep)')
+                    help='MapConfig fields to change on top of --model (or of a loaded map\'s own configuration), '
+                         'as sections of fields, e.g. \'{"planning": {"discount": 0.8}}\' (used by python -m '
+                         'nao_bt.sweep)')
     ap.add_argument("--fault", action="append", default=[], metavar="SPEC",
                     help="inject a fault, e.g. camera_dropout:at=30,duration=2 (repeatable; kinds and keys as in a "
                          "world file's faults: list, worlds/README.md)")
     return ap.parse_args(argv)
 
 
-def model_override(text: str | None) -> tuple[Any, dict[str, Any] | None]:
-    """The MapConfig of --model-override JSON (None: the defaults) and the parsed overrides (None without it)."""
-    if text is None:
-        return None, None
-    from nao_bt.model.config import MapConfig
-
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ConfigError(f"--model-override: not valid JSON ({exc})") from None
-    return MapConfig.from_dict(data, where="--model-override"), data
-
-
 def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
-    """Validate every input before anything runs or is written (bad input: NaoBtError)."""
+    """Validate every input before anything runs or is written (bad input: NaoBtError).
+
+    Returns:
+        (world config, loaded map or None, query image or None, ModelChoice).
+    """
     from nao_bt.experiment.protocol import tree_path
     from nao_bt.sim.loader import load_world
 
@@ -112,10 +111,12 @@ def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
         raise ConfigError(f"--person-trials: expected a positive integer, got {args.person_trials}")
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
         raise ConfigError(f"--time: expected a positive number of seconds, got {args.time}")
-    map_cfg, _ = model_override(args.model_override)
-    if map_cfg is not None and smap is not None:
-        raise ConfigError("--model-override: a map loaded with --map keeps its own configuration; give one of the two")
-    return world_cfg, smap, query, map_cfg
+    from nao_bt.experiment.model_choice import choose_model, with_config
+
+    choice = choose_model(args.model, args.model_override, None if smap is None else smap.config)
+    if smap is not None and choice.replaces_map:
+        smap = with_config(smap, choice.config)
+    return world_cfg, smap, query, choice
 
 
 class Progress:
@@ -165,7 +166,8 @@ def _command_line(args: argparse.Namespace) -> dict[str, Any]:
     """The command-line values that shape a run (for metrics.json's config; --out and the viewer's are left out)."""
     return {"task": args.task, "seed": args.seed, "quick": args.quick, "person_trials": args.person_trials,
             "time": args.time, "map": args.map, "query_image": args.query_image, "realtime": args.realtime,
-            "viz": args.viz, "fast": args.fast, "model_override": model_override(args.model_override)[1],
+            "viz": args.viz, "fast": args.fast, "model": args.model,
+            "model_override": None if args.model_override is None else json.loads(args.model_override),
             "fault": list(args.fault)}
 
 
@@ -183,9 +185,10 @@ def _summary_table(metrics: dict[str, Any]) -> str:
     if m:
         lines.append(f"map: {m.get('neurons')} neurons, {m.get('edges')} edges, "
                      f"coverage {100 * m.get('coverage', 0):.0f}% of the free floor after {m.get('watch_time_s')} s")
-    f = metrics.get("follow", {})
-    if f:
-        lines.append(f"follow_person: mean distance {f.get('mean_distance_m', math.nan):.2f} m")
+    for key, name in (("follow", "follow_person (paper)"), ("follow_steer", "follow_person_steer (ours)")):
+        f = metrics.get(key, {})
+        if f:
+            lines.append(f"{name}: mean distance {f.get('mean_distance_m', math.nan):.2f} m")
     return "\n".join(lines)
 
 
@@ -325,13 +328,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = parse_args(argv)
     with interrupting():  # a signal while checking the inputs ends the command at once; nothing was created
-        world_cfg, smap, query, map_cfg = _check_inputs(args)
+        world_cfg, smap, query, choice = _check_inputs(args)
     stop = StopFlag()
     with deferred_stop(stop):
-        return _main(args, world_cfg, smap, query, map_cfg, stop)
+        return _main(args, world_cfg, smap, query, choice, stop)
 
 
-def _main(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, map_cfg: Any, stop: StopFlag) -> int:
+def _main(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, choice: Any, stop: StopFlag) -> int:
     """Build the world, stage, run and finish (signals already deferred to ``stop``); returns the exit code."""
     from nao_bt.sim.world import World
 
@@ -346,12 +349,12 @@ def _main(args: argparse.Namespace, world_cfg: Any, smap: Any, query: Any, map_c
         world.close()
         raise
     try:
-        return _run(args, world, smap, query, map_cfg, out, stage, stop, wall0)
+        return _run(args, world, smap, query, choice, out, stage, stop, wall0)
     finally:
         lock.release()
 
 
-def _run(args: argparse.Namespace, world: Any, smap: Any, query: Any, map_cfg: Any, out: Path, stage: Path,
+def _run(args: argparse.Namespace, world: Any, smap: Any, query: Any, choice: Any, out: Path, stage: Path,
          stop: StopFlag, wall0: float) -> int:
     """Run into ``stage`` and move the results to ``out`` (see _finish); returns the exit code."""
     from nao_bt.experiment.protocol import Protocol, ProtocolConfig
@@ -377,7 +380,7 @@ def _run(args: argparse.Namespace, world: Any, smap: Any, query: Any, map_cfg: A
                           realtime=args.realtime or (args.viz and not args.fast))
         session.stop = stop  # a signal ends the run at the next tick boundary, like Ctrl-C
         progress = Progress()
-        protocol = Protocol(session, pcfg, on_tick=progress, map_config=map_cfg)
+        protocol = Protocol(session, pcfg, on_tick=progress, map_config=choice.config)
         complete = True
         try:
             if args.task == "protocol":
@@ -393,9 +396,10 @@ def _run(args: argparse.Namespace, world: Any, smap: Any, query: Any, map_cfg: A
         metrics = {
             "world": str(args.world), "task": args.task, "seed": args.seed, "complete": complete,
             "sim_time_s": round(world.t, 3),
-            "map": protocol.result.map, "follow": protocol.result.follow, "extra": protocol.result.extra,
+            "map": protocol.result.map, "follow": protocol.result.follow,
+            "follow_steer": protocol.result.follow_steer, "extra": protocol.result.extra,
             "trials": [t.to_dict() for t in protocol.result.trials],
-            "config": run_config(session, protocol, _command_line(args), args.world),
+            "config": run_config(session, protocol, _command_line(args), args.world, model_preset=choice.label),
             "pacing": {"realtime": session.realtime, "period_s": session.pacer.period,
                        "ticks": session.pacer.ticks, "late_ticks": session.pacer.late},
         }

@@ -16,7 +16,7 @@ class ProtocolConfig:
         object_trials: find_object trials per object.
         narrow_trials: trials of the narrow-path experiment (the paper's Figure 8: 3).
         trial_time: time budget of one navigation trial, [s].
-        follow_time: duration of follow_person, [s].
+        follow_time: duration of each follow phase (follow_person, follow_person_steer), [s].
         fetch_time: time budget of one fetch_object trial (find, grasp, carry), [s].
         follow_lead: True: during follow_person the person leads at a pace the robot can follow
             (follow_speed_min..follow_speed_max, pausing follow_pause_min..follow_pause_max after a leg

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -81,20 +82,65 @@ def settle(session: Session, seconds: float = 1.0) -> None:
         session.tick(command=STOP, record=False)
 
 
-def drive_oracle(session: Session, goal: np.ndarray, max_time: float, success_m: float) -> float:
-    """Drive along the robot-feasible shortest path with ground truth (the paper's 'manual control').
+@dataclass(frozen=True)
+class DriveLimits:
+    """The largest commands the oracle drive sends (fractions of the full moveToward command).
+
+    Attributes:
+        forward: largest forward command, moveToward x, [1] (conventions.MOVE_TOWARD_FULL_SPEED at 1).
+        turn: largest turn command either way, moveToward theta, [1]
+            (conventions.MOVE_TOWARD_FULL_TURN_RATE at 1).
+    """
+
+    forward: float = 1.0  # [1]
+    turn: float = 1.0  # [1]
+
+
+#: The walk engine's full range: the unconstrained oracle (0.1 m/s, 0.6 rad/s).
+WALK_ENGINE_LIMITS: DriveLimits = DriveLimits()
+
+
+def robot_limits(config: Any) -> DriveLimits:
+    """The robot's own limits under a MapConfig: NavigateDNF's forward speed and its controllers' fastest turn.
+
+    The forward command is NavigateDNF's ``speed`` port default (the shipped trees keep it); the
+    turn is the larger of Eq. 26's c_o (NavigateDNF, also its on-the-spot turn) and Eq. 36's c_o
+    (the reflex), so the oracle turns no faster than the robot ever does (0.3 x 0.6 = 0.18 rad/s
+    with the tuned values).
 
     Args:
-        session: the run loop (ticked without a tree; every tick is recorded with phase "oracle").
+        config: the MapConfig the robot's map uses (its dnf and obstacle sections).
+    """
+    from nao_bt.bt.leaves.navigate import NavigateDNF
+    from nao_bt.bt.registry import node_spec
+
+    speed = node_spec(NavigateDNF).port("speed")
+    assert speed is not None
+    return DriveLimits(forward=float(speed.default), turn=max(float(config.dnf.c_o), float(config.obstacle.c_o)))
+
+
+def drive_oracle(session: Session, goal: np.ndarray, max_time: float, success_m: float,
+                 limits: DriveLimits = WALK_ENGINE_LIMITS, phase: str = "oracle") -> float:
+    """Drive along the robot-feasible shortest path with ground truth (the paper's 'manual control').
+
+    The drive turns on the spot while the next waypoint lies more than 0.8 rad off the heading,
+    else walks at ``limits.forward`` x cos(bearing error) and turns at 2 x the error, each
+    clipped to ``limits``.
+
+    Args:
+        session: the run loop (ticked without a tree; every tick is recorded with ``phase``).
         goal: goal position, shape (2,), [m].
         max_time: time budget, [s] simulated.
         success_m: stop within this distance of the goal, [m].
+        limits: the largest forward and turn commands (WALK_ENGINE_LIMITS: the walk engine's full range;
+            robot_limits: the robot's own).
+        phase: the phase label of the logged ticks.
 
     Returns:
         Time to reach the goal, [s] (nan if not reached within max_time).
     """
     world = session.world
-    session.phase = "oracle"
+    session.phase = phase
     x, y, _ = world.nao.pose()
     path = np.asarray(world.occupancy("robot").shortest_path((x, y), tuple(goal)), float)
     t0 = world.t
@@ -107,8 +153,8 @@ def drive_oracle(session: Session, goal: np.ndarray, max_time: float, success_m:
         while k < len(path) - 1 and math.hypot(path[k][0] - x, path[k][1] - y) < 0.25:
             k += 1
         err = math.remainder(math.atan2(path[k][1] - y, path[k][0] - x) - yaw, 2 * math.pi)
-        fwd = max(0.0, math.cos(err)) if abs(err) < 0.8 else 0.0
-        session.tick(command=Command(x=fwd, theta=float(np.clip(2.0 * err, -1.0, 1.0))))
+        fwd = limits.forward * max(0.0, math.cos(err)) if abs(err) < 0.8 else 0.0
+        session.tick(command=Command(x=fwd, theta=float(np.clip(2.0 * err, -limits.turn, limits.turn))))
     session.command = STOP
     return math.nan
 

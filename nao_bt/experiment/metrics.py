@@ -43,8 +43,8 @@ def soft_spl(final_distance: float, start_distance: float, shortest: float, walk
     """SoftSPL: SPL with success replaced by max(0, 1 - d_T / d_0).
 
     Args:
-        final_distance: distance to the goal at the end, d_T, [m].
-        start_distance: distance to the goal at the start, d_0, [m].
+        final_distance: distance to the success region at the end, d_T, [m].
+        start_distance: distance to the success region at the start, d_0, [m].
         shortest: shortest feasible path length, l, [m].
         walked: path walked, p, [m].
 
@@ -67,7 +67,7 @@ class TrialResult:
         soft_spl: SoftSPL, [1].
         time_to_goal: simulated time until the episode ended, [s].
         path_walked: path length walked, [m].
-        shortest_path: shortest robot-feasible path length, [m].
+        shortest_path: shortest robot-feasible path length from the start to the success region, [m].
         final_distance: distance to the goal at the end, [m].
         collisions: ticks with the robot in contact with furniture, [1].
         reflex_activations: times the sonar reflex took control, [1].
@@ -102,11 +102,17 @@ def score_trial(
 ) -> TrialResult:
     """Score one trial from the ground-truth path.
 
+    Success is the end within ``success_distance`` of the goal (unless given); SPL is S l / max(l, p);
+    SoftSPL replaces S by max(0, 1 - d_T / d_0) with d the straight-line distance to the success
+    region, max(0, |position - goal| - success_distance), so a trial that ends in the region has
+    soft success 1 (Habitat's distance to the goal region).
+
     Args:
         task: trial name.
         walked_xy: robot ground-truth positions, shape (n, 2), [m].
         goal_xy: goal position at the end of the trial, shape (2,), [m].
-        shortest: shortest robot-feasible path length from start to goal, [m].
+        shortest: shortest robot-feasible path length from the start to the success region (the free
+            points within ``success_distance`` of the goal), l, [m].
         success_distance: success radius, [m].
         duration: trial duration, [s].
         collisions: contact ticks with furniture.
@@ -126,7 +132,7 @@ def score_trial(
         task=task,
         success=ok,
         spl=spl(ok, shortest, walked),
-        soft_spl=soft_spl(dT, d0, shortest, walked),
+        soft_spl=soft_spl(max(0.0, dT - success_distance), max(0.0, d0 - success_distance), shortest, walked),
         time_to_goal=float(duration),
         path_walked=walked,
         shortest_path=float(shortest),

@@ -15,8 +15,19 @@ from py_trees.common import Status
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
+from nao_bt.conventions import MOVE_TOWARD_FULL_SPEED, MOVE_TOWARD_FULL_TURN_RATE
 from nao_bt.experiment.config import ProtocolConfig
-from nao_bt.experiment.experimenter import drive_oracle, leading_config, open_spot, random_start, settle, waiting_person
+from nao_bt.experiment.experimenter import (
+    WALK_ENGINE_LIMITS,
+    DriveLimits,
+    drive_oracle,
+    leading_config,
+    open_spot,
+    random_start,
+    robot_limits,
+    settle,
+    waiting_person,
+)
 from nao_bt.experiment.metrics import TrialResult
 from nao_bt.experiment.session import Session
 from nao_bt.experiment.trial_scoring import (
@@ -44,8 +55,14 @@ START_MIN_CLEARANCE_M: float = 0.45
 OBJECT_APPROACH_TIME_S: float = 60.0
 #: Tasks run by a Protocol method of the same name that the default protocol leaves out.
 EXTRA_PHASES: tuple[str, ...] = ("fetch_object",)
+#: The ProtocolConfig field that run_task's max_time (nao_bt.run --time) sets for a phase run alone.
+PHASE_TIME_FIELD: dict[str, str] = {"learn_map": "learn_time", "explore": "explore_time", "go_to_person": "trial_time",
+                                    "find_object": "trial_time", "narrow_path": "trial_time",
+                                    "fetch_object": "fetch_time", "follow_person": "follow_time",
+                                    "follow_person_steer": "follow_time"}
 #: Phases of the default protocol, in order.
-PHASES: tuple[str, ...] = ("learn_map", "explore", "go_to_person", "find_object", "narrow_path", "follow_person")
+PHASES: tuple[str, ...] = ("learn_map", "explore", "go_to_person", "find_object", "narrow_path", "follow_person",
+                           "follow_person_steer")
 
 
 @dataclass
@@ -55,7 +72,9 @@ class ProtocolResult:
     Attributes:
         map: map-learning figures (neurons, edges, coverage, time).
         trials: every scored navigation trial.
-        follow: follow_person figures (mean and max distance).
+        follow: follow_person figures (the paper's DNF-only following, trees/follow_person.xml).
+        follow_steer: follow_person_steer figures (our following with SteerToPerson,
+            trees/follow_person_steer.xml).
         extra: anything else per phase (object target-node errors, oracle times).
         interrupted: True if Ctrl-C stopped the run.
     """
@@ -63,6 +82,7 @@ class ProtocolResult:
     map: dict[str, Any] = field(default_factory=dict)
     trials: list[TrialResult] = field(default_factory=list)
     follow: dict[str, Any] = field(default_factory=dict)
+    follow_steer: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)
     interrupted: bool = False
 
@@ -201,6 +221,8 @@ class Protocol:
     def find_object(self) -> None:
         """Show a photo of each object from a new viewpoint; the robot finds and approaches it (Figure 6B).
 
+        A map without appearance is explored first (explore), as in the protocol.
+
         Per trial: a photo (World.render_object_photo, 0.5-1.0 m away, -40..40 deg off the object's
         front), the robot placed at a random start at least min_start_distance from the object, the
         target cleared, then trees/find_object.xml's FindObject (SetTargetObject, Approach) for at
@@ -209,6 +231,8 @@ class Protocol:
         itself does not count (``reached`` records whether the robot got to the target node).
         """
         world, session = self.session.world, self.session
+        if session.map is not None and session.map.appearance.n_sets == 0:
+            self.explore()  # a map from watching the person only: learn what the room looks like first
         per: dict[str, list[float]] = {}
         details: list[dict[str, Any]] = []
         for name in world.object_names:
@@ -287,7 +311,13 @@ class Protocol:
         }
 
     def narrow_path(self) -> None:
-        """Repeat the trial whose learned route runs through the 25 cm gap until the map has adapted."""
+        """Repeat the trial whose learned route runs through the 25 cm gap until the map has adapted.
+
+        Then the oracle (the paper's manual control) drives from the same start twice: with the walk
+        engine's full range (0.1 m/s, 0.6 rad/s; task narrow_path_oracle) and with the robot's own
+        limits (robot_limits: NavigateDNF's speed, the controllers' fastest turn; task
+        narrow_path_oracle_limited).
+        """
         world, session = self.session.world, self.session
         trial = world.config.narrow_path
         if trial is None:
@@ -308,30 +338,64 @@ class Protocol:
             if session.map is not None:
                 c, e = session.map.graph.weights(), session.map.graph.edges()
                 lowered.append({f"{e[k, 0]}-{e[k, 1]}": round(float(c[k]), 3) for k in np.flatnonzero(c < 0.95)})
-        world.teleport_robot(*trial.start)
-        self._settle()
-        row, t0 = len(session.log.rows), world.t
-        oracle_time = self.oracle(goal, self.config.trial_time, PERSON_SUCCESS_M)
-        self._score("narrow_path_oracle", row, goal, PERSON_SUCCESS_M, world.t - t0)
-        self.result.extra["narrow_path"] = {"trial_times_s": times, "oracle_time_s": oracle_time,
-                                            "lowered_weights": lowered}
+        limits = robot_limits(session.map.config if session.map is not None else self.map_config)
+        oracle_time = self._oracle_trial(trial.start, goal, "narrow_path_oracle", WALK_ENGINE_LIMITS, "oracle")
+        limited_time = self._oracle_trial(trial.start, goal, "narrow_path_oracle_limited", limits, "oracle_limited")
+        self.result.extra["narrow_path"] = {
+            "trial_times_s": times, "oracle_time_s": oracle_time, "oracle_limited_time_s": limited_time,
+            "oracle_limits": {"forward_mps": limits.forward * MOVE_TOWARD_FULL_SPEED,
+                              "turn_rad_s": limits.turn * MOVE_TOWARD_FULL_TURN_RATE},
+            "lowered_weights": lowered}
         world.set_person_walking(True)
 
-    def oracle(self, goal: np.ndarray, max_time: float, success_m: float = GOAL_SUCCESS_M) -> float:
+    def _oracle_trial(self, start: tuple[float, float, float], goal: np.ndarray, task: str,
+                      limits: DriveLimits, phase: str) -> float:
+        """Place the robot at ``start``, drive the oracle to within PERSON_SUCCESS_M of ``goal``, score it as ``task``.
+
+        Args:
+            start: the robot's start pose (x, y, yaw), [m, m, rad].
+            goal: the goal, shape (2,), [m].
+            task: the scored trial's task name.
+            limits: the oracle's largest commands.
+            phase: the phase label of its logged ticks.
+
+        Returns:
+            The oracle's time, [s] (nan if it did not arrive within trial_time).
+        """
+        world = self.session.world
+        world.teleport_robot(*start)
+        self._settle()
+        row, t0 = len(self.session.log.rows), world.t
+        took = self.oracle(goal, self.config.trial_time, PERSON_SUCCESS_M, limits, phase=phase)
+        self._score(task, row, goal, PERSON_SUCCESS_M, world.t - t0)
+        return took
+
+    def oracle(self, goal: np.ndarray, max_time: float, success_m: float = GOAL_SUCCESS_M,
+               limits: DriveLimits = WALK_ENGINE_LIMITS, phase: str = "oracle") -> float:
         """Drive along the robot-feasible shortest path with ground truth (the paper's 'manual control').
 
         Args:
             goal: goal position, shape (2,), [m].
             max_time: time budget, [s] simulated.
             success_m: stop within this distance of the goal, [m].
+            limits: the largest commands (WALK_ENGINE_LIMITS, or robot_limits: the robot's own).
+            phase: the phase label of the logged ticks.
 
         Returns:
             Time to reach the goal, [s] (nan if not reached within max_time).
         """
-        return drive_oracle(self.session, goal, max_time, success_m)
+        return drive_oracle(self.session, goal, max_time, success_m, limits, phase)
 
     def follow_person(self) -> None:
-        """Follow the walking person for follow_time, re-planning every tick; report the distances.
+        """The paper's following (trees/follow_person.xml, NavigateDNF re-planned every tick); see _follow."""
+        self.result.follow = self._follow("follow_person")
+
+    def follow_person_steer(self) -> None:
+        """Our following with SteerToPerson (trees/follow_person_steer.xml); see _follow."""
+        self.result.follow_steer = self._follow("follow_person_steer")
+
+    def _follow(self, task: str) -> dict[str, Any]:
+        """Follow the walking person for follow_time with a follow tree; return the distances.
 
         With ``follow_lead`` the person leads: it walks random legs at follow_speed_min..max and
         stops often (the walker's own parameters, swapped for the phase through Person.config and
@@ -342,6 +406,9 @@ class Protocol:
         distance, the standing-still baseline, i.e. the mean distance from the robot's start point
         to the same walk of the person, which does not depend on the robot unless the person
         waits; the share of ticks within 0.5 m; the stops and their distance; the speeds).
+
+        Args:
+            task: the follow tree's task name (trees/<task>.xml).
         """
         world, session = self.session.world, self.session
         person = world.person
@@ -357,16 +424,18 @@ class Protocol:
         if saved is not None and self.config.follow_wait_m > 0:
             on_tick = waiting_person(world, self.config, waits, self.on_tick)
         try:
-            session.phase = "follow_person"
-            session.run(self._tree("follow_person"), self.config.follow_time, on_tick)
+            session.phase = task
+            session.run(self._tree(task), self.config.follow_time, on_tick)
         finally:
             if saved is not None:
                 person.config = saved
                 world.set_person_walking(False)
                 world.set_person_walking(True)
-        self.result.follow = follow_figures(session.log, row, world.config.rates.control_period)
-        self.result.follow["person_leads"] = saved is not None
-        self.result.follow["person_waits"] = waits[0]
+        figures = follow_figures(session.log, row, world.config.rates.control_period)
+        figures["tree"] = f"trees/{task}.xml"
+        figures["person_leads"] = saved is not None
+        figures["person_waits"] = waits[0]
+        return figures
 
     def run_task(self, task: str, query_image: np.ndarray | None = None, max_time: float | None = None,
                  query_label: str = "query") -> ProtocolResult:
@@ -375,15 +444,17 @@ class Protocol:
         Args:
             task: a phase name or a tree file path.
             query_image: the picture for find_object/fetch_object (RGB image), or None.
-            max_time: time budget, [s] simulated (None: the phase's default).
+            max_time: time budget, [s] simulated (None: the phase's default): of a tree file, or the
+                phase's PHASE_TIME_FIELD (learn_map and explore: the phase; go_to_person, find_object
+                and narrow_path: each trial; fetch_object: each fetch; the follow phases: the follow).
             query_label: the query's name; PickUp asks the hand for the object of this name
                 (e.g. the query image's file stem, "book" for book.png).
         """
         session = self.session
         try:
+            if max_time is not None and task in PHASE_TIME_FIELD:
+                self.config = dataclasses.replace(self.config, **{PHASE_TIME_FIELD[task]: max_time})
             if task == "learn_map":
-                if max_time is not None:
-                    self.config = dataclasses.replace(self.config, learn_time=max_time)
                 self.learn_map()
                 return self.result
             if session.map is None:

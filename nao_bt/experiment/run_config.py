@@ -123,7 +123,8 @@ def tree_files(task: str | None = None) -> dict[str, str]:
     return {_repo_path(p): file_sha256(p) for p in paths if p.is_file()}
 
 
-def run_config(session: Any, protocol: Any, command_line: Mapping[str, Any], world_path: str | Path) -> dict[str, Any]:
+def run_config(session: Any, protocol: Any, command_line: Mapping[str, Any], world_path: str | Path,
+               model_preset: str | None = None) -> dict[str, Any]:
     """The full configuration of a finished run (metrics.json's "config").
 
     Args:
@@ -132,10 +133,12 @@ def run_config(session: Any, protocol: Any, command_line: Mapping[str, Any], wor
         command_line: the command-line values (task, seed, quick, person_trials, time, map,
             query_image, realtime, ...); the map and query image paths are recorded with their hashes.
         world_path: the world file the run was built from.
+        model_preset: the label of the model's configuration (--model: "paper", "tuned", a YAML
+            file; "loaded map" for a map keeping its own), or None.
 
     Returns:
-        A JSON-ready dict: model (MapConfig of the map on the blackboard, or the defaults a new
-        map is made with), tracker (TrackerConfig), features (FeatureConfig), protocol
+        A JSON-ready dict: model (MapConfig of the map on the blackboard, or the configuration a
+        new map is made with), model_preset, tracker (TrackerConfig), features (FeatureConfig), protocol
         (ProtocolConfig), world (path, sha256, rates), trees (path -> sha256), command_line,
         map_file and query_image (path, sha256), source (git commit), versions.
     """
@@ -146,6 +149,7 @@ def run_config(session: Any, protocol: Any, command_line: Mapping[str, Any], wor
     return {
         "model": jsonable(model),
         "model_source": "blackboard map" if smap is not None else "the configuration a new map is made with (no map was made)",
+        "model_preset": model_preset,
         "tracker": jsonable(session.tracker.config),
         "features": jsonable(session.extractor.config),
         "protocol": jsonable(protocol.config),

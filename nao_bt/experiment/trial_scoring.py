@@ -38,6 +38,10 @@ def score_walk(session: Session, task: str, walked: np.ndarray, start_row: int, 
                success_m: float, duration: float, success: bool | None = None) -> TrialResult:
     """Score one navigation trial: Habitat's success, SPL and SoftSPL, collisions and reflex activations.
 
+    SPL's l is the shortest robot-feasible path from the start to the success region, the free floor
+    within ``success_m`` of the goal (OccupancyGrid.path_length_to_region on the robot's grid), not
+    to the goal's centre: a trial that stops at the region's edge after the shortest way scores 1.
+
     Args:
         session: the run loop (its world gives the robot's shortest path, its log the events).
         task: the trial's task name.
@@ -49,12 +53,14 @@ def score_walk(session: Session, task: str, walked: np.ndarray, start_row: int, 
         success: the success decided elsewhere, or None to use the distance at the end.
 
     Returns:
-        The TrialResult (the shortest path falls back to the straight line when the goal is unreachable).
+        The TrialResult (the shortest path falls back to the straight line to the region when no free
+        cell of it is reachable).
     """
     world, log = session.world, session.log
-    shortest = world.occupancy("robot").path_length(tuple(walked[0]), tuple(goal_xy)) if len(walked) else 0.0
+    grid = world.occupancy("robot")
+    shortest = grid.path_length_to_region(walked[0], np.asarray(goal_xy, float), success_m) if len(walked) else 0.0
     if not math.isfinite(shortest):
-        shortest = float(np.linalg.norm(walked[0] - goal_xy))
+        shortest = max(0.0, float(np.linalg.norm(walked[0] - goal_xy)) - success_m)
     t0 = log.rows[start_row][0] if start_row < len(log.rows) else 0.0
     reflex = sum(1 for e in log.events if e.get("event") == "reflex_on" and e.get("t", 0.0) >= t0)
     touching = log.column("touching", start_row)

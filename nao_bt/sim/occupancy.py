@@ -449,6 +449,61 @@ class OccupancyGrid:
             return math.inf
         return float(np.hypot(*np.diff(path, axis=0).T).sum())
 
+    def path_length_to_region(self, start_xy: np.ndarray, goal_xy: np.ndarray, radius: float) -> float:
+        """Length of the shortest path from a start to the success region: the free points within ``radius`` of a goal.
+
+        The 8-connected shortest path (Dijkstra) runs from the start's cell to the nearest free cell
+        whose centre lies within ``radius`` of the goal, and is straightened by line of sight (as
+        ``shortest_path``); from each of its vertices whose straight line towards the goal is free
+        up to the disc, the path may instead end where that line enters the disc (length to the
+        vertex plus its distance to the goal minus ``radius``). The shortest of these is l (Habitat's SPL against
+        the success region, not the goal's centre). A start within ``radius`` gives 0.
+
+        Args:
+            start_xy: start, shape (2,), [m].
+            goal_xy: goal, shape (2,), [m].
+            radius: success radius around the goal, [m] (>= 0).
+
+        Returns:
+            Length, [m]; math.inf when no free cell of the region is connected to the start (a
+            region without free cells falls back to ``path_length`` to the goal).
+        """
+        start = np.asarray(start_xy, dtype=float).reshape(2)
+        goal = np.asarray(goal_xy, dtype=float).reshape(2)
+        if float(np.hypot(*(start - goal))) <= radius:
+            return 0.0
+        if self._graph is None:
+            self._build_graph()
+        assert self._graph is not None and self._cell_of is not None and self._node_of is not None
+        cells_xy = self.cell_to_world(np.stack(np.divmod(self._cell_of, self.shape[1])[::-1], 1))
+        in_region = np.hypot(*(cells_xy - goal).T) <= radius
+        if not in_region.any():
+            return self.path_length(start, goal)
+        s_xy, s = self._snap(start)
+        dist, pred = dijkstra(self._graph, directed=False, indices=s, return_predecessors=True)
+        reach = np.where(in_region, dist, np.inf)
+        end = int(np.argmin(reach))
+        if not math.isfinite(float(reach[end])):
+            return math.inf
+        nodes = [end]
+        while nodes[-1] != s:
+            nodes.append(int(pred[nodes[-1]]))
+        pts = np.vstack([start, cells_xy[np.asarray(nodes[::-1])]])
+        keep = np.ones(len(pts), dtype=bool)
+        keep[1:] = np.hypot(*np.diff(pts, axis=0).T) > 1e-9
+        pts = self._shortcut(pts[keep]) if keep.sum() > 1 else pts[:1]
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        to_goal = np.hypot(*(pts - goal).T)
+        best = float(along[-1])
+        for k in np.flatnonzero(along + to_goal - radius < best):  # only vertices whose straight leg could be shorter
+            if to_goal[k] <= radius:
+                best = min(best, float(along[k]))
+                continue
+            entry = goal + (pts[k] - goal) * (radius / to_goal[k])
+            if self.segment_free(pts[k], entry):
+                best = min(best, float(along[k] + to_goal[k] - radius))
+        return best
+
     # ----------------------------------------------------------------- drawing
     def to_image(self, scale: int = 1) -> np.ndarray:
         """Picture of the grid, north up: free white, clearance band grey, footprints and walls black.

@@ -46,7 +46,10 @@ class Cell:
         world: the world file (absolute path).
         seed: the run's seed.
         task: a task name of nao_bt.run (protocol, learn_map, go_to_person, ...) or a tree file path.
-        overrides: MapConfig fields changed for this cell, dotted "section.field" -> value, in spec order.
+        preset: nao_bt.run --model: a preset name ("paper", "tuned") or a YAML file (absolute path);
+            None: the run's default (tuned).
+        overrides: MapConfig fields changed for this cell on top of the preset, dotted "section.field" -> value,
+            in spec order.
         quick: nao_bt.run --quick (the short protocol).
         person_trials: nao_bt.run --person-trials (None: its default).
         time: nao_bt.run --time, the budget of a single task, [s] simulated (None: the task's default).
@@ -56,25 +59,37 @@ class Cell:
     world: Path
     seed: int
     task: str = "protocol"
+    preset: str | None = None
     overrides: tuple[tuple[str, Any], ...] = ()
     quick: bool = False
     person_trials: int | None = None
     time: float | None = None
     name: str | None = field(default=None, compare=False)
 
+    def preset_argument(self) -> str | None:
+        """The preset as nao_bt.run --model takes it (a YAML file relative to the checkout when inside it)."""
+        if self.preset is None or not self.preset.endswith((".yaml", ".yml")):
+            return self.preset
+        return repo_relative(Path(self.preset))
+
     def params(self) -> dict[str, Any]:
-        """The cell's parameters as cell.json and the tables hold them (model overrides as model.<section>.<field>)."""
+        """The cell's parameters as cell.json and the tables hold them (model overrides as model.<section>.<field>;
+        ``preset`` only when the cell sets one)."""
         task = repo_relative(Path(self.task)) if self.task.endswith(".xml") else self.task
         out: dict[str, Any] = {"world": repo_relative(self.world), "task": task, "seed": self.seed,
                                "quick": self.quick, "person_trials": self.person_trials, "time": self.time}
+        if self.preset is not None:
+            out["preset"] = self.preset_argument()
         out.update({f"model.{k}": v for k, v in self.overrides})
         return out
 
     def folder_name(self) -> str:
-        """A folder name from the parameters that vary between cells: world-task[-section.field=value...]-seedN."""
+        """A folder name from the parameters that vary between cells: world-task[-preset][-section.field=value...]-seedN."""
         if self.name is not None:
             return self.name
         parts = [self.world.stem, Path(self.task).stem]
+        if self.preset is not None:
+            parts.append(Path(self.preset).stem)
         parts += [f"{k}={v}" for k, v in self.overrides]
         parts.append(f"seed{self.seed}")
         return _UNSAFE.sub("_", "-".join(parts))
@@ -94,6 +109,8 @@ class Cell:
             argv += ["--person-trials", str(self.person_trials)]
         if self.time is not None:
             argv += ["--time", repr(float(self.time))]
+        if self.preset is not None:
+            argv += ["--model", str(self.preset_argument())]
         if self.overrides:
             argv += ["--model-override", json.dumps(nested(dict(self.overrides)), sort_keys=True)]
         return argv

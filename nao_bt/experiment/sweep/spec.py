@@ -18,7 +18,8 @@ from nao_bt.sim.fields import FieldReader, join_path, show_value
 #: Task names a cell can run besides a tree file (nao_bt.run --task).
 TASK_NAMES: tuple[str, ...] = ("protocol", *PHASES, *EXTRA_PHASES)
 #: Top-level keys of a spec file.
-SPEC_KEYS: tuple[str, ...] = ("worlds", "seeds", "tasks", "quick", "person_trials", "time", "model", "out")
+SPEC_KEYS: tuple[str, ...] = ("worlds", "seeds", "tasks", "quick", "person_trials", "time", "presets", "model",
+                               "out")
 
 
 def seed_list(value: Any, where: str) -> list[int]:
@@ -59,9 +60,6 @@ def seed_list(value: Any, where: str) -> list[int]:
 class SweepSpec:
     """A validated spec file.
 
-    A model preset axis (``presets:``, a later issue) would be one more tuple here and one more
-    factor of the product in ``cells``.
-
     Attributes:
         path: the spec file.
         worlds: world files (absolute paths; relative ones in the file are taken from its folder).
@@ -70,7 +68,10 @@ class SweepSpec:
         quick: every cell runs the short protocol (nao_bt.run --quick).
         person_trials: go_to_person trials per cell (None: nao_bt.run's default).
         time: time budget of a single task, [s] simulated (None: the task's default).
-        model: MapConfig overrides "section.field" -> the values of that axis (one value: fixed).
+        presets: the model presets of the grid (nao_bt.run --model: "paper", "tuned" or a YAML file's
+            absolute path); (None,): no --model (nao_bt.run's default, tuned).
+        model: MapConfig overrides "section.field" -> the values of that axis (one value: fixed), on top
+            of each preset.
         out: the sweep's output folder.
     """
 
@@ -81,16 +82,18 @@ class SweepSpec:
     quick: bool = False
     person_trials: int | None = None
     time: float | None = None
+    presets: tuple[str | None, ...] = (None,)
     model: tuple[tuple[str, tuple[Any, ...]], ...] = ()
     out: Path = Path("runs/sweep")
 
     def cells(self) -> list[Cell]:
-        """The grid, worlds x tasks x model overrides x seeds (seeds innermost)."""
+        """The grid, worlds x tasks x presets x model overrides x seeds (seeds innermost)."""
         keys = [k for k, _ in self.model]
         combos = list(itertools.product(*(vals for _, vals in self.model)))
-        return [Cell(world=w, seed=s, task=t, overrides=tuple(zip(keys, combo)), quick=self.quick,
+        return [Cell(world=w, seed=s, task=t, preset=p, overrides=tuple(zip(keys, combo)), quick=self.quick,
                      person_trials=self.person_trials, time=self.time)
-                for w in self.worlds for t in self.tasks for combo in combos for s in self.seeds]
+                for w in self.worlds for t in self.tasks for p in self.presets for combo in combos
+                for s in self.seeds]
 
 
 def load_spec(path: str | Path) -> SweepSpec:
@@ -148,16 +151,47 @@ def load_spec(path: str | Path) -> SweepSpec:
         if person_trials < 1:
             rd.fail("person_trials", f"expected a positive integer, got {person_trials}")
     time = rd.number(d["time"], "time", positive=True) if d.get("time") is not None else None
-    model = _model_axes(rd, d.get("model"))
+    presets = _presets(rd, d.get("presets"))
+    model = _model_axes(rd, d.get("model"), presets)
     out_raw = d.get("out", f"runs/sweep-{path.stem}")
     out = rd.folder / rd.string(out_raw, "out")
     return SweepSpec(path=path, worlds=worlds, seeds=tuple(seeds), tasks=tuple(tasks), quick=quick,
-                     person_trials=person_trials, time=time, model=model, out=out.resolve())
+                     person_trials=person_trials, time=time, presets=presets, model=model,
+                     out=out.resolve())
 
 
-def _model_axes(rd: FieldReader, raw: Any) -> tuple[tuple[str, tuple[Any, ...]], ...]:
-    """The model section: sections of MapConfig fields, a list being an axis; each combination must build."""
+def _presets(rd: FieldReader, raw: Any) -> tuple[str | None, ...]:
+    """The presets axis: preset names or YAML files (relative to the spec's folder), each loaded once to check it."""
+    from nao_bt.model.presets import PRESETS, load_model_config
+
+    if raw is None:
+        return (None,)
+    items = raw if isinstance(raw, list) else [raw]
+    if not items:
+        rd.fail("presets", "expected a preset or a non-empty list of presets")
+    out: list[str] = []
+    for i, p in enumerate(items):
+        where = f"presets[{i}]"
+        if isinstance(p, str) and p.endswith((".yaml", ".yml")):
+            value = str(rd.file(p, where, confine=False))
+        else:
+            value = rd.string(p, where, PRESETS)
+        try:
+            load_model_config(value)
+        except ConfigError as exc:
+            rd.fail(where, str(exc))
+        out.append(value)
+    rd.unique(out, "presets")
+    return tuple(out)
+
+
+def _model_axes(rd: FieldReader, raw: Any, presets: tuple[str | None, ...] = (None,)
+                ) -> tuple[tuple[str, tuple[Any, ...]], ...]:
+    """The model section: sections of MapConfig fields, a list being an axis; each combination must build on
+    every preset."""
+    from nao_bt.experiment.model_choice import apply_overrides
     from nao_bt.model.config import MapConfig
+    from nao_bt.model.presets import load_model_config
 
     sections = [f.name for f in dataclasses.fields(MapConfig)]
     d = rd.mapping(raw, "model", sections)
@@ -179,9 +213,12 @@ def _model_axes(rd: FieldReader, raw: Any) -> tuple[tuple[str, tuple[Any, ...]],
                     rd.fail(join_path(where, name), f"{show_value(v)} is not allowed ({exc})")
             axes.append((f"{sec}.{name}", values))
     keys = [k for k, _ in axes]
+    bases = [(p, MapConfig() if p is None else load_model_config(p)[0]) for p in presets]
     for combo in itertools.product(*(vals for _, vals in axes)):
-        try:
-            MapConfig.from_dict(nested(dict(zip(keys, combo))), where="model")
-        except ConfigError as exc:
-            rd.fail("model", f"the combination {show_value(dict(zip(keys, combo)))} is not allowed ({exc})")
+        for preset, base in bases:
+            try:
+                apply_overrides(base, nested(dict(zip(keys, combo))), where="model")
+            except ConfigError as exc:
+                on = "" if preset is None else f" on preset {preset}"
+                rd.fail("model", f"the combination {show_value(dict(zip(keys, combo)))}{on} is not allowed ({exc})")
     return tuple(axes)

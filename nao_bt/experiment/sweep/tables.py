@@ -20,6 +20,7 @@ Z95: float = float(stats.norm.ppf(0.975))
 CELL_FIGURES: dict[str, tuple[str, str]] = {
     "map.neurons": ("map", "neurons"), "map.edges": ("map", "edges"), "map.coverage": ("map", "coverage"),
     "map.watch_time_s": ("map", "watch_time_s"), "follow.mean_distance_m": ("follow", "mean_distance_m"),
+    "follow_steer.mean_distance_m": ("follow_steer", "mean_distance_m"),
 }
 
 
