@@ -9,7 +9,8 @@ import py_trees
 import pytest
 
 from nao_bt.bt.blackboard import OBSERVATION
-from nao_bt.experiment.experimenter import drive_oracle, settle
+from nao_bt.experiment.experimenter import DriveLimits, drive_oracle, robot_limits, settle
+from nao_bt.model.config import DNFConfig, MapConfig, ObstacleConfig
 from nao_bt.experiment.session import TRAJECTORY_COLUMNS, Session
 from nao_bt.paths import WORLDS_DIR
 from nao_bt.sim.loader import load_world
@@ -73,6 +74,24 @@ def test_oracle_logs_every_tick_with_its_phase_and_command(session: Session) -> 
     assert len(rows) == len(session.tracker_calls) == 5
     assert {r[phase] for r in rows} == {"oracle"}
     assert all(abs(r[cmd_theta]) > 0.5 for r in rows)  # the goal is behind: it turns
+
+
+def test_oracle_with_the_robots_limits_turns_no_faster_than_eq26s_c_o(session: Session) -> None:
+    """With robot_limits the oracle turning towards a goal behind it commands the DNF's c_o = 0.3, not the full turn."""
+    x, y, yaw = session.world.nao.pose()
+    limits = robot_limits(MapConfig())
+    assert limits == DriveLimits(forward=1.0, turn=0.3)
+    drive_oracle(session, np.array([x - np.cos(yaw), y - np.sin(yaw)]), max_time=0.5, success_m=0.01,
+                 limits=limits, phase="oracle_limited")
+    cmd_theta = TRAJECTORY_COLUMNS.index("cmd_theta")
+    assert max(abs(r[cmd_theta]) for r in session.log.rows) == pytest.approx(0.3)
+    assert {r[TRAJECTORY_COLUMNS.index("phase")] for r in session.log.rows} == {"oracle_limited"}
+
+
+def test_robot_limits_take_the_faster_of_navigation_and_reflex_turns() -> None:
+    """A reflex turning faster (Eq. 36's c_o = 0.5) than the DNF (Eq. 26's c_o = 0.2) sets the oracle's turn limit."""
+    cfg = MapConfig(dnf=DNFConfig(c_o=0.2), obstacle=ObstacleConfig(c_o=0.5))
+    assert robot_limits(cfg).turn == 0.5
 
 
 def test_tree_tick_posts_the_observation_and_sends_the_tree_command(session: Session) -> None:

@@ -1,4 +1,4 @@
-"""python -m nao_bt.results: run the protocol on several seeds (a sweep), write docs/results.md from their metrics."""
+"""python -m nao_bt.results: run the protocol per model preset and seed (a sweep), write docs/results.md; or --ablation."""
 
 from __future__ import annotations
 
@@ -11,7 +11,6 @@ from typing import Any
 
 from nao_bt.cli.common import run_main
 from nao_bt.errors import ConfigError
-from nao_bt.experiment import summary
 from nao_bt.io import atomic_write_text
 from nao_bt.paths import HOME_WORLD, ROOT
 
@@ -30,67 +29,137 @@ def parse_seeds(text: str) -> list[int]:
     return seed_list(text, "--seeds")
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the seeds not yet complete (two at a time, through the sweep runner) and write the summary."""
+def parse_models(text: str) -> list[str]:
+    """Model presets from "paper,tuned" (names or YAML files), each checked by loading it.
+
+    Raises:
+        ConfigError: an empty list, a repeated entry, or a preset that does not load.
+    """
+    from nao_bt.model.presets import load_model_config
+
+    models = [m.strip() for m in text.split(",") if m.strip()]
+    if not models:
+        raise ConfigError(f"--model: expected presets like paper,tuned, got {text!r}")
+    if len(set(models)) != len(models):
+        raise ConfigError(f"--model: a preset is listed twice in {text!r}")
+    for m in models:
+        load_model_config(m)
+    return models
+
+
+def preset_label(model: str) -> str:
+    """A preset's column and folder label: its name, or a YAML file's stem."""
+    return Path(model).stem if model.endswith((".yaml", ".yml")) else model
+
+
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    """The command line (see --help)."""
     ap = argparse.ArgumentParser(prog="python -m nao_bt.results", description=__doc__)
     ap.add_argument("--world", type=Path, default=HOME_WORLD)
-    ap.add_argument("--seeds", default="1-5")
-    ap.add_argument("--runs", type=Path, default=ROOT / "runs" / "results", help="where each seed's run goes")
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results.md")
-    ap.add_argument("--jobs", type=int, default=2, help="seeds at once (default 2)")
+    ap.add_argument("--seeds", default=None, help="seeds, e.g. 1-5 or 1,3 (default 1-5; --ablation: 1-10)")
+    ap.add_argument("--model", default="paper,tuned",
+                    help="model presets to run, comma-separated: paper, tuned or YAML files (default paper,tuned: a "
+                         "column each on the page)")
+    ap.add_argument("--runs", type=Path, default=None,
+                    help="where each run goes (default runs/results; --ablation: runs/ablation)")
+    ap.add_argument("--out", type=Path, default=None, help="the page (default docs/results.md; --ablation: "
+                                                           "docs/ablation.md)")
+    ap.add_argument("--jobs", type=int, default=2, help="runs at once (default 2)")
     ap.add_argument("--ray", default=None, metavar="ADDRESS",
-                    help="run the seeds on a Ray cluster, or 'local' (see python -m nao_bt.sweep --help)")
+                    help="run on a Ray cluster, or 'local' (see python -m nao_bt.sweep --help)")
     ap.add_argument("--rerun", action="store_true",
-                    help="run every seed again (default: a seed whose run is complete is kept)")
-    ap.add_argument("--person-trials", type=int, default=4, help="go_to_person trials per seed (5 seeds x 4 = 20)")
+                    help="run everything again (default: a complete run is kept)")
+    ap.add_argument("--person-trials", type=int, default=4, help="go_to_person trials per run (5 seeds x 4 = 20)")
     ap.add_argument("--summarize-only", action="store_true", help="only rewrite the page from existing runs")
     ap.add_argument("--notes", type=Path, default=ROOT / "docs" / "results_notes.md",
                     help="hand-written reading of the figures, appended to the page if the file exists")
+    ap.add_argument("--ablation", action="store_true",
+                    help="the ablation grid instead: tuned, paper, tuned with each departure switched back to its "
+                         "printed value, paper with each switched forward; tasks --tasks; page docs/ablation.md")
+    ap.add_argument("--tasks", default=None, help="with --ablation: tasks, comma-separated (default go_to_person,"
+                                                  "narrow_path,find_object)")
+    ap.add_argument("--time", type=float, default=None,
+                    help="with --ablation: nao_bt.run --time, each trial's budget, [s] simulated (default the tasks')")
+    ap.add_argument("--map", type=Path, default=None,
+                    help="with --ablation: every cell starts from this saved map (departures of the navigation on "
+                         "one map; departures of map learning then cannot show)")
     args = ap.parse_args(argv)
-    seeds = parse_seeds(args.seeds)
+    if args.jobs < 1:
+        raise ConfigError(f"--jobs: expected a positive integer, got {args.jobs}")
+    if args.person_trials < 1:
+        raise ConfigError(f"--person-trials: expected a positive integer, got {args.person_trials}")
+    if not args.ablation and (args.tasks is not None or args.time is not None or args.map is not None):
+        raise ConfigError("--tasks, --time and --map go with --ablation")
+    return args
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run what is not yet complete (through the sweep runner) and write the page."""
+    args = parse_args(argv)
     if not args.world.is_file():
         raise ConfigError(f"--world: {args.world} does not exist")
     if not args.summarize_only:
         from nao_bt.sim.loader import load_world
 
-        load_world(args.world)  # a bad world is one line here, not one traceback per seed
-    info_file = args.runs / "info.json"  # wall times and provenance, so --summarize-only can still show them
-    walls: dict[int, float] = {}
+        load_world(args.world)  # a bad world is one line here, not one traceback per run
+    if args.ablation:
+        from nao_bt.cli.ablation import run_ablation
+
+        return run_ablation(args)
+    return _results(args)
+
+
+def _results(args: argparse.Namespace) -> int:
+    """docs/results.md: every seed of every preset of --model."""
+    from nao_bt.experiment import summary
+
+    seeds = parse_seeds(args.seeds or "1-5")
+    models = parse_models(args.model)
+    labels = {m: preset_label(m) for m in models}
+    if len(set(labels.values())) != len(labels):
+        raise ConfigError(f"--model: two presets share the label of {args.model!r}; rename a file")
+    runs_dir = args.runs or ROOT / "runs" / "results"
+    info_file = runs_dir / "info.json"  # wall times and provenance, so --summarize-only can still show them
+    walls: dict[str, dict[int, float]] = {}
     provenance = None
     if info_file.is_file():
         info = json.loads(info_file.read_text())
-        walls = {int(k): float(v) for k, v in info.get("walls", {}).items()}
+        walls = {p: {int(k): float(v) for k, v in w.items()} for p, w in info.get("walls", {}).items()
+                 if isinstance(w, dict)}
         provenance = info.get("provenance")
     if not args.summarize_only:
         from nao_bt.experiment.sweep import Cell, run_sweep
 
-        cells = [Cell(world=args.world.resolve(), seed=s, person_trials=args.person_trials, name=f"seed{s}")
-                 for s in seeds]
+        cells = [Cell(world=args.world.resolve(), seed=s, preset=m, person_trials=args.person_trials,
+                      name=f"{labels[m]}-seed{s}") for m in models for s in seeds]
+        label_of = {c.folder_name(): labels[str(c.preset)] for c in cells}
 
         def report(cell: Cell, rec: dict[str, Any]) -> None:
-            print(f"seed {cell.seed}: exit {rec['exit_code']}, {rec['wall_s']:.0f} s wall")
+            print(f"{label_of[cell.folder_name()]} seed {cell.seed}: exit {rec['exit_code']}, {rec['wall_s']:.0f} s wall")
             if rec["status"] == "complete":
-                walls[cell.seed] = rec["wall_s"]
+                walls.setdefault(label_of[cell.folder_name()], {})[cell.seed] = rec["wall_s"]
 
-        res = run_sweep(cells, args.runs, jobs=args.jobs, ray=args.ray, rerun=args.rerun, on_cell=report)
+        res = run_sweep(cells, runs_dir, jobs=args.jobs, ray=args.ray, rerun=args.rerun, on_cell=report)
         if res.ran:
             provenance = summary.provenance(args.jobs)
-        args.runs.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(info_file, json.dumps({"provenance": provenance,
-                                                 "walls": {str(k): v for k, v in sorted(walls.items())}}, indent=1))
-    runs = {}
-    for s in seeds:
-        f = args.runs / f"seed{s}" / "metrics.json"
-        if f.is_file():
-            runs[s] = json.loads(f.read_text())
+        runs_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(info_file, json.dumps({"provenance": provenance, "walls": {
+            p: {str(k): v for k, v in sorted(w.items())} for p, w in walls.items()}}, indent=1))
+    runs: dict[str, dict[int, Any]] = {}
+    for m in models:
+        for s in seeds:
+            f = runs_dir / f"{labels[m]}-seed{s}" / "metrics.json"
+            if f.is_file():
+                runs.setdefault(labels[m], {})[s] = json.loads(f.read_text())
     if not runs:
-        raise ConfigError(f"no metrics.json under {args.runs}")
-    cmd = (f"python -m nao_bt.results --seeds {args.seeds} --person-trials {args.person_trials}")
+        raise ConfigError(f"no metrics.json under {runs_dir}")
+    cmd = f"python -m nao_bt.results --model {args.model} --seeds {args.seeds or '1-5'} --person-trials {args.person_trials}"
     text = summary.summarize(runs, walls, provenance) + f"\nCommand: `{cmd}`\n"
     if args.notes.is_file():
         text += "\n" + args.notes.read_text(encoding="utf-8")
-    atomic_write_text(args.out, text)
-    print(f"wrote {args.out}")
+    out = args.out or ROOT / "docs" / "results.md"
+    atomic_write_text(out, text)
+    print(f"wrote {out}")
     return 0
 
 

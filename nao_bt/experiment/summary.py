@@ -1,4 +1,4 @@
-"""docs/results.md from each seed's metrics (the seeds are run by nao_bt.results through the sweep runner)."""
+"""docs/results.md from each preset's and seed's metrics (run by nao_bt.results through the sweep runner)."""
 
 from __future__ import annotations
 
@@ -6,14 +6,31 @@ import math
 import os
 import subprocess
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from nao_bt.experiment.trial_scoring import PERSON_SUCCESS_M
+from nao_bt.experiment.config import ProtocolConfig
+from nao_bt.experiment.protocol import OBJECT_APPROACH_TIME_S, PERSON_MIN_CLEARANCE_M, START_MIN_CLEARANCE_M
+from nao_bt.experiment.sweep.tables import mean_text, rate_text
+from nao_bt.experiment.trial_scoring import OBJECT_NODE_RADIUS_PX, PERSON_SUCCESS_M
 from nao_bt.paths import ROOT
+from nao_bt.sim.occupancy import ROBOT_CLEARANCE
+
+#: Runs of the page: preset label -> seed -> parsed metrics.json.
+Runs = Mapping[str, Mapping[int, Mapping[str, Any]]]
+#: What each preset means, for the page's first lines.
+PRESET_MEANING: dict[str, str] = {
+    "paper": "every equation and value as printed (Tables A1-A3)",
+    "tuned": "our departures from the printed model (docs/model.md)",
+}
+#: The follow trees: metrics.json key -> (task, what it is).
+FOLLOW_TREES: tuple[tuple[str, str, str], ...] = (
+    ("follow", "follow_person", "the paper's: NavigateDNF re-planned every tick, the sonar reflex over it"),
+    ("follow_steer", "follow_person_steer", "ours: SteerToPerson first, NavigateDNF when it cannot"),
+)
 
 
 def _mean(values: Sequence[float]) -> float:
@@ -32,109 +49,212 @@ def _world_name(path: Any) -> str:
     return str(Path(*parts[parts.index("worlds"):])) if "worlds" in parts else str(path)
 
 
-def summarize(runs: dict[int, dict[str, Any]], walls: dict[int, float] | None = None,
+def _trials(runs: Mapping[int, Mapping[str, Any]], task: str) -> list[Mapping[str, Any]]:
+    """The trials of one experiment over every seed: task ``task`` or ``task:...`` (find_object:book)."""
+    return [t for s in sorted(runs) for t in runs[s].get("trials", [])
+            if t["task"] == task or t["task"].startswith(task + ":")]
+
+
+def _rate(ts: Sequence[Mapping[str, Any]]) -> str:
+    return rate_text(sum(bool(t.get("success")) for t in ts), len(ts))
+
+
+def _table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + ["| " + " | ".join(r) + " |" for r in rows]
+
+
+def _min_start_distance(runs: Runs) -> float:
+    """min_start_distance as the runs recorded it (config.protocol), else the default."""
+    for by_seed in runs.values():
+        for m in by_seed.values():
+            v = ((m.get("config") or {}).get("protocol") or {}).get("min_start_distance")
+            if v is not None:
+                return float(v)
+    return ProtocolConfig().min_start_distance
+
+
+def summarize(runs: Runs, walls: Mapping[str, Mapping[int, float]] | None = None,
               provenance: str | None = None) -> str:
-    """docs/results.md's text from each seed's metrics.json.
+    """docs/results.md's text: one column per model preset for every experiment.
 
     Args:
-        runs: seed -> parsed metrics.json.
-        walls: seed -> wall time of that seed's whole protocol run, [s]; None leaves the table out.
+        runs: preset label -> seed -> parsed metrics.json (columns in this order).
+        walls: preset label -> seed -> wall time of that run, [s]; None leaves the table out.
         provenance: a line saying when, at which commit and how the runs were made; None leaves it out.
 
     Returns:
         Markdown.
     """
-    seeds = sorted(runs)
+    presets = [p for p in runs if runs[p]]
+    seeds = sorted({s for p in presets for s in runs[p]})
+    first = runs[presets[0]][min(runs[presets[0]])] if presets else {}
     out = ["# Results", "",
-           f"The paper's protocol on `{_world_name(runs[seeds[0]].get('world'))}`, seeds "
-           f"{', '.join(map(str, seeds))}. Written by `python -m nao_bt.results` (see the end of this page for "
-           "the exact command).", ""]
+           f"The paper's protocol on `{_world_name(first.get('world'))}`, seeds {', '.join(map(str, seeds))}, "
+           f"with the model presets {', '.join(presets)} (`--model`), one column each. Written by "
+           "`python -m nao_bt.results` (see the end of this page for the exact command).", ""]
+    out += [f"- **{p}**: {PRESET_MEANING.get(p, 'the model file ' + p)}" for p in presets]
+    out += ["", "Every rate carries its trial count and 95 % Wilson interval; means carry the half-width of "
+            "their 95 % Student-t interval and their count.", ""]
     if provenance:
         out += [provenance, ""]
-    out += ["## Map learning (watching the person)", "",
-            "| seed | neurons | edges | coverage of the free floor | watch time [s] |", "|---|---|---|---|---|"]
-    for s in seeds:
-        m = runs[s].get("map", {})
-        out.append(f"| {s} | {m.get('neurons')} | {m.get('edges')} | {100 * m.get('coverage', 0):.0f} % "
-                   f"| {m.get('watch_time_s')} |")
-    trials = [(s, t) for s in seeds for t in runs[s].get("trials", [])]
-
-    def group(prefix: str) -> list[dict[str, Any]]:
-        return [t for _, t in trials if t["task"] == prefix or t["task"].startswith(prefix + ":")]
-
-    gp = group("go_to_person")
-    out += ["", "## go_to_person", "",
-            f"{len(gp)} trials from random starts; success = stopped with the torso centre within "
-            f"{PERSON_SUCCESS_M} m of the person's centre (0.5 m from the person's body edge, counted as a "
-            "0.25 m radius: the sonar reflex keeps the robot about 0.55 m from the person's centre).", "",
-            "| trials | success | mean SPL | mean SoftSPL | mean time [s] | reflex activations | collisions |",
-            "|---|---|---|---|---|---|---|",
-            f"| {len(gp)} | {100 * _mean([t['success'] for t in gp]):.0f} % | {_fmt(_mean([t['spl'] for t in gp]))} "
-            f"| {_fmt(_mean([t['soft_spl'] for t in gp]))} | {_fmt(_mean([t['time_to_goal'] for t in gp]), '.1f')} "
-            f"| {sum(t['reflex_activations'] for t in gp)} | {sum(t['collisions'] for t in gp)} |"]
-    if len(seeds) > 1 and gp:
-        out += ["", "Per seed (each seed learns its own map):", "", "| seed | trials | success | mean SPL |",
-                "|---|---|---|---|"]
-        for s in seeds:
-            ts = [t for t in runs[s].get("trials", []) if t["task"] == "go_to_person"]
-            if ts:
-                out.append(f"| {s} | {len(ts)} | {sum(bool(t['success']) for t in ts)}/{len(ts)} "
-                           f"| {_fmt(_mean([t['spl'] for t in ts]))} |")
-    fo = group("find_object")
-    names = sorted({t["task"].split(":", 1)[1] for t in fo})
-    out += ["", "## find_object (the paper's Figure 6B)", "",
-            "Success = the target node (highest initial reward) lies within 30 px of the object.", "",
-            "| object | trials | success |", "|---|---|---|"]
-    for n in names:
-        ts = [t for t in fo if t["task"] == f"find_object:{n}"]
-        out.append(f"| {n} | {len(ts)} | {100 * _mean([t['success'] for t in ts]):.0f} % |")
-    out += ["", "## Narrow path (the paper's Figures 7 and 8B)", "",
-            "Time to the person behind the 25 cm gap between sofa and tea table, trial by trial from the same "
-            "start, and a shortest-path oracle with ground truth (the paper's manual control).", "",
-            "A trial that did not reach the person shows how it ended: the time it used and how far from the person "
-            "it was left. Reflex activations per trial in brackets.", "",
-            "| seed | trial 1 [s] | trial 2 [s] | trial 3 [s] | oracle [s] |", "|---|---|---|---|---|"]
-    for s in seeds:
-        npx = runs[s].get("extra", {}).get("narrow_path", {})
-        nts = [t for t in runs[s].get("trials", []) if t["task"] == "narrow_path"]
-        if isinstance(npx, dict) and (nts or npx):
-            cells = [_narrow_cell(t) for t in nts] or [_fmt(x, ".1f") for x in npx.get("trial_times_s", [])]
-            cells += [""] * max(0, 3 - len(cells))
-            out.append(f"| {s} | {' | '.join(cells)} | {_fmt(npx.get('oracle_time_s', math.nan), '.1f')} |")
-    out += ["", "## follow_person", "",
-            "Mean distance from the robot's torso to the person's centre while the person walks for the duration; "
-            "*standing* is the same mean for a robot that stays at its start (same walk of the person).", "",
-            "| seed | person leads | mean distance [m] | standing [m] | max distance [m] | person speed [m/s] "
-            "| robot speed [m/s] | duration [s] |", "|---|---|---|---|---|---|---|---|"]
-    for s in seeds:
-        f = runs[s].get("follow", {})
-        if f:
-            lead = {True: "yes", False: "no"}.get(f.get("person_leads"), "n/a")
-            out.append(f"| {s} | {lead} | {_fmt(f.get('mean_distance_m', math.nan))} "
-                       f"| {_fmt(f.get('standing_baseline_m', math.nan))} | {_fmt(f.get('max_distance_m', math.nan))} "
-                       f"| {_fmt(f.get('person_speed_mps', math.nan))} | {_fmt(f.get('robot_speed_mps', math.nan))} "
-                       f"| {_fmt(f.get('duration_s', math.nan), '.0f')} |")
+    out += _map_section(runs, presets)
+    out += _person_section(runs, presets)
+    out += _object_section(runs, presets)
+    out += _narrow_section(runs, presets)
+    out += _follow_section(runs, presets)
     if walls:
         out += ["", "## Run time", "",
-                "Wall time of each seed's whole default protocol (learn, explore, go_to_person, find_object, "
-                "narrow path, follow_person), with the simulated time it covered.", "",
-                "| seed | wall [min] | simulated [min] |", "|---|---|---|"]
-        for s in seeds:
-            if s in walls:
-                out.append(f"| {s} | {walls[s] / 60:.1f} | {_fmt(runs[s].get('sim_time_s', math.nan) / 60, '.1f')} |")
-    out += versions_section(runs)
+                "Wall time of each run (the whole default protocol), with the simulated time it covered.", ""]
+        rows = [[p, str(s), f"{walls[p][s] / 60:.1f}", _fmt(runs[p][s].get("sim_time_s", math.nan) / 60, ".1f")]
+                for p in presets for s in sorted(runs[p]) if s in walls.get(p, {})]
+        out += _table(["preset", "seed", "wall [min]", "simulated [min]"], rows)
+    out += versions_section({f"{p} seed {s}": runs[p][s] for p in presets for s in sorted(runs[p])})
     return "\n".join(out) + "\n"
 
 
-def versions_section(runs: dict[int, dict[str, Any]]) -> list[str]:
+def _map_section(runs: Runs, presets: Sequence[str]) -> list[str]:
+    rows = []
+    for p in presets:
+        for s in sorted(runs[p]):
+            m = runs[p][s].get("map", {})
+            rows.append([p, str(s), str(m.get("neurons")), str(m.get("edges")),
+                         f"{100 * m.get('coverage', 0):.0f} %", str(m.get("watch_time_s"))])
+    return ["## Map learning (watching the person)", ""] + _table(
+        ["preset", "seed", "neurons", "edges", "coverage of the free floor", "watch time [s]"], rows)
+
+
+def _person_section(runs: Runs, presets: Sequence[str]) -> list[str]:
+    groups = {p: _trials(runs[p], "go_to_person") for p in presets}
+    out = ["", "## go_to_person", "",
+           f"**Trial selection.** The person stands at a random spot at least {PERSON_MIN_CLEARANCE_M} m from "
+           f"furniture and walls; the robot starts at a random spot at least {START_MIN_CLEARANCE_M} m from them and "
+           f"at least {_min_start_distance(runs)} m (straight line) from the person, connected to the person on the "
+           f"robot's occupancy grid, facing a random direction (any free spot after 200 draws).", "",
+           f"**Success**: the tree ends the trial (GoalReached or TargetInSonarRange) with the torso centre within "
+           f"{PERSON_SUCCESS_M} m of the person's centre (0.5 m from the person's body edge, counted as a 0.25 m "
+           "radius: the sonar reflex keeps the robot about 0.55 m from the person's centre); a timed-out trial "
+           f"fails. **SPL and SoftSPL**: l is the shortest path on the robot's occupancy grid ({ROBOT_CLEARANCE} m "
+           f"clearance) from the start to the success region, the free floor within {PERSON_SUCCESS_M} m of the "
+           "person, not to the person's centre; SoftSPL's distances are to that region too.", ""]
+    rows = [["trials (seeds)", *(f"{len(groups[p])} ({len(runs[p])})" for p in presets)],
+            ["success [95 % CI]", *(_rate(groups[p]) for p in presets)],
+            ["mean SPL", *(mean_text((t["spl"] for t in groups[p]), count=False) for p in presets)],
+            ["mean SoftSPL", *(mean_text((t["soft_spl"] for t in groups[p]), count=False) for p in presets)],
+            ["mean time [s]", *(mean_text((t["time_to_goal"] for t in groups[p]), ".1f", False) for p in presets)],
+            ["reflex activations per trial",
+             *(mean_text((t["reflex_activations"] for t in groups[p]), ".1f", False) for p in presets)],
+            ["collisions per trial", *(mean_text((t["collisions"] for t in groups[p]), ".2f", False) for p in presets)]]
+    out += _table(["", *presets], rows)
+    seeds = sorted({s for p in presets for s in runs[p]})
+    if len(seeds) > 1 and any(groups.values()):
+        out += ["", "Per seed (each seed and preset learns its own map):", ""]
+        rows = []
+        for s in seeds:
+            row = [str(s)]
+            for p in presets:
+                ts = _trials({s: runs[p][s]}, "go_to_person") if s in runs[p] else []
+                ok = sum(bool(t["success"]) for t in ts)
+                row += [f"{ok}/{len(ts)}" if ts else "", _fmt(_mean([t["spl"] for t in ts])) if ts else ""]
+            rows.append(row)
+        out += _table(["seed", *(f"{p}: {k}" for p in presets for k in ("success", "mean SPL"))], rows)
+    return out
+
+
+def _object_section(runs: Runs, presets: Sequence[str]) -> list[str]:
+    groups = {p: _trials(runs[p], "find_object") for p in presets}
+    names = sorted({t["task"].split(":", 1)[1] for ts in groups.values() for t in ts if ":" in t["task"]})
+    out = ["", "## find_object (the paper's Figure 6B)", "",
+           "**Trial selection.** Per object and seed: a photo 0.5-1.0 m from the object, -40..40 deg off its front; "
+           f"the robot starts at a random free spot at least {_min_start_distance(runs)} m from the object, facing a "
+           f"random direction, and walks towards the target node for at most {OBJECT_APPROACH_TIME_S:.0f} s. "
+           f"**Success**: the target node (highest initial reward) lies within {OBJECT_NODE_RADIUS_PX:.0f} px of the "
+           "object (the walk does not count).", ""]
+    rows = [[n, *(_rate([t for t in groups[p] if t["task"] == f"find_object:{n}"]) for p in presets)] for n in names]
+    rows.append(["all objects", *(_rate(groups[p]) for p in presets)])
+    return out + _table(["object", *presets], rows)
+
+
+def _narrow_section(runs: Runs, presets: Sequence[str]) -> list[str]:
+    extras = {p: {s: runs[p][s].get("extra", {}).get("narrow_path") for s in sorted(runs[p])} for p in presets}
+    limits = next((x.get("oracle_limits") for e in extras.values() for x in e.values()
+                   if isinstance(x, dict) and x.get("oracle_limits")), None)
+    lim = ("" if not limits else f" ({limits['forward_mps']:.2f} m/s, {limits['turn_rad_s']:.2f} rad/s)")
+    out = ["", "## Narrow path (the paper's Figures 7 and 8B)", "",
+           "**Trial selection.** Every trial starts from the world file's narrow_path start pose with the person "
+           "standing at its spot behind the 25 cm gap between sofa and tea table; the map adapts from trial to "
+           f"trial. **Success** as in go_to_person ({PERSON_SUCCESS_M} m). Two shortest-path oracles with ground "
+           "truth (the paper's manual control) drive from the same start: with the walk engine's full range "
+           "(0.10 m/s, 0.60 rad/s) and with the robot's own limits" + lim + " (NavigateDNF's speed, the fastest "
+           "turn of Eq. 26's and Eq. 36's c_o).", ""]
+    per_run = {p: [[t for t in runs[p][s].get("trials", []) if t["task"] == "narrow_path"] for s in sorted(runs[p])]
+               for p in presets}
+    n_trials = max((len(ts) for p in presets for ts in per_run[p]), default=0)
+    rows = []
+    for k in range(n_trials):
+        per = {p: [ts[k] for ts in per_run[p] if len(ts) > k] for p in presets}
+        rows.append([f"trial {k + 1}: reached [95 % CI]", *(_rate(per[p]) for p in presets)])
+        rows.append([f"trial {k + 1}: time of the reached [s]",
+                     *(mean_text((t["time_to_goal"] for t in per[p] if t.get("success")), ".1f") for p in presets)])
+    for key, name in (("oracle_time_s", "oracle, full range"), ("oracle_limited_time_s", "oracle, robot's limits")):
+        rows.append([f"{name} [s]", *(mean_text((x.get(key) for x in extras[p].values() if isinstance(x, dict)),
+                                                ".1f") for p in presets)])
+    out += _table(["", *presets], rows)
+    out += ["", "Per run; a trial that did not reach the person shows how it ended (the time it used and how far from "
+            "the person it was left); reflex activations per trial in brackets.", ""]
+    body = []
+    for p in presets:
+        for s in sorted(runs[p]):
+            npx = extras[p][s]
+            nts = [t for t in runs[p][s].get("trials", []) if t["task"] == "narrow_path"]
+            if isinstance(npx, dict) and (nts or npx):
+                cells = [_narrow_cell(t) for t in nts] or [_fmt(x, ".1f") for x in npx.get("trial_times_s", [])]
+                cells += [""] * max(0, n_trials - len(cells))
+                body.append([p, str(s), *cells, _fmt(npx.get("oracle_time_s", math.nan), ".1f"),
+                             _fmt(npx.get("oracle_limited_time_s", math.nan), ".1f")])
+    heads = ["preset", "seed", *(f"trial {k + 1} [s]" for k in range(n_trials)), "oracle [s]",
+             "oracle, robot's limits [s]"]
+    return out + _table(heads, body)
+
+
+def _follow_section(runs: Runs, presets: Sequence[str]) -> list[str]:
+    out = ["", "## follow_person", "",
+           "Mean distance from the robot's torso to the person's centre while the person walks for the duration; "
+           "*standing* is the same mean for a robot that stays at its start (same walk of the person). Two trees: "
+           + "; ".join(f"`{task}` ({what})" for _, task, what in FOLLOW_TREES) + ". Means over the runs.", ""]
+    cols = [(p, key, task) for p in presets for key, task, _ in FOLLOW_TREES]
+    figs = {(p, key): [runs[p][s][key] for s in sorted(runs[p]) if runs[p][s].get(key)] for p, key, _ in cols}
+    if not any(figs.values()):
+        return out + ["No follow run."]
+    stats = (("mean distance [m]", "mean_distance_m", ".2f"), ("standing [m]", "standing_baseline_m", ".2f"),
+             ("max distance [m]", "max_distance_m", ".2f"), ("share of ticks within 0.5 m", "near_fraction", ".2f"),
+             ("robot speed [m/s]", "robot_speed_mps", ".3f"))
+    rows = [[label, *(mean_text((f.get(k) for f in figs[(p, key)]), spec) for p, key, _ in cols)]
+            for label, k, spec in stats]
+    out += _table(["", *(f"{p}: {task}" for p, _, task in cols)], rows)
+    body = []
+    for p, key, task in cols:
+        for s in sorted(runs[p]):
+            f = runs[p][s].get(key)
+            if f:
+                lead = {True: "yes", False: "no"}.get(f.get("person_leads"), "n/a")
+                body.append([p, task, str(s), lead, _fmt(f.get("mean_distance_m", math.nan)),
+                             _fmt(f.get("standing_baseline_m", math.nan)), _fmt(f.get("max_distance_m", math.nan)),
+                             _fmt(f.get("person_speed_mps", math.nan)), _fmt(f.get("robot_speed_mps", math.nan)),
+                             _fmt(f.get("duration_s", math.nan), ".0f")])
+    out += ["", "Per run:", ""]
+    return out + _table(["preset", "tree", "seed", "person leads", "mean distance [m]", "standing [m]",
+                         "max distance [m]", "person speed [m/s]", "robot speed [m/s]", "duration [s]"], body)
+
+
+def versions_section(runs: Mapping[Any, Mapping[str, Any]]) -> list[str]:
     """Markdown lines declaring the Python and package versions the runs were measured with.
 
     The versions come from each run's metrics.json (config.versions, read with importlib.metadata by
     the process that measured); runs without them fall back to this environment's
-    (run_config.package_versions). A package whose version differs between seeds lists each.
+    (run_config.package_versions). A package whose version differs between runs lists each.
 
     Args:
-        runs: seed -> parsed metrics.json.
+        runs: run name (a seed, or "preset seed N") -> parsed metrics.json.
 
     Returns:
         The section's lines (heading, sentence, table).
@@ -144,20 +264,20 @@ def versions_section(runs: dict[int, dict[str, Any]]) -> list[str]:
     recorded = {s: (r.get("config") or {}).get("versions") for s, r in runs.items()}
     missing = [s for s, v in recorded.items() if not v]
     here = package_versions() if missing else {}
-    per_seed = {s: v or here for s, v in recorded.items()}
-    names = list(dict.fromkeys(k for v in per_seed.values() for k in v))
+    per_run = {s: v or here for s, v in recorded.items()}
+    names = list(dict.fromkeys(k for v in per_run.values() for k in v))
     source = ("as each run's metrics.json records them (config.versions, read with importlib.metadata)"
               if not missing else f"read with importlib.metadata in the environment that wrote this page (the runs "
-              f"of seed(s) {', '.join(map(str, sorted(missing)))} recorded none)")
+              f"{', '.join(map(str, missing))} recorded none)")
     out = ["", "## Versions", "", f"The results were measured with these versions, {source}:", "",
            "| package | version |", "|---|---|"]
     for name in names:
-        found = sorted({str(v.get(name) or "n/a") for v in per_seed.values()})
+        found = sorted({str(v.get(name) or "n/a") for v in per_run.values()})
         out.append(f"| {name} | {', '.join(found) if len(found) > 1 else found[0]} |")
     return out
 
 
-def _narrow_cell(t: dict[str, Any]) -> str:
+def _narrow_cell(t: Mapping[str, Any]) -> str:
     """One narrow-path trial: its time, or how it ended when it did not reach the person; reflex count."""
     flex = f" ({t.get('reflex_activations', 0)})"
     if t.get("success"):
@@ -173,5 +293,5 @@ def provenance(jobs: int) -> str:
                                 text=True, timeout=10).stdout.strip() or "unknown"
     except (OSError, subprocess.SubprocessError):
         commit = "unknown"
-    return (f"Measured on {time.strftime('%Y-%m-%d')} at commit {commit}, {jobs} seed(s) at a time on a machine "
+    return (f"Measured on {time.strftime('%Y-%m-%d')} at commit {commit}, {jobs} run(s) at a time on a machine "
             f"with {os.cpu_count()} CPU cores.")

@@ -50,6 +50,7 @@ class Cell:
             None: the run's default (tuned).
         overrides: MapConfig fields changed for this cell on top of the preset, dotted "section.field" -> value,
             in spec order.
+        map: nao_bt.run --map: a saved map to start from (absolute path), None: the cell learns its own.
         quick: nao_bt.run --quick (the short protocol).
         person_trials: nao_bt.run --person-trials (None: its default).
         time: nao_bt.run --time, the budget of a single task, [s] simulated (None: the task's default).
@@ -61,6 +62,7 @@ class Cell:
     task: str = "protocol"
     preset: str | None = None
     overrides: tuple[tuple[str, Any], ...] = ()
+    map: Path | None = None
     quick: bool = False
     person_trials: int | None = None
     time: float | None = None
@@ -74,12 +76,14 @@ class Cell:
 
     def params(self) -> dict[str, Any]:
         """The cell's parameters as cell.json and the tables hold them (model overrides as model.<section>.<field>;
-        ``preset`` only when the cell sets one)."""
+        ``preset`` and ``map`` only when the cell sets them)."""
         task = repo_relative(Path(self.task)) if self.task.endswith(".xml") else self.task
         out: dict[str, Any] = {"world": repo_relative(self.world), "task": task, "seed": self.seed,
                                "quick": self.quick, "person_trials": self.person_trials, "time": self.time}
         if self.preset is not None:
             out["preset"] = self.preset_argument()
+        if self.map is not None:
+            out["map"] = repo_relative(self.map)
         out.update({f"model.{k}": v for k, v in self.overrides})
         return out
 
@@ -109,6 +113,8 @@ class Cell:
             argv += ["--person-trials", str(self.person_trials)]
         if self.time is not None:
             argv += ["--time", repr(float(self.time))]
+        if self.map is not None:
+            argv += ["--map", repo_relative(self.map)]
         if self.preset is not None:
             argv += ["--model", str(self.preset_argument())]
         if self.overrides:

@@ -64,6 +64,33 @@ def mean_ci(values: Iterable[Any], level: float = 0.95) -> tuple[float, float, i
     return float(v.mean()), half, n
 
 
+def rate_text(successes: int, n: int) -> str:
+    """A rate as the pages show it: percentage, count and 95 % Wilson interval, e.g. "45 % (9/20) [26, 66] %".
+
+    Args:
+        successes: successful trials, k.
+        n: trials (0: "n/a (0 trials)").
+    """
+    if n <= 0:
+        return "n/a (0 trials)"
+    lo, hi = wilson(successes, n)
+    return f"{100 * successes / n:.0f} % ({successes}/{n}) [{100 * lo:.0f}, {100 * hi:.0f}] %"
+
+
+def mean_text(values: Iterable[Any], spec: str = ".2f", count: bool = True) -> str:
+    """A mean as the pages show it: mean +- the half-width of its 95 % Student-t interval, and n.
+
+    Args:
+        values: numbers (None and non-finite ones are left out).
+        spec: format of the mean and half-width.
+        count: append "(n = ...)".
+    """
+    mean, half, n = mean_ci(values)
+    if n == 0:
+        return "n/a"
+    return _pm(mean, half, spec) + (f" (n = {n})" if count else "")
+
+
 def trial_rows(cells: Sequence[tuple[str, Mapping[str, Any], Mapping[str, Any] | None]]) -> list[dict[str, Any]]:
     """One row per trial of every cell: the cell's name and parameters, the experiment, the trial's figures.
 

@@ -1,0 +1,81 @@
+"""python -m nao_bt.results --ablation: every departure of tuned switched back, and of paper forward, as a sweep."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from nao_bt.errors import ConfigError
+from nao_bt.io import atomic_write_text
+from nao_bt.paths import ROOT
+
+#: Default seeds of the ablation: 10 seeds x 4 go_to_person trials = 40 trials per variant.
+ABLATION_SEEDS: str = "1-10"
+
+
+def parse_tasks(text: str | None) -> list[str]:
+    """The ablation's tasks from "go_to_person,find_object" (None: all of ABLATION_TASKS).
+
+    Raises:
+        ConfigError: an unknown or repeated task, or none.
+    """
+    from nao_bt.experiment.ablation import ABLATION_TASKS
+
+    if text is None:
+        return list(ABLATION_TASKS)
+    tasks = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [t for t in tasks if t not in ABLATION_TASKS]
+    if bad or not tasks or len(set(tasks)) != len(tasks):
+        raise ConfigError(f"--tasks: expected distinct tasks among {', '.join(ABLATION_TASKS)}, got {text!r}")
+    return tasks
+
+
+def run_ablation(args: argparse.Namespace, departures: Sequence[Any] | None = None,
+                 command: Callable[[Any], list[str]] | None = None) -> int:
+    """Run the ablation grid not yet complete (sweep runner) and write docs/ablation.md.
+
+    Args:
+        args: nao_bt.results' parsed command line (world, seeds, tasks, person_trials, time, map,
+            runs, out, jobs, ray, rerun, summarize_only).
+        departures: the departures to switch (None: nao_bt.model.presets.preset_departures()).
+        command: a cell's command line (None: nao_bt.run; for tests).
+
+    Returns:
+        0 when every cell is complete, 1 otherwise (the page is written either way).
+    """
+    from nao_bt.cli.results import parse_seeds
+    from nao_bt.experiment.ablation import ablation_cells, ablation_page, load_rows, variants
+    from nao_bt.model.presets import preset_departures
+
+    seeds = parse_seeds(args.seeds or ABLATION_SEEDS)
+    tasks = parse_tasks(args.tasks)
+    if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
+        raise ConfigError(f"--time: expected a positive number of seconds, got {args.time}")
+    if args.map is not None and not Path(args.map).is_file():
+        raise ConfigError(f"--map: {args.map} does not exist")
+    deps = list(preset_departures() if departures is None else departures)
+    pairs = ablation_cells(args.world, seeds, tasks, variants(deps), person_trials=args.person_trials,
+                           time=args.time, map_file=args.map)
+    runs_dir = Path(args.runs or ROOT / "runs" / "ablation").resolve()
+    failed: list[str] = []
+    if not args.summarize_only:
+        from nao_bt.experiment.sweep import Cell, run_sweep
+
+        res = run_sweep([c for _, c in pairs], runs_dir, jobs=args.jobs, ray=args.ray, rerun=args.rerun,
+                        command=command or Cell.command)
+        failed = res.failed
+        print(res.summary)
+    cmd = " ".join(["python -m nao_bt.results --ablation", f"--seeds {args.seeds or ABLATION_SEEDS}",
+                    f"--tasks {','.join(tasks)}", f"--person-trials {args.person_trials}"]
+                   + ([f"--time {args.time:g}"] if args.time is not None else [])
+                   + ([f"--map {args.map}"] if args.map is not None else []))
+    note = ("Every cell started from the same saved map (`--map`); departures of map learning (GWR, action "
+            "learning) cannot show." if args.map is not None else "Every cell learns its own map first.")
+    text = ablation_page(load_rows(pairs, runs_dir), tasks, deps, cmd, note)
+    out = Path(args.out or ROOT / "docs" / "ablation.md")
+    atomic_write_text(out, text)
+    print(f"wrote {out}" + (f"; {len(failed)} cells failed (see {runs_dir / 'sweep.json'})" if failed else ""))
+    return 1 if failed else 0
