@@ -26,6 +26,8 @@ def main() -> None:
     ap.add_argument("--variants", nargs="+", default=["lead", "free"], choices=["lead", "free"])
     ap.add_argument("--wait", type=float, default=0.0, help="ProtocolConfig.follow_wait_m, [m] (0: never waits)")
     ap.add_argument("--speed", type=float, nargs=2, default=None, help="leading speed range, [m/s]")
+    ap.add_argument("--tree", default="follow_person", choices=["follow_person", "follow_person_steer"],
+                    help="the paper's DNF-only follow tree (default) or ours with SteerToPerson")
     ap.add_argument("--start-from", type=Path, default=None,
                     help="a protocol's trajectory.csv: put robot and person where its follow_person phase began")
     args = ap.parse_args()
@@ -53,8 +55,8 @@ def main() -> None:
                     settle(session, 1.0)
                 protocol = Protocol(session, pcfg)
                 t0 = time.perf_counter()
-                protocol.follow_person()
-                f = protocol.result.follow
+                getattr(protocol, args.tree)()
+                f = protocol.result.follow if args.tree == "follow_person" else protocol.result.follow_steer
                 print(f"{seed:>4} {variant:>7} {f['mean_distance_m']:>10.2f} {f['max_distance_m']:>6.2f} "
                       f"{f['standing_baseline_m']:>8.2f} {100 * f['near_fraction']:>6.1f}% {f['stops']:>5} "
                       f"{f['stop_distance_m']:>6.2f} "
