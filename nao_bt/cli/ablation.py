@@ -46,11 +46,11 @@ def run_ablation(args: argparse.Namespace, departures: Sequence[Any] | None = No
     Returns:
         0 when every cell is complete, 1 otherwise (the page is written either way).
     """
-    from nao_bt.cli.results import parse_seeds
     from nao_bt.experiment.ablation import ablation_cells, ablation_page, load_rows, variants
+    from nao_bt.experiment.sweep.spec import seed_list
     from nao_bt.model.presets import preset_departures
 
-    seeds = parse_seeds(args.seeds or ABLATION_SEEDS)
+    seeds = seed_list(args.seeds or ABLATION_SEEDS, "--seeds")
     tasks = parse_tasks(args.tasks)
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
         raise ConfigError(f"--time: expected a positive number of seconds, got {args.time}")
