@@ -168,3 +168,49 @@ def test_uphill_gating_ignores_transitions_that_lose_reward():
     assert int(np.argmax(gated)) == 9 and gated[27] < 1e-3 * gated[9]
     printed = ActionMemory(g, ActionConfig(uphill_only=False)).action_input(s, q, r)
     assert printed[27] == pytest.approx(printed[9])
+
+
+def star() -> Graph:
+    """Neuron 0 at (100, 100) joined to neurons east (1), north (2) and west (3); 3 also to a far neuron 4."""
+    return graph_of([(100, 100), (130, 100), (100, 130), (70, 100), (40, 100)], [(0, 1), (0, 2), (0, 3), (3, 4)])
+
+
+def test_winner_edges_each_learn_their_own_direction_both_ways():
+    """Eq. 20 over all the winner's connections: each learns its own geometric direction and the reverse."""
+    g = star()
+    am = ActionMemory(g, ActionConfig(learn_all_winner_edges=True))
+    for _ in range(30):
+        assert am.learn_winner_edges(0) == 3
+    for j in (1, 2, 3):
+        d = g.positions()[j] - g.positions()[0]
+        o = math.atan2(d[0], d[1])
+        assert circ_diff(am.preferred_direction(0, j), o) < 1e-6
+        assert circ_diff(am.preferred_direction(j, 0), o + math.pi) < 1e-6
+
+
+def test_winner_edges_leave_connections_of_other_neurons_alone():
+    """Only connections that touch the winner learn; the connection 3-4 keeps zero weights."""
+    g = star()
+    ActionMemory(g, ActionConfig(learn_all_winner_edges=True)).learn_winner_edges(0)
+    row = g.edge_row(3, 4)
+    assert not g.w_fwd[row].any() and not g.w_bwd[row].any()
+
+
+def test_winner_edges_move_by_eta_towards_the_bumps():
+    """One sample moves each of the winner's weights by eta (p - w) from zero: w = eta p."""
+    g = star()
+    am = ActionMemory(g, ActionConfig(learn_all_winner_edges=True))
+    am.learn_winner_edges(0)
+    row = g.edge_row(0, 2)  # 0 -> 2 is +y, o = 0
+    assert np.allclose(g.w_fwd[row], 0.2 * von_mises_bump(0.0, 8.0))
+    assert np.allclose(g.w_bwd[row], 0.2 * von_mises_bump(math.pi, 8.0))
+
+
+def test_learn_sample_chooses_the_configured_form():
+    """learn_sample trains the walked edge only by default and every winner edge with the switch."""
+    g1, g2 = star(), star()
+    ActionMemory(g1).learn_sample(1, 0)
+    ActionMemory(g2, ActionConfig(learn_all_winner_edges=True)).learn_sample(1, 0)
+    trained1 = {j for j in (1, 2, 3) if g1.w_fwd[g1.edge_row(0, j)].any()}
+    trained2 = {j for j in (1, 2, 3) if g2.w_fwd[g2.edge_row(0, j)].any()}
+    assert trained1 == {1} and trained2 == {1, 2, 3}

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nao_bt.model.descriptors import FeatureSet
-from nao_bt.model.config import GWRConfig, MapConfig
+from nao_bt.model.config import ActionConfig, GWRConfig, MapConfig
 from nao_bt.model.graph import Graph
 from nao_bt.model.reflex import Reflex
 from nao_bt.model.reward import PlanningConfig
@@ -321,3 +321,23 @@ def test_learning_planning_and_obstacles_keep_the_map_valid(seed, sonars):
         assert np.isfinite(g.positions()).all() and np.isfinite(res.u).all() and np.isfinite(res.r).all()
         assert np.isfinite(res.action_input).all() and np.isfinite(res.turn)
         assert e.size == 0 or (e.min() >= 0 and e.max() < g.n_neurons and (e[:, 0] < e[:, 1]).all())
+
+
+def test_learning_all_winner_edges_leaves_no_edge_without_action_weights():
+    """With Eq. 20 over all the winner's connections, every connection of a learned walk has action weights."""
+    smap = SensorimotorMap(MapConfig(action=ActionConfig(learn_all_winner_edges=True)))
+    smap.learn_trajectory(person_walk(np.random.default_rng(4), 3000))
+    wf, wb = smap.graph.action_weights()
+    assert (wf.any(axis=1) & wb.any(axis=1)).all()
+
+
+def test_learn_trajectory_equals_observing_sample_by_sample_with_all_winner_edges():
+    """The batch path and observe_person learn the same weights when all winner edges learn."""
+    walk = person_walk(np.random.default_rng(5), 2000)
+    cfg = MapConfig(action=ActionConfig(learn_all_winner_edges=True))
+    a, b = SensorimotorMap(cfg), SensorimotorMap(cfg)
+    a.learn_trajectory(walk)
+    for xi in walk:
+        b.observe_person(xi)
+    assert np.array_equal(a.graph.action_weights()[0], b.graph.action_weights()[0])
+    assert np.array_equal(a.graph.action_weights()[1], b.graph.action_weights()[1])

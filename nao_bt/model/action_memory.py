@@ -72,7 +72,8 @@ class ActionMemory:
         config: kappa, eta, number of directions.
         graph: the shared spatial memory.
         theta: DNF directions, shape (n,), [rad].
-        n_learned: transitions learned so far.
+        n_learned: connection updates so far (one per transition, or one per winner connection with
+            ``config.learn_all_winner_edges``).
     """
 
     def __init__(self, graph: Graph, config: ActionConfig | None = None) -> None:
@@ -96,6 +97,21 @@ class ActionMemory:
     def __repr__(self) -> str:
         return (f"ActionMemory(edges={self.graph.n_edges}, kappa={self.config.kappa}, "
                 f"eta={self.config.eta}, learned={self.n_learned})")
+
+    def _bumps(self, ux: np.ndarray | float, uy: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Target bumps of Eqs. 17-18 for connections with unit direction (ux, uy) = (dx, dy) / r.
+
+        Args:
+            ux: dx / r of each connection a -> b, scalar or shape (k,), [1].
+            uy: dy / r, same shape, [1].
+
+        Returns:
+            (p at o_ab, p at o_ab + pi), each shape (n,) for scalars or (k, n), [1 / rad].
+        """
+        # cos(theta_k - o_ab) with o_ab = atan2(dx, dy): cos theta cos o + sin theta sin o.
+        c = np.multiply.outer(uy, self._cos_t) + np.multiply.outer(ux, self._sin_t)
+        kappa = self.config.kappa
+        return np.exp(kappa * (c - 1.0)) * self._norm, np.exp(kappa * (-c - 1.0)) * self._norm
 
     def learn_transition(self, i1: int, i2: int) -> bool:
         """Learn an observed transition i1 -> i2 on both directed edges at once (Eqs. 15-20).
@@ -124,11 +140,7 @@ class ActionMemory:
         r = math.hypot(dx, dy)
         if r == 0.0:
             return False
-        # cos(theta_k - o_ab) with o_ab = atan2(dx, dy): cos theta cos o + sin theta sin o.
-        c = self._cos_t * (dy / r) + self._sin_t * (dx / r)
-        kappa = self.config.kappa
-        p_fwd = np.exp(kappa * (c - 1.0)) * self._norm  # bump at o_ab (Eq. 17)
-        p_bwd = np.exp(kappa * (-c - 1.0)) * self._norm  # bump at o_ab + pi (Eqs. 16, 18)
+        p_fwd, p_bwd = self._bumps(dx / r, dy / r)
         eta = self.config.eta
         wf = g.w_fwd[row]
         wb = g.w_bwd[row]
@@ -136,6 +148,53 @@ class ActionMemory:
         wb += eta * (p_bwd - wb)
         self.n_learned += 1
         return True
+
+    def learn_winner_edges(self, winner: int) -> int:
+        """Eq. 20 as printed: every connection c_{i1 i*} of the winner i* learns (Eqs. 15-20).
+
+        Each connection learns the bumps at its own orientation o_{i1 i*} and o_{i* i1} from the
+        neuron positions (Eqs. 15-18 contain no walking direction), both directions at once.
+
+        Args:
+            winner: the person's winner neuron i*.
+
+        Returns:
+            The number of connections updated (0 for an isolated or unknown neuron).
+        """
+        g = self.graph
+        if not 0 <= winner < len(g.nbr) or not g.nbr[winner]:
+            return 0
+        rows = np.fromiter(g.nbr[winner].values(), dtype=np.int64, count=len(g.nbr[winner]))
+        ends = g.edge_ends[rows]
+        d = g.pos[ends[:, 1], :2] - g.pos[ends[:, 0], :2]  # (k, 2): dx, dy from the row's a to b, [px]
+        r = np.hypot(d[:, 0], d[:, 1])
+        ok = r > 0.0
+        rows, d, r = rows[ok], d[ok], r[ok]
+        if rows.size == 0:
+            return 0
+        p_fwd, p_bwd = self._bumps(d[:, 0] / r, d[:, 1] / r)
+        eta = self.config.eta
+        wf, wb = g.w_fwd[rows], g.w_bwd[rows]
+        g.w_fwd[rows] = wf + eta * (p_fwd - wf)
+        g.w_bwd[rows] = wb + eta * (p_bwd - wb)
+        self.n_learned += int(rows.size)
+        return int(rows.size)
+
+    def learn_sample(self, prev: int, winner: int) -> None:
+        """Action learning for one person sample: the winner's edges or the transition prev -> winner.
+
+        With ``config.learn_all_winner_edges`` every connection of the winner learns
+        (``learn_winner_edges``); otherwise the transition from the previous winner, when there is
+        one (prev >= 0) and it differs (``learn_transition``).
+
+        Args:
+            prev: the previous sample's winner, or -1 (a new track).
+            winner: this sample's winner.
+        """
+        if self.config.learn_all_winner_edges:
+            self.learn_winner_edges(winner)
+        elif prev >= 0 and prev != winner:
+            self.learn_transition(prev, winner)
 
     def action_input(self, s_r: np.ndarray, q_d: np.ndarray, r: np.ndarray | None = None) -> np.ndarray:
         """Input to the action layer, Eq. 14, summed over directed edges only.

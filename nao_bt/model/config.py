@@ -95,20 +95,26 @@ class ActionConfig:
         uphill_only: Eq. 14 counts a transition i1 -> i2 only when the reward rises along it
             (r_i2 > r_i1), as reward spreads only downhill in Eq. 31; False sums every connection
             as printed (measured: the heading then points up to 75 deg off, docs/model.md).
+        learn_all_winner_edges: Eq. 20 as printed: on every person sample all connections of the
+            winner i* learn, each towards the bumps at its own orientation o_{i1 i*} and o_{i* i1}
+            (Eqs. 15-18 use only neuron positions); False: only the connection just walked
+            (previous winner -> winner) learns, on the samples where the winner changes.
     """
 
     n_directions: int = 36  # [1]
     kappa: float = 8.0  # [1]
     eta: float = 0.2  # [1]
     uphill_only: bool = True
+    learn_all_winner_edges: bool = False
 
     def __post_init__(self) -> None:
         n = type(self).__name__
         _check_int(n, "n_directions", self.n_directions, 3)
         _check(n, "kappa", self.kappa, 0.0, 700.0)
         _check(n, "eta", self.eta, 0.0, 1.0, lo_open=True)
-        if not isinstance(self.uphill_only, bool):
-            raise ConfigError(f"{n}.uphill_only: expected true or false, got {self.uphill_only!r}")
+        for name in ("uphill_only", "learn_all_winner_edges"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{n}.{name}: expected true or false, got {getattr(self, name)!r}")
 
 
 @dataclass(frozen=True)

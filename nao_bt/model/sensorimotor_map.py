@@ -90,8 +90,9 @@ def _hyps(hyps: Any, weights: np.ndarray | None) -> tuple[np.ndarray, np.ndarray
 class SensorimotorMap:
     """The paper's sensorimotor map (Sections 4-5) built from its parts.
 
-    Learning: observe_person() (GWR, Eqs. 1-12, plus action learning, Eqs. 15-20, on every observed
-    transition between connected winners) and observe_appearance() (Eq. 13). Navigation: plan()
+    Learning: observe_person() (GWR, Eqs. 1-12, plus action learning, Eqs. 15-20: on every observed
+    transition between connected winners, or on all the winner's connections at every sample with
+    ActionConfig.learn_all_winner_edges) and observe_appearance() (Eq. 13). Navigation: plan()
     (Eqs. 1, 27-34, 14, 21-26). Obstacles (driven by nao_bt.model.reflex.Reflex, Eqs. 35-36):
     blocked_connection() (Eq. 37), adapt_to_obstacle() (Eqs. 38-39) and lower_walked() (one step of
     Eq. 38 with G = 0). These are the only code paths that compute those equations for the robot.
@@ -149,7 +150,7 @@ class SensorimotorMap:
         self.appearance.reindex(o2n, self.graph.n_neurons)
 
     def observe_person(self, xi: np.ndarray) -> GWRStep:
-        """Learn one observed position of the person: GWR update, then action learning.
+        """Learn one observed position of the person: GWR update, then action learning (ActionMemory.learn_sample).
 
         Args:
             xi: position, shape (2,), [px].
@@ -159,8 +160,7 @@ class SensorimotorMap:
         """
         step = self.gwr.update(xi)
         self._follow(step.old_to_new)
-        if self.prev_winner >= 0 and self.prev_winner != step.winner:
-            self.actions.learn_transition(self.prev_winner, step.winner)
+        self.actions.learn_sample(self.prev_winner, step.winner)
         self.prev_winner = step.winner
         return step
 
@@ -186,7 +186,7 @@ class SensorimotorMap:
         if not np.isfinite(traj).all():
             raise ValueError("learn_trajectory: the trajectory contains NaN or infinite positions")
         step = self.gwr.update_xy
-        learn = self.actions.learn_transition
+        learn = self.actions.learn_sample
         prev = self.prev_winner
         done = 0
         for k, (px, py) in enumerate(traj.tolist()):
@@ -195,8 +195,7 @@ class SensorimotorMap:
                 self.prev_winner = prev
                 self._follow(o2n)
                 prev = self.prev_winner
-            if prev >= 0 and prev != w:
-                learn(prev, w)
+            learn(prev, w)
             prev = w
             if callback is not None and (k + 1) % every == 0:
                 callback(k + 1 - done)
