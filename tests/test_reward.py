@@ -336,3 +336,47 @@ def test_reward_and_qd_stay_finite_and_bounded(n, data, combine):
     q = desired_next_state(edges, c, s_r, r)
     assert np.all(np.isfinite(q)) and np.all((q >= 0.0) & (q <= 1.0))
     assert q.max() == 0.0 or q.max() == pytest.approx(1.0)
+
+
+def test_printed_softmax_is_selected_by_the_config():
+    """PlanningConfig(relative_softmax=False) seeds Eq. 30 from e^m / sum e^m, Eq. 29 as printed."""
+    m = np.array([1.0, 0.5, 0.0])
+    e = np.exp(m)
+    r0 = initial_reward(m, PlanningConfig(relative_softmax=False, threshold=0.0))
+    assert np.allclose(r0, e / e.sum())
+
+
+def test_printed_softmax_with_threshold_keeps_only_the_share_above_it():
+    """Eq. 30 after the printed softmax keeps a neuron only when its share e^m / sum e^m exceeds threshold_m."""
+    m = np.array([1.0, 0.0, 0.0, 0.0])  # shares e/(e+3) = 0.475 and 1/(e+3) = 0.175
+    r0 = initial_reward(m, PlanningConfig(relative_softmax=False, threshold=0.2))
+    assert r0[0] > 0.0 and np.all(r0[1:] == 0.0)
+
+
+def test_qd_softmax_read_out_is_a_softmax_over_the_rated_neurons():
+    """Eq. 34's softmax read-out: exp(q / T) over the neurons next to alpha, summing to 1; others 0."""
+    n = 7
+    r0 = np.zeros(n)
+    r0[6] = 1.0
+    r = spread_reward(n, chain(n), np.ones(n - 1), r0)
+    s_r = np.zeros(n)
+    s_r[3] = 1.0
+    scaled = desired_next_state(chain(n), np.ones(n - 1), s_r, r)
+    q = desired_next_state(chain(n), np.ones(n - 1), s_r, r, softmax_temperature=0.5)
+    z = np.exp(scaled[[2, 4]] / 0.5)
+    assert q[[2, 4]] == pytest.approx(z / z.sum())
+    assert q.sum() == pytest.approx(1.0) and np.all(q[[0, 1, 3, 5, 6]] == 0.0)
+
+
+def test_qd_softmax_read_out_gives_an_unrewarded_neighbour_a_share():
+    """A neighbour of alpha without reward keeps exp(-1/T) of the best one's share (the softmax of q = 0)."""
+    edges = np.array([[0, 1], [0, 2]])
+    q = desired_next_state(edges, np.ones(2), np.array([1.0, 0.0, 0.0]), np.array([0.5, 1.0, 0.0]),
+                           softmax_temperature=1.0)
+    assert q[2] / q[1] == pytest.approx(np.exp(-1.0))
+
+
+def test_qd_softmax_read_out_is_zero_without_reward():
+    """With no reward anywhere the softmax read-out is the zero vector too."""
+    q = desired_next_state(chain(3), np.ones(2), np.array([1.0, 0.0, 0.0]), np.zeros(3), softmax_temperature=1.0)
+    assert np.array_equal(q, np.zeros(3))

@@ -341,3 +341,11 @@ def test_learn_trajectory_equals_observing_sample_by_sample_with_all_winner_edge
         b.observe_person(xi)
     assert np.array_equal(a.graph.action_weights()[0], b.graph.action_weights()[0])
     assert np.array_equal(a.graph.action_weights()[1], b.graph.action_weights()[1])
+
+
+def test_plan_reads_q_d_out_with_a_softmax_when_configured():
+    """PlanningConfig.softmax_next_state makes plan's q^d a softmax over alpha's neighbours (sums to 1)."""
+    smap = grid_map(5, 1, config=MapConfig(planning=PlanningConfig(softmax_next_state=True, next_state_temperature=0.5)))
+    res = smap.plan(at(smap, 2), PersonTarget(smap.graph.positions()[4][None, :], ONE))
+    assert res.q_d.sum() == pytest.approx(1.0)
+    assert int(np.argmax(res.q_d)) == 3

@@ -24,8 +24,11 @@ class PlanningConfig:
         robot_sigma: width of the robot activity s^r (Eq. 1 over the robot's hypotheses) used for
             planning, [px]; 0: GWRConfig.sigma. A departure: 20 px is 0.48 m in this ceiling camera
             (0.18 m in the paper's), wide enough for s^r to pull the robot along a neighbour's way.
-        temperature: softmax temperature relative to the largest match (Eq. 29, our fix for the
-            flattening of the plain softmax), [1].
+        temperature: softmax temperature relative to the largest match (Eq. 29 with
+            ``relative_softmax``), [1].
+        relative_softmax: Eq. 29 relative to the best match, m~ = exp((m / max m - 1) / temperature)
+            (our fix for the flattening of the plain softmax on large maps); False: Eq. 29 as
+            printed, e^{m_i} / sum e^{m_i'}.
         threshold: initial-reward threshold on the normalized match (Eq. 30), [1].
         discount: spreading discount lambda (Eq. 31; not given in the paper), [1], in (0, 1).
         active_threshold: robot activity s^r above which a neuron belongs to the robot's
@@ -34,6 +37,10 @@ class PlanningConfig:
             virtual source, our default) or "sum" (Eq. 33 as written, one run per seed).
         exclude_alpha: give q^d only to neighbours of alpha outside alpha (the paper's "next possible
             position"; off by default: Eq. 34 as written also rates alpha's own neurons).
+        softmax_next_state: read q^d out with a softmax over the neurons Eq. 34 rates (the text
+            after Eq. 34: "uses a soft-max function to retrieve those with highest reward value");
+            False: q^d scaled by its maximum only.
+        next_state_temperature: temperature of that softmax on q^d scaled to [0, 1], [1].
     """
 
     sigma: float = 20.0  # [px] Table A1
@@ -44,6 +51,9 @@ class PlanningConfig:
     active_threshold: float = 0.1  # [1] on s^r
     combine: Combine = "max"
     exclude_alpha: bool = False
+    relative_softmax: bool = True
+    softmax_next_state: bool = False
+    next_state_temperature: float = 1.0  # [1] on q^d in [0, 1]
 
     def __post_init__(self) -> None:
         if not self.sigma > 0:
@@ -63,6 +73,12 @@ class PlanningConfig:
             )
         if self.combine not in ("max", "sum"):
             raise ConfigError(f"PlanningConfig.combine: expected 'max' or 'sum', got {self.combine!r}")
+        for name in ("exclude_alpha", "relative_softmax", "softmax_next_state"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"PlanningConfig.{name}: expected true or false, got {getattr(self, name)!r}")
+        if not self.next_state_temperature > 0:
+            raise ConfigError(f"PlanningConfig.next_state_temperature: expected > 0, got "
+                              f"{self.next_state_temperature!r}")
 
 
 # ----------------------------------------------------------------------------- validation helpers
@@ -153,7 +169,7 @@ def goodness_from_appearance(scores: np.ndarray) -> np.ndarray:
 
 
 def softmax_match(m: np.ndarray, temperature: float = 0.2, relative: bool = True) -> np.ndarray:
-    """Normalize the match signals with a softmax (Eq. 29).
+    """Normalize the match signals with a softmax (Eq. 29); PlanningConfig.relative_softmax chooses the form.
 
     The plain softmax e^{m_i} / sum e^{m_i'} gives every neuron about 1/m when there are many
     neurons and m_i <= 1, so no fixed threshold in Eq. 30 works. With ``relative=True`` (our
@@ -209,7 +225,7 @@ def initial_reward(m: np.ndarray, config: PlanningConfig | None = None) -> np.nd
         r(0), shape (m,), in [0, 1].
     """
     cfg = config or PlanningConfig()
-    return threshold_reward(softmax_match(m, cfg.temperature), cfg.threshold)
+    return threshold_reward(softmax_match(m, cfg.temperature, cfg.relative_softmax), cfg.threshold)
 
 
 # ----------------------------------------------------------------------------- Eqs. 31-33
@@ -372,6 +388,7 @@ def desired_next_state(
     r: np.ndarray,
     active_threshold: float = 0.1,
     exclude_alpha: bool = False,
+    softmax_temperature: float | None = None,
 ) -> np.ndarray:
     """Activity of the desired next state q^d (Eq. 34), scaled to [0, 1] by its maximum.
 
@@ -379,7 +396,11 @@ def desired_next_state(
     set of neurons with robot activity s^r above ``active_threshold``; both directions of every
     undirected connection count. As written, a neuron of alpha that neighbours other neurons of
     alpha is rated too, and with a wide alpha the robot's own neuron can get the largest q^d;
-    ``exclude_alpha`` keeps q^d to the neighbours outside alpha.
+    ``exclude_alpha`` keeps q^d to the neighbours outside alpha. With ``softmax_temperature``
+    the scaled q^d is read out by a softmax over the neurons Eq. 34 rates (those connected to
+    alpha by a connection with c > 0, outside alpha with ``exclude_alpha``):
+    exp(q_i / T) / sum_j exp(q_j / T), the text's "soft-max function to retrieve those with
+    highest reward value"; it sums to 1 over them, and a rated neuron without reward keeps a share.
 
     Args:
         edges: undirected connections, shape (E, 2), int node indices.
@@ -388,6 +409,7 @@ def desired_next_state(
         r: reward of every neuron (Eq. 33), shape (m,), non-negative.
         active_threshold: activity above which a neuron belongs to alpha, [1].
         exclude_alpha: set q^d of alpha's own neurons to 0.
+        softmax_temperature: temperature T of the softmax read-out, [1]; None: scaled q^d.
 
     Returns:
         q^d, shape (m,), in [0, 1]; all zeros when no neighbour of alpha has reward.
@@ -402,10 +424,18 @@ def desired_next_state(
         i, weights=w * act[j], minlength=n
     )
     q = drive * rr
+    rated = drive > 0.0
     if exclude_alpha:
         q[act > 0.0] = 0.0
+        rated &= act <= 0.0
     top = q.max() if n else 0.0
     if not top > 0.0:
         return np.zeros(n)
-    return q / top
+    q /= top
+    if softmax_temperature is None:
+        return q
+    if not softmax_temperature > 0:
+        raise ValueError(f"softmax_temperature: expected > 0, got {softmax_temperature!r}")
+    z = np.where(rated, np.exp((q - 1.0) / softmax_temperature), 0.0)
+    return z / z.sum()
 

@@ -228,6 +228,12 @@ class SensorimotorMap:
 
     # ------------------------------------------------------------ planning
     @property
+    def _next_state_temperature(self) -> float | None:
+        """Temperature of Eq. 34's softmax read-out, or None (q^d scaled by its maximum)."""
+        pc = self.config.planning
+        return pc.next_state_temperature if pc.softmax_next_state else None
+
+    @property
     def planning_sigma(self) -> float:
         """Width of s^r for planning, [px]: PlanningConfig.robot_sigma, or GWRConfig.sigma when that is 0."""
         sigma = self.config.planning.robot_sigma
@@ -324,7 +330,8 @@ class SensorimotorMap:
         c = g.edge_c[: g.n_edges]
         r0 = reward.initial_reward(m, pc)
         r = reward.spread_reward(g.n_neurons, edges, c, r0, pc.discount, pc.combine)
-        q_d = reward.desired_next_state(edges, c, s_r, r, pc.active_threshold, pc.exclude_alpha)
+        q_d = reward.desired_next_state(edges, c, s_r, r, pc.active_threshold, pc.exclude_alpha,
+                                        self._next_state_temperature)
         inp = self.actions.action_input(s_r, q_d, r)
         u = self.dnf.step(inp)
         o_d = self.dnf.desired_orientation()
@@ -358,11 +365,12 @@ class SensorimotorMap:
             r: the spread reward of the last planning tick (PlanResult.r), shape (m,).
 
         Returns:
-            q^d, shape (m,), in [0, 1]. Every neuron of alpha is rated (PlanningConfig.exclude_alpha
-            is not applied here).
+            q^d, shape (m,), in [0, 1], read out as in plan() (PlanningConfig.softmax_next_state).
+            Every neuron of alpha is rated (PlanningConfig.exclude_alpha is not applied here).
         """
         g = self.graph
-        return reward.desired_next_state(g.edges(), g.weights(), s_r, r, self.config.planning.active_threshold)
+        return reward.desired_next_state(g.edges(), g.weights(), s_r, r, self.config.planning.active_threshold,
+                                         softmax_temperature=self._next_state_temperature)
 
     def adapt_to_obstacle(self, s_r: np.ndarray, G: float, edge: int, onset_weight: float,
                           dt: float | None) -> None:
