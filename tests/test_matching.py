@@ -1,4 +1,4 @@
-"""Tests of Eq. 28, per stored set (match_scores) and with Lowe's test across places (place_match_scores), nao_bt/model/matching.py."""
+"""Tests of Eq. 28: pooled (pooled_match_scores), per stored set (match_scores) and across places (place_match_scores)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ from feature_fakes import noisy, orb_set, sift_set
 from nao_bt.errors import ConfigError
 from nao_bt.model.appearance import AppearanceMemory
 from nao_bt.model.descriptors import FeatureSet
-from nao_bt.model.matching import match_scores, place_match_scores
+from nao_bt.model.appearance import AppearanceConfig
+from nao_bt.model.matching import match_scores, place_match_scores, pooled_match_scores
 
 
 #: Four neurons: 0 and 1 are neighbours (one place), 2 and 3 lie far away.
@@ -158,3 +159,58 @@ def test_plugged_matcher_is_used():
 
     m = match_scores(mem, sift_set(rng, 4), 2, matcher=favour_last)
     assert m.tolist() == [0.0, 1.0]
+
+
+def brute_pooled(mem_sets: dict[int, list[np.ndarray]], query: np.ndarray, n: int, ratio: float = 0.75) -> np.ndarray:
+    """Lowe's test of every query row against all rows stored at each neuron, by explicit distances."""
+    out = np.zeros(n)
+    for i, sets in mem_sets.items():
+        pool = np.vstack(sets).astype(np.float64)
+        d = np.sqrt(((query[:, None, :].astype(np.float64) - pool[None]) ** 2).sum(-1))
+        d.sort(axis=1)
+        out[i] = np.count_nonzero(d[:, 0] < ratio * d[:, 1]) / query.shape[0]
+    return out
+
+
+def test_pooled_match_is_lowes_test_against_all_of_a_neurons_features():
+    """Eq. 28 as printed: one ratio test per query descriptor against the neuron's pooled descriptors."""
+    rng = np.random.default_rng(7)
+    obj = descriptors(rng, 15)
+    stored = {0: [noisy_rows(obj, rng), descriptors(rng, 20)], 2: [descriptors(rng, 20), descriptors(rng, 25)],
+              3: [np.vstack([noisy_rows(obj[:5], rng), descriptors(rng, 10)])]}
+    mem = AppearanceMemory(config=AppearanceConfig(dedup=False))
+    for i, sets in stored.items():
+        for d in sets:
+            mem.add(i, fs(d))
+    query = np.vstack([noisy_rows(obj, rng), descriptors(rng, 10)])
+    got = pooled_match_scores(mem, fs(query), 4)
+    assert got == pytest.approx(brute_pooled(stored, query, 4), abs=1e-12)
+    assert int(np.argmax(got)) == 0
+
+
+def test_a_keypoint_in_two_views_of_one_neuron_is_ambiguous_when_pooled():
+    """Pooled, a keypoint stored in two views of a neuron fails the ratio test; per set it passes."""
+    rng = np.random.default_rng(8)
+    obj = descriptors(rng, 20)
+    mem = AppearanceMemory(config=AppearanceConfig(dedup=False))
+    mem.add(0, fs(noisy_rows(obj, rng, 0.5)))
+    mem.add(0, fs(noisy_rows(obj, rng, 0.5)))
+    query = fs(noisy_rows(obj, rng, 0.5))
+    assert pooled_match_scores(mem, query, 1)[0] < 0.2 and match_scores(mem, query, 1)[0] > 0.8
+
+
+def test_pooled_match_of_an_empty_memory_is_zero():
+    """No stored feature: every pooled m_i is 0."""
+    rng = np.random.default_rng(9)
+    assert np.array_equal(pooled_match_scores(AppearanceMemory(), fs(descriptors(rng, 10)), 3), np.zeros(3))
+
+
+def test_without_dedup_a_repeated_view_is_stored():
+    """AppearanceConfig(dedup=False) stores a repeated view as a new set (Eq. 13 as printed)."""
+    rng = np.random.default_rng(10)
+    d = descriptors(rng, 20)
+    on, off = AppearanceMemory(), AppearanceMemory(config=AppearanceConfig(dedup=False))
+    for mem in (on, off):
+        mem.add(0, fs(d))
+        mem.add(0, fs(noisy_rows(d, rng, 0.5)))
+    assert on.n_sets == 1 and off.n_sets == 2

@@ -349,3 +349,38 @@ def test_plan_reads_q_d_out_with_a_softmax_when_configured():
     res = smap.plan(at(smap, 2), PersonTarget(smap.graph.positions()[4][None, :], ONE))
     assert res.q_d.sum() == pytest.approx(1.0)
     assert int(np.argmax(res.q_d)) == 3
+
+
+@pytest.mark.parametrize("form", ["pooled", "per_set", "place"])
+def test_object_match_uses_the_configured_form_of_eq28(form):
+    """SensorimotorMap.object_match computes the Eq. 28 form AppearanceConfig.match names."""
+    from nao_bt.model.appearance import AppearanceConfig
+    from nao_bt.model.matching import match_scores, place_match_scores, pooled_match_scores
+
+    rng = np.random.default_rng(11)
+    smap = grid_map(3, 1, config=MapConfig(appearance=AppearanceConfig(match=form, dedup=False)))
+    obj = features(rng)
+    for k in range(3):
+        smap.appearance.add(k, obj if k == 0 else features(rng))
+        smap.appearance.add(k, features(rng))
+    query = FeatureSet(obj.keypoints, obj.descriptors + 0.01, "sift")
+    expect = {"pooled": lambda: pooled_match_scores(smap.appearance, query, 3),
+              "per_set": lambda: match_scores(smap.appearance, query, 3),
+              "place": lambda: place_match_scores(smap.appearance, query, smap.graph.positions(), 40.0)}[form]()
+    assert np.array_equal(smap.object_match(query), expect)
+
+
+def test_object_match_counts_matched_keypoints_without_match_fraction():
+    """AppearanceConfig.match_fraction false gives Eq. 28 as the number of matched query keypoints."""
+    from nao_bt.model.appearance import AppearanceConfig
+
+    rng = np.random.default_rng(12)
+    frac = grid_map(3, 1)
+    count = grid_map(3, 1, config=MapConfig(appearance=AppearanceConfig(match_fraction=False)))
+    obj = features(rng)
+    for smap in (frac, count):
+        smap.appearance.add(0, obj)
+        smap.appearance.add(2, features(rng))
+    query = FeatureSet(obj.keypoints, obj.descriptors + 0.01, "sift")
+    assert np.array_equal(count.object_match(query), frac.object_match(query) * len(query))
+    assert count.object_match(query)[0] == len(query)

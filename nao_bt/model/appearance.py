@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -28,6 +29,14 @@ class AppearanceConfig:
             match one set already stored at the neuron (that set is refreshed instead), [1].
         place_radius: ``place_match_scores``: neurons closer than this are one place for Lowe's
             test (2 sigma of Eq. 1), [px].
+        dedup: skip a new set that repeats a stored one (``dedup_fraction``); False: every set is
+            stored, Eq. 13 as printed (the buffer keeps the last ``capacity`` sets, repeats included).
+        match: the form of Eq. 28 (``SensorimotorMap.object_match``): "pooled" (as printed: Lowe's
+            test against all of a neuron's stored features as one set, ``matching.pooled_match_scores``),
+            "per_set" (the best single stored set, ``matching.match_scores``) or "place" (Lowe's test
+            against the nearest feature stored at another place, ``matching.place_match_scores``).
+        match_fraction: Eq. 28's m_i is the fraction of the query's descriptors that match; False:
+            their number, as printed ("the more visual keypoints ... match, the higher").
     """
 
     capacity: int = 64  # [sets] paper, Section 4.1.2
@@ -37,6 +46,9 @@ class AppearanceConfig:
     max_descriptors_per_neuron: int = 640  # [1]
     dedup_fraction: float = 0.5  # [1]
     place_radius: float = 40.0  # [px]
+    dedup: bool = True
+    match: Literal["pooled", "per_set", "place"] = "place"
+    match_fraction: bool = True
 
     def __post_init__(self) -> None:
         checks = [
@@ -52,6 +64,9 @@ class AppearanceConfig:
             ("dedup_fraction", 0.0 < self.dedup_fraction <= 1.0, "in (0, 1] (1 = only exact repeats)"),
             ("place_radius", self.place_radius >= 0.0, ">= 0 px"),
         ]
+        checks += [(name, isinstance(getattr(self, name), bool), "true or false")
+                   for name in ("dedup", "match_fraction")]
+        checks.append(("match", self.match in ("pooled", "per_set", "place"), "'pooled', 'per_set' or 'place'"))
         for name, ok, want in checks:
             if not ok:
                 raise ConfigError(f"AppearanceConfig.{name}: expected {want}, got {getattr(self, name)!r}")
@@ -149,7 +164,7 @@ class AppearanceMemory:
         desc = features.descriptors[: cfg.max_features_per_set]
         kp = features.keypoints[: cfg.max_features_per_set]
         own = self._slots_of(neuron)
-        if own.size:
+        if own.size and cfg.dedup:
             counts = numpy_matcher(desc, self._desc[own], self._len[own], cfg.ratio, self._norm[own])
             best = int(np.argmax(counts))
             if counts[best] >= cfg.dedup_fraction * desc.shape[0]:

@@ -1,4 +1,4 @@
-"""Goodness of match of every neuron with a query image (Eq. 28), per stored set and across places."""
+"""Goodness of match of every neuron with a query image (Eq. 28): pooled as printed, per stored set, and across places."""
 
 from __future__ import annotations
 
@@ -81,6 +81,57 @@ def match_scores(
     best = np.zeros(n, np.int64)
     np.maximum.at(best, owner, np.asarray(counts, np.int64))
     return best / float(len(query))
+
+
+def pooled_match_scores(
+    memory: AppearanceMemory,
+    query: FeatureSet,
+    n_neurons: int,
+    ratio: float = 0.75,
+) -> np.ndarray:
+    """Goodness of match of every neuron with a query (Eq. 28 as printed): one ratio test per neuron.
+
+    m_i = feature_match(v^r_i, v_obj) with v^r_i all the features stored at neuron i (Eq. 13's
+    buffer) taken as one set: a query descriptor matches neuron i when its nearest descriptor among
+    all of i's stored descriptors is closer than ``ratio`` times its second nearest among them
+    (Lowe's test; ties count, so a keypoint stored in two views of one neuron is ambiguous).
+
+    Args:
+        memory: the appearance memory.
+        query: features of the target object's image.
+        n_neurons: number of neurons m of the spatial memory.
+        ratio: Lowe's ratio.
+
+    Returns:
+        m, shape (n_neurons,), in [0, 1] (matched query descriptors / query descriptors); all zeros
+        for an empty query or an empty memory.
+    """
+    if not isinstance(query, FeatureSet):
+        raise TypeError(f"query: expected a FeatureSet, got {type(query).__name__}")
+    n = int(n_neurons)
+    if n < 0:
+        raise ValueError(f"n_neurons: expected >= 0, got {n_neurons}")
+    scores = np.zeros(n)
+    stored = _stored_sets(memory, query, n)
+    if stored is None:
+        return scores
+    sets, lengths, owner, norms = stored
+    b1, b2 = set_best_two(query.descriptors, sets, lengths, norms)  # (S, q) each
+    have, col = np.unique(owner, return_inverse=True)
+    nq = len(query)
+    first = np.full((have.size, nq), np.inf, np.float32)  # nearest over the neuron's pooled descriptors
+    np.minimum.at(first, col, b1)
+    at_min = b1 == first[col]  # (S, q): this set holds the neuron's nearest descriptor
+    ties = np.zeros((have.size, nq), np.int64)
+    np.add.at(ties, col, at_min)
+    other = np.full((have.size, nq), np.inf, np.float32)  # nearest in the neuron's other sets
+    np.minimum.at(other, col, np.where(at_min, np.inf, b1))
+    own2 = np.full((have.size, nq), np.inf, np.float32)  # second nearest in the set holding the nearest
+    np.minimum.at(own2, col, np.where(at_min, b2, np.inf))
+    second = np.where(ties >= 2, first, np.minimum(other, own2))
+    thresh = np.float32(ratio if query.metric == "hamming" else ratio * ratio)
+    scores[have] = np.count_nonzero(first < thresh * second, axis=1) / float(nq)
+    return scores
 
 
 def place_match_scores(

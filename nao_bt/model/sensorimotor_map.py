@@ -14,7 +14,7 @@ from nao_bt.model import reward
 from nao_bt.model.action_memory import ActionMemory
 from nao_bt.model.appearance import AppearanceMemory
 from nao_bt.model.descriptors import FeatureSet
-from nao_bt.model.matching import place_match_scores
+from nao_bt.model.matching import match_scores, place_match_scores, pooled_match_scores
 from nao_bt.model.config import MapConfig
 from nao_bt.model.dnf import DNF
 from nao_bt.model.graph import Graph
@@ -256,26 +256,36 @@ class SensorimotorMap:
     def object_match(self, features: FeatureSet) -> np.ndarray:
         """Eq. 28's match of every neuron's appearance with a query image's features.
 
-        The place-aware test of ``matching.place_match_scores`` (Lowe's ratio against the nearest
-        descriptor stored farther than AppearanceConfig.place_radius away) with this map's
-        neuron positions and AppearanceConfig.ratio; the one code path behind goodness(ObjectTarget)
-        and the SetTargetObject leaf.
+        AppearanceConfig.match chooses the form: "place" (``matching.place_match_scores``: Lowe's
+        ratio against the nearest descriptor stored farther than AppearanceConfig.place_radius
+        away, with this map's neuron positions), "per_set" (``matching.match_scores``: the best
+        stored set) or "pooled" (``matching.pooled_match_scores``: all of a neuron's features as one
+        set, as printed); all with AppearanceConfig.ratio. The one code path behind
+        goodness(ObjectTarget) and the SetTargetObject leaf.
 
         Args:
             features: the query's keypoints and descriptors.
 
         Returns:
-            Match scores, shape (m,), in [0, 1] (matched query descriptors / query descriptors).
+            Match scores, shape (m,): matched query descriptors / query descriptors in [0, 1], or
+            with AppearanceConfig.match_fraction false the number of matched query descriptors.
         """
         cfg = self.config.appearance
-        return place_match_scores(self.appearance, features, self.graph.positions(), cfg.place_radius, cfg.ratio)
+        n = self.graph.n_neurons
+        if cfg.match == "place":
+            m = place_match_scores(self.appearance, features, self.graph.positions(), cfg.place_radius, cfg.ratio)
+        elif cfg.match == "per_set":
+            m = match_scores(self.appearance, features, n, cfg.ratio)
+        else:
+            m = pooled_match_scores(self.appearance, features, n, cfg.ratio)
+        return m if cfg.match_fraction else np.rint(m * len(features))
 
     def goodness(self, target: Target) -> np.ndarray:
         """Goodness of match m of every neuron with a target (Eq. 27 for a person, Eq. 28 for an object).
 
         Eq. 27 is Eq. 1 summed over the target's weighted hypotheses, computed by
         gwr.weighted_activity (equal to reward.goodness_from_hypotheses, faster on large maps);
-        Eq. 28 is object_match (the place-aware feature test).
+        Eq. 28 is object_match (the form AppearanceConfig.match selects).
 
         Args:
             target: PersonTarget, ObjectTarget, or a precomputed m of shape (m,).
