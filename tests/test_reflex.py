@@ -165,3 +165,35 @@ def test_the_reflex_uses_the_maps_obstacle_config():
     mid = np.array([0.45, 0.45])  # G about 0.73
     assert not tick(Reflex(), mid, 1.0).firing
     assert tick(Reflex(), mid, 1.0, smap).firing
+
+
+def unheld(n: int = 4) -> SensorimotorMap:
+    """A corridor map whose reflex re-evaluates Eqs. 36-37 on every firing tick (hold_activation false)."""
+    smap = corridor(n)
+    return SensorimotorMap(MapConfig(obstacle=ObstacleConfig(hold_activation=False)), graph=smap.graph)
+
+
+def test_without_hold_the_turn_side_follows_every_reading():
+    """hold_activation false: Eq. 36 turns to the freer sonar of each reading, not of the onset's."""
+    smap = unheld()
+    reflex = Reflex()
+    first = tick(reflex, [0.35, 0.3], 1.0, smap)
+    later = tick(reflex, [0.3, 0.35], 1.1, smap)
+    assert first.turn > 0.0 and later.turn < 0.0
+
+
+def test_without_hold_a_tie_turns_right_as_printed():
+    """hold_activation false: equal normalized readings take Eq. 36's "else" branch (turn right)."""
+    assert tick(Reflex(), [0.28, 0.25], 1.0, unheld()).turn < 0.0
+
+
+def test_without_hold_eq37_follows_the_robot():
+    """hold_activation false: a later firing tick at another neuron lowers that neuron's forward connection."""
+    smap = unheld(5)
+    reflex = Reflex()
+    plan = smap.plan(at(smap, 1), PersonTarget(smap.graph.positions()[4][None, :], ONE), math.pi / 2)
+    first = reflex.step(NEAR, 1.0, PERIOD, smap=smap, robot=at(smap, 1), heading=math.pi / 2,
+                        plan_reward=plan.r, plan_t=1.0 - PERIOD)
+    later = reflex.step(NEAR, 1.1, PERIOD, smap=smap, robot=at(smap, 2), heading=math.pi / 2,
+                        plan_reward=plan.r, plan_t=1.0 - PERIOD)
+    assert first.blocked_edge == smap.graph.edge_row(1, 2) and later.blocked_edge == smap.graph.edge_row(2, 3)

@@ -24,10 +24,10 @@ class ObstacleConfig:
         gamma: G under which the reflex fires and the blocked connection is lowered, [1].
         c_o: reflex turn rate (Eq. 36), normalized moveToward theta, [1].
         e: robot activity s^r above which a connection's weight recovers (Eq. 39), [1].
-        tau_1: learning rate of the blocked connection per walking step (Eq. 38; not in the paper's
-            Table A3), [1 per step].
-        tau_2: recovery learning rate per walking step, much smaller than tau_1 (Eq. 39; not in
-            Table A3), [1 per step].
+        tau_1: learning rate of the blocked connection per walking step (Eq. 38; Table A3: 0.3),
+            [1 per step].
+        tau_2: recovery learning rate per walking step, smaller than tau_1 (Eq. 39; Table A3: 0.05),
+            [1 per step].
         step_period: duration of the paper's "step" (one Nao walking step) over which tau_1 and
             tau_2 are defined; a call covering dt seconds applies 1 - (1 - tau)^(dt / step_period), [s].
         winner_only: Eq. 37 looks only at the connections of the robot's most active neuron (False:
@@ -48,6 +48,11 @@ class ObstacleConfig:
         min_block_steps: the tick on which the reflex fires applies Eq. 38 for at least this many
             walking steps (``step_period``), later ticks of the activation their own duration; an
             activation is at least one step against the obstacle (0: the tick's duration only), [steps].
+        hold_activation: Eqs. 36-37 are evaluated once, when the reflex fires, and held for the
+            activation: the turn side (a tie of the normalized readings broken by the raw
+            distances) and the blocked connection with the q^d of that moment (``reflex.Reflex``);
+            False: both re-evaluated on every reading with G < gamma, as printed (Eq. 36's "else"
+            turns right on a tie; Eq. 37 from the current s^r and the reward held since the onset).
     """
 
     sonar_min: float = 0.3  # [m] paper, Section 6
@@ -58,8 +63,8 @@ class ObstacleConfig:
     gamma: float = 0.45  # [1] Table A3
     c_o: float = 0.25  # [1] Table A3, normalized turn rate
     e: float = 0.3  # [1] Table A3, threshold on s^r
-    tau_1: float = 0.8  # [1 per step] our choice: one step against an obstacle takes c 80 % of the way to G
-    tau_2: float = 0.003  # [1 per step] our choice: about 6 minutes of clear readings to recover from 0 to 0.9
+    tau_1: float = 0.8  # [1 per step] Table A3: 0.3; ours: one step against an obstacle takes c 80 % of the way to G
+    tau_2: float = 0.003  # [1 per step] Table A3: 0.05; ours: about 6 minutes of clear readings from 0 to 0.9
     step_period: float = 0.5  # [s] one walking step (the sim's gait: 1 Hz cycle, two steps)
     winner_only: bool = False  # True: Eq. 37 from the robot's most active neuron only
     view_half_angle: float = 1.0  # [rad] about 57 deg: two 60 deg cones aimed 20-25 deg out (our choice)
@@ -69,6 +74,7 @@ class ObstacleConfig:
     recover_up_only: bool = True  # our choice (docs/model.md, Obstacle interaction)
     compound: bool = True  # our choice (docs/model.md, Obstacle interaction)
     min_block_steps: float = 1.0  # [steps] our choice (docs/model.md, Obstacle interaction)
+    hold_activation: bool = True  # our choice (docs/model.md, Obstacle interaction)
 
     def __post_init__(self) -> None:
         checks = [
@@ -93,6 +99,9 @@ class ObstacleConfig:
                 raise ConfigError(f"ObstacleConfig.{name}: expected {want}, got {getattr(self, name)!r}")
         if not np.isfinite(self.c):
             raise ConfigError(f"ObstacleConfig.c: expected a finite number, got {self.c!r}")
+        for name in ("winner_only", "recover_up_only", "compound", "hold_activation"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"ObstacleConfig.{name}: expected true or false, got {getattr(self, name)!r}")
 
 
 def normalize_sonar(distance_m: np.ndarray | float, config: ObstacleConfig | None = None) -> np.ndarray:

@@ -73,14 +73,17 @@ class Reflex:
     Once fired, the reflex keeps control until G rises above ``ObstacleConfig.release``
     (hysteresis), turning the whole time to the side chosen when it fired (the freer sonar; a tie of
     the normalized readings is broken by the raw distances), walking backwards only while
-    G < 0.8 gamma.
+    G < 0.8 gamma. With ``ObstacleConfig.hold_activation`` false, every tick with G < gamma
+    re-evaluates Eq. 36's side (``obstacle.reflex_command``) and Eq. 37's connection (the robot
+    activity now, q^d from the reward held since the onset), as printed.
 
     Attributes:
         active_since: time the current activation began, [s], or None while clear.
         n_lowered: Eq. 38 updates made during the current activation.
         last_G: the sonar signal of the last tick, [1].
-        travel_q_d: q^d (Eq. 34) when the reflex fired, for Eq. 37, shape (m,), or None (clear, or
-            no recent planning tick: nothing is lowered).
+        travel_q_d: q^d (Eq. 34) when the reflex fired (or, without hold_activation, on this tick),
+            for Eq. 37, shape (m,), or None (clear, or no recent planning tick: nothing is lowered).
+        travel_r: the reward of the planning tick used at the onset, shape (m,), or None.
         turn_sign: side of the current activation's turn, +1 left, -1 right (0 before the first).
         blocked_edge: the connection Eq. 37 chose when the reflex fired, or -1.
         onset_weight: that connection's weight when the reflex fired, [1].
@@ -91,6 +94,7 @@ class Reflex:
         self.n_lowered = 0
         self.last_G = float("nan")
         self.travel_q_d: np.ndarray | None = None
+        self.travel_r: np.ndarray | None = None
         self.turn_sign = 0.0
         self.blocked_edge = -1
         self.onset_weight = 1.0
@@ -140,6 +144,8 @@ class Reflex:
             if firing and self.active_since is None:
                 self._choose_blocked(smap, s_r, heading, plan_reward, plan_t, now, control_period)
                 dt = max(dt, cfg.min_block_steps * cfg.step_period)  # at least one step against it
+            elif firing and not cfg.hold_activation:
+                self._rechoose_blocked(smap, s_r, heading)
             if n_e:
                 edge = self.blocked_edge if firing and self.blocked_edge < n_e else -1
                 smap.adapt_to_obstacle(s_r, G, edge, self.onset_weight, dt)
@@ -150,9 +156,12 @@ class Reflex:
         holding = self.active_since is not None and G < cfg.release
         if firing or holding:
             events: tuple[tuple[str, dict[str, Any]], ...] = ()
+            if firing and not cfg.hold_activation:
+                self.turn_sign = 1.0 if s1 > s2 else -1.0  # Eq. 36 on this reading
             if self.active_since is None:
                 self.active_since = now
-                self.turn_sign = self._turn_sign(s1, s2, metres)
+                if cfg.hold_activation:
+                    self.turn_sign = self._turn_sign(s1, s2, metres)
                 events = (("reflex_on", {"G": G, "s1": s1, "s2": s2, "edge": self.blocked_edge,
                                          "c0": self.onset_weight}),)
             return ReflexStep(G, s1, s2, firing, holding, forward if firing else 0.0,
@@ -164,6 +173,7 @@ class Reflex:
             self.active_since = None
             self.n_lowered = 0
         self.travel_q_d = None
+        self.travel_r = None
         self.blocked_edge = -1
         return ReflexStep(G, s1, s2, False, False, 0.0, 0.0, cfg.gamma, -1, lowered, events)
 
@@ -181,6 +191,7 @@ class Reflex:
         view, held (with its weight now) for the whole activation; -1 without a travelling direction."""
         fresh = (plan_reward is not None and plan_reward.shape == s_r.shape
                  and not now - plan_t > PLAN_MAX_AGE_PERIODS * control_period + 1e-9)
+        self.travel_r = plan_reward if fresh else None
         self.travel_q_d = smap.travel_q_d(s_r, plan_reward) if fresh else None
         self.blocked_edge, self.onset_weight = -1, 1.0
         g = smap.graph
@@ -190,3 +201,15 @@ class Reflex:
         if self.blocked_edge >= 0:
             self.onset_weight = float(g.edge_c[self.blocked_edge])
 
+
+    def _rechoose_blocked(self, smap: SensorimotorMap, s_r: np.ndarray, heading: float) -> None:
+        """Eq. 37 on a later firing tick (hold_activation false): q^d from the onset's reward with the
+        robot activity and weights now; a newly chosen connection takes its weight now as c0."""
+        g = smap.graph
+        if self.travel_r is None or self.travel_r.shape != s_r.shape or g.n_edges == 0:
+            return
+        self.travel_q_d = smap.travel_q_d(s_r, self.travel_r)
+        edge = smap.blocked_connection(s_r, self.travel_q_d, heading)
+        if edge != self.blocked_edge:
+            self.blocked_edge = edge
+            self.onset_weight = float(g.edge_c[edge]) if edge >= 0 else 1.0
