@@ -12,6 +12,8 @@ from __future__ import annotations
 # ---------------------------------------------------------------------------------------------- files
 #: Largest world YAML file, [bytes] (the shipped worlds are about 6 kB; PyYAML reads some 300 kB/s).
 WORLD_FILE_BYTES: int = 128_000
+#: Largest model preset YAML file (nao_bt/model/presets/*.yaml or a user's), [bytes] (the shipped ones are about 8 kB).
+MODEL_FILE_BYTES: int = 64_000
 #: Largest tree XML file (each file, includes too), [bytes].
 TREE_FILE_BYTES: int = 2_000_000
 #: Largest map .npz file on disk, [bytes].

@@ -7,32 +7,25 @@ import math
 import numpy as np
 import pytest
 
-from nao_bt.model.action_memory import von_mises_bump
+from dnf_criteria import (
+    bump,
+    decays_without_input,
+    equal_opposite_inputs_pick_one,
+    follows_a_moved_input,
+    n_bumps,
+    nearby_inputs_merge,
+    no_bump_at_rest,
+    single_input_gives_one_bump,
+    stronger_opposite_input_wins,
+)
+
 from nao_bt.model.config import DNFConfig
 from nao_bt.model.dnf import DNF, heading_command, lateral_kernel, sigmoid, vector_average
+from nao_bt.model.presets import load_model_config
 
 
-def bump(deg: float) -> np.ndarray:
-    """An action-memory style input: a kappa = 8 von Mises bump at ``deg`` degrees."""
-    return von_mises_bump(math.radians(deg), 8.0)
-
-
-def n_bumps(dnf: DNF) -> int:
-    """Number of separate arcs of the ring where u > g."""
-    above = dnf.u > dnf.config.g
-    if above.all():
-        return 1
-    return int(np.sum(above & ~np.roll(above, 1)))
-
-
-def angle_deg(dnf: DNF) -> float:
-    """O^d in degrees in [0, 360)."""
-    return math.degrees(dnf.desired_orientation()) % 360.0
-
-
-def circ_deg(a: float, b: float) -> float:
-    """|a - b| on the circle, [deg]."""
-    return abs((a - b + 180.0) % 360.0 - 180.0)
+#: The two shipped parameter sets of the action layer: the tuned defaults and the paper preset's (Table A2's c = 0.3).
+CONFIGS = {"tuned": DNFConfig(), "paper": load_model_config("paper")[0].dnf}
 
 
 def test_lateral_kernel_uses_circular_index_distance():
@@ -59,64 +52,59 @@ def test_vector_average_reads_a_direction_in_the_image_angle_convention():
     assert o == pytest.approx(math.pi / 2) and length == pytest.approx(1.0)
 
 
-def test_single_input_settles_to_one_bump_at_its_direction():
-    """One input settles to a single bump whose vector average is within 10 deg of it."""
-    for deg in (0.0, 123.0, 275.0):
-        dnf = DNF()
-        dnf.settle(bump(deg), 100)
-        assert n_bumps(dnf) == 1
-        assert circ_deg(angle_deg(dnf), deg) < 10.0
+@pytest.mark.parametrize("name", CONFIGS)
+def test_single_input_settles_to_one_bump_at_its_direction(name):
+    """One input settles to a single localized bump whose vector average is within 10 deg of it."""
+    assert single_input_gives_one_bump(CONFIGS[name])
 
 
-def test_two_inputs_20_deg_apart_merge_between_them():
+@pytest.mark.parametrize("name", CONFIGS)
+def test_two_inputs_20_deg_apart_merge_between_them(name):
     """Inputs at 100 and 120 deg merge into one bump near 110 deg."""
-    dnf = DNF()
-    dnf.settle(bump(100.0) + bump(120.0), 100)
-    assert n_bumps(dnf) == 1
-    assert circ_deg(angle_deg(dnf), 110.0) < 5.0
+    assert nearby_inputs_merge(CONFIGS[name])
 
 
-def test_two_equal_inputs_180_deg_apart_give_one_winner_not_the_average():
-    """Equal inputs at 30 and 210 deg leave one bump at one of them, not at their average."""
-    dnf = DNF()
-    dnf.settle(bump(30.0) + bump(210.0), 100)
-    assert n_bumps(dnf) == 1
-    assert min(circ_deg(angle_deg(dnf), 30.0), circ_deg(angle_deg(dnf), 210.0)) < 10.0
-
-
-def test_the_stronger_of_two_opposite_inputs_wins():
+@pytest.mark.parametrize("name", CONFIGS)
+def test_the_stronger_of_two_opposite_inputs_wins(name):
     """Of inputs at 35 and 215 deg, the stronger (35 deg) wins."""
-    dnf = DNF()
-    dnf.settle(bump(35.0) + 0.9 * bump(215.0), 100)
-    assert n_bumps(dnf) == 1 and circ_deg(angle_deg(dnf), 35.0) < 10.0
+    assert stronger_opposite_input_wins(CONFIGS[name])
 
 
-def test_bump_follows_an_input_that_moved():
-    """A settled bump moves to a new input 90 deg away within 20 steps (it does not latch)."""
-    dnf = DNF()
-    dnf.settle(bump(30.0), 100)
-    dnf.settle(bump(120.0), 20)
-    assert n_bumps(dnf) == 1 and circ_deg(angle_deg(dnf), 120.0) < 10.0
-
-
-def test_without_input_there_is_no_bump_and_no_command():
+@pytest.mark.parametrize("name", CONFIGS)
+def test_without_input_there_is_no_bump_and_no_command(name):
     """With zero input the field stays below threshold: O^d is undefined and Eq. 26 gives 0."""
-    dnf = DNF()
+    assert no_bump_at_rest(CONFIGS[name])
+    dnf = DNF(CONFIGS[name])
     dnf.settle(np.zeros(36), 200)
-    assert not dnf.has_bump()
     assert math.isnan(dnf.desired_orientation()) and dnf.heading_command(0.0) == 0.0
 
 
-def test_bump_decays_when_the_input_goes_away():
+def test_two_equal_inputs_180_deg_apart_give_one_winner_not_the_average():
+    """Tuned: equal inputs at 30 and 210 deg leave one bump at one of them, not at their average."""
+    assert equal_opposite_inputs_pick_one(DNFConfig())
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_bump_follows_an_input_that_moved(name):
+    """A settled bump moves to a new input 90 deg away within 20 steps (it does not latch)."""
+    assert follows_a_moved_input(CONFIGS[name])
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_bump_decays_when_the_input_goes_away(name):
     """A bump is not self-sustained: removing the input removes it."""
+    assert decays_without_input(CONFIGS[name])
+
+
+def test_the_whole_ring_above_g_is_not_a_bump():
+    """The criteria's bump count gives 0 when every neuron is above g (no localized arc)."""
     dnf = DNF()
-    dnf.settle(bump(200.0), 100)
-    dnf.settle(np.zeros(36), 100)
-    assert not dnf.has_bump()
+    dnf.u[:] = dnf.config.g + 1.0
+    assert n_bumps(dnf) == 0
 
 
-def test_table_a2_inhibition_does_not_localize_the_activity():
-    """With c = 0.3 (Table A2) instead of 4, one input lights up most of the ring: no usable bump."""
+def test_table_a2_inhibition_with_the_tuned_excitation_does_not_localize_the_activity():
+    """With c = 0.3 (Table A2) and the tuned beta = 6, h = -2, one input lights up most of the ring: no usable bump."""
     dnf = DNF(DNFConfig(c=0.3))
     dnf.settle(bump(30.0), 100)
     assert (dnf.u > dnf.config.g).mean() > 0.5

@@ -12,6 +12,8 @@ ROOT = Path(__file__).resolve().parents[1] / "nao_bt"
 MIND = ("model", "perception", "bt")
 FORBIDDEN = ("pybullet", "pybullet_data", "pybullet_utils", "nao_bt.sim")
 MODEL_ALLOWED = ("numpy", "scipy", "nao_bt.errors", "nao_bt.conventions", "nao_bt.io", "nao_bt.lazy", "nao_bt.limits", "nao_bt.model")
+#: The one model module that reads files: the preset loader may also use YAML (through the bounded safe loader).
+MODEL_FILE_ALLOWED: dict[str, tuple[str, ...]] = {"presets.py": ("yaml", "nao_bt.yaml_bounded")}
 
 
 def _package_of(path: Path) -> str:
@@ -63,14 +65,14 @@ def forbidden_imports(source: str, package: str) -> list[str]:
     return [f"{ln}: {m}" for ln, m in imported_modules(source, package) if _matches(m, FORBIDDEN)]
 
 
-def non_model_imports(source: str, package: str) -> list[str]:
-    """Imports a model module may not make (anything but stdlib, numpy, scipy, errors, conventions, model)."""
+def non_model_imports(source: str, package: str, extra: tuple[str, ...] = ()) -> list[str]:
+    """Imports a model module may not make (anything but stdlib, numpy, scipy, errors, conventions, model, and ``extra``)."""
     bad = []
     for ln, m in imported_modules(source, package):
         top = m.split(".")[0]
         if top == "__future__" or top in sys.stdlib_module_names:
             continue
-        if _matches(m, MODEL_ALLOWED):
+        if _matches(m, MODEL_ALLOWED + extra):
             continue
         if m == "nao_bt":  # "from nao_bt import errors" lists nao_bt.errors separately
             continue
@@ -96,11 +98,11 @@ def test_mind_packages_do_not_import_the_simulator(sub: str) -> None:
 
 
 def test_model_imports_only_numpy_scipy_and_its_own() -> None:
-    """nao_bt/model imports only the stdlib, numpy, scipy, nao_bt.errors, nao_bt.conventions, nao_bt.io, nao_bt.limits (constants) and nao_bt.model."""
+    """nao_bt/model imports only the stdlib, numpy, scipy, nao_bt.errors, nao_bt.conventions, nao_bt.io, nao_bt.limits (constants) and nao_bt.model; presets.py also YAML."""
     problems = {
         str(p.relative_to(ROOT.parent)): bad
         for p in _sources("model")
-        if (bad := non_model_imports(p.read_text(encoding="utf-8"), _package_of(p)))
+        if (bad := non_model_imports(p.read_text(encoding="utf-8"), _package_of(p), MODEL_FILE_ALLOWED.get(p.name, ())))
     }
     assert not problems, f"disallowed imports in nao_bt/model: {problems}"
 

@@ -332,3 +332,12 @@ def test_weights_stay_in_unit_interval(readings, c0):
         c = adapt(c, q_d, obstacle_signal(s1, s2), s_r=s_r)
         assert np.all(np.isfinite(c))
         assert np.all((c >= 0.0) & (c <= 1.0))
+
+
+def test_table_a3_recovery_undoes_a_block_within_seconds():
+    """At Table A3's tau_1 = 0.3, tau_2 = 0.05 per step, ten seconds of clear readings restore over half a block."""
+    cfg = ObstacleConfig(tau_1=0.3, tau_2=0.05)
+    c = np.array([1.0, 0.0, 1.0, 1.0])
+    for _ in range(100):
+        c = adapt_activation(c, EDGES, S_R, obstacle_signal(1.0, 1.0), -1, 1.0, cfg, 0.1)
+    assert c[1] > 0.5

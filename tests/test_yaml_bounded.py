@@ -1,4 +1,4 @@
-"""Tests of nao_bt.sim.yaml_bounded: the bounded safe YAML loader keeps ordinary YAML working."""
+"""Tests of nao_bt.yaml_bounded: the bounded safe YAML loader keeps ordinary YAML working."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from nao_bt.limits import YAML_DEPTH
-from nao_bt.sim.yaml_bounded import bounded_safe_load
+from nao_bt.yaml_bounded import bounded_safe_load
 
 
 def test_ordinary_aliases_and_merge_keys_still_work() -> None:

@@ -9,9 +9,13 @@ from nao_bt.lazy import lazy_exports
 
 #: Public name -> the module that defines it.
 _LAZY: dict[str, str] = {
+    "Departure": "nao_bt.model.presets",
     "MapConfig": "nao_bt.model.config",
+    "PRESETS": "nao_bt.model.presets",
     "SensorimotorMap": "nao_bt.model.sensorimotor_map",
     "load_map": "nao_bt.model.persistence",
+    "load_model_config": "nao_bt.model.presets",
+    "preset_departures": "nao_bt.model.presets",
     "save_map": "nao_bt.model.persistence",
 }
 

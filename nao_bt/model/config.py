@@ -1,4 +1,4 @@
-"""Frozen configuration of the sensorimotor map: the paper's Tables A1-A3 as defaults, with units.
+"""Frozen configuration of the sensorimotor map, with units; the defaults are the tuned preset (nao_bt.model.presets).
 
 ObstacleConfig (Table A3) lives in obstacle.py, PlanningConfig in reward.py and AppearanceConfig in
 appearance.py, next to the equations they parametrize; they are re-exported here and composed
@@ -84,7 +84,7 @@ class GWRConfig:
 
 @dataclass(frozen=True)
 class ActionConfig:
-    """Action memory, Sigma-Pi weights (Eqs. 14-20); Table A2 except kappa.
+    """Action memory, Sigma-Pi weights (Eqs. 14-20); Table A2 except kappa (in both presets).
 
     Attributes:
         n_directions: DNF neurons the weights project to, theta_k = 360 k / n degrees (Eq. 17), [1].
@@ -121,15 +121,17 @@ class ActionConfig:
 class DNFConfig:
     """Action layer, ring dynamic neural field (Eqs. 21-26); sigma, g, d, c_o from Table A2.
 
-    beta, c (of Eq. 22), h and tau are not in the paper (Table A2's c = 0.3 repeats the rotation
-    constant c of Eq. 26); the defaults were measured to select one bump and to follow a moved
-    input (docs/model.md).
+    Table A2's c = 0.3 is read as Eq. 22's inhibition (it lists Eq. 26's rotation constant separately
+    as c_o); the default c = 4 departs from it. beta, h, tau and input_peak are not in the paper; the
+    defaults were measured with c = 4 to select one bump and to follow a moved input, the paper
+    preset's were chosen for c = 0.3 by benchmarks/scan_dnf.py (docs/model.md, Action layer).
 
     Attributes:
         n: neurons on the ring, 360 / n degrees apart, [1].
         sigma: width of the lateral excitation of Eq. 22, [neurons].
         beta: amplitude of the lateral excitation of Eq. 22, [1].
-        c: global inhibition of Eq. 22 (a positive constant subtracted from every weight), [1].
+        c: global inhibition of Eq. 22 (a positive constant subtracted from every weight; Table A2:
+            0.3), [1].
         g: offset of the sigmoid of Eq. 23, [1].
         h: resting potential of Eq. 21, [1].
         tau: time constant of Eq. 21 in field updates (one Euler step per update), [steps].
@@ -180,7 +182,7 @@ class MapConfig:
     Attributes:
         gwr: spatial memory (Table A1).
         action: action memory (Table A2, kappa changed).
-        dnf: action layer (Table A2 and measured values).
+        dnf: action layer (Table A2, c changed, and measured values).
         obstacle: obstacle interaction (Table A3; nao_bt.model.obstacle.ObstacleConfig).
         planning: reward spreading (nao_bt.model.reward.PlanningConfig).
         appearance: appearance memory (nao_bt.model.appearance.AppearanceConfig).

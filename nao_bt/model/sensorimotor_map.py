@@ -112,7 +112,7 @@ class SensorimotorMap:
         """Create an empty map (or wrap a loaded graph and appearance memory).
 
         Args:
-            config: parameters (paper defaults).
+            config: parameters (MapConfig's defaults, the tuned preset).
             graph: an existing graph (load_map), or None.
             appearance: an existing AppearanceMemory (load_map), or None for a new one.
         """

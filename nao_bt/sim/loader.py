@@ -25,7 +25,7 @@ from nao_bt.sim.config import (FURNITURE_KINDS, OBJECT_SHAPES, RESERVED_COLOURS,
                                reserved_colour_mask)
 from nao_bt.sim.config import FAULT_KINDS, FAULT_MAX_TIME_S, FAULT_REQUIRED, FaultConfig, footprint_polygon
 from nao_bt.sim.fields import FieldReader, external_config_class, join_path, show_value
-from nao_bt.sim.yaml_bounded import bounded_safe_load
+from nao_bt.yaml_bounded import bounded_safe_load
 
 
 class _Loader(FieldReader):

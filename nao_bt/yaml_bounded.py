@@ -143,7 +143,7 @@ def _check_flow_depth(text: str) -> None:
     if over.size:
         breaks = np.flatnonzero(raw[:over[0]] == ord("\n"))
         column = int(over[0]) - (int(breaks[-1]) + 1 if breaks.size else 0)
-        mark = yaml.Mark("<world>", int(over[0]), int(breaks.size), column, None, None)
+        mark = yaml.Mark("<yaml>", int(over[0]), int(breaks.size), column, None, None)
         raise ComposerError(None, None, f"brackets nested deeper than {YAML_DEPTH} levels", mark)
 
 
