@@ -163,3 +163,16 @@ def bounded_safe_load(text: str) -> Any:
         return loader.get_single_data()
     finally:
         loader.dispose()
+
+
+def yaml_error_where(exc: yaml.YAMLError) -> tuple[str, str, bool]:
+    """Where and what a YAML error is, for a ConfigError.
+
+    Returns:
+        ("line L, column C" or "unknown line", the problem's text, whether it is a syntax error).
+    """
+    mark = getattr(exc, "problem_mark", None)
+    line = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "unknown line"
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    syntax = isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError, yaml.reader.ReaderError))
+    return line, problem, syntax

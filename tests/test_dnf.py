@@ -7,17 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from dnf_criteria import (
-    bump,
-    decays_without_input,
-    equal_opposite_inputs_pick_one,
-    follows_a_moved_input,
-    n_bumps,
-    nearby_inputs_merge,
-    no_bump_at_rest,
-    single_input_gives_one_bump,
-    stronger_opposite_input_wins,
-)
+from dnf_criteria import FURTHER, REQUIRED, bump, n_bumps
 
 from nao_bt.model.config import DNFConfig
 from nao_bt.model.dnf import DNF, heading_command, lateral_kernel, sigmoid, vector_average
@@ -52,28 +42,16 @@ def test_vector_average_reads_a_direction_in_the_image_angle_convention():
     assert o == pytest.approx(math.pi / 2) and length == pytest.approx(1.0)
 
 
+@pytest.mark.parametrize("criterion", [*REQUIRED, "follows a moved input", "decays without input"])
 @pytest.mark.parametrize("name", CONFIGS)
-def test_single_input_settles_to_one_bump_at_its_direction(name):
-    """One input settles to a single localized bump whose vector average is within 10 deg of it."""
-    assert single_input_gives_one_bump(CONFIGS[name])
-
-
-@pytest.mark.parametrize("name", CONFIGS)
-def test_two_inputs_20_deg_apart_merge_between_them(name):
-    """Inputs at 100 and 120 deg merge into one bump near 110 deg."""
-    assert nearby_inputs_merge(CONFIGS[name])
+def test_both_parameter_sets_meet_the_dnf_criteria(name, criterion):
+    """Tuned and paper (c = 0.3) fields: one bump per input, merging, stronger wins, no bump at rest, following, decay."""
+    assert {**REQUIRED, **FURTHER}[criterion](CONFIGS[name]), f"{name}: {criterion}"
 
 
 @pytest.mark.parametrize("name", CONFIGS)
-def test_the_stronger_of_two_opposite_inputs_wins(name):
-    """Of inputs at 35 and 215 deg, the stronger (35 deg) wins."""
-    assert stronger_opposite_input_wins(CONFIGS[name])
-
-
-@pytest.mark.parametrize("name", CONFIGS)
-def test_without_input_there_is_no_bump_and_no_command(name):
-    """With zero input the field stays below threshold: O^d is undefined and Eq. 26 gives 0."""
-    assert no_bump_at_rest(CONFIGS[name])
+def test_without_input_there_is_no_orientation_and_no_command(name):
+    """With zero input O^d is undefined and Eq. 26 gives 0."""
     dnf = DNF(CONFIGS[name])
     dnf.settle(np.zeros(36), 200)
     assert math.isnan(dnf.desired_orientation()) and dnf.heading_command(0.0) == 0.0
@@ -81,19 +59,7 @@ def test_without_input_there_is_no_bump_and_no_command(name):
 
 def test_two_equal_inputs_180_deg_apart_give_one_winner_not_the_average():
     """Tuned: equal inputs at 30 and 210 deg leave one bump at one of them, not at their average."""
-    assert equal_opposite_inputs_pick_one(DNFConfig())
-
-
-@pytest.mark.parametrize("name", CONFIGS)
-def test_bump_follows_an_input_that_moved(name):
-    """A settled bump moves to a new input 90 deg away within 20 steps (it does not latch)."""
-    assert follows_a_moved_input(CONFIGS[name])
-
-
-@pytest.mark.parametrize("name", CONFIGS)
-def test_bump_decays_when_the_input_goes_away(name):
-    """A bump is not self-sustained: removing the input removes it."""
-    assert decays_without_input(CONFIGS[name])
+    assert FURTHER["equal opposite inputs pick one"](DNFConfig())
 
 
 def test_the_whole_ring_above_g_is_not_a_bump():

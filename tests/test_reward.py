@@ -218,14 +218,19 @@ def test_no_seed_gives_no_reward():
     assert np.array_equal(spread_reward(4, chain(4), np.ones(3), np.zeros(4)), np.zeros(4))
 
 
+def robot_mid_chain(n: int = 7) -> tuple[np.ndarray, np.ndarray]:
+    """(s^r, r) on a chain of n neurons: the robot at the middle neuron only, reward spread from the last."""
+    r0 = np.zeros(n)
+    r0[n - 1] = 1.0
+    s_r = np.zeros(n)
+    s_r[n // 2] = 1.0
+    return s_r, spread_reward(n, chain(n), np.ones(n - 1), r0)
+
+
 def test_qd_prefers_neighbour_towards_goal():
     """Eq. 34: on a chain with the robot in the middle, the neighbour on the goal side wins."""
     n = 7
-    r0 = np.zeros(n)
-    r0[6] = 1.0
-    r = spread_reward(n, chain(n), np.ones(n - 1), r0)
-    s_r = np.zeros(n)
-    s_r[3] = 1.0
+    s_r, r = robot_mid_chain(n)
     q = desired_next_state(chain(n), np.ones(n - 1), s_r, r)
     assert q[4] == pytest.approx(1.0)
     assert q[2] < q[4]
@@ -356,11 +361,7 @@ def test_printed_softmax_with_threshold_keeps_only_the_share_above_it():
 def test_qd_softmax_read_out_is_a_softmax_over_the_rated_neurons():
     """Eq. 34's softmax read-out: exp(q / T) over the neurons next to alpha, summing to 1; others 0."""
     n = 7
-    r0 = np.zeros(n)
-    r0[6] = 1.0
-    r = spread_reward(n, chain(n), np.ones(n - 1), r0)
-    s_r = np.zeros(n)
-    s_r[3] = 1.0
+    s_r, r = robot_mid_chain(n)
     scaled = desired_next_state(chain(n), np.ones(n - 1), s_r, r)
     q = desired_next_state(chain(n), np.ones(n - 1), s_r, r, softmax_temperature=0.5)
     z = np.exp(scaled[[2, 4]] / 0.5)

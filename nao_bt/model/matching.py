@@ -31,6 +31,8 @@ def _stored_sets(memory: AppearanceMemory, query: FeatureSet, n: int) -> tuple[n
         (sets, lengths, owner, norms) of the sets owned by neurons below n (see
         ``AppearanceMemory.matching_arrays``), or None for an empty query, memory or map.
     """
+    if not isinstance(query, FeatureSet):
+        raise TypeError(f"query: expected a FeatureSet, got {type(query).__name__}")
     if len(query) == 0 or memory.n_sets == 0 or n == 0:
         return None
     _check_query_like_memory(query, memory)
@@ -39,6 +41,32 @@ def _stored_sets(memory: AppearanceMemory, query: FeatureSet, n: int) -> tuple[n
     if not np.any(inside):
         return None
     return sets[inside], lengths[inside], owner[inside], norms[inside]
+
+
+def _neuron_best_two(
+    memory: AppearanceMemory, query: FeatureSet, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """Per-set best two distances and the nearest stored descriptor per neuron, or None (nothing to match).
+
+    Returns:
+        (b1, b2) per (set, query) from ``set_best_two``, shape (S, q) each; the sets' lengths (S,);
+        ``have``, the neurons with stored sets (a,); ``col``, each set's index into ``have`` (S,);
+        ``near``, the nearest distance over each neuron's descriptors per query descriptor (a, q).
+    """
+    stored = _stored_sets(memory, query, n)
+    if stored is None:
+        return None
+    sets, lengths, owner, norms = stored
+    b1, b2 = set_best_two(query.descriptors, sets, lengths, norms)
+    have, col = np.unique(owner, return_inverse=True)
+    near = np.full((have.size, len(query)), np.inf, np.float32)
+    np.minimum.at(near, col, b1)
+    return b1, b2, lengths, have, col, near
+
+
+def _threshold(query: FeatureSet, ratio: float) -> np.float32:
+    """Lowe's ratio on the distances set_best_two returns (squared for L2, plain for Hamming)."""
+    return np.float32(ratio if query.metric == "hamming" else ratio * ratio)
 
 
 def match_scores(
@@ -65,8 +93,6 @@ def match_scores(
         m, shape (n_neurons,), in [0, 1]; all zeros for an empty query or an empty memory
         (explicit "no match").
     """
-    if not isinstance(query, FeatureSet):
-        raise TypeError(f"query: expected a FeatureSet, got {type(query).__name__}")
     n = int(n_neurons)
     if n < 0:
         raise ValueError(f"n_neurons: expected >= 0, got {n_neurons}")
@@ -106,21 +132,15 @@ def pooled_match_scores(
         m, shape (n_neurons,), in [0, 1] (matched query descriptors / query descriptors); all zeros
         for an empty query or an empty memory.
     """
-    if not isinstance(query, FeatureSet):
-        raise TypeError(f"query: expected a FeatureSet, got {type(query).__name__}")
     n = int(n_neurons)
     if n < 0:
         raise ValueError(f"n_neurons: expected >= 0, got {n_neurons}")
     scores = np.zeros(n)
-    stored = _stored_sets(memory, query, n)
-    if stored is None:
+    best = _neuron_best_two(memory, query, n)
+    if best is None:
         return scores
-    sets, lengths, owner, norms = stored
-    b1, b2 = set_best_two(query.descriptors, sets, lengths, norms)  # (S, q) each
-    have, col = np.unique(owner, return_inverse=True)
+    b1, b2, _, have, col, first = best  # first: nearest over the neuron's pooled descriptors
     nq = len(query)
-    first = np.full((have.size, nq), np.inf, np.float32)  # nearest over the neuron's pooled descriptors
-    np.minimum.at(first, col, b1)
     at_min = b1 == first[col]  # (S, q): this set holds the neuron's nearest descriptor
     ties = np.zeros((have.size, nq), np.int64)
     np.add.at(ties, col, at_min)
@@ -129,8 +149,7 @@ def pooled_match_scores(
     own2 = np.full((have.size, nq), np.inf, np.float32)  # second nearest in the set holding the nearest
     np.minimum.at(own2, col, np.where(at_min, b2, np.inf))
     second = np.where(ties >= 2, first, np.minimum(other, own2))
-    thresh = np.float32(ratio if query.metric == "hamming" else ratio * ratio)
-    scores[have] = np.count_nonzero(first < thresh * second, axis=1) / float(nq)
+    scores[have] = np.count_nonzero(first < _threshold(query, ratio) * second, axis=1) / float(nq)
     return scores
 
 
@@ -162,8 +181,6 @@ def place_match_scores(
     Returns:
         m, shape (m,), in [0, 1]; all zeros for an empty query or an empty memory.
     """
-    if not isinstance(query, FeatureSet):
-        raise TypeError(f"query: expected a FeatureSet, got {type(query).__name__}")
     pos = np.asarray(positions, dtype=float)
     if pos.ndim != 2 or pos.shape[1] != 2:
         raise ValueError(f"positions: expected shape (m, 2), got {pos.shape}")
@@ -171,18 +188,12 @@ def place_match_scores(
         raise ValueError(f"place_radius: expected >= 0 px, got {place_radius!r}")
     n = pos.shape[0]
     scores = np.zeros(n)
-    stored = _stored_sets(memory, query, n)
-    if stored is None:
+    best = _neuron_best_two(memory, query, n)
+    if best is None:
         return scores
-    sets, lengths, owner, norms = stored
-    b1, b2 = set_best_two(query.descriptors, sets, lengths, norms)  # (S, q) each
-    binary = query.metric == "hamming"
-    thresh = np.float32(ratio if binary else ratio * ratio)
+    b1, b2, lengths, have, col, near = best  # near: nearest stored descriptor per (place, query)
+    thresh = _threshold(query, ratio)
     nq = len(query)
-    have = np.unique(owner)
-    col = np.searchsorted(have, owner)
-    near = np.full((have.size, nq), np.inf, np.float32)  # nearest stored descriptor per (place, query)
-    np.minimum.at(near, col, b1)
     per_set = np.zeros(have.size, np.int64)  # fallback: best per-set ratio-test count of each place
     np.maximum.at(per_set, col, np.count_nonzero(b1 < thresh * b2, axis=1) * (lengths >= 2))
     p = pos[have]

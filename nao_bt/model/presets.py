@@ -13,7 +13,7 @@ import yaml
 from nao_bt.errors import ConfigError
 from nao_bt.limits import MODEL_FILE_BYTES
 from nao_bt.model.config import _SECTIONS, MapConfig
-from nao_bt.yaml_bounded import bounded_safe_load
+from nao_bt.yaml_bounded import bounded_safe_load, yaml_error_where
 
 __all__ = ["PRESETS", "Departure", "departures_markdown", "load_model_config", "preset_departures", "preset_path"]
 
@@ -89,10 +89,8 @@ def _parse(path: Path) -> dict[str, Any]:
     try:
         raw = bounded_safe_load(text)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "unknown line"
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        _fail(path, line, f"YAML: {problem}")
+        line, problem, syntax = yaml_error_where(exc)
+        _fail(path, line, f"{'YAML syntax error' if syntax else 'YAML'}: {problem}")
     if raw is None:
         _fail(path, "", "the file is empty; expected sections of model fields (see nao_bt/model/presets/tuned.yaml)")
     if not isinstance(raw, dict):

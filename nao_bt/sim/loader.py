@@ -25,7 +25,7 @@ from nao_bt.sim.config import (FURNITURE_KINDS, OBJECT_SHAPES, RESERVED_COLOURS,
                                reserved_colour_mask)
 from nao_bt.sim.config import FAULT_KINDS, FAULT_MAX_TIME_S, FAULT_REQUIRED, FaultConfig, footprint_polygon
 from nao_bt.sim.fields import FieldReader, external_config_class, join_path, show_value
-from nao_bt.yaml_bounded import bounded_safe_load
+from nao_bt.yaml_bounded import bounded_safe_load, yaml_error_where
 
 
 class _Loader(FieldReader):
@@ -404,10 +404,7 @@ def load_world(path: str | Path) -> WorldConfig:
     try:
         raw = bounded_safe_load(text)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "unknown line"
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        syntax = isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError, yaml.reader.ReaderError))
+        line, problem, syntax = yaml_error_where(exc)
         ld.fail(line, f"{'YAML syntax error' if syntax else 'YAML'}: {problem}")
     if raw is None:
         ld.fail("", "the file is empty; a world needs at least a room")
