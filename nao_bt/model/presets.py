@@ -6,7 +6,7 @@ import stat
 from dataclasses import dataclass, fields
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import yaml
 
@@ -53,7 +53,8 @@ def preset_path(name: str) -> Path:
     return PRESET_DIR / f"{name}.yaml"
 
 
-def _fail(path: Path | str, where: str, msg: str) -> None:
+def _fail(path: Path | str, where: str, msg: str) -> NoReturn:
+    """Raise ConfigError naming the file and, when given, the field or line."""
     raise ConfigError(f"{path}: {where + ': ' if where else ''}{msg}")
 
 
@@ -80,7 +81,6 @@ def _read_text(path: Path) -> str:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         _fail(path, "", f"not UTF-8 text (byte {exc.start}: {exc.reason})")
-    raise AssertionError("unreachable")
 
 
 def _parse(path: Path) -> dict[str, Any]:
@@ -116,6 +116,7 @@ def _sections(raw: dict[str, Any], path: Path) -> dict[str, dict[str, Any]]:
 
 
 def _build(sections: dict[str, dict[str, Any]], path: Path) -> MapConfig:
+    """MapConfig of the sections; a bad value is a ConfigError naming the file, section and field."""
     return MapConfig.from_dict(sections, where=str(path))
 
 

@@ -85,16 +85,16 @@ appearance:
 
 # One line per field that differs from paper.yaml: why tuned departs (not part of MapConfig).
 reasons:
-  action.uphill_only: "as printed, sideways and backward transitions feed the action layer almost as strongly as those towards the goal (point robot: 18/30 trips printed, 30/30 gated)"
-  action.learn_all_winner_edges: "reads 'a connection is active' as the connection the person just walked; TODO measured"
+  action.uphill_only: "with lambda = 0.9 the printed sum lets sideways and backward transitions feed the action layer almost as strongly as those towards the goal: point robot 11/30 printed, 25/30 gated (lambda 0.3: 27/30, 28/30)"
+  action.learn_all_winner_edges: "our reading of 'a connection is active' as the one the person just walked; no gain measured (point robot 25/30 against 29/30 printed), kept as the runs' setting"
   dnf.beta: "strong excitation with strong inhibition (beta 6, c 4) also picks one of two equal opposite inputs, which no scanned setting with c = 0.3 does"
   dnf.c: "global inhibition 4: with the input at a peak of 8 it selects one of two equal opposite inputs and still lets a bump move 90 deg in 10 steps"
   dnf.h: "resting level -2 with beta 6 and c 4: in the middle of the region that passes all six DNF criteria (docs/model.md, Action layer)"
   dnf.tau: "3 steps with beta 6 and c 4: in the middle of the region that passes all six DNF criteria"
   dnf.input_peak: "8 with beta 6 and c 4: a large input with strong inhibition gives both selection and a bump that follows its input"
   dnf.proportional: "with the on/off Eq. 26 the robot walks with heading errors up to d = 17 deg (median 16 deg measured) and drifts up to 0.3 m per metre"
-  obstacle.tau_1: "0.8 per step: one step against an obstacle takes c 80 % of the way to G, so a block survives the reflex/navigation alternation at a gap"
-  obstacle.tau_2: "0.003 per step (about 6 min from 0 to 0.9): at Table A3's 0.05 Eq. 39 restored a blocked connection between blocks (0.89 left after five 1.5 s/4 s cycles, 0.14 with these rates)"
+  obstacle.tau_1: "0.8 per step: one step against an obstacle takes c 80 % of the way to G (alone it matters little: five 1.5 s block / 4 s clear rounds leave 0.05 with 0.3, 0.03 with 0.8)"
+  obstacle.tau_2: "0.003 per step (about 6 min from 0 to 0.9): at Table A3's 0.05 ten clear seconds bring a blocked connection from 0 to 0.64 and five block/clear rounds leave it at 0.37"
   obstacle.view_half_angle: "the printed argmax also lowered connections of the way round the obstacle (s^r wider than the neuron spacing, q^d largest near the goal)"
   obstacle.release: "released at gamma the robot hovered at the threshold, reflex and navigation alternating every tick (75-120 s at the tea table)"
   obstacle.recover_up_only: "as printed, beside furniture (gamma < G < 1 for minutes) Eq. 39 lowered every connection round the robot alike, the free way included"
