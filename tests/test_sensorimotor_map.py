@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from nao_bt.model.descriptors import FeatureSet
-from nao_bt.model.config import GWRConfig, MapConfig
+from nao_bt.model.config import ActionConfig, GWRConfig, MapConfig
 from nao_bt.model.graph import Graph
 from nao_bt.model.reflex import Reflex
 from nao_bt.model.reward import PlanningConfig
@@ -321,3 +321,66 @@ def test_learning_planning_and_obstacles_keep_the_map_valid(seed, sonars):
         assert np.isfinite(g.positions()).all() and np.isfinite(res.u).all() and np.isfinite(res.r).all()
         assert np.isfinite(res.action_input).all() and np.isfinite(res.turn)
         assert e.size == 0 or (e.min() >= 0 and e.max() < g.n_neurons and (e[:, 0] < e[:, 1]).all())
+
+
+def test_learning_all_winner_edges_leaves_no_edge_without_action_weights():
+    """With Eq. 20 over all the winner's connections, every connection of a learned walk has action weights."""
+    smap = SensorimotorMap(MapConfig(action=ActionConfig(learn_all_winner_edges=True)))
+    smap.learn_trajectory(person_walk(np.random.default_rng(4), 3000))
+    wf, wb = smap.graph.action_weights()
+    assert (wf.any(axis=1) & wb.any(axis=1)).all()
+
+
+def test_learn_trajectory_equals_observing_sample_by_sample_with_all_winner_edges():
+    """The batch path and observe_person learn the same weights when all winner edges learn."""
+    walk = person_walk(np.random.default_rng(5), 2000)
+    cfg = MapConfig(action=ActionConfig(learn_all_winner_edges=True))
+    a, b = SensorimotorMap(cfg), SensorimotorMap(cfg)
+    a.learn_trajectory(walk)
+    for xi in walk:
+        b.observe_person(xi)
+    assert np.array_equal(a.graph.action_weights()[0], b.graph.action_weights()[0])
+    assert np.array_equal(a.graph.action_weights()[1], b.graph.action_weights()[1])
+
+
+def test_plan_reads_q_d_out_with_a_softmax_when_configured():
+    """PlanningConfig.softmax_next_state makes plan's q^d a softmax over alpha's neighbours (sums to 1)."""
+    smap = grid_map(5, 1, config=MapConfig(planning=PlanningConfig(softmax_next_state=True, next_state_temperature=0.5)))
+    res = smap.plan(at(smap, 2), PersonTarget(smap.graph.positions()[4][None, :], ONE))
+    assert res.q_d.sum() == pytest.approx(1.0)
+    assert int(np.argmax(res.q_d)) == 3
+
+
+@pytest.mark.parametrize("form", ["pooled", "per_set", "place"])
+def test_object_match_uses_the_configured_form_of_eq28(form):
+    """SensorimotorMap.object_match computes the Eq. 28 form AppearanceConfig.match names."""
+    from nao_bt.model.appearance import AppearanceConfig
+    from nao_bt.model.matching import match_scores, place_match_scores, pooled_match_scores
+
+    rng = np.random.default_rng(11)
+    smap = grid_map(3, 1, config=MapConfig(appearance=AppearanceConfig(match=form, dedup=False)))
+    obj = features(rng)
+    for k in range(3):
+        smap.appearance.add(k, obj if k == 0 else features(rng))
+        smap.appearance.add(k, features(rng))
+    query = FeatureSet(obj.keypoints, obj.descriptors + 0.01, "sift")
+    expect = {"pooled": lambda: pooled_match_scores(smap.appearance, query, 3),
+              "per_set": lambda: match_scores(smap.appearance, query, 3),
+              "place": lambda: place_match_scores(smap.appearance, query, smap.graph.positions(), 40.0)}[form]()
+    assert np.array_equal(smap.object_match(query), expect)
+
+
+def test_object_match_counts_matched_keypoints_without_match_fraction():
+    """AppearanceConfig.match_fraction false gives Eq. 28 as the number of matched query keypoints."""
+    from nao_bt.model.appearance import AppearanceConfig
+
+    rng = np.random.default_rng(12)
+    frac = grid_map(3, 1)
+    count = grid_map(3, 1, config=MapConfig(appearance=AppearanceConfig(match_fraction=False)))
+    obj = features(rng)
+    for smap in (frac, count):
+        smap.appearance.add(0, obj)
+        smap.appearance.add(2, features(rng))
+    query = FeatureSet(obj.keypoints, obj.descriptors + 0.01, "sift")
+    assert np.array_equal(count.object_match(query), frac.object_match(query) * len(query))
+    assert count.object_match(query)[0] == len(query)

@@ -1,4 +1,4 @@
-"""Frozen configuration of the sensorimotor map: the paper's Tables A1-A3 as defaults, with units.
+"""Frozen configuration of the sensorimotor map, with units; the defaults are the tuned preset (nao_bt.model.presets).
 
 ObstacleConfig (Table A3) lives in obstacle.py, PlanningConfig in reward.py and AppearanceConfig in
 appearance.py, next to the equations they parametrize; they are re-exported here and composed
@@ -84,7 +84,7 @@ class GWRConfig:
 
 @dataclass(frozen=True)
 class ActionConfig:
-    """Action memory, Sigma-Pi weights (Eqs. 14-20); Table A2 except kappa.
+    """Action memory, Sigma-Pi weights (Eqs. 14-20); Table A2 except kappa (in both presets).
 
     Attributes:
         n_directions: DNF neurons the weights project to, theta_k = 360 k / n degrees (Eq. 17), [1].
@@ -95,35 +95,43 @@ class ActionConfig:
         uphill_only: Eq. 14 counts a transition i1 -> i2 only when the reward rises along it
             (r_i2 > r_i1), as reward spreads only downhill in Eq. 31; False sums every connection
             as printed (measured: the heading then points up to 75 deg off, docs/model.md).
+        learn_all_winner_edges: Eq. 20 as printed: on every person sample all connections of the
+            winner i* learn, each towards the bumps at its own orientation o_{i1 i*} and o_{i* i1}
+            (Eqs. 15-18 use only neuron positions); False: only the connection just walked
+            (previous winner -> winner) learns, on the samples where the winner changes.
     """
 
     n_directions: int = 36  # [1]
     kappa: float = 8.0  # [1]
     eta: float = 0.2  # [1]
     uphill_only: bool = True
+    learn_all_winner_edges: bool = False
 
     def __post_init__(self) -> None:
         n = type(self).__name__
         _check_int(n, "n_directions", self.n_directions, 3)
         _check(n, "kappa", self.kappa, 0.0, 700.0)
         _check(n, "eta", self.eta, 0.0, 1.0, lo_open=True)
-        if not isinstance(self.uphill_only, bool):
-            raise ConfigError(f"{n}.uphill_only: expected true or false, got {self.uphill_only!r}")
+        for name in ("uphill_only", "learn_all_winner_edges"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{n}.{name}: expected true or false, got {getattr(self, name)!r}")
 
 
 @dataclass(frozen=True)
 class DNFConfig:
     """Action layer, ring dynamic neural field (Eqs. 21-26); sigma, g, d, c_o from Table A2.
 
-    beta, c (of Eq. 22), h and tau are not in the paper (Table A2's c = 0.3 repeats the rotation
-    constant c of Eq. 26); the defaults were measured to select one bump and to follow a moved
-    input (docs/model.md).
+    Table A2's c = 0.3 is read as Eq. 22's inhibition (it lists Eq. 26's rotation constant separately
+    as c_o); the default c = 4 departs from it. beta, h, tau and input_peak are not in the paper; the
+    defaults were measured with c = 4 to select one bump and to follow a moved input, the paper
+    preset's were chosen for c = 0.3 by benchmarks/scan_dnf.py (docs/model.md, Action layer).
 
     Attributes:
         n: neurons on the ring, 360 / n degrees apart, [1].
         sigma: width of the lateral excitation of Eq. 22, [neurons].
         beta: amplitude of the lateral excitation of Eq. 22, [1].
-        c: global inhibition of Eq. 22 (a positive constant subtracted from every weight), [1].
+        c: global inhibition of Eq. 22 (a positive constant subtracted from every weight; Table A2:
+            0.3), [1].
         g: offset of the sigmoid of Eq. 23, [1].
         h: resting potential of Eq. 21, [1].
         tau: time constant of Eq. 21 in field updates (one Euler step per update), [steps].
@@ -174,7 +182,7 @@ class MapConfig:
     Attributes:
         gwr: spatial memory (Table A1).
         action: action memory (Table A2, kappa changed).
-        dnf: action layer (Table A2 and measured values).
+        dnf: action layer (Table A2, c changed, and measured values).
         obstacle: obstacle interaction (Table A3; nao_bt.model.obstacle.ObstacleConfig).
         planning: reward spreading (nao_bt.model.reward.PlanningConfig).
         appearance: appearance memory (nao_bt.model.appearance.AppearanceConfig).

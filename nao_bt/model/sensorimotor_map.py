@@ -14,7 +14,7 @@ from nao_bt.model import reward
 from nao_bt.model.action_memory import ActionMemory
 from nao_bt.model.appearance import AppearanceMemory
 from nao_bt.model.descriptors import FeatureSet
-from nao_bt.model.matching import place_match_scores
+from nao_bt.model.matching import match_scores, place_match_scores, pooled_match_scores
 from nao_bt.model.config import MapConfig
 from nao_bt.model.dnf import DNF
 from nao_bt.model.graph import Graph
@@ -90,8 +90,9 @@ def _hyps(hyps: Any, weights: np.ndarray | None) -> tuple[np.ndarray, np.ndarray
 class SensorimotorMap:
     """The paper's sensorimotor map (Sections 4-5) built from its parts.
 
-    Learning: observe_person() (GWR, Eqs. 1-12, plus action learning, Eqs. 15-20, on every observed
-    transition between connected winners) and observe_appearance() (Eq. 13). Navigation: plan()
+    Learning: observe_person() (GWR, Eqs. 1-12, plus action learning, Eqs. 15-20: on every observed
+    transition between connected winners, or on all the winner's connections at every sample with
+    ActionConfig.learn_all_winner_edges) and observe_appearance() (Eq. 13). Navigation: plan()
     (Eqs. 1, 27-34, 14, 21-26). Obstacles (driven by nao_bt.model.reflex.Reflex, Eqs. 35-36):
     blocked_connection() (Eq. 37), adapt_to_obstacle() (Eqs. 38-39) and lower_walked() (one step of
     Eq. 38 with G = 0). These are the only code paths that compute those equations for the robot.
@@ -111,7 +112,7 @@ class SensorimotorMap:
         """Create an empty map (or wrap a loaded graph and appearance memory).
 
         Args:
-            config: parameters (paper defaults).
+            config: parameters (MapConfig's defaults, the tuned preset).
             graph: an existing graph (load_map), or None.
             appearance: an existing AppearanceMemory (load_map), or None for a new one.
         """
@@ -149,7 +150,7 @@ class SensorimotorMap:
         self.appearance.reindex(o2n, self.graph.n_neurons)
 
     def observe_person(self, xi: np.ndarray) -> GWRStep:
-        """Learn one observed position of the person: GWR update, then action learning.
+        """Learn one observed position of the person: GWR update, then action learning (ActionMemory.learn_sample).
 
         Args:
             xi: position, shape (2,), [px].
@@ -159,8 +160,7 @@ class SensorimotorMap:
         """
         step = self.gwr.update(xi)
         self._follow(step.old_to_new)
-        if self.prev_winner >= 0 and self.prev_winner != step.winner:
-            self.actions.learn_transition(self.prev_winner, step.winner)
+        self.actions.learn_sample(self.prev_winner, step.winner)
         self.prev_winner = step.winner
         return step
 
@@ -186,7 +186,7 @@ class SensorimotorMap:
         if not np.isfinite(traj).all():
             raise ValueError("learn_trajectory: the trajectory contains NaN or infinite positions")
         step = self.gwr.update_xy
-        learn = self.actions.learn_transition
+        learn = self.actions.learn_sample
         prev = self.prev_winner
         done = 0
         for k, (px, py) in enumerate(traj.tolist()):
@@ -195,8 +195,7 @@ class SensorimotorMap:
                 self.prev_winner = prev
                 self._follow(o2n)
                 prev = self.prev_winner
-            if prev >= 0 and prev != w:
-                learn(prev, w)
+            learn(prev, w)
             prev = w
             if callback is not None and (k + 1) % every == 0:
                 callback(k + 1 - done)
@@ -229,6 +228,12 @@ class SensorimotorMap:
 
     # ------------------------------------------------------------ planning
     @property
+    def _next_state_temperature(self) -> float | None:
+        """Temperature of Eq. 34's softmax read-out, or None (q^d scaled by its maximum)."""
+        pc = self.config.planning
+        return pc.next_state_temperature if pc.softmax_next_state else None
+
+    @property
     def planning_sigma(self) -> float:
         """Width of s^r for planning, [px]: PlanningConfig.robot_sigma, or GWRConfig.sigma when that is 0."""
         sigma = self.config.planning.robot_sigma
@@ -251,26 +256,36 @@ class SensorimotorMap:
     def object_match(self, features: FeatureSet) -> np.ndarray:
         """Eq. 28's match of every neuron's appearance with a query image's features.
 
-        The place-aware test of ``matching.place_match_scores`` (Lowe's ratio against the nearest
-        descriptor stored farther than AppearanceConfig.place_radius away) with this map's
-        neuron positions and AppearanceConfig.ratio; the one code path behind goodness(ObjectTarget)
-        and the SetTargetObject leaf.
+        AppearanceConfig.match chooses the form: "place" (``matching.place_match_scores``: Lowe's
+        ratio against the nearest descriptor stored farther than AppearanceConfig.place_radius
+        away, with this map's neuron positions), "per_set" (``matching.match_scores``: the best
+        stored set) or "pooled" (``matching.pooled_match_scores``: all of a neuron's features as one
+        set, as printed); all with AppearanceConfig.ratio. The one code path behind
+        goodness(ObjectTarget) and the SetTargetObject leaf.
 
         Args:
             features: the query's keypoints and descriptors.
 
         Returns:
-            Match scores, shape (m,), in [0, 1] (matched query descriptors / query descriptors).
+            Match scores, shape (m,): matched query descriptors / query descriptors in [0, 1], or
+            with AppearanceConfig.match_fraction false the number of matched query descriptors.
         """
         cfg = self.config.appearance
-        return place_match_scores(self.appearance, features, self.graph.positions(), cfg.place_radius, cfg.ratio)
+        n = self.graph.n_neurons
+        if cfg.match == "place":
+            m = place_match_scores(self.appearance, features, self.graph.positions(), cfg.place_radius, cfg.ratio)
+        elif cfg.match == "per_set":
+            m = match_scores(self.appearance, features, n, cfg.ratio)
+        else:
+            m = pooled_match_scores(self.appearance, features, n, cfg.ratio)
+        return m if cfg.match_fraction else np.rint(m * len(features))
 
     def goodness(self, target: Target) -> np.ndarray:
         """Goodness of match m of every neuron with a target (Eq. 27 for a person, Eq. 28 for an object).
 
         Eq. 27 is Eq. 1 summed over the target's weighted hypotheses, computed by
         gwr.weighted_activity (equal to reward.goodness_from_hypotheses, faster on large maps);
-        Eq. 28 is object_match (the place-aware feature test).
+        Eq. 28 is object_match (the form AppearanceConfig.match selects).
 
         Args:
             target: PersonTarget, ObjectTarget, or a precomputed m of shape (m,).
@@ -325,7 +340,8 @@ class SensorimotorMap:
         c = g.edge_c[: g.n_edges]
         r0 = reward.initial_reward(m, pc)
         r = reward.spread_reward(g.n_neurons, edges, c, r0, pc.discount, pc.combine)
-        q_d = reward.desired_next_state(edges, c, s_r, r, pc.active_threshold, pc.exclude_alpha)
+        q_d = reward.desired_next_state(edges, c, s_r, r, pc.active_threshold, pc.exclude_alpha,
+                                        self._next_state_temperature)
         inp = self.actions.action_input(s_r, q_d, r)
         u = self.dnf.step(inp)
         o_d = self.dnf.desired_orientation()
@@ -359,11 +375,12 @@ class SensorimotorMap:
             r: the spread reward of the last planning tick (PlanResult.r), shape (m,).
 
         Returns:
-            q^d, shape (m,), in [0, 1]. Every neuron of alpha is rated (PlanningConfig.exclude_alpha
-            is not applied here).
+            q^d, shape (m,), in [0, 1], read out as in plan() (PlanningConfig.softmax_next_state).
+            Every neuron of alpha is rated (PlanningConfig.exclude_alpha is not applied here).
         """
         g = self.graph
-        return reward.desired_next_state(g.edges(), g.weights(), s_r, r, self.config.planning.active_threshold)
+        return reward.desired_next_state(g.edges(), g.weights(), s_r, r, self.config.planning.active_threshold,
+                                         softmax_temperature=self._next_state_temperature)
 
     def adapt_to_obstacle(self, s_r: np.ndarray, G: float, edge: int, onset_weight: float,
                           dt: float | None) -> None:

@@ -143,7 +143,7 @@ def _check_flow_depth(text: str) -> None:
     if over.size:
         breaks = np.flatnonzero(raw[:over[0]] == ord("\n"))
         column = int(over[0]) - (int(breaks[-1]) + 1 if breaks.size else 0)
-        mark = yaml.Mark("<world>", int(over[0]), int(breaks.size), column, None, None)
+        mark = yaml.Mark("<yaml>", int(over[0]), int(breaks.size), column, None, None)
         raise ComposerError(None, None, f"brackets nested deeper than {YAML_DEPTH} levels", mark)
 
 
@@ -163,3 +163,16 @@ def bounded_safe_load(text: str) -> Any:
         return loader.get_single_data()
     finally:
         loader.dispose()
+
+
+def yaml_error_where(exc: yaml.YAMLError) -> tuple[str, str, bool]:
+    """Where and what a YAML error is, for a ConfigError.
+
+    Returns:
+        ("line L, column C" or "unknown line", the problem's text, whether it is a syntax error).
+    """
+    mark = getattr(exc, "problem_mark", None)
+    line = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "unknown line"
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    syntax = isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError, yaml.reader.ReaderError))
+    return line, problem, syntax
