@@ -43,7 +43,10 @@ def parse_models(text: str) -> list[str]:
     if len(set(models)) != len(models):
         raise ConfigError(f"--model: a preset is listed twice in {text!r}")
     for m in models:
-        load_model_config(m)
+        try:
+            load_model_config(m)
+        except ConfigError as exc:
+            raise ConfigError(f"--model {m}: {exc}") from None
     return models
 
 

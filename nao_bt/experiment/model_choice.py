@@ -92,7 +92,10 @@ def choose_model(model: str | None, override_text: str | None, loaded: MapConfig
     if model is not None:
         from nao_bt.model.presets import load_model_config
 
-        base, label = load_model_config(model)
+        try:
+            base, label = load_model_config(model)
+        except ConfigError as exc:
+            raise ConfigError(f"--model {model}: {exc}") from None
     elif loaded is not None:
         base, label = loaded, LOADED_MAP_LABEL
     else:
