@@ -101,3 +101,34 @@ def test_a_tiny_real_grid_runs_each_preset_with_its_configuration(tmp_path: Path
         assert len(m["trials"]) == 1
     assert tau == {"tuned": 0.8, "paper": 0.3}
     assert "| tuned | 1 | " in (tmp_path / "ablation.md").read_text()
+
+
+EDGES = Dep("action", "learn_all_winner_edges", True, False, "walked edge only")
+
+
+def test_per_seed_maps_are_filled_in_and_learning_variants_learn_their_own() -> None:
+    """A --map naming {preset} and {seed} gives each cell its own map; a variant switching map learning gets none."""
+    pairs = ablation_cells(HOME_WORLD, [3], ["go_to_person"], variants([TAU, EDGES]), map_file="m/{preset}-{seed}.npz")
+    maps = {v.name: c.map for v, c in pairs}
+    assert maps["tuned"] == Path("m/tuned-3.npz").resolve() and maps["paper"] == Path("m/paper-3.npz").resolve()
+    assert maps["tuned, obstacle.tau_1 printed"] == Path("m/tuned-3.npz").resolve()
+    assert maps["tuned, action.learn_all_winner_edges printed"] is None
+
+
+def test_departures_and_directions_select_a_part_of_the_grid(tmp_path: Path) -> None:
+    """--departures obstacle.tau_1 --directions back runs tuned, paper and tuned with tau_1 printed only."""
+    out = tmp_path / "ablation.md"
+    args = parse_args(["--ablation", "--seeds", "1", "--tasks", "go_to_person", "--departures", "obstacle.tau_1",
+                       "--directions", "back", "--runs", str(tmp_path / "runs"), "--out", str(out)])
+    assert run_ablation(args, departures=[TAU, UPHILL], command=fake_command) == 0
+    text = out.read_text()
+    assert "| tuned, obstacle.tau_1 printed |" in text
+    assert "uphill_only printed |" not in text and "paper, obstacle.tau_1 tuned |" not in text
+
+
+def test_an_unknown_departure_is_a_config_error_naming_the_option(tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """--departures naming a field that is not a departure exits 2 naming --departures."""
+    code = run_main(main, ["--ablation", "--departures", "obstacle.tau_9", "--runs", str(tmp_path / "r"),
+                           "--out", str(tmp_path / "a.md"), "--summarize-only"])
+    assert code == 2 and "--departures" in capsys.readouterr().err

@@ -33,6 +33,21 @@ def parse_tasks(text: str | None) -> list[str]:
     return tasks
 
 
+def parse_list(text: str | None, option: str, allowed: Sequence[str]) -> list[str] | None:
+    """Comma-separated names of ``allowed`` (None: no selection).
+
+    Raises:
+        ConfigError: an unknown or repeated name, or none.
+    """
+    if text is None:
+        return None
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [t for t in names if t not in allowed]
+    if bad or not names or len(set(names)) != len(names):
+        raise ConfigError(f"{option}: expected distinct names among {', '.join(allowed)}, got {text!r}")
+    return names
+
+
 def run_ablation(args: argparse.Namespace, departures: Sequence[Any] | None = None,
                  command: Callable[[Any], list[str]] | None = None) -> int:
     """Run the ablation grid not yet complete (sweep runner) and write docs/ablation.md.
@@ -46,7 +61,7 @@ def run_ablation(args: argparse.Namespace, departures: Sequence[Any] | None = No
     Returns:
         0 when every cell is complete, 1 otherwise (the page is written either way).
     """
-    from nao_bt.experiment.ablation import ablation_cells, ablation_page, load_rows, variants
+    from nao_bt.experiment.ablation import ablation_cells, ablation_page, load_rows, select, variants
     from nao_bt.experiment.sweep.spec import seed_list
     from nao_bt.model.presets import preset_departures
 
@@ -54,11 +69,17 @@ def run_ablation(args: argparse.Namespace, departures: Sequence[Any] | None = No
     tasks = parse_tasks(args.tasks)
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
         raise ConfigError(f"--time: expected a positive number of seconds, got {args.time}")
-    if args.map is not None and not Path(args.map).is_file():
-        raise ConfigError(f"--map: {args.map} does not exist")
     deps = list(preset_departures() if departures is None else departures)
-    pairs = ablation_cells(args.world, seeds, tasks, variants(deps), person_trials=args.person_trials,
+    names = parse_list(getattr(args, "departures", None), "--departures", [f"{d.section}.{d.field}" for d in deps])
+    directions = parse_list(getattr(args, "directions", None), "--directions", ["back", "forward"]) or \
+        ["back", "forward"]
+    grid = select(variants(deps), names, directions)
+    pairs = ablation_cells(args.world, seeds, tasks, grid, person_trials=args.person_trials,
                            time=args.time, map_file=args.map)
+    missing = sorted({str(c.map) for _, c in pairs if c.map is not None and not c.map.is_file()})
+    if missing:
+        raise ConfigError(f"--map {args.map}: no such map file {missing[0]}"
+                          + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
     runs_dir = Path(args.runs or ROOT / "runs" / "ablation").resolve()
     failed: list[str] = []
     if not args.summarize_only:
@@ -71,9 +92,13 @@ def run_ablation(args: argparse.Namespace, departures: Sequence[Any] | None = No
     cmd = " ".join(["python -m nao_bt.results --ablation", f"--seeds {args.seeds or ABLATION_SEEDS}",
                     f"--tasks {','.join(tasks)}", f"--person-trials {args.person_trials}"]
                    + ([f"--time {args.time:g}"] if args.time is not None else [])
-                   + ([f"--map {args.map}"] if args.map is not None else []))
-    note = ("Every cell started from the same saved map (`--map`); departures of map learning (GWR, action "
-            "learning) cannot show." if args.map is not None else "Every cell learns its own map first.")
+                   + ([f"--map {args.map}"] if args.map is not None else [])
+                   + ([f"--departures {args.departures}"] if getattr(args, "departures", None) else [])
+                   + ([f"--directions {args.directions}"] if getattr(args, "directions", None) else []))
+    note = ("Cells start from saved maps (`--map`, one per seed where it names `{seed}`, per preset where it names "
+            "`{preset}`), except the variants that switch a field of map learning "
+            "(nao_bt.experiment.ablation.LEARNING_FIELDS), which learn their own."
+            if args.map is not None else "Every cell learns its own map first.")
     text = ablation_page(load_rows(pairs, runs_dir), tasks, deps, cmd, note)
     out = Path(args.out or ROOT / "docs" / "ablation.md")
     atomic_write_text(out, text)

@@ -83,9 +83,15 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                                                   "narrow_path,find_object)")
     ap.add_argument("--time", type=float, default=None,
                     help="with --ablation: nao_bt.run --time, each trial's budget, [s] simulated (default the tasks')")
-    ap.add_argument("--map", type=Path, default=None,
-                    help="with --ablation: every cell starts from this saved map (departures of the navigation on "
-                         "one map; departures of map learning then cannot show)")
+    ap.add_argument("--map", default=None,
+                    help="with --ablation: the saved map the cells start from; {seed} and {preset} in it are filled "
+                         "in per cell (e.g. maps/{preset}-{seed}/map.npz); variants that switch a field of map "
+                         "learning learn their own")
+    ap.add_argument("--departures", default=None,
+                    help="with --ablation: only these departures, comma-separated section.field (default all)")
+    ap.add_argument("--directions", default=None,
+                    help="with --ablation: back (tuned with a printed value), forward (paper with a tuned value) "
+                         "or back,forward (default)")
     args = ap.parse_args(argv)
     if args.jobs < 1:
         raise ConfigError(f"--jobs: expected a positive integer, got {args.jobs}")

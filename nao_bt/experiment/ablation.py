@@ -50,9 +50,36 @@ def variants(departures: Sequence[Any]) -> list[Variant]:
     return out
 
 
+#: MapConfig fields read while a map is learned (GWR and action learning): a variant switching one of them
+#: learns its own map even when the grid is given saved maps.
+LEARNING_FIELDS: tuple[str, ...] = ("gwr.", "action.kappa", "action.eta", "action.learn_all_winner_edges")
+
+
+def learns_its_own_map(v: Variant) -> bool:
+    """Whether a variant changes a field of map learning (LEARNING_FIELDS), so a saved map cannot stand for it."""
+    return any(key == f or (f.endswith(".") and key.startswith(f)) for key, _ in v.overrides for f in LEARNING_FIELDS)
+
+
+def cell_map(map_file: Path | str | None, v: Variant, seed: int) -> Path | None:
+    """The saved map a variant's cell of ``seed`` starts from: ``map_file`` with ``{seed}`` and ``{preset}``
+    filled in, or None (the cell learns its own) when no map is given or the variant switches map learning."""
+    if map_file is None or learns_its_own_map(v):
+        return None
+    return Path(str(map_file).format(seed=seed, preset=v.preset)).resolve()
+
+
+def select(grid: Sequence[Variant], departures: Sequence[str] | None = None,
+           directions: Sequence[str] = ("back", "forward")) -> list[Variant]:
+    """The presets and the variants of the named departures ("section.field"; None: all) in the named directions
+    ("back": tuned with the printed value; "forward": paper with the tuned value)."""
+    keep = {"back": "tuned", "forward": "paper"}
+    return [v for v in grid if v.departure is None
+            or ((departures is None or v.departure in departures) and v.preset in {keep[d] for d in directions})]
+
+
 def ablation_cells(world: Path, seeds: Sequence[int], tasks: Sequence[str], grid: Sequence[Variant],
                    person_trials: int | None = None, time: float | None = None,
-                   map_file: Path | None = None) -> list[tuple[Variant, Cell]]:
+                   map_file: Path | str | None = None) -> list[tuple[Variant, Cell]]:
     """The sweep cells of the grid: variants x tasks x seeds (seeds innermost), each cell one nao_bt.run.
 
     Args:
@@ -62,12 +89,11 @@ def ablation_cells(world: Path, seeds: Sequence[int], tasks: Sequence[str], grid
         grid: the variants.
         person_trials: go_to_person trials per cell (None: nao_bt.run's default).
         time: nao_bt.run --time (each trial's budget), [s] simulated, or None.
-        map_file: a saved map every cell starts from (navigation-side departures on one map), or None:
-            every cell learns its own.
+        map_file: a saved map the cells start from, ``{seed}`` and ``{preset}`` filled in per cell (cell_map),
+            or None: every cell learns its own.
     """
     return [(v, Cell(world=Path(world).resolve(), seed=s, task=t, preset=v.preset, overrides=v.overrides,
-                     map=None if map_file is None else Path(map_file).resolve(), person_trials=person_trials,
-                     time=time))
+                     map=cell_map(map_file, v, s), person_trials=person_trials, time=time))
             for v in grid for t in tasks for s in seeds]
 
 
