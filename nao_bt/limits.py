@@ -81,6 +81,8 @@ CAMERA_PIXELS: int = 4_194_304
 WORLD_ITEMS: int = 100
 #: Most named robot starts in one world, [1] (each is checked against every piece of furniture).
 WORLD_STARTS: int = 20
+#: Most candidate placements of one object, and most narrow-path tests, in one world, [1].
+WORLD_CANDIDATES: int = 20
 
 # ---------------------------------------------------------------------------------------------- images
 #: Most pixels (width x height, read from the file header before decoding) of a texture, [px].

@@ -250,7 +250,7 @@ def test_named_starts_and_narrow_path(tmp_path: Path) -> None:
     w["narrow_path"] = {"start": [0.0, -1.0, 90], "person": [0.5, 0.5]}
     cfg = load_world(write(tmp_path, w))
     assert cfg.starts["corner"] == pytest.approx((-1.5, 1.5, math.pi))
-    assert cfg.narrow_path.person == (0.5, 0.5)
+    assert cfg.narrow_path[0].person == (0.5, 0.5) and not cfg.narrow_path[0].late_obstacle
     w["starts"] = {"bad": [1.0, 1.0, 0]}
     msg = error_of(tmp_path, w)
     assert "starts.bad" in msg and "crate" in msg

@@ -371,7 +371,7 @@ def test_camera_switch(fresh: World) -> None:
 
 def test_narrow_path_trial_needs_the_gap(fresh: World) -> None:
     """In the home's Fig. 7 trial the person's way through the gap is about half the robot's way around."""
-    trial = fresh.config.narrow_path
+    trial = fresh.config.narrow_path[0]
     start, goal = np.array(trial.start[:2]), np.array(trial.person)
     person_way = fresh.occupancy("person").path_length(start, goal)
     robot_way = fresh.occupancy("robot").path_length(start, goal)

@@ -190,7 +190,8 @@ def _summary_table(metrics: dict[str, Any]) -> str:
 
 
 def _write_outputs(stage: Path, session: Any, protocol: Any, metrics: dict[str, Any]) -> None:
-    from nao_bt.experiment.plots import plot_map, plot_success_bars, plot_trajectories
+    from nao_bt.experiment.plots import (narrow_path_figure_data, plot_map, plot_narrow_path, plot_object_finding,
+                                         plot_trajectories)
     from nao_bt.experiment.session import TRAJECTORY_COLUMNS
     from nao_bt.model.persistence import save_map
 
@@ -207,11 +208,12 @@ def _write_outputs(stage: Path, session: Any, protocol: Any, metrics: dict[str, 
         plot_map(stage / "map.png", session.log.last_ceiling, smap.graph.positions(), smap.graph.edges(), smap.graph.weights())
     if protocol is not None and protocol.trajectories:
         plot_trajectories(stage / "trials.png", session.log.last_ceiling, protocol.trajectories, protocol.goals)
-        objs = [t for t in protocol.result.trials if t.task.startswith("find_object:")]
-        if objs:
-            names = sorted({t.task.split(":", 1)[1] for t in objs})
-            rates = [float(np.mean([t.success for t in objs if t.task.endswith(":" + n)])) for n in names]
-            plot_success_bars(stage / "objects.png", names, rates, "find_object: target node within 30 px")
+        found = protocol.result.extra.get("find_object")
+        if isinstance(found, dict) and found.get("summary"):
+            plot_object_finding(stage / "objects.png", found["summary"], "find_object (Fig. 6B)")
+        narrow = protocol.result.extra.get("narrow_path")
+        if isinstance(narrow, dict) and narrow.get("tests"):
+            plot_narrow_path(stage / "narrow_path.png", *narrow_path_figure_data(narrow), title="narrow path (Fig. 8B)")
 
 
 def _json_default(o: Any) -> Any:

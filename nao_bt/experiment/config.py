@@ -13,8 +13,15 @@ class ProtocolConfig:
         learn_time: longest time to watch the person, [s] simulated.
         explore_time: time to explore for appearance, [s].
         person_trials: go_to_person trials from random starts.
-        object_trials: find_object trials per object.
-        narrow_trials: trials of the narrow-path experiment (the paper's Figure 8: 3).
+        object_trials: find_object photos per object in each experiment.
+        object_experiments: find_object experiments, each with the objects at other candidate
+            placements and a fresh exploration (the paper's Section 6.3: 20).
+        narrow_trials: trials of each narrow-path test (the paper's Figure 8: 3: normal, first and
+            second adaptation).
+        narrow_reset_weights: each narrow-path test starts from the connection weights the phase
+            began with (the paper learns a map for each test); False: adaptations carry over.
+        recovery_trials: trials after the late obstacle is taken away, measuring how its lowered
+            connections recover (Eq. 39).
         trial_time: time budget of one navigation trial, [s].
         follow_time: duration of follow_person, [s].
         fetch_time: time budget of one fetch_object trial (find, grasp, carry), [s].
@@ -37,7 +44,10 @@ class ProtocolConfig:
     explore_time: float = 300.0  # [s] (about 7 look-arounds in the home; the tree ends it when all is seen)
     person_trials: int = 5
     object_trials: int = 1
+    object_experiments: int = 2  # (the paper: 20; each costs an exploration)
     narrow_trials: int = 3
+    narrow_reset_weights: bool = True
+    recovery_trials: int = 2
     trial_time: float = 120.0  # [s] (the robot walks 0.1 m/s; the longest shortest paths are about 5 m)
     follow_time: float = 120.0  # [s]
     fetch_time: float = 300.0  # [s] (find 180 s at most, approach 2 x 60 s, carry 120 s: rarely all)

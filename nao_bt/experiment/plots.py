@@ -1,9 +1,11 @@
-"""PNG figures of a run: the map over the ceiling image, trial trajectories, object-finding success."""
+"""PNG figures of a run: the map over the ceiling image, trial trajectories, object finding (Fig. 6B), narrow path (Fig. 8B)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -106,19 +108,105 @@ def plot_trajectories(
     _save(fig, path)
 
 
-def plot_success_bars(path: Path, names: Sequence[str], rates: Sequence[float], title: str) -> None:
-    """Bar chart of success rates per object (the paper's Figure 6B).
+def plot_object_finding(path: Path, summary: Mapping[str, Mapping[str, Any]], title: str = "find_object") -> None:
+    """Success per object at 30 px and at 0.5 m with 95 % Wilson intervals (the paper's Figure 6B).
 
     Args:
         path: PNG file to write (atomically).
-        names: object names.
-        rates: success rate per object, in [0, 1].
+        summary: object name (and "all") -> {trials, rate_px, ci_px [low, high], rate_m, ci_m}, rates in
+            [0, 1] (nao_bt.experiment.object_finding.object_summary).
         title: figure title.
     """
-    fig, ax = plt.subplots(figsize=(6.0, 3.5))
-    ax.bar(list(names), [100.0 * r for r in rates], color="tab:blue")
-    ax.set_ylim(0, 100)
-    ax.set_ylabel("success [%]")
+    names = list(summary)
+    x = np.arange(len(names))
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(names) + 2.0), 3.8))
+    for off, unit, label, colour in ((-0.2, "px", "target node within 30 px", "tab:blue"),
+                                     (0.2, "m", "within 0.5 m (floor)", "tab:orange")):
+        rate = np.array([summary[n][f"rate_{unit}"] for n in names], float)
+        ci = np.array([summary[n][f"ci_{unit}"] for n in names], float).reshape(-1, 2)
+        err = np.abs(np.stack([rate - ci[:, 0], ci[:, 1] - rate])) * 100.0
+        ax.bar(x + off, 100.0 * rate, width=0.4, color=colour, label=label, yerr=np.nan_to_num(err), capsize=3)
+    ax.set_xticks(x, [f"{n}\n(n={summary[n]['trials']})" for n in names], fontsize=7)
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("success [%] (95 % Wilson interval)")
     ax.set_title(title)
-    plt.setp(ax.get_xticklabels(), rotation=30, ha="right")
+    ax.legend(fontsize=7, loc="lower right")
     _save(fig, path)
+
+
+#: Stages of a narrow-path test as the paper's Figure 8B names them, with the keys plot_narrow_path reads.
+NARROW_STAGES: tuple[tuple[str, str], ...] = (("normal", "normal navigation"), ("adapt1", "first adaptation"),
+                                              ("adapt2", "second adaptation"), ("oracle", "manual control"))
+
+
+def plot_narrow_path(path: Path, tests: Sequence[Mapping[str, Any]], recovery: Sequence[Mapping[str, Any]] = (),
+                     title: str = "narrow path") -> None:
+    """Time per test and stage with 95 % intervals (the paper's Figure 8B), and the recovery of lowered connections.
+
+    Args:
+        path: PNG file to write (atomically).
+        tests: one mapping per test: "label" and, per NARROW_STAGES key, a list of times [s] (one per
+            run; nan for a trial that did not reach the person, left out of the mean and counted
+            above the bar).
+        recovery: one mapping per late-obstacle test: "label" and "mean_weight", the mean weight of the
+            connections the obstacle lowered when it was taken away and after each further trial.
+        title: figure title.
+    """
+    from nao_bt.experiment.sweep.tables import mean_ci  # here: the sweep package imports the protocol
+
+    panels = 2 if recovery else 1
+    fig, axes = plt.subplots(1, panels, figsize=(5.0 + 1.4 * len(tests) + 3.5 * (panels - 1), 3.8),
+                             gridspec_kw={"width_ratios": [max(2, len(tests)), 1.5][:panels]})
+    ax = axes[0] if panels == 2 else axes
+    width = 0.8 / len(NARROW_STAGES)
+    for s, (key, label) in enumerate(NARROW_STAGES):
+        means, halves, failed = [], [], []
+        for t in tests:
+            vals = [float(v) for v in t.get(key, [])]
+            m, h, n = mean_ci(vals)
+            means.append(m)
+            halves.append(h)
+            failed.append((sum(not math.isfinite(v) for v in vals), len(vals)))
+        xs = np.arange(len(tests)) + (s - 1.5) * width
+        ax.bar(xs, np.nan_to_num(means), width=width, label=label, yerr=np.nan_to_num(halves), capsize=2)
+        for xv, m, (k, n) in zip(xs, means, failed):
+            if k:
+                ax.text(xv, 0.0 if not math.isfinite(m) else m, f"{k}/{n}\nfailed", ha="center", va="bottom",
+                        fontsize=6, color="tab:red")
+    ax.set_xticks(np.arange(len(tests)), [str(t["label"]) for t in tests], fontsize=8)
+    ax.set_ylabel("time to the person [s] (mean, 95 % t-interval)")
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    if recovery:
+        rx = axes[1]
+        for r in recovery:
+            w = np.asarray(r.get("mean_weight", []), float)
+            rx.plot(np.arange(len(w)), w, "o-", label=str(r["label"]))
+        rx.set_ylim(0, 1.05)
+        rx.set_xlabel("trials after the obstacle was removed")
+        rx.set_ylabel("mean weight c of the lowered connections")
+        rx.set_title("recovery (Eq. 39)")
+        rx.legend(fontsize=7)
+    _save(fig, path)
+
+
+def narrow_path_figure_data(narrow: Mapping[str, Any]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """plot_narrow_path's tests and recovery from one run's metrics.json extra["narrow_path"].
+
+    Args:
+        narrow: the run's narrow-path record (nao_bt.experiment.adaptation.run_narrow_path).
+
+    Returns:
+        (tests, recovery) as plot_narrow_path takes them; a stage beyond the trials run is empty.
+    """
+    tests = []
+    for t in narrow.get("tests", []):
+        times = list(t.get("trial_times_s", []))
+        label = f"test {t['test']}" + (" (late obstacle)" if t.get("late_obstacle") else "")
+        row: dict[str, Any] = {"label": label, "oracle": [t.get("oracle_time_s", math.nan)]}
+        for k, key in enumerate(("normal", "adapt1", "adapt2")):
+            row[key] = times[k:k + 1]
+        tests.append(row)
+    recovery = [{"label": f"test {r['test']}", "mean_weight": r.get("mean_weight", [])}
+                for r in narrow.get("recovery", []) if r.get("edges")]
+    return tests, recovery

@@ -15,13 +15,14 @@ from py_trees.common import Status
 from nao_bt.bt.blackboard import Query
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
+from nao_bt.experiment.adaptation import run_narrow_path
 from nao_bt.experiment.config import ProtocolConfig
 from nao_bt.experiment.experimenter import drive_oracle, leading_config, open_spot, random_start, settle, waiting_person
 from nao_bt.experiment.metrics import TrialResult
+from nao_bt.experiment.object_finding import run_object_finding
 from nao_bt.experiment.session import Session
 from nao_bt.experiment.trial_scoring import (
     GOAL_SUCCESS_M,
-    OBJECT_NODE_RADIUS_PX,
     PERSON_SUCCESS_M,
     fetch_stages,
     follow_figures,
@@ -40,8 +41,6 @@ PERSON_MIN_CLEARANCE_M: float = 0.5
 #: go_to_person: the robot starts at least this far from furniture and walls, [m] (its reflex, at a mean
 #: sonar reading of 0.42 m, does not fire at the start; in a niche it can turn between reflex and plan).
 START_MIN_CLEARANCE_M: float = 0.45
-#: find_object: longest walk towards the target node, [s] simulated (success is the target node, not the walk).
-OBJECT_APPROACH_TIME_S: float = 60.0
 #: Tasks run by a Protocol method of the same name that the default protocol leaves out.
 EXTRA_PHASES: tuple[str, ...] = ("fetch_object",)
 #: Phases of the default protocol, in order.
@@ -199,49 +198,14 @@ class Protocol:
         world.set_person_walking(True)
 
     def find_object(self) -> None:
-        """Show a photo of each object from a new viewpoint; the robot finds and approaches it (Figure 6B).
+        """Show a photo of each object, in experiments that move the objects (Section 6.3, Figure 6B).
 
-        Per trial: a photo (World.render_object_photo, 0.5-1.0 m away, -40..40 deg off the object's
-        front), the robot placed at a random start at least min_start_distance from the object, the
-        target cleared, then trees/find_object.xml's FindObject (SetTargetObject, Approach) for at
-        most OBJECT_APPROACH_TIME_S. Success is the paper's: the target node (Eqs. 28-30) lies
-        within OBJECT_NODE_RADIUS_PX of the object's floor point in the ceiling image; the walk
-        itself does not count (``reached`` records whether the robot got to the target node).
+        object_experiments experiments, each placing every object at one of its candidate placements
+        and exploring afresh (the first keeps the world file's placements and the explore phase's
+        views), then object_trials photos per object; success is the target node within 30 px and
+        within 0.5 m of the object (nao_bt.experiment.object_finding.run_object_finding).
         """
-        world, session = self.session.world, self.session
-        per: dict[str, list[float]] = {}
-        details: list[dict[str, Any]] = []
-        for name in world.object_names:
-            for _ in range(self.config.object_trials):
-                photo = world.render_object_photo(name, distance=float(session.rng.uniform(0.5, 1.0)),
-                                                  angle_deg=float(session.rng.uniform(-40.0, 40.0)))
-                feats = session.extractor.extract(photo)
-                session.io.set_queries([Query(name, feats)])
-                goal = np.array(world.object_position(name)[:2])
-                self._random_start(goal)
-                self._settle()
-                row, t0, n_ev = len(session.log.rows), world.t, len(session.log.events)
-                session.io.clear_target()  # a failed search must not leave the last target
-                session.io.set_query(Query(name, feats))
-                status = self._run("find_object", min(self.config.trial_time, OBJECT_APPROACH_TIME_S),
-                                   "find_object", main="FindObject")
-                target = session.io.target
-                if target is not None and target.kind != "object":
-                    target = None
-                obj_px = world.ceiling.floor_to_pixel(goal.reshape(1, 2))[0]
-                err = math.inf if target is None else float(np.linalg.norm(np.asarray(target.position) - obj_px))
-                per.setdefault(name, []).append(err)
-                found = [e for e in session.log.events[n_ev:] if e.get("event") == "object_match"]
-                details.append({"object": name, "error_px": round(err, 1), "keypoints": len(feats),
-                                "score": found[-1]["score"] if found else 0.0, "reached": status == Status.SUCCESS,
-                                "time_s": round(world.t - t0, 1)})
-                self._score(f"find_object:{name}", row, goal, GOAL_SUCCESS_M + 0.3, world.t - t0,
-                            success=err <= OBJECT_NODE_RADIUS_PX)
-        self.result.extra["object_node_error_px"] = {k: [round(e, 1) for e in v] for k, v in per.items()}
-        self.result.extra["find_object"] = {
-            "success_rate": {k: sum(e <= OBJECT_NODE_RADIUS_PX for e in v) / len(v) for k, v in per.items()},
-            "trials": details,
-        }
+        run_object_finding(self)
 
     def fetch_object(self) -> None:
         """Fetch each graspable object and bring it to the standing person (the paper's demonstration video).
@@ -287,35 +251,12 @@ class Protocol:
         }
 
     def narrow_path(self) -> None:
-        """Repeat the trial whose learned route runs through the 25 cm gap until the map has adapted."""
-        world, session = self.session.world, self.session
-        trial = world.config.narrow_path
-        if trial is None:
-            self.result.extra["narrow_path"] = "the world defines no narrow_path trial"
-            return
-        goal = np.array(trial.person, float)
-        world.set_person_walking(False, at=(float(goal[0]), float(goal[1])))
-        times: list[float] = []
-        lowered: list[dict[str, float]] = []  # after each trial: connections "i-j" with c < 0.95
-        for _ in range(self.config.narrow_trials):
-            world.teleport_robot(*trial.start)
-            session.command = STOP
-            self._settle()
-            row, t0 = len(session.log.rows), world.t
-            self._run("go_to_person", self.config.trial_time, "narrow_path", main="GoToPerson")
-            res = self._score("narrow_path", row, goal, PERSON_SUCCESS_M, world.t - t0)
-            times.append(res.time_to_goal if res.success else math.nan)
-            if session.map is not None:
-                c, e = session.map.graph.weights(), session.map.graph.edges()
-                lowered.append({f"{e[k, 0]}-{e[k, 1]}": round(float(c[k]), 3) for k in np.flatnonzero(c < 0.95)})
-        world.teleport_robot(*trial.start)
-        self._settle()
-        row, t0 = len(session.log.rows), world.t
-        oracle_time = self.oracle(goal, self.config.trial_time, PERSON_SUCCESS_M)
-        self._score("narrow_path_oracle", row, goal, PERSON_SUCCESS_M, world.t - t0)
-        self.result.extra["narrow_path"] = {"trial_times_s": times, "oracle_time_s": oracle_time,
-                                            "lowered_weights": lowered}
-        world.set_person_walking(True)
+        """Every narrow-path test of the world, then its late obstacle and the recovery (Section 6.4, Figure 8).
+
+        Per test: normal navigation, first and second adaptation, and manual control
+        (nao_bt.experiment.adaptation.run_narrow_path).
+        """
+        run_narrow_path(self)
 
     def oracle(self, goal: np.ndarray, max_time: float, success_m: float = GOAL_SUCCESS_M) -> float:
         """Drive along the robot-feasible shortest path with ground truth (the paper's 'manual control').

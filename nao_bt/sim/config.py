@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import types
 from collections.abc import Mapping, Sequence
@@ -107,6 +108,25 @@ class FurnitureConfig:
 
 
 @dataclass(frozen=True)
+class ObjectPlacement:
+    """Where an object stands: the world file's own placement or one of its candidates.
+
+    Attributes:
+        x: centre along X, [m].
+        y: centre along Y, [m].
+        z: centre height above the floor, [m].
+        yaw: rotation about Z, [rad].
+        support: "floor", "wall" or the name of the furniture it stands on.
+    """
+
+    x: float  # [m]
+    y: float  # [m]
+    z: float  # [m]
+    yaw: float = 0.0  # [rad]
+    support: str = "floor"
+
+
+@dataclass(frozen=True)
 class ObjectConfig:
     """A small textured object the head camera can recognise.
 
@@ -122,6 +142,8 @@ class ObjectConfig:
         colour: RGB in [0, 1] multiplied with the texture.
         texture: PNG under the world's folder, or None.
         graspable: whether the robot may pick it up.
+        candidates: further placements an experiment may move the object to (the file's
+            ``candidates:``); the placement above is candidate 0.
     """
 
     name: str
@@ -135,10 +157,25 @@ class ObjectConfig:
     colour: tuple[float, float, float] = (1.0, 1.0, 1.0)  # [1]
     texture: Path | None = None
     graspable: bool = False
+    candidates: tuple[ObjectPlacement, ...] = ()
 
     def footprint(self) -> np.ndarray:
         """The footprint's corners in world metres, shape (4, 2) or (24, 2) for a cylinder."""
         return footprint_polygon(self.shape == "cylinder", self.x, self.y, self.yaw, self.size[0], self.size[1])
+
+    @property
+    def placement(self) -> ObjectPlacement:
+        """Where the object stands now."""
+        return ObjectPlacement(self.x, self.y, self.z, self.yaw, self.support)
+
+    @property
+    def placements(self) -> tuple[ObjectPlacement, ...]:
+        """Every placement it may be given: its own (index 0), then its candidates."""
+        return (self.placement, *self.candidates)
+
+    def placed(self, where: ObjectPlacement) -> "ObjectConfig":
+        """The same object at another placement (its candidates unchanged)."""
+        return dataclasses.replace(self, x=where.x, y=where.y, z=where.z, yaw=where.yaw, support=where.support)
 
 
 @dataclass(frozen=True)
@@ -229,15 +266,17 @@ class OccupancySection:
 
 @dataclass(frozen=True)
 class NarrowPathTrial:
-    """The paper's Fig. 7 trial: the robot starts on one side of a gap it cannot pass, the person stands on the other.
+    """One narrow-path test (the paper's Figs. 7 and 8): the robot starts where the map's best route is one it cannot walk.
 
     Attributes:
         start: robot start (x [m], y [m], yaw [rad]) (the file gives the yaw in degrees).
         person: where the person stands, (x, y), [m].
+        late_obstacle: run this test with the world's late_obstacle placed (after mapping).
     """
 
     start: tuple[float, float, float]
     person: tuple[float, float]
+    late_obstacle: bool = False
 
 
 @dataclass(frozen=True)
@@ -255,7 +294,9 @@ class WorldConfig:
         rates: physics and control rates.
         occupancy: occupancy-grid settings.
         starts: named robot start poses, name -> (x [m], y [m], yaw [rad]).
-        narrow_path: the Fig. 7 trial, or None.
+        narrow_path: the narrow-path tests (Figs. 7 and 8), in file order (empty: none).
+        late_obstacle: a piece of furniture placed only after mapping, for the tests marked
+            late_obstacle (the paper's Fig. 8 Test 4), or None.
         faults: faults injected during the run (nao_bt.sim.faults), in file order then --fault order.
     """
 
@@ -273,7 +314,8 @@ class WorldConfig:
     rates: RatesConfig
     occupancy: OccupancySection = field(default_factory=OccupancySection)
     starts: Mapping[str, tuple[float, float, float]] = field(default_factory=lambda: types.MappingProxyType({}))
-    narrow_path: NarrowPathTrial | None = None
+    narrow_path: tuple[NarrowPathTrial, ...] = ()
+    late_obstacle: FurnitureConfig | None = None
     faults: tuple["FaultConfig", ...] = ()
 
     def furniture_named(self, name: str) -> FurnitureConfig:

@@ -144,6 +144,12 @@ class LayeredCeiling:
     def __repr__(self) -> str:
         return f"LayeredCeiling(render={self._size[0]}x{self._size[1]}, cached={self._bg is not None})"
 
+    def invalidate(self) -> None:
+        """The static room changed (a body added, removed or moved by the experimenter): render it again next frame."""
+        self._bg = None
+        self._rest = {}
+        self._wide = None
+
     @staticmethod
     def supported(cam: CeilingCamera) -> bool:
         """Whether a ceiling camera exposes what layering needs (and renders without shadows)."""
@@ -367,6 +373,10 @@ class HeadFrameCache:
             return True
         inside = (fwd > 0) & (np.abs(local[:, 1]) <= fwd * self._tan[0]) & (np.abs(local[:, 2]) <= fwd * self._tan[1])
         return bool(np.any(inside))
+
+    def invalidate(self) -> None:
+        """The static room changed: the next frame is rendered, not reused."""
+        self._last, self._key = None, None
 
     def render(self) -> np.ndarray:
         """A head frame, shape (240, 320, 3), uint8 RGB (a copy of the last one when nothing changed)."""

@@ -20,11 +20,12 @@ from nao_bt.image_header import image_size
 from nao_bt.quiet import quiet_stderr
 from nao_bt.errors import ConfigError
 from nao_bt.sim.config import (FURNITURE_KINDS, OBJECT_SHAPES, RESERVED_COLOURS, RESERVED_TEXTURE_SHARE, CameraSection,
-                               FurnitureConfig, NarrowPathTrial, ObjectConfig, OccupancySection, PersonSection,
+                               FurnitureConfig, ObjectConfig, ObjectPlacement, OccupancySection, PersonSection,
                                RatesConfig, RobotSection, RoomConfig, WorldConfig, distance_to_polygon,
                                reserved_colour_mask)
 from nao_bt.sim.config import FAULT_KINDS, FAULT_MAX_TIME_S, FAULT_REQUIRED, FaultConfig, footprint_polygon
 from nao_bt.sim.fields import FieldReader, external_config_class, join_path, show_value
+from nao_bt.sim.layout import check_placements_apart, late_obstacle, narrow_path_tests, object_candidates
 from nao_bt.sim.yaml_bounded import bounded_safe_load
 
 
@@ -124,35 +125,35 @@ class _Loader(FieldReader):
     def furniture(self, raw: Any, room: RoomConfig) -> tuple[FurnitureConfig, ...]:
         """The furniture list."""
         items = self.listing(raw, "furniture")
-        keys = ["name", "kind", "position", "yaw", "size", "colour", "texture", "static", "mass"]
-        out: list[FurnitureConfig] = []
-        for i, item in enumerate(items):
-            w = f"furniture[{i}]"
-            d = self.mapping(item, w, keys)
-            for req in ("name", "kind", "position", "size"):
-                if req not in d:
-                    self.fail(w, f"missing key '{req}'")
-            name = self.string(d["name"], f"{w}.name")
-            kind = self.string(d["kind"], f"{w}.kind", FURNITURE_KINDS)
-            x, y = self.numbers(d["position"], f"{w}.position", 2)
-            size = self.numbers(d["size"], f"{w}.size", 3, positive=True, hi=LENGTH_M)
-            if kind == "cylinder" and not math.isclose(size[0], size[1]):
-                self.fail(f"{w}.size", f"a cylinder needs length == depth (its diameter), got {show_value(d['size'])}")
-            colour = self.colour(d["colour"], f"{w}.colour") if "colour" in d else FurnitureConfig.colour
-            piece = FurnitureConfig(
-                name=name, kind=kind, x=x, y=y, yaw=math.radians(self.angle(d.get("yaw", 0.0), f"{w}.yaw")),
-                size=size, colour=colour, texture=self.texture(d.get("texture"), f"{w}.texture", colour),
-                static=self.boolean(d.get("static", True), f"{w}.static"),
-                mass=self.number(d.get("mass", FurnitureConfig.mass), f"{w}.mass", positive=True, hi=MASS_KG))
-            self.inside_room(piece.footprint(), room, f"{w}.position", f"furniture '{name}'")
-            out.append(piece)
+        out = [self.piece(item, f"furniture[{i}]", room) for i, item in enumerate(items)]
         self.unique([f.name for f in out], "furniture")
         return tuple(out)
 
+    def piece(self, item: Any, w: str, room: RoomConfig) -> FurnitureConfig:
+        """One piece of furniture (a furniture entry, or the late obstacle) at field path ``w``."""
+        d = self.mapping(item, w, FURNITURE_KEYS)
+        for req in ("name", "kind", "position", "size"):
+            if req not in d:
+                self.fail(w, f"missing key '{req}'")
+        name = self.string(d["name"], f"{w}.name")
+        kind = self.string(d["kind"], f"{w}.kind", FURNITURE_KINDS)
+        x, y = self.numbers(d["position"], f"{w}.position", 2)
+        size = self.numbers(d["size"], f"{w}.size", 3, positive=True, hi=LENGTH_M)
+        if kind == "cylinder" and not math.isclose(size[0], size[1]):
+            self.fail(f"{w}.size", f"a cylinder needs length == depth (its diameter), got {show_value(d['size'])}")
+        colour = self.colour(d["colour"], f"{w}.colour") if "colour" in d else FurnitureConfig.colour
+        piece = FurnitureConfig(
+            name=name, kind=kind, x=x, y=y, yaw=math.radians(self.angle(d.get("yaw", 0.0), f"{w}.yaw")),
+            size=size, colour=colour, texture=self.texture(d.get("texture"), f"{w}.texture", colour),
+            static=self.boolean(d.get("static", True), f"{w}.static"),
+            mass=self.number(d.get("mass", FurnitureConfig.mass), f"{w}.mass", positive=True, hi=MASS_KG))
+        self.inside_room(piece.footprint(), room, f"{w}.position", f"furniture '{name}'")
+        return piece
+
     def objects(self, raw: Any, room: RoomConfig, furniture: Sequence[FurnitureConfig]) -> tuple[ObjectConfig, ...]:
-        """The object list; z is derived from what each object stands on."""
+        """The object list; z is derived from what each object stands on; candidates checked like the position."""
         items = self.listing(raw, "objects")
-        keys = ["name", "shape", "size", "position", "yaw", "support", "colour", "texture", "graspable"]
+        keys = ["name", "shape", "size", "position", "yaw", "support", "colour", "texture", "graspable", "candidates"]
         by_name = {f.name: f for f in furniture}
         out: list[ObjectConfig] = []
         for i, item in enumerate(items):
@@ -168,28 +169,45 @@ class _Loader(FieldReader):
                 self.fail(f"{w}.size", f"a cylinder needs length == depth (its diameter), got {show_value(d['size'])}")
             on = self.string(d.get("support", "floor"), f"{w}.support", ["floor", "wall", *by_name])
             yaw = math.radians(self.angle(d.get("yaw", 0.0), f"{w}.yaw"))
-            if on == "wall":
-                x, y, z = self.numbers(d["position"], f"{w}.position", 3)
-                x, y, yaw = self.snap_to_wall(x, y, size, room, f"{w}.position")
-                if not size[2] / 2 <= z <= room.wall_height - size[2] / 2:
-                    self.fail(f"{w}.position", f"height {z} m puts the picture outside the wall "
-                                               f"(0 to {room.wall_height} m)")
-            else:
-                x, y = self.numbers(d["position"], f"{w}.position", 2)
-                base = 0.0 if on == "floor" else by_name[on].support_height()
-                z = base + size[2] / 2
-                if on != "floor" and distance_to_polygon((x, y), by_name[on].footprint()) > 0:
-                    self.fail(f"{w}.position", f"({x}, {y}) is not on '{on}' (its footprint spans "
-                                               f"{_show_box(by_name[on].footprint())})")
+            here = self.object_place(d["position"], on, yaw, shape, size, f"{w}.position", room, by_name, name)
             colour = self.colour(d["colour"], f"{w}.colour") if "colour" in d else ObjectConfig.colour
-            obj = ObjectConfig(name=name, shape=shape, size=size, x=x, y=y, z=z, yaw=yaw, support=on, colour=colour,
-                               texture=self.texture(d.get("texture"), f"{w}.texture", colour),
+            obj = ObjectConfig(name=name, shape=shape, size=size, x=here.x, y=here.y, z=here.z, yaw=here.yaw,
+                               support=on, colour=colour, texture=self.texture(d.get("texture"), f"{w}.texture", colour),
                                graspable=self.boolean(d.get("graspable", False), f"{w}.graspable"))
-            if on == "floor":
-                self.inside_room(obj.footprint(), room, f"{w}.position", f"object '{name}'")
-            out.append(obj)
+            out.append(object_candidates(self, d.get("candidates"), obj, yaw, f"{w}.candidates", room, by_name))
         self.unique([o.name for o in out] + [f.name for f in furniture], "objects")
+        check_placements_apart(self, out)
         return tuple(out)
+
+    def object_place(self, position: Any, on: str, yaw: float, shape: str, size: Sequence[float], where: str,
+                     room: RoomConfig, by_name: Mapping[str, FurnitureConfig], name: str) -> ObjectPlacement:
+        """An object's placement: on the floor, on a wall (snapped flat onto it) or on a piece of furniture.
+
+        Args:
+            position: the file's [x, y] (a wall: [x, y, z]), [m].
+            on: "floor", "wall" or a furniture name (already checked).
+            yaw: the object's yaw, [rad] (a wall object is turned to face the room).
+            shape: "box" or "cylinder".
+            size: (length, depth, height), [m].
+            where: the field path of ``position``.
+            room: the room.
+            by_name: the furniture by name.
+            name: the object's name, for messages.
+        """
+        if on == "wall":
+            x, y, z = self.numbers(position, where, 3)
+            x, y, yaw = self.snap_to_wall(x, y, size, room, where)
+            if not size[2] / 2 <= z <= room.wall_height - size[2] / 2:
+                self.fail(where, f"height {z} m puts the picture outside the wall (0 to {room.wall_height} m)")
+            return ObjectPlacement(x, y, z, yaw, on)
+        x, y = self.numbers(position, where, 2)
+        base = 0.0 if on == "floor" else by_name[on].support_height()
+        if on != "floor" and distance_to_polygon((x, y), by_name[on].footprint()) > 0:
+            self.fail(where, f"({x}, {y}) is not on '{on}' (its footprint spans {_show_box(by_name[on].footprint())})")
+        if on == "floor":
+            poly = footprint_polygon(shape == "cylinder", x, y, yaw, size[0], size[1])
+            self.inside_room(poly, room, where, f"object '{name}'")
+        return ObjectPlacement(x, y, base + size[2] / 2, yaw, on)
 
     def snap_to_wall(self, x: float, y: float, size: Sequence[float], room: RoomConfig,
                      where: str) -> tuple[float, float, float]:
@@ -285,7 +303,8 @@ class _Loader(FieldReader):
                               f"{clearance} m of a wall (x must be in [{-hw:.2f}, {hw:.2f}], y in "
                               f"[{-hd:.2f}, {hd:.2f}])")
         obstacles = [(f"furniture '{f.name}'", f.footprint()) for f in furniture]
-        obstacles += [(f"object '{o.name}'", o.footprint()) for o in objects if o.support == "floor"]
+        obstacles += [(f"object '{o.name}'" + (f" at candidates[{k - 1}]" if k else ""), o.placed(pl).footprint())
+                      for o in objects for k, pl in enumerate(o.placements) if pl.support == "floor"]
         for what, poly in obstacles:
             gap = distance_to_polygon((x, y), poly)
             if gap < clearance:
@@ -310,24 +329,6 @@ class _Loader(FieldReader):
             self.clear_spot(pose[0], pose[1], robot.clearance, room, furniture, objects, w, "robot", "start")
             out[str(name)] = pose
         return types.MappingProxyType(out)
-
-    def narrow_path(self, raw: Any, room: RoomConfig, furniture: Sequence[FurnitureConfig],
-                    objects: Sequence[ObjectConfig], robot: RobotSection,
-                    person: PersonSection) -> NarrowPathTrial | None:
-        """The Fig. 7 trial: start [x, y, yaw_deg] clear for the robot, person [x, y] clear for the person."""
-        if raw is None:
-            return None
-        d = self.mapping(raw, "narrow_path", ["start", "person"])
-        for req in ("start", "person"):
-            if req not in d:
-                self.fail("narrow_path", f"missing key '{req}'")
-        start = self.pose(d["start"], "narrow_path.start")
-        self.clear_spot(start[0], start[1], robot.clearance, room, furniture, objects, "narrow_path.start",
-                        "robot", "start")
-        px, py = self.numbers(d["person"], "narrow_path.person", 2)
-        self.clear_spot(px, py, person.clearance, room, furniture, objects, "narrow_path.person", "person",
-                        "position")
-        return NarrowPathTrial(start=start, person=(px, py))
 
     def sonar(self, raw: Any) -> Any:
         """The sonar section, handed whole to nao_bt.sim.sonar's SonarConfig."""
@@ -412,7 +413,7 @@ def load_world(path: str | Path) -> WorldConfig:
     if raw is None:
         ld.fail("", "the file is empty; a world needs at least a room")
     top = ["name", "seed", "room", "furniture", "objects", "cameras", "person", "robot", "sonar", "rates",
-           "occupancy", "starts", "narrow_path", "faults"]
+           "occupancy", "starts", "narrow_path", "late_obstacle", "faults"]
     d = ld.mapping(raw, "", top)
     room = ld.room(d.get("room"))
     furniture = ld.furniture(d.get("furniture"), room)
@@ -421,6 +422,7 @@ def load_world(path: str | Path) -> WorldConfig:
     occupancy = ld.occupancy(d.get("occupancy"), room)
     person = ld.person(d.get("person"), room)
     robot = ld.robot(d.get("robot"), room, furniture, objects)
+    obstacle = late_obstacle(ld, d.get("late_obstacle"), room, furniture, objects, robot)
     world = WorldConfig(
         path=path.resolve(),
         name=ld.string(d.get("name", path.stem), "name"),
@@ -431,7 +433,8 @@ def load_world(path: str | Path) -> WorldConfig:
         rates=ld.rates(d.get("rates"), ceiling, head),
         occupancy=occupancy,
         starts=ld.starts(d.get("starts"), room, furniture, objects, robot),
-        narrow_path=ld.narrow_path(d.get("narrow_path"), room, furniture, objects, robot, person))
+        narrow_path=narrow_path_tests(ld, d.get("narrow_path"), room, furniture, objects, robot, person, obstacle),
+        late_obstacle=obstacle)
     return _with_file_faults(ld, d.get("faults"), world)
 
 
@@ -536,6 +539,8 @@ def with_faults(world: WorldConfig, specs: Sequence[str]) -> WorldConfig:
     return dataclasses.replace(world, faults=world.faults + tuple(added))
 
 
+#: Keys of a furniture entry (and of the late obstacle).
+FURNITURE_KEYS: tuple[str, ...] = ("name", "kind", "position", "yaw", "size", "colour", "texture", "static", "mass")
 #: A texture's reserved-colour share is measured on at most about this many pixels (an even grid of them), [px].
 _SHARE_SAMPLE_PIXELS: int = 262_144
 #: Upper bounds of the room's lengths that differ from LENGTH_M, [m].

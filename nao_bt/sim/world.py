@@ -114,6 +114,20 @@ def _as_config(cls: type, value: Any, where: str) -> Any:
         raise ConfigError(f"{where}: {exc}") from None
 
 
+def occupancy_grids(cfg: WorldConfig) -> dict[str, OccupancyGrid]:
+    """The robot's and the person's occupancy grids of a world's furniture and floor objects."""
+    room = (cfg.room.width, cfg.room.depth)
+    rects = [RectFootprint(f.x, f.y, f.size[0], f.size[1], f.yaw) for f in cfg.furniture if f.kind != "cylinder"]
+    rects += [RectFootprint(o.x, o.y, o.size[0], o.size[1], o.yaw)
+              for o in cfg.objects if o.support == "floor" and o.shape == "box"]
+    circles = [CircleFootprint(f.x, f.y, f.size[0] / 2) for f in cfg.furniture if f.kind == "cylinder"]
+    circles += [CircleFootprint(o.x, o.y, o.size[0] / 2)
+                for o in cfg.objects if o.support == "floor" and o.shape == "cylinder"]
+    res = cfg.occupancy.cell_size
+    return {"robot": OccupancyGrid(room, rects, circles, OccupancyConfig(res, cfg.robot.clearance)),
+            "person": OccupancyGrid(room, rects, circles, OccupancyConfig(res, cfg.person.clearance))}
+
+
 class World:
     """A WorldConfig built in its own PyBullet client and advanced one control tick at a time.
 
@@ -177,18 +191,7 @@ class World:
         self.scene.build_room(cfg.room)
         self._furniture_start = {n: self._base_xy_yaw(b) for n, b in self.scene.furniture.items()}
 
-        room = (cfg.room.width, cfg.room.depth)
-        rects = [RectFootprint(f.x, f.y, f.size[0], f.size[1], f.yaw) for f in cfg.furniture if f.kind != "cylinder"]
-        rects += [RectFootprint(o.x, o.y, o.size[0], o.size[1], o.yaw)
-                  for o in cfg.objects if o.support == "floor" and o.shape == "box"]
-        circles = [CircleFootprint(f.x, f.y, f.size[0] / 2) for f in cfg.furniture if f.kind == "cylinder"]
-        circles += [CircleFootprint(o.x, o.y, o.size[0] / 2)
-                    for o in cfg.objects if o.support == "floor" and o.shape == "cylinder"]
-        res = cfg.occupancy.cell_size
-        self._grids = {
-            "robot": OccupancyGrid(room, rects, circles, OccupancyConfig(res, cfg.robot.clearance)),
-            "person": OccupancyGrid(room, rects, circles, OccupancyConfig(res, cfg.person.clearance)),
-        }
+        self._grids = occupancy_grids(cfg)
 
         walk = _as_config(WalkConfig, cfg.robot.walk, f"{cfg.path}: robot.walk")
         self.nao = Nao(c, NAO_URDF, cfg.robot.x, cfg.robot.y, cfg.robot.yaw, walk, component_rng(self.seed, "robot"),
@@ -212,7 +215,7 @@ class World:
         if cfg.person.enabled and pcfg.distractor.enabled:
             self._build_distractor(pcfg)
         self.ceiling = CeilingCamera(c, _as_config(CeilingCameraConfig, cfg.ceiling.config, f"{cfg.path}: cameras.ceiling"),
-                                     room)
+                                     (cfg.room.width, cfg.room.depth))
         self.head = HeadCamera(c, lambda: self.nao.link_pose("CameraTop"),
                                _as_config(HeadCameraConfig, cfg.head.config, f"{cfg.path}: cameras.head"))
         self._tick = 0
