@@ -45,20 +45,30 @@ furniture:
      colour: [0.85, 0.85, 0.85], texture: textures/dark_wood.png}
 
 objects:
-  # The paper's examples (book, bottle, docking station) and three more.
+  # The paper's examples (book, bottle, docking station) and three more. Each object's `candidates` are the
+  # other places an object-finding experiment may put it (the paper: "placed in different positions each
+  # time"); the first experiment keeps `position`. No placement of one object comes near one of another's.
   - {name: book, shape: box, size: [0.17, 0.04, 0.24], support: tea_table, position: [-0.85, 1.5], yaw: 0,
-     texture: textures/book_cover.png, graspable: true}
+     texture: textures/book_cover.png, graspable: true,
+     candidates: [{support: dining_table, position: [-0.15, -1.75]}, {support: bookcase, position: [-2.3, 0.65], yaw: -90},
+                  {support: chair_sw, position: [-0.05, -2.4]}]}
   - {name: bottle, shape: cylinder, size: [0.08, 0.08, 0.26], support: tea_table, position: [-0.3, 1.5],
-     texture: textures/bottle_label.png, graspable: true}
+     texture: textures/bottle_label.png, graspable: true,
+     candidates: [{support: dining_table, position: [0.75, -1.75]}, {support: bookcase, position: [-2.3, -0.3]},
+                  {support: armchair, position: [1.45, 1.6]}]}
   - {name: cup, shape: cylinder, size: [0.09, 0.09, 0.11], support: side_table, position: [1.55, 2.55],
-     texture: textures/cup_pattern.png, graspable: true}
+     texture: textures/cup_pattern.png, graspable: true,
+     candidates: [{support: tea_table, position: [-0.6, 1.6]}, {support: dining_table, position: [0.3, -1.75]}]}
   - {name: plant, shape: cylinder, size: [0.4, 0.4, 0.7], support: floor, position: [2.2, 2.7],
-     texture: textures/plant_leaves.png}
+     texture: textures/plant_leaves.png,
+     candidates: [[-2.2, 2.7], [2.2, -2.7], [-2.2, -2.4]]}
   # A picture hung low (centre 0.75 m) so that the Nao's head camera (0.52 m) sees it.
   - {name: picture, shape: box, size: [0.6, 0.03, 0.45], support: wall, position: [2.5, 0.3, 0.75],
-     texture: textures/painting.png}
+     texture: textures/painting.png,
+     candidates: [[-2.5, -1.5, 0.75], [-1.0, -3.0, 0.75], [1.2, 3.0, 0.75]]}
   - {name: docking_station, shape: box, size: [0.4, 0.35, 0.15], support: floor, position: [2.25, -1.2], yaw: 90,
-     texture: textures/dock_panel.png}
+     texture: textures/dock_panel.png,
+     candidates: [{position: [-2.25, -0.9], yaw: 90}, {position: [1.35, -2.75], yaw: 180}]}
 
 cameras:
   ceiling:
@@ -100,10 +110,21 @@ starts:
   dock: [1.8, -1.2, 0]          # in front of the docking station, facing it
   centre: [0.0, 0.3, 90]        # the open floor in the middle, facing north
 
-# The paper's Fig. 7 trial: the robot starts east of the sofa/tea-table gap, the person stands west of it.
-# Through the gap the way is 1.9 m (the person's route); around the tea table it is 2.9 m. The start
-# faces south-west past the table's corner (sonars 0.56 and 0.49 m: G = 0.98, no reflex at the start);
-# turned west to the gap, the sonars read 0.49 and 0.36 m and the reflex is about to fire.
+# The narrow-path tests (the paper's Figs. 7 and 8). Test 1, the paper's Fig. 7 trial: the robot starts east
+# of the sofa/tea-table gap, the person stands west of it. Through the gap the way is 1.9 m (the person's
+# route); around the tea table it is 2.9 m. The start faces south-west past the table's corner (sonars 0.56
+# and 0.49 m: G = 0.98, no reflex at the start); turned west to the gap, the sonars read 0.49 and 0.36 m and
+# the reflex is about to fire. Test 2 is the other way through the gap. Test 3 runs with the late obstacle.
 narrow_path:
-  start: [0.45, 1.8, -150]      # 0.55 m east of the tea table, 0.05 m east of the sofa's end
-  person: [-1.4, 1.95]          # 0.3 m west of the tea table, in front of the sofa
+  - start: [0.45, 1.8, -150]    # 0.55 m east of the tea table, 0.05 m east of the sofa's end
+    person: [-1.4, 1.95]        # 0.3 m west of the tea table, in front of the sofa
+  - start: [-1.85, 1.7, 0]      # west of the tea table, facing east along the gap
+    person: [0.2, 1.95]         # 0.3 m east of the tea table, in front of the sofa
+  - start: [-1.6, -1.6, 90]     # west of the dining corner, facing north
+    person: [-1.6, 1.0]         # south-west of the tea table: the straight way passes the bookcase
+    late_obstacle: true
+
+# Put down after the map was learned (the paper's Fig. 8 Test 4): a crate between the bookcase and the open
+# floor, leaving 0.15 m to the bookcase (closed for the robot and the person); the way round is to its east.
+late_obstacle: {name: crate, kind: box, position: [-1.55, -0.2], yaw: 0, size: [0.8, 0.5, 0.45],
+                colour: [0.55, 0.55, 0.6]}

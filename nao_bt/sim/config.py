@@ -142,8 +142,8 @@ class ObjectConfig:
         colour: RGB in [0, 1] multiplied with the texture.
         texture: PNG under the world's folder, or None.
         graspable: whether the robot may pick it up.
-        candidates: further placements an experiment may move the object to (the file's
-            ``candidates:``); the placement above is candidate 0.
+        candidates: every placement an experiment may give the object: the world file's own
+            position (index 0) followed by its ``candidates:``; empty: only where it stands.
     """
 
     name: str
@@ -170,11 +170,11 @@ class ObjectConfig:
 
     @property
     def placements(self) -> tuple[ObjectPlacement, ...]:
-        """Every placement it may be given: its own (index 0), then its candidates."""
-        return (self.placement, *self.candidates)
+        """Every placement it may be given (``candidates``; without them, where it stands)."""
+        return self.candidates or (self.placement,)
 
     def placed(self, where: ObjectPlacement) -> "ObjectConfig":
-        """The same object at another placement (its candidates unchanged)."""
+        """The same object at another placement (its placements unchanged)."""
         return dataclasses.replace(self, x=where.x, y=where.y, z=where.z, yaw=where.yaw, support=where.support)
 
 

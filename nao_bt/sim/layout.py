@@ -35,7 +35,8 @@ def object_candidates(ld: Any, raw: Any, obj: ObjectConfig, yaw: float, where: s
         by_name: the furniture by name.
 
     Returns:
-        The object with ``candidates`` set.
+        The object with ``candidates`` set: its own placement followed by the file's candidates
+        (empty when the file lists none).
     """
     items = ld.listing(raw, where)
     if len(items) > WORLD_CANDIDATES:
@@ -65,7 +66,7 @@ def object_candidates(ld: Any, raw: Any, obj: ObjectConfig, yaw: float, where: s
                 ld.fail(w, f"the same placement as {'the position' if j == 0 else f'candidates[{j - 1}]'}; "
                            "each candidate must be a different place")
         out.append(here)
-    return dataclasses.replace(obj, candidates=tuple(out))
+    return dataclasses.replace(obj, candidates=(obj.placement, *out) if out else ())
 
 
 def check_placements_apart(ld: Any, objects: Sequence[ObjectConfig]) -> None:
