@@ -114,3 +114,24 @@ def test_home_keeps_its_fig7_trial_as_test_1() -> None:
     first = cfg.narrow_path[0]
     assert first.start == pytest.approx((0.45, 1.8, math.radians(-150))) and first.person == (-1.4, 1.95)
     assert not first.late_obstacle and any(t.late_obstacle for t in cfg.narrow_path)
+
+
+@pytest.mark.parametrize("path", sorted(WORLDS_DIR.glob("*.yaml")), ids=lambda p: p.name)
+def test_narrow_path_tests_have_a_way_only_the_person_takes(path: Path) -> None:
+    """In every shipped world each plain test's person way is at least 0.5 m shorter than the robot's; an obstacle test's robot way grows but exists."""
+    import dataclasses
+
+    from nao_bt.sim.world import occupancy_grids
+
+    cfg = load_world(path)
+    grids = occupancy_grids(cfg)
+    blocked = None if cfg.late_obstacle is None else occupancy_grids(
+        dataclasses.replace(cfg, furniture=(*cfg.furniture, cfg.late_obstacle)))
+    for test in cfg.narrow_path:
+        start, person = test.start[:2], test.person
+        robot = grids["robot"].path_length(start, person)
+        if test.late_obstacle:
+            around = blocked["robot"].path_length(start, person)
+            assert math.isfinite(around) and around > robot + 0.2
+        else:
+            assert math.isfinite(robot) and robot > grids["person"].path_length(start, person) + 0.5
