@@ -147,7 +147,7 @@ def test_later_experiments_move_the_objects_and_forget_the_views(world: World, m
     start = {o.name: o.placement for o in world.config.objects}
     try:
         object_finding.run_object_finding(fake)
-        assert all(o.placements[0] == start[o.name] for o in world.config.objects)  # index 0 stays the file's
+        assert all(o.placement == start[o.name] for o in world.config.objects)  # put back afterwards
     finally:
         place_objects(world, start)
     assert explored == [0, 0]

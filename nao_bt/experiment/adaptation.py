@@ -113,11 +113,7 @@ def narrow_test(protocol: Any, number: int, test: NarrowPathTrial) -> dict[str, 
                            "trial_times_s": [], "success": [], "time_used_s": [], "reflex_activations": [],
                            "lowered_weights": []}
     for _ in range(protocol.config.narrow_trials):
-        stand_at_test(protocol, test)
-        protocol._settle()
-        row, t0 = len(session.log.rows), world.t
-        protocol._run("go_to_person", protocol.config.trial_time, "narrow_path", main="GoToPerson")
-        res = protocol._score(trial_name("narrow_path", number), row, goal, PERSON_SUCCESS_M, world.t - t0)
+        res = navigation_trial(protocol, test, trial_name("narrow_path", number))
         out["trial_times_s"].append(res.time_to_goal if res.success else math.nan)
         out["success"].append(res.success)
         out["time_used_s"].append(round(res.time_to_goal, 2))
@@ -129,6 +125,16 @@ def narrow_test(protocol: Any, number: int, test: NarrowPathTrial) -> dict[str, 
     out["oracle_time_s"] = protocol.oracle(goal, protocol.config.trial_time, PERSON_SUCCESS_M)
     protocol._score(trial_name("narrow_path_oracle", number), row, goal, PERSON_SUCCESS_M, world.t - t0)
     return out
+
+
+def navigation_trial(protocol: Any, test: NarrowPathTrial, task: str) -> Any:
+    """One GoToPerson trial from the test's start to the person at its spot, scored as ``task`` (a TrialResult)."""
+    session, world = protocol.session, protocol.session.world
+    stand_at_test(protocol, test)
+    protocol._settle()
+    row, t0 = len(session.log.rows), world.t
+    protocol._run("go_to_person", protocol.config.trial_time, "narrow_path", main="GoToPerson")
+    return protocol._score(task, row, np.array(test.person, float), PERSON_SUCCESS_M, world.t - t0)
 
 
 def lowered(smap: Any) -> dict[str, float]:
@@ -153,8 +159,7 @@ def recover(protocol: Any, number: int, test: NarrowPathTrial, before: np.ndarra
         (row 0 when the obstacle was taken away, then after each recovery trial; one column per
         edge), mean_weight per row, trial_times_s, success, reflex_activations.
     """
-    session, world = protocol.session, protocol.session.world
-    smap = session.map
+    smap = protocol.session.map
     rows: list[int] = []
     names: list[str] = []
     if smap is not None and before is not None and smap.graph.n_edges == len(before):
@@ -168,13 +173,8 @@ def recover(protocol: Any, number: int, test: NarrowPathTrial, before: np.ndarra
     weights = [now()]
     out: dict[str, Any] = {"test": number, "edges": names, "weights": weights, "trial_times_s": [], "success": [],
                            "reflex_activations": []}
-    goal = np.array(test.person, float)
     for _ in range(protocol.config.recovery_trials):
-        stand_at_test(protocol, test)
-        protocol._settle()
-        row, t0 = len(session.log.rows), world.t
-        protocol._run("go_to_person", protocol.config.trial_time, "narrow_path", main="GoToPerson")
-        res = protocol._score(trial_name("narrow_path_recovery", number), row, goal, PERSON_SUCCESS_M, world.t - t0)
+        res = navigation_trial(protocol, test, trial_name("narrow_path_recovery", number))
         out["trial_times_s"].append(res.time_to_goal if res.success else math.nan)
         out["success"].append(res.success)
         out["reflex_activations"].append(res.reflex_activations)

@@ -63,7 +63,7 @@ def run_object_finding(protocol: Any) -> None:
     trees/find_object.xml's FindObject for at most OBJECT_APPROACH_TIME_S. Success is the paper's:
     the target node (Eqs. 28-30) lies within OBJECT_NODE_RADIUS_PX of the object's floor point in the
     ceiling image; and, metric, its floor point within OBJECT_FLOOR_RADIUS_M of the object's. The
-    walk itself does not count (``reached``).
+    walk itself does not count (``reached``). Afterwards every object is put back at placement 0.
 
     Args:
         protocol: the running nao_bt.experiment.protocol.Protocol (its session, config, result).
@@ -92,6 +92,10 @@ def run_object_finding(protocol: Any) -> None:
         for name in world.object_names:
             for _ in range(cfg.object_trials):
                 details.append(dict(object_trial(protocol, name), experiment=k))
+    if schedule.size and np.any(schedule[-1] != 0):  # tidy up: the later phases see the room as the file has it
+        world.teleport_robot(world.config.robot.x, world.config.robot.y, world.config.robot.yaw)
+        session.command = STOP
+        place_objects(world, {o.name: o.placements[0] for o in objects})
     if explore_record is not None:
         protocol.result.extra["explore"] = explore_record  # the explore phase's own figures
     per: dict[str, list[float]] = {}
