@@ -14,6 +14,7 @@ import pytest
 from nao_bt.experiment import adaptation, object_finding
 from nao_bt.experiment.config import ProtocolConfig
 from nao_bt.experiment.object_finding import object_summary, placement_schedule
+from nao_bt.model.config import MapConfig
 from nao_bt.paths import WORLDS_DIR
 from nao_bt.sim.loader import load_world
 from nao_bt.sim.rearrange import add_furniture, place_objects, remove_furniture
@@ -86,8 +87,10 @@ class FakeProtocol:
     def _score(self, task: str, row: int, goal: np.ndarray, success_m: float, duration: float) -> Any:
         return SimpleNamespace(success=False, time_to_goal=duration, reflex_activations=0, task=task)
 
-    def oracle(self, goal: np.ndarray, max_time: float, success_m: float) -> float:
-        self.seen.append(("oracle", self._present()))
+    map_config: MapConfig = field(default_factory=MapConfig)
+
+    def _oracle_trial(self, start: Any, goal: np.ndarray, task: str, limits: Any, phase: str) -> float:
+        self.seen.append((phase, self._present()))
         return 1.0
 
 
@@ -98,8 +101,8 @@ def test_late_obstacle_stands_only_during_its_tests(world: World) -> None:
     adaptation.run_narrow_path(fake)
     marked = sum(t.late_obstacle for t in world.config.narrow_path)
     plain = len(world.config.narrow_path) - marked
-    per_test = [("narrow_path", False)] * 3 + [("oracle", False)]
-    assert fake.seen == per_test * plain + ([("narrow_path", True)] * 3 + [("oracle", True)]
+    per_test = [("narrow_path", False)] * 3 + [("oracle", False), ("oracle_limited", False)]
+    assert fake.seen == per_test * plain + ([("narrow_path", True)] * 3 + [("oracle", True), ("oracle_limited", True)]
                                             + [("narrow_path", False)] * 2) * marked
     assert world.config.late_obstacle.name not in world.scene.furniture
     tests = fake.result.extra["narrow_path"]["tests"]

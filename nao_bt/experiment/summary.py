@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 
 from nao_bt.experiment.config import ProtocolConfig
-from nao_bt.experiment.protocol import OBJECT_APPROACH_TIME_S, PERSON_MIN_CLEARANCE_M, START_MIN_CLEARANCE_M
+from nao_bt.experiment.object_finding import OBJECT_APPROACH_TIME_S
+from nao_bt.experiment.protocol import PERSON_MIN_CLEARANCE_M, START_MIN_CLEARANCE_M
 from nao_bt.experiment.sweep.tables import mean_text, rate_text
 from nao_bt.experiment.trial_scoring import OBJECT_NODE_RADIUS_PX, PERSON_SUCCESS_M
 from nao_bt.paths import ROOT
