@@ -105,6 +105,8 @@ class Person:
     The mannequin has mass 0 and is placed with resetBasePositionAndOrientation, so it never pushes
     anything; its collision shapes stay (sonar rays see legs and torso) but contacts with every other
     body present at construction are switched off (call disable_collisions for bodies added later).
+    It is put to sleep with wake-up disabled, so stepSimulation does not integrate it (it would only
+    cost time: nothing pushes it and its pose is set every tick).
 
     Attributes:
         client: pybullet client id.
@@ -138,6 +140,9 @@ class Person:
         else:
             self.logic = PersonWalker(grid, config, rng, start_xy)
         self.body_id = build_mannequin(client, config)
+        # kinematic: asleep for good, stepSimulation skips it (moves, renders and ray tests still see it)
+        for state in (p.ACTIVATION_STATE_SLEEP, p.ACTIVATION_STATE_DISABLE_WAKEUP):
+            p.changeDynamics(self.body_id, -1, activationState=state, physicsClientId=client)
         self._hidden = False
         others = [p.getBodyUniqueId(i, physicsClientId=client) for i in range(p.getNumBodies(physicsClientId=client))]
         self.disable_collisions(b for b in others if b != self.body_id)
