@@ -249,8 +249,8 @@ class Nao:
     def _apply_posture(self) -> None:
         """Take the posture as the base of every joint's angle and set the joints to it at once."""
         self._base_angles = [self._posture[n] for n in self._revolute_names]
-        p.resetJointStatesMultiDof(self.body_id, self._revolute, [[a] for a in self._base_angles],
-                                   physicsClientId=self._c)
+        self._angles = [[a] for a in self._base_angles]  # what _gait hands to pybullet (its slots rewritten)
+        p.resetJointStatesMultiDof(self.body_id, self._revolute, self._angles, physicsClientId=self._c)
 
     def _place(self, x: float, y: float, yaw: float) -> None:
         """Put the torso frame at (x, y, height) with heading yaw, at rest."""
@@ -298,7 +298,11 @@ class Nao:
         if self._steps % 240 == 0:
             self._refresh_weight()
         pos, q = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._c)
-        x, y, yaw = self._floor_pose(pos, q)
+        qx, qy, qz, qw = q
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        c, s = math.cos(yaw), math.sin(yaw)
+        cx, cy, _ = self._com
+        x, y = pos[0] - (c * cx - s * cy), pos[1] - (s * cx + c * cy)  # as _floor_pose
         # the constraint only steers; this force carries the weight (cleared by every stepSimulation)
         p.applyExternalForce(self.body_id, -1, (0.0, 0.0, self._weight), pos, p.WORLD_FRAME,
                              physicsClientId=self._c)
@@ -322,7 +326,6 @@ class Nao:
         # the fraction erp of its error per step) move the body at v. It is re-anchored to the
         # actual pose every step, so nothing winds up while blocked; the leash caps the lead.
         k = dt / min(1.0, cfg.solver_erp)
-        c, s = math.cos(yaw), math.sin(yaw)
         ex, ey = (c * v[0] - s * v[1]) * k, (s * v[0] + c * v[1]) * k
         d = math.hypot(ex, ey)
         if d > cfg.leash_distance:
@@ -364,7 +367,7 @@ class Nao:
             st["LShoulderPitch"] + (arm if self.holding is None or cfg.grasp_link != "l_gripper" else 0.0),
             st["RShoulderPitch"] - (arm if self.holding is None or cfg.grasp_link != "r_gripper" else 0.0),
         )
-        angles = [[a] for a in self._base_angles]
+        angles = self._angles  # the posture's angles everywhere else (only these slots are ever rewritten)
         for slot, a in zip(self._gait_slots, gait):
             angles[slot][0] = a
         p.resetJointStatesMultiDof(self.body_id, self._revolute, angles, physicsClientId=self._c)
