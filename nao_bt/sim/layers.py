@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import numpy as np
@@ -21,6 +22,8 @@ class World(Protocol):
         ceiling: the ceiling camera.
         head: the head camera (config, render).
         movable_bodies: body ids of graspable objects and non-static furniture.
+        render_copies: body id -> a function building the same visuals in another client (returning
+            the new body's id), for the moving bodies whose windows may be rendered on their own.
     """
 
     client: int
@@ -29,6 +32,7 @@ class World(Protocol):
     ceiling: CeilingCamera
     head: Any
     movable_bodies: list[int]
+    render_copies: dict[int, Callable[[int], int]]
 
 #: Where hidden bodies wait during a render, relative to where they are, [m] (under the floor).
 HIDDEN_DZ: float = -50.0
@@ -92,6 +96,45 @@ class _Shifted:
         self.saved.clear()
 
 
+class _Twin:
+    """A copy of one moving body's visuals alone in a PyBullet client of its own, posed like the original.
+
+    TinyRenderer's cost grows with every visual shape in the client (each one's vertices are transformed
+    for every render, even off screen), so a window holding one body is cheapest rendered where that
+    body is all there is. Posed with the original's base pose and joint angles, the copy renders the
+    same pixels, depths and mask as the original does with the other bodies out of sight.
+
+    Attributes:
+        client: the copy's own PyBullet client (DIRECT).
+        body: the copy's body id there.
+    """
+
+    def __init__(self, source_client: int, source: int, build: Callable[[int], int]) -> None:
+        """Args: source_client: the world's client; source: the original body; build: makes the copy in a client."""
+        self._src_client, self._src = source_client, source
+        self.client: int = p.connect(p.DIRECT)
+        self.body = build(self.client)
+        self._joints = [j for j in range(p.getNumJoints(source, physicsClientId=source_client))
+                        if p.getJointInfo(source, j, physicsClientId=source_client)[2] != p.JOINT_FIXED]
+
+    def sync(self) -> None:
+        """Give the copy the original's base pose and joint angles."""
+        pos, q = p.getBasePositionAndOrientation(self._src, physicsClientId=self._src_client)
+        p.resetBasePositionAndOrientation(self.body, pos, q, physicsClientId=self.client)
+        if self._joints:
+            states = p.getJointStates(self._src, self._joints, physicsClientId=self._src_client)
+            p.resetJointStatesMultiDof(self.body, self._joints, [[st[0]] for st in states], physicsClientId=self.client)
+
+    def close(self) -> None:
+        """Disconnect the copy's client (idempotent)."""
+        if self.client >= 0:
+            try:
+                p.disconnect(physicsClientId=self.client)
+            except p.error:
+                pass
+            self.client = -1
+
+
 class LayeredCeiling:
     """Ceiling frames from a cached render of the static room plus small renders of the moving bodies.
 
@@ -103,7 +146,9 @@ class LayeredCeiling:
     the room (a table top still hides the robot under it). The composite is then remapped like
     CeilingCamera.render(). TinyRenderer's cost is per drawn pixel, so this is several times cheaper
     than a full render; it matches a full render except for about 0.3 % of pixels on the moving
-    bodies' edges, where the two rasterizations round differently.
+    bodies' edges, where the two rasterizations round differently. A window that holds one body with a
+    render copy (World.render_copies: the robot, the people) is rendered from that copy, alone in its
+    own client (_Twin): the same pixels, without the room's shapes to transform or move out of sight.
 
     Needs the ceiling camera's view_matrix, projection_matrix, render_size and remap(), and no
     shadows; World falls back to CeilingCamera.render() otherwise.
@@ -140,6 +185,7 @@ class LayeredCeiling:
         self._out: np.ndarray | None = None  # the last frame (callers get copies)
         self._out_bg: np.ndarray | None = None  # the background they were made on
         self._last: dict[tuple[tuple[int, int, int, int], int], tuple[tuple[int, int, int, int], Any]] = {}
+        self._twins: dict[int, _Twin] = {}
 
     def __repr__(self) -> str:
         return f"LayeredCeiling(render={self._size[0]}x{self._size[1]}, cached={self._bg is not None})"
@@ -150,12 +196,13 @@ class LayeredCeiling:
         return all(hasattr(cam, a) for a in ("view_matrix", "projection_matrix", "render_size", "remap")) \
             and not cam.config.shadows
 
-    def _grab(self, proj: Any, w: int, h: int, segmentation: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """One render: RGB (h, w, 3) uint8, depth (h, w) float32, body ids (h, w) or None."""
+    def _grab(self, proj: Any, w: int, h: int, segmentation: bool,
+              client: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """One render (in the world's client, or ``client``): RGB (h, w, 3) uint8, depth (h, w) float32, body ids (h, w) or None."""
         _, _, rgba, depth, seg = p.getCameraImage(
             w, h, viewMatrix=self._view, projectionMatrix=proj, shadow=0, lightDirection=list(LIGHT_DIRECTION),
             renderer=p.ER_TINY_RENDERER, flags=0 if segmentation else p.ER_NO_SEGMENTATION_MASK,
-            physicsClientId=self.world.client)
+            physicsClientId=self.world.client if client is None else client)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3]
         z = np.asarray(depth, dtype=np.float32).reshape(h, w)
         ids = np.asarray(seg, dtype=np.int64).reshape(h, w) if segmentation else None
@@ -260,16 +307,43 @@ class LayeredCeiling:
             else:
                 todo.append((rect, owners))
         self.reused += len(patches)
-        if todo:
+        shared = []
+        for rect, owners in todo:
+            twin = self._twin(owners[0][0]) if len(owners) == 1 else None
+            if twin is None:
+                shared.append((rect, owners))
+                continue
+            twin.sync()
+            u0, u1, v0, v1 = rect
+            grab = self._grab(self._window_projection(u0, u1, v0, v1), u1 - u0, v1 - v0, True, twin.client)
+            patches.append((rect, grab))
+            self._patches[owners[0][0]] = (rect, owners[0][1], grab)
+        if shared:
             w = self.world
             with _Shifted(w.client, w.static_bodies + [b for b in w.movable_bodies if b not in self._moving]):
-                for rect, owners in todo:
+                for rect, owners in shared:
                     u0, u1, v0, v1 = rect
                     grab = self._grab(self._window_projection(u0, u1, v0, v1), u1 - u0, v1 - v0, True)
                     patches.append((rect, grab))
                     if len(owners) == 1:
                         self._patches[owners[0][0]] = (rect, owners[0][1], grab)
         return self._composite(bg_rgb, bg_z, patches)
+
+    def _twin(self, body: int) -> _Twin | None:
+        """The render copy of a body (made on first use), or None for a body without one."""
+        twin = self._twins.get(body)
+        if twin is None:
+            build = getattr(self.world, "render_copies", {}).get(body)
+            if build is None:
+                return None
+            twin = self._twins[body] = _Twin(self.world.client, body, build)
+        return twin
+
+    def close(self) -> None:
+        """Disconnect the render copies' clients (idempotent)."""
+        for twin in self._twins.values():
+            twin.close()
+        self._twins.clear()
 
     def _composite(self, bg_rgb: np.ndarray, bg_z: np.ndarray,
                    patches: list[tuple[tuple[int, int, int, int], Any]]) -> np.ndarray:

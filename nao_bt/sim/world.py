@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import types
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -20,7 +21,7 @@ from nao_bt.sim.faults import FaultSchedule
 from nao_bt.sim.layers import HeadFrameCache, Hide, LayeredCeiling
 from nao_bt.sim.nao import Nao, WalkConfig
 from nao_bt.sim.occupancy import CircleFootprint, OccupancyConfig, OccupancyGrid, RectFootprint
-from nao_bt.sim.mannequin import Person
+from nao_bt.sim.mannequin import Person, build_mannequin
 from nao_bt.sim.person import PersonConfig, PersonWalker
 from nao_bt.sim.sonar import Sonars, SonarConfig
 from nao_bt.types import Command, HeadFrame, Observation
@@ -104,6 +105,11 @@ def component_rng(seed: int, component: str) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(STREAMS[component],)))
 
 
+def _nao_copy(client: int) -> int:
+    """The robot's URDF loaded into another client (the same visuals; World.render_copies)."""
+    return p.loadURDF(str(NAO_URDF), [0.0, 0.0, 0.0], flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+
+
 def _as_config(cls: type, value: Any, where: str) -> Any:
     """A config dataclass from a loaded section (already an instance, or a mapping when the loader lacked cls)."""
     if isinstance(value, cls):
@@ -134,6 +140,8 @@ class World:
         head: the head camera.
         sonars: the left and right sonar cones.
         faults: the run's fault schedule (nao_bt.sim.faults), applied to every observation.
+        render_copies: body id -> a function building the same visuals in another client (the robot and
+            the people; the layered ceiling renders a window holding one of them from such a copy).
         static_bodies: bodies that never move (floor, walls, static furniture, fixed objects).
         movable_bodies: graspable objects and non-static furniture.
         t: simulation time, [s].
@@ -231,6 +239,9 @@ class World:
         static += [b for n, b in self.scene.furniture.items() if cfg.furniture_named(n).static]
         static += [b for n, b in self.scene.objects.items() if n not in graspable]
         self.static_bodies, self.movable_bodies = static, movable
+        self.render_copies: dict[int, Callable[[int], int]] = {self.nao.body_id: _nao_copy}
+        for q in self.people:
+            self.render_copies[q.body_id] = functools.partial(build_mannequin, config=q.config)
         self._ceiling_layers = LayeredCeiling(self) if LayeredCeiling.supported(self.ceiling) else None
         self._head_cache = HeadFrameCache(self)
         self.faults = FaultSchedule(cfg.faults, component_rng(self.seed, "faults"))  # applied at the end of tick
@@ -571,6 +582,8 @@ class World:
         """Disconnect the PyBullet client (idempotent)."""
         if not self._closed:
             self._closed = True
+            if getattr(self, "_ceiling_layers", None) is not None:
+                self._ceiling_layers.close()
             try:
                 p.disconnect(physicsClientId=self.client)
             except p.error:
