@@ -12,20 +12,23 @@ import pytest
 
 from nao_bt.errors import ConfigError
 from nao_bt.paths import NAO_URDF
+from nao_bt.sim.config import RatesConfig
 from nao_bt.sim.nao import Nao, WalkConfig
 from nao_bt.types import Command, Odometry
 
-DT = 1.0 / 240.0
+#: Physics rates the walk engine is checked at: the worlds' default and PyBullet's default, [Hz].
+RATES = (RatesConfig.physics_hz, 240.0)
 QUIET = WalkConfig(heading_drift=0.0, speed_noise=0.0)
 
 
 class Scene:
-    """A DIRECT client with gravity, a floor plane and helpers to add static boxes and a Nao."""
+    """A DIRECT client with gravity, a floor plane and helpers to add static boxes and a Nao (rate in Hz)."""
 
-    def __init__(self) -> None:
+    def __init__(self, rate: float = RatesConfig.physics_hz) -> None:
+        self.dt = 1.0 / rate  # [s]
         self.c = p.connect(p.DIRECT)
         p.setGravity(0, 0, -9.81, physicsClientId=self.c)
-        p.setTimeStep(DT, physicsClientId=self.c)
+        p.setTimeStep(self.dt, physicsClientId=self.c)
         shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.c)
         self.floor = p.createMultiBody(0, shape, physicsClientId=self.c)
 
@@ -42,9 +45,9 @@ class Scene:
     def run(self, nao: Nao, cmd: Command, seconds: float) -> np.ndarray:
         """Walk with cmd; return the ground-truth pose after each step, shape (n, 3)."""
         nao.move_toward(cmd)
-        out = np.empty((int(round(seconds / DT)), 3))
+        out = np.empty((int(round(seconds / self.dt)), 3))
         for i in range(len(out)):
-            nao.step(DT)
+            nao.step(self.dt)
             p.stepSimulation(physicsClientId=self.c)
             out[i] = nao.pose()
         return out
@@ -55,19 +58,20 @@ class Scene:
 
 
 @pytest.fixture
-def scene() -> Iterator[Scene]:
-    """A fresh scene, closed after the test."""
-    s = Scene()
+def scene(request: pytest.FixtureRequest) -> Iterator[Scene]:
+    """A fresh scene (at the worlds' default rate, or the rate the test is parametrized with), closed after the test."""
+    s = Scene(getattr(request, "param", RatesConfig.physics_hz))
     yield s
     s.close()
 
 
+@pytest.mark.parametrize("scene", RATES, indirect=True)
 def test_full_forward_speed(scene: Scene) -> None:
     """x = 1 walks at 0.1 m/s +- 10 % in free space (default noise)."""
     nao = scene.nao()
     scene.run(nao, Command(1.0, 0.0, 0.0), 1.0)  # past the acceleration ramp
     poses = scene.run(nao, Command(1.0, 0.0, 0.0), 4.0)
-    speed = np.hypot(*(poses[-1, :2] - poses[0, :2])) / (4.0 - DT)
+    speed = np.hypot(*(poses[-1, :2] - poses[0, :2])) / (4.0 - scene.dt)
     assert speed == pytest.approx(0.1, rel=0.1)
 
 
@@ -95,13 +99,14 @@ def test_lateral_speed(scene: Scene) -> None:
     assert (poses[-1, 1] - poses[0, 1]) / 2.0 == pytest.approx(0.05, rel=0.05)
 
 
+@pytest.mark.parametrize("scene", RATES, indirect=True)
 def test_turn_rate(scene: Scene) -> None:
     """theta = 1 turns counter-clockwise at 0.6 rad/s +- 10 % (default noise)."""
     nao = scene.nao()
     scene.run(nao, Command(0.0, 0.0, 1.0), 1.0)
     poses = scene.run(nao, Command(0.0, 0.0, 1.0), 3.0)
     turned = np.sum(np.diff(np.unwrap(poses[:, 2])))
-    assert turned / (3.0 - DT) == pytest.approx(0.6, rel=0.1)
+    assert turned / (3.0 - scene.dt) == pytest.approx(0.6, rel=0.1)
 
 
 def test_clockwise_turn(scene: Scene) -> None:
@@ -120,6 +125,7 @@ def test_command_is_clipped(scene: Scene) -> None:
     assert (poses[-1, 0] - poses[0, 0]) / 2.0 == pytest.approx(0.1, rel=0.05)
 
 
+@pytest.mark.parametrize("scene", RATES, indirect=True)
 def test_stops_at_a_wall(scene: Scene) -> None:
     """Driven at a static wall the robot stops at it (its front, 0.11 m ahead of the torso, touches the wall)."""
     face = 0.5
@@ -128,11 +134,12 @@ def test_stops_at_a_wall(scene: Scene) -> None:
     poses = scene.run(nao, Command(1.0, 0.0, 0.0), 8.0)
     assert poses[:, 0].max() < face - 0.10
     assert poses[-1, 0] > face - 0.13
-    assert np.ptp(poses[-240:, 0]) < 0.002  # at rest against the wall
+    assert np.ptp(poses[-round(1.0 / scene.dt):, 0]) < 0.002  # at rest against the wall (the last second)
     pos, _ = p.getBasePositionAndOrientation(wall, physicsClientId=scene.c)
     np.testing.assert_allclose(pos, (face + 0.1, 0.0, 0.5))
 
 
+@pytest.mark.parametrize("scene", RATES, indirect=True)
 def test_does_not_push_heavy_furniture(scene: Scene) -> None:
     """A 30 kg movable box on the floor is not pushed by the walking robot."""
     box = scene.box((0.2, 0.4, 0.3), (0.5, 0.0, 0.3), mass=30.0)
@@ -142,6 +149,7 @@ def test_does_not_push_heavy_furniture(scene: Scene) -> None:
     assert np.hypot(pos[0] - 0.5, pos[1]) < 0.005
 
 
+@pytest.mark.parametrize("scene", RATES, indirect=True)
 def test_does_not_fit_through_a_25_cm_gap(scene: Scene) -> None:
     """Driven at a 25 cm gap between two static boxes the robot stays in front of it."""
     gap = 0.25
@@ -152,6 +160,7 @@ def test_does_not_fit_through_a_25_cm_gap(scene: Scene) -> None:
     assert poses[:, 0].max() < 0.7 - 0.05
 
 
+@pytest.mark.parametrize("scene", RATES, indirect=True)
 def test_passes_a_40_cm_gap(scene: Scene) -> None:
     """The same layout with a 40 cm gap lets the robot through (the 25 cm block is about width)."""
     gap = 0.40
@@ -162,6 +171,7 @@ def test_passes_a_40_cm_gap(scene: Scene) -> None:
     assert poses[-1, 0] > 1.4
 
 
+@pytest.mark.parametrize("scene", RATES, indirect=True)
 def test_no_lurch_after_release(scene: Scene) -> None:
     """Blocked by a wall for 4 s and then released, the robot goes on at its normal speed, no faster."""
     wall = scene.box((0.1, 1.0, 0.5), (0.4, 0.0, 0.5))
@@ -169,9 +179,9 @@ def test_no_lurch_after_release(scene: Scene) -> None:
     scene.run(nao, Command(1.0, 0.0, 0.0), 4.0)
     p.resetBasePositionAndOrientation(wall, (10.0, 0.0, 0.5), (0, 0, 0, 1), physicsClientId=scene.c)
     poses = scene.run(nao, Command(1.0, 0.0, 0.0), 2.0)
-    step_speed = np.hypot(*np.diff(poses[:, :2], axis=0).T) / DT
+    step_speed = np.hypot(*np.diff(poses[:, :2], axis=0).T) / scene.dt
     assert step_speed.max() < 0.1 * 1.2
-    assert step_speed[-60:].mean() == pytest.approx(0.1, rel=0.05)
+    assert step_speed[-round(0.25 / scene.dt):].mean() == pytest.approx(0.1, rel=0.05)
 
 
 def test_odometry_tracks_but_drifts(scene: Scene) -> None:
@@ -256,15 +266,15 @@ def test_gait_moves_legs_only_when_walking(scene: Scene) -> None:
     nao = scene.nao(QUIET)
     knees = []
     nao.move_toward(Command(1.0, 0.0, 0.0))
-    for _ in range(240):
-        nao.step(DT)
+    for _ in range(round(1.0 / scene.dt)):
+        nao.step(scene.dt)
         p.stepSimulation(physicsClientId=scene.c)
         knees.append(nao.joint_positions()["LKneePitch"])
-    assert np.ptp(knees[120:]) > 0.2
+    assert np.ptp(knees[len(knees) // 2:]) > 0.2
     scene.run(nao, Command(), 1.0)
     still = []
     for _ in range(20):
-        nao.step(DT)
+        nao.step(scene.dt)
         p.stepSimulation(physicsClientId=scene.c)
         still.append(nao.joint_positions()["LKneePitch"])
     assert np.ptp(still) < 1e-3

@@ -89,7 +89,7 @@ robot:
 sonar: {}
 
 rates:
-  physics_hz: 240
+  physics_hz: 120
   control_hz: 10
 
 occupancy:

@@ -202,7 +202,7 @@ class RatesConfig:
         control_hz: control ticks per simulated second, [Hz] (a multiple of it must be physics_hz).
     """
 
-    physics_hz: float = 240.0  # [Hz]
+    physics_hz: float = 120.0  # [Hz] (PyBullet default 240 measures the same gait at twice the cost: bench_physics_rate.py)
     control_hz: float = 10.0  # [Hz] (paper: camera and control at 10 fps)
 
     @property
