@@ -2,7 +2,7 @@
 
     python benchmarks/bench_tick.py [--world worlds/home.yaml] [--seed 1] [--learn 120] [--map FILE]
                                     [--trials 2] [--explore 60]
-    python benchmarks/bench_tick.py --protocol [--quick] [--seed 1]
+    python benchmarks/bench_tick.py --protocol [--quick] [--seed 1] [--no-breakdown]
 
 Ticks mode: learns a map by watching the person (--learn simulated seconds, or loads --map), then
 runs go_to_person trials (navigation: ceiling camera at 10 Hz, head frames only when a leaf reads
@@ -28,8 +28,10 @@ and prints ms per tick, share, and the real-time factor in CPU time (simulated s
 phase's ticks over their CPU seconds; "incl. experimenter" adds the protocol's own work between
 ticks: placing, scoring). Targets: navigation >= 10x, exploration >= 5x.
 
-Protocol mode: the whole default protocol (or --quick) for one seed without profiling; prints
-simulated seconds / CPU seconds (target >= 10x).
+Protocol mode: the whole default protocol (or --quick) for one seed; prints simulated seconds / CPU
+seconds (user + system time of the process and any children, getrusage; target >= 10x), the load
+average seen during the run (CPU time grows with the load: other processes share the caches), and
+each phase's ms per tick by part (--no-breakdown: without the per-part timers, the total only).
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ import argparse
 import dataclasses
 import functools
 import os
+import resource
 import time
 from collections import defaultdict
 from collections.abc import Callable, Iterator
@@ -180,6 +183,12 @@ def ticks_mode(args: argparse.Namespace) -> None:
         prof.uninstall()
 
 
+def cpu_seconds() -> float:
+    """User + system CPU time of this process and its finished children, [s] (all threads, any core)."""
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def protocol_mode(args: argparse.Namespace) -> None:
     """Run the whole protocol for one seed; print simulated / CPU seconds and each phase's tick breakdown."""
     cfg = load_world(args.world)
@@ -188,21 +197,27 @@ def protocol_mode(args: argparse.Namespace) -> None:
         pcfg = ProtocolConfig(learn_time=150.0, explore_time=240.0, person_trials=2, narrow_trials=2,
                               trial_time=120.0, follow_time=30.0)
     prof = Profiler()
-    prof.install()
+    if not args.no_breakdown:
+        prof.install()
+    loads = [os.getloadavg()[0]]
     try:
-        c0, w0 = time.process_time(), time.perf_counter()
+        c0, w0 = cpu_seconds(), time.perf_counter()
         with World(cfg, seed=args.seed) as world:
             session = Session(world, seed=args.seed)
             prof.phase_of = lambda: session.phase or "setup"
-            Protocol(session, pcfg).run()
+            Protocol(session, pcfg, on_tick=lambda s: loads.append(os.getloadavg()[0]) if s.world._tick % 600 == 0
+                     else None).run()
             sim = world.t
             head = world._head_cache
-        cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+        cpu, wall = cpu_seconds() - c0, time.perf_counter() - w0
     finally:
         prof.uninstall()
-    print(f"protocol{' --quick' if args.quick else ''}, seed {args.seed}: {sim:.0f} s simulated, "
-          f"{cpu:.0f} s CPU, {wall:.0f} s wall (load {os.getloadavg()[0]:.1f}); "
+    loads.append(os.getloadavg()[0])
+    print(f"protocol{' --quick' if args.quick else ''}, seed {args.seed}, physics {cfg.rates.physics_hz:g} Hz: "
+          f"{sim:.0f} s simulated, {cpu:.0f} s CPU, {wall:.0f} s wall (load {min(loads):.1f}-{max(loads):.1f}); "
           f"real-time factor (CPU) {sim / cpu:.1f}x; target >= 10x: {'met' if sim / cpu >= 10 else 'NOT met'}")
+    if args.no_breakdown:
+        return
     print(f"head frames: {head.rendered} rendered, {head.reused} reused, over {int(round(sim * 10))} ticks")
     labels = [label for _, _, label in PARTS]
     short = {lab: lab.replace("world: ", "").replace("model: ", "").replace("session: rest", "rest")[:8] for lab in labels}
@@ -225,6 +240,7 @@ def main() -> None:
     ap.add_argument("--explore", type=float, default=60.0, help="simulated seconds of exploration [s]")
     ap.add_argument("--protocol", action="store_true", help="run the whole protocol instead")
     ap.add_argument("--quick", action="store_true", help="with --protocol: the short protocol")
+    ap.add_argument("--no-breakdown", action="store_true", help="with --protocol: no per-part timers, total only")
     args = ap.parse_args()
     print(f"bench_tick: {args.world}, seed {args.seed}, load {os.getloadavg()[0]:.1f} "
           f"(CPU time is per process: other processes' turns do not count)")

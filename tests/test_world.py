@@ -136,6 +136,23 @@ def test_layered_ceiling_matches_full_render(fresh: World) -> None:
     assert differ < 0.01
 
 
+def test_layered_ceiling_renders_robot_and_person_from_their_copies_pixel_for_pixel(fresh: World) -> None:
+    """Windows rendered from the robot's and the person's render copies give the frame the world's own client gives."""
+    layers = fresh._ceiling_layers
+    fresh.set_person_walking(True)
+    frames = [fresh.tick(Command(x=1.0, theta=0.3)).ceiling_image for _ in range(4)]
+    assert {fresh.nao.body_id, fresh.person.body_id} <= set(layers._twins)
+    copies, fresh.render_copies = fresh.render_copies, {}
+    try:
+        layers._patches.clear()
+        layers._twins, twins = {}, layers._twins
+        own = fresh.render_ceiling()
+    finally:
+        fresh.render_copies = copies
+        layers._twins = twins
+    assert np.array_equal(frames[-1], own)
+
+
 def test_layered_ceiling_reuses_a_standing_persons_window(fresh: World) -> None:
     """While the person stands and the robot walks, the person's window is not rendered again and the frame is unchanged by it."""
     layers = fresh._ceiling_layers
