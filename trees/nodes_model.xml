@@ -113,6 +113,17 @@
       <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
       <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
     </Action>
+    <Action ID="ObserveRobot">
+      <!-- Feeds the robot's own tracked position to the map (GWR, Eqs. 1-12; actions, Eqs. 15-20) while it walks. -->
+      <input_port name="min_confidence" type="double" default="0.5">learn only from robot estimates at least this confident</input_port>
+      <input_port name="max_seconds" type="double" default="900.0">time budget; done when it runs out [s]</input_port>
+      <inout_port name="map" type="SensorimotorMap" default="{map}">the sensorimotor map; a new one from the context's map_factory is written when there is none</inout_port>
+      <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
+      <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
+      <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
+      <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
+      <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
+    </Action>
     <Action ID="Phase">
       <!-- Marks the start of a protocol phase: writes /nao/phase and a "phase" event, then succeeds. -->
       <input_port name="label" type="std::string">name of the protocol phase now starting</input_port>
@@ -223,6 +234,31 @@
     <Action ID="Wait">
       <!-- Stands still for a time (simulated), then succeeds. -->
       <input_port name="seconds" type="double" default="1.0">how long to stand still [s]</input_port>
+      <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
+      <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
+      <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
+    </Action>
+    <Action ID="Wander">
+      <!-- Walks towards floor the map does not know yet; always RUNNING (put the sonar reflex above it). -->
+      <input_port name="speed" type="double" default="1.0">forward speed while facing the chosen heading (moveToward x)</input_port>
+      <input_port name="headings" type="int" default="24">candidate headings, evenly spaced round the circle</input_port>
+      <input_port name="lookahead_m" type="double" default="3.0">how far along each heading the floor is rated [m]</input_port>
+      <input_port name="width_m" type="double" default="0.5">floor within about this of a neuron counts as known [m]</input_port>
+      <input_port name="clearance_m" type="double" default="0.25">a heading is blocked from where it passes this near a remembered obstacle [m]</input_port>
+      <input_port name="ray_points" type="int" default="12">points rated along each heading, evenly spaced</input_port>
+      <input_port name="obstacle_m" type="double" default="0.45">remember an obstacle where a sonar reads under this [m]</input_port>
+      <input_port name="sonar_yaw_deg" type="double" default="20.0">the sonars look this far left and right of the heading [deg]</input_port>
+      <input_port name="sonar_cone_deg" type="double" default="60.0">each sonar's opening angle: a reading is taken to be anywhere across it [deg]</input_port>
+      <input_port name="decide_seconds" type="double" default="8.0">choose a heading again after this long [s]</input_port>
+      <input_port name="open_weight" type="double" default="0.2">score of free floor besides its novelty (leads out of pockets where everything is known)</input_port>
+      <input_port name="body_radius_m" type="double" default="0.2">obstacle points this near the robot's own track are dropped (its body was there) [m]</input_port>
+      <input_port name="turn_cost" type="double" default="0.1">score lost by a heading straight behind the robot</input_port>
+      <input_port name="turn_gain" type="double" default="2.0">turn command per radian of heading error (clipped to 1) [1/rad]</input_port>
+      <input_port name="turn_in_place" type="double" default="0.8">turn on the spot while the heading error is larger [rad]</input_port>
+      <input_port name="min_confidence" type="double" default="0.3">walk straight on while the robot estimate is less confident</input_port>
+      <input_port name="map" type="SensorimotorMap" default="{map}">the sensorimotor map (its weights may be adapted in place)</input_port>
+      <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
+      <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
       <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
       <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
       <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>

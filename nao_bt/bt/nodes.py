@@ -14,6 +14,7 @@ from nao_bt.bt.leaves import (
     NavigateDNF,
     NextQuery,
     ObservePerson,
+    ObserveRobot,
     PersonNear,
     Phase,
     PickUp,
@@ -27,6 +28,7 @@ from nao_bt.bt.leaves import (
     SteerToPerson,
     TargetInSonarRange,
     Wait,
+    Wander,
 )
 from nao_bt.bt.registry import NodeSpec
 
@@ -42,6 +44,9 @@ NODES: tuple[NodeSpec | type, ...] = (
     # exploring
     Explore,
     LookAround,
+    # learning the map from the robot's own walking (beyond the paper)
+    ObserveRobot,
+    Wander,
     # targets (Eqs. 27-30) and goal checks
     SetTargetPerson,
     SetTargetPixel,

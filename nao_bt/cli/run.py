@@ -24,8 +24,8 @@ from nao_bt.errors import ConfigError
 from nao_bt.io import OutputLock, atomic_write_text, make_stage, remove_stale
 from nao_bt.stop import StopFlag
 
-TASKS: tuple[str, ...] = ("protocol", "learn_map", "explore", "go_to_person", "follow_person", "find_object",
-                          "fetch_object", "narrow_path")
+TASKS: tuple[str, ...] = ("protocol", "learn_map", "explore_map", "explore", "go_to_person", "follow_person",
+                          "find_object", "fetch_object", "narrow_path")
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:

@@ -31,6 +31,9 @@ class ProtocolConfig:
             behind (ground truth: the person looks back), [m]; 0: never waits.
         follow_resume_m: ... and walks on once the robot is within this, [m].
         min_start_distance: random starts lie at least this far from the goal, [m].
+        explore_map_time: longest time the robot walks to learn (or refine) the map itself, [s].
+        coverage_every: map-learning phases (learn_map, explore_map) record the map's coverage this
+            often, [s] simulated.
     """
 
     learn_time: float = 240.0  # [s]
@@ -51,3 +54,5 @@ class ProtocolConfig:
     #                                    baseline is the same walk; 1.5 m was measured, docs/model.md)
     follow_resume_m: float = 1.0  # [m]
     min_start_distance: float = 1.5  # [m]
+    explore_map_time: float = 900.0  # [s] (the tree's own budget, ObserveRobot max_seconds, is 900 s too)
+    coverage_every: float = 10.0  # [s]

@@ -23,6 +23,8 @@ from nao_bt.experiment.trial_scoring import (
     GOAL_SUCCESS_M,
     OBJECT_NODE_RADIUS_PX,
     PERSON_SUCCESS_M,
+    coverage_recorder,
+    coverage_sample,
     fetch_stages,
     follow_figures,
     map_coverage,
@@ -43,7 +45,9 @@ START_MIN_CLEARANCE_M: float = 0.45
 #: find_object: longest walk towards the target node, [s] simulated (success is the target node, not the walk).
 OBJECT_APPROACH_TIME_S: float = 60.0
 #: Tasks run by a Protocol method of the same name that the default protocol leaves out.
-EXTRA_PHASES: tuple[str, ...] = ("fetch_object",)
+EXTRA_PHASES: tuple[str, ...] = ("fetch_object", "explore_map")
+#: Phases that make (or refine) the map themselves: no map is learned from the person before them.
+MAP_PHASES: tuple[str, ...] = ("learn_map", "explore_map")
 #: Phases of the default protocol, in order.
 PHASES: tuple[str, ...] = ("learn_map", "explore", "go_to_person", "find_object", "narrow_path", "follow_person")
 
@@ -110,9 +114,10 @@ class Protocol:
     def _tree(self, task: str, main: str | None = None) -> Any:
         return load_tree(tree_path(task), self.context, main_tree=main)
 
-    def _run(self, task: str, max_time: float, phase: str, main: str | None = None) -> Status:
+    def _run(self, task: str, max_time: float, phase: str, main: str | None = None,
+             on_tick: Callable[[Session], None] | None = None) -> Status:
         self.session.phase = phase
-        return self.session.run(self._tree(task, main), max_time, self.on_tick)
+        return self.session.run(self._tree(task, main), max_time, on_tick or self.on_tick)
 
     def _random_start(self, goal_xy: np.ndarray) -> None:
         random_start(self.session, goal_xy, self.config.min_start_distance)
@@ -139,15 +144,60 @@ class Protocol:
         world = self.session.world
         world.set_person_walking(True)
         t0 = world.t
-        status = self._run("learn_map", self.config.learn_time, "learn_map")
+        samples: list[dict[str, Any]] = []
+        on_tick = coverage_recorder(self.session, self.config.coverage_every, samples, self.on_tick)
+        status = self._run("learn_map", self.config.learn_time, "learn_map", on_tick=on_tick)
         smap = self.session.map
+        samples.append(coverage_sample(world, smap, world.t - t0))
         self.result.map = {
             "neurons": 0 if smap is None else int(smap.n_neurons),
             "edges": 0 if smap is None else int(smap.n_edges),
             "watch_time_s": round(world.t - t0, 2),
             "stopped_growing": status == Status.SUCCESS,
             "coverage": self.coverage(),
+            "learned_from": "person",
+            "coverage_over_time": samples,
         }
+
+    def explore_map(self) -> None:
+        """Let the robot learn the map from its own walking, the person standing still (trees/explore_map.xml).
+
+        The person stands where it is for the whole phase (a person who never walks); the robot
+        starts where it stands. A map already on the blackboard (loaded with --map, or learned from
+        the person earlier in the run) is refined: the combined mode. The map's coverage is recorded
+        every coverage_every seconds. Results go to extra["explore_map"] (learned_from: "robot",
+        "person, then robot" or "the given map, then robot", the stop reason, the coverage over time, what the map was at the
+        start) and, when no map was learned from the person in this run, to ``map`` as well.
+        """
+        world, session = self.session.world, self.session
+        world.set_person_walking(False)
+        start = coverage_sample(world, session.map, 0.0)
+        refined = session.map is not None and session.map.n_neurons > 0
+        t0, n_ev = world.t, len(session.log.events)
+        samples: list[dict[str, Any]] = []
+        on_tick = coverage_recorder(session, self.config.coverage_every, samples, self.on_tick)
+        try:
+            status = self._run("explore_map", self.config.explore_map_time, "explore_map", on_tick=on_tick)
+        finally:
+            world.set_person_walking(True)
+        smap = session.map
+        samples.append(coverage_sample(world, smap, world.t - t0))
+        done = [e for e in session.log.events[n_ev:] if e.get("event") in ("map_learned", "map_failed")]
+        figures = {
+            "neurons": 0 if smap is None else int(smap.n_neurons),
+            "edges": 0 if smap is None else int(smap.n_edges),
+            "watch_time_s": round(world.t - t0, 2),
+            "stopped_growing": bool(done and done[-1].get("reason") == "quiet"),
+            "coverage": self.coverage(),
+            "learned_from": ("robot" if not refined else "person, then robot"
+                             if self.result.map.get("learned_from") == "person" else "the given map, then robot"),
+        }
+        self.result.extra["explore_map"] = {
+            **figures, "status": status.name, "robot_coverage": map_coverage(world, smap, "robot"),
+            "stop": done[-1] if done else None, "start": start, "coverage_over_time": samples,
+        }
+        if not self.result.map:
+            self.result.map = {**figures, "coverage_over_time": samples}
 
     def coverage(self) -> float:
         """Fraction of the person's free floor within 2 sigma of a neuron (pixel space), [1]."""
@@ -386,6 +436,11 @@ class Protocol:
                     self.config = dataclasses.replace(self.config, learn_time=max_time)
                 self.learn_map()
                 return self.result
+            if task == "explore_map":
+                if max_time is not None:
+                    self.config = dataclasses.replace(self.config, explore_map_time=max_time)
+                self.explore_map()
+                return self.result
             if session.map is None:
                 self.learn_map()
             if query_image is not None:
@@ -408,7 +463,7 @@ class Protocol:
         """Run the phases in order; Ctrl-C ends the run and keeps what was measured."""
         try:
             for phase in phases:
-                if phase != "learn_map" and self.session.map is None:
+                if phase not in MAP_PHASES and self.session.map is None:
                     self.learn_map()
                 getattr(self, phase)()
         except KeyboardInterrupt:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -154,19 +155,20 @@ def follow_figures(log: Any, row: int, period: float) -> dict[str, Any]:
             "duration_s": float(duration)}
 
 
-def map_coverage(world: Any, smap: Any) -> float:
-    """Fraction of the person's free floor within 2 sigma of a neuron (pixel space).
+def map_coverage(world: Any, smap: Any, kind: str = "person") -> float:
+    """Fraction of the person's (or the robot's) free floor within 2 sigma of a neuron (pixel space).
 
     Args:
-        world: the simulated home (its person occupancy grid and ceiling camera).
+        world: the simulated home (its occupancy grids and ceiling camera).
         smap: the SensorimotorMap, or None.
+        kind: whose free floor: "person" (the map-learning figure) or "robot" (where the robot fits).
 
     Returns:
         The fraction, [1] (0 without a map or neurons).
     """
     if smap is None or smap.n_neurons == 0:
         return 0.0
-    grid = world.occupancy("person")
+    grid = world.occupancy(kind)
     cells = np.argwhere(grid.free)
     pts = grid.cell_to_world(cells)
     uv = world.ceiling.floor_to_pixel(pts)
@@ -174,3 +176,51 @@ def map_coverage(world: Any, smap: Any) -> float:
     sigma = smap.config.gwr.sigma
     d2 = ((uv[:, None, :] - pos[None, :, :]) ** 2).sum(-1).min(axis=1) if len(uv) else np.zeros(0)
     return float(np.mean(d2 <= (2.0 * sigma) ** 2)) if len(d2) else 0.0
+
+
+def coverage_sample(world: Any, smap: Any, t: float) -> dict[str, Any]:
+    """The map's size and coverage now (ground truth, for scoring): one row of a coverage-over-time record.
+
+    Args:
+        world: the simulated home.
+        smap: the SensorimotorMap, or None.
+        t: time since the phase began, [s].
+
+    Returns:
+        t [s], neurons, edges, coverage (of the person's free floor, map_coverage) and robot_coverage
+        (of the robot's free floor), [1].
+    """
+    return {"t": round(float(t), 2), "neurons": 0 if smap is None else int(smap.n_neurons),
+            "edges": 0 if smap is None else int(smap.n_edges), "coverage": round(map_coverage(world, smap), 4),
+            "robot_coverage": round(map_coverage(world, smap, "robot"), 4)}
+
+
+def coverage_recorder(session: Any, every: float, samples: list[dict[str, Any]],
+                      on_tick: Callable[[Any], None] | None = None) -> Callable[[Any], None]:
+    """A tick callback that appends a coverage_sample to ``samples`` every ``every`` simulated seconds.
+
+    The first sample is taken now (the map the phase starts from); the caller adds the last one
+    when the phase ends.
+
+    Args:
+        session: the run loop (its world and the map on its blackboard).
+        every: time between samples, [s] simulated (> 0).
+        samples: where the samples go (appended in place).
+        on_tick: a further callback to call every tick, or None.
+
+    Returns:
+        The callback.
+    """
+    world = session.world
+    t0 = world.t
+    samples.append(coverage_sample(world, session.map, 0.0))
+    due = [t0 + every]
+
+    def tick(s: Any) -> None:
+        if world.t >= due[0] - 1e-9:
+            samples.append(coverage_sample(world, s.map, world.t - t0))
+            due[0] += every
+        if on_tick is not None:
+            on_tick(s)
+
+    return tick

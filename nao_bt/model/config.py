@@ -1,8 +1,8 @@
 """Frozen configuration of the sensorimotor map: the paper's Tables A1-A3 as defaults, with units.
 
-ObstacleConfig (Table A3) lives in obstacle.py, PlanningConfig in reward.py and AppearanceConfig in
-appearance.py, next to the equations they parametrize; they are re-exported here and composed
-into MapConfig.
+ObstacleConfig (Table A3) lives in obstacle.py, PlanningConfig in reward.py, AppearanceConfig in
+appearance.py and RobotLearningConfig in exploration.py, next to the equations they parametrize; they
+are re-exported here and composed into MapConfig.
 """
 
 from __future__ import annotations
@@ -14,11 +14,12 @@ from typing import Any
 
 from nao_bt.errors import ConfigError
 from nao_bt.model.appearance import AppearanceConfig
+from nao_bt.model.exploration import RobotLearningConfig
 from nao_bt.model.obstacle import ObstacleConfig
 from nao_bt.model.reward import PlanningConfig
 
 __all__ = ["ActionConfig", "AppearanceConfig", "DNFConfig", "GWRConfig", "MapConfig", "ObstacleConfig",
-           "PlanningConfig"]
+           "PlanningConfig", "RobotLearningConfig"]
 
 
 def _check(cls_name: str, name: str, value: float, lo: float | None = None, hi: float | None = None,
@@ -178,6 +179,8 @@ class MapConfig:
         obstacle: obstacle interaction (Table A3; nao_bt.model.obstacle.ObstacleConfig).
         planning: reward spreading (nao_bt.model.reward.PlanningConfig).
         appearance: appearance memory (nao_bt.model.appearance.AppearanceConfig).
+        robot_learning: learning from the robot's own walking, and its stop rule (beyond the paper;
+            nao_bt.model.exploration.RobotLearningConfig).
     """
 
     gwr: GWRConfig = field(default_factory=GWRConfig)
@@ -186,6 +189,7 @@ class MapConfig:
     obstacle: ObstacleConfig = field(default_factory=ObstacleConfig)
     planning: PlanningConfig = field(default_factory=PlanningConfig)
     appearance: AppearanceConfig = field(default_factory=AppearanceConfig)
+    robot_learning: RobotLearningConfig = field(default_factory=RobotLearningConfig)
 
     def __post_init__(self) -> None:
         if self.action.n_directions != self.dnf.n:
@@ -241,4 +245,4 @@ class MapConfig:
 
 
 _SECTIONS.update(gwr=GWRConfig, action=ActionConfig, dnf=DNFConfig, obstacle=ObstacleConfig,
-                 planning=PlanningConfig, appearance=AppearanceConfig)
+                 planning=PlanningConfig, appearance=AppearanceConfig, robot_learning=RobotLearningConfig)

@@ -91,7 +91,8 @@ class SensorimotorMap:
     """The paper's sensorimotor map (Sections 4-5) built from its parts.
 
     Learning: observe_person() (GWR, Eqs. 1-12, plus action learning, Eqs. 15-20, on every observed
-    transition between connected winners) and observe_appearance() (Eq. 13). Navigation: plan()
+    transition between connected winners), observe_robot() (the same from the robot's own tracked
+    positions, beyond the paper) and observe_appearance() (Eq. 13). Navigation: plan()
     (Eqs. 1, 27-34, 14, 21-26). Obstacles (driven by nao_bt.model.reflex.Reflex, Eqs. 35-36):
     blocked_connection() (Eq. 37), adapt_to_obstacle() (Eqs. 38-39) and lower_walked() (one step of
     Eq. 38 with G = 0). These are the only code paths that compute those equations for the robot.
@@ -104,6 +105,7 @@ class SensorimotorMap:
         dnf: the action layer.
         appearance: the appearance memory (per-neuron buffers of feature sets).
         prev_winner: the winner of the previous person sample (-1 = none), for action learning.
+        prev_robot_winner: the winner of the previous robot sample (-1 = none), for action learning.
     """
 
     def __init__(self, config: MapConfig | None = None, graph: Graph | None = None,
@@ -123,6 +125,7 @@ class SensorimotorMap:
         self.dnf = DNF(cfg.dnf)
         self.appearance = appearance if appearance is not None else AppearanceMemory(config=cfg.appearance)
         self.prev_winner = -1
+        self.prev_robot_winner = -1
 
     def __repr__(self) -> str:
         return (f"SensorimotorMap(neurons={self.graph.n_neurons}, edges={self.graph.n_edges}, "
@@ -146,7 +149,23 @@ class SensorimotorMap:
             return
         if self.prev_winner >= 0:
             self.prev_winner = int(o2n[self.prev_winner]) if self.prev_winner < o2n.shape[0] else -1
+        if self.prev_robot_winner >= 0:
+            self.prev_robot_winner = int(o2n[self.prev_robot_winner]) if self.prev_robot_winner < o2n.shape[0] else -1
         self.appearance.reindex(o2n, self.graph.n_neurons)
+
+    def _observe(self, xi: np.ndarray, prev: int) -> GWRStep:
+        """GWR update with xi, then action learning on the transition from ``prev`` (-1: none) to the winner.
+
+        ``prev`` is remapped if the step removed neurons (it is one of the winners remapped by _follow).
+        """
+        step = self.gwr.update(xi)
+        o2n = step.old_to_new
+        self._follow(o2n)
+        if o2n is not None and prev >= 0:
+            prev = int(o2n[prev]) if prev < o2n.shape[0] else -1
+        if prev >= 0 and prev != step.winner:
+            self.actions.learn_transition(prev, step.winner)
+        return step
 
     def observe_person(self, xi: np.ndarray) -> GWRStep:
         """Learn one observed position of the person: GWR update, then action learning.
@@ -157,16 +176,35 @@ class SensorimotorMap:
         Returns:
             What the GWR step did.
         """
-        step = self.gwr.update(xi)
-        self._follow(step.old_to_new)
-        if self.prev_winner >= 0 and self.prev_winner != step.winner:
-            self.actions.learn_transition(self.prev_winner, step.winner)
+        step = self._observe(xi, self.prev_winner)
         self.prev_winner = step.winner
         return step
 
     def forget_person(self) -> None:
         """Forget the previous winner (the person was lost): the next sample starts a new track."""
         self.prev_winner = -1
+
+    def observe_robot(self, xi: np.ndarray) -> GWRStep:
+        """Learn one tracked position of the robot itself: the same GWR update and action learning as for the person.
+
+        The robot's track is kept apart from the person's (its own previous winner), so no transition
+        is learned between a person sample and a robot sample. The transitions between the robot's
+        winners are its motion as the ceiling camera sees it (Eqs. 15-20 code the connection's
+        orientation, whichever way the robot faced).
+
+        Args:
+            xi: the robot's position, shape (2,), [px].
+
+        Returns:
+            What the GWR step did.
+        """
+        step = self._observe(xi, self.prev_robot_winner)
+        self.prev_robot_winner = step.winner
+        return step
+
+    def forget_robot(self) -> None:
+        """Forget the robot's previous winner (the robot was not tracked): the next sample starts a new track."""
+        self.prev_robot_winner = -1
 
     def learn_trajectory(self, trajectory: np.ndarray, callback: Callable[[int], None] | None = None,
                          every: int = 1000) -> int:

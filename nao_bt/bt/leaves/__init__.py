@@ -3,6 +3,7 @@
 from nao_bt.bt.leaves.approach_object import ApproachSeenObject
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.explore import Explore, LookAround
+from nao_bt.bt.leaves.explore_map import ObserveRobot, Wander
 from nao_bt.bt.leaves.follow import PersonNear, SteerToPerson
 from nao_bt.bt.leaves.grasp import PickUp, PutDown
 from nao_bt.bt.leaves.learning import HaveMap, LearnAppearance, ObservePerson
@@ -31,6 +32,7 @@ __all__ = [
     "NavigateDNF",
     "NextQuery",
     "ObservePerson",
+    "ObserveRobot",
     "PersonNear",
     "Phase",
     "PickUp",
@@ -47,4 +49,5 @@ __all__ = [
     "TargetLeaf",
     "Trial",
     "Wait",
+    "Wander",
 ]

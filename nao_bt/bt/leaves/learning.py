@@ -24,6 +24,36 @@ from nao_bt.bt.registry import Port, register
 from nao_bt.types import STOP
 
 
+class MapObserver(NaoLeaf):
+    """Base of the leaves that grow the map from the ceiling tracker (ObservePerson, ObserveRobot).
+
+    Attributes:
+        last_t: stamp of the last ceiling image learned from, [s].
+    """
+
+    def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
+        super().__init__(name, ports, context)
+        self.last_t = float("nan")
+
+    def _map(self) -> Any:
+        """The map on the blackboard, or a new one from the context's map_factory (None without either)."""
+        smap = self.get(bbk.MAP)
+        if smap is None and self.context.map_factory is not None:
+            smap = self.context.map_factory()
+            self.bb.set(bbk.MAP, smap)
+        return smap
+
+    def _new_image(self, est: Any, obs: Any) -> bool:
+        """True (once) for each new ceiling image: observation.ceiling_stamp, or the estimate's time without one."""
+        stamp = float(obs.ceiling_stamp) if obs is not None else float("nan")
+        if est is not None and not np.isfinite(stamp):
+            stamp = float(est.t)
+        if est is None or stamp == self.last_t:
+            return False
+        self.last_t = stamp
+        return True
+
+
 @register(
     "ObservePerson",
     ports=(
@@ -43,7 +73,7 @@ from nao_bt.types import STOP
         OBSERVATION_IN,
     ),
 )
-class ObservePerson(NaoLeaf):
+class ObservePerson(MapObserver):
     """Watches the person and feeds each new position estimate to the map (GWR, Eqs. 1-12; actions, Eqs. 15-20).
 
     The robot stands still. One sample per new ceiling image (observation.ceiling_stamp; the
@@ -66,7 +96,6 @@ class ObservePerson(NaoLeaf):
         self.start = 0.0
         self.last_insert = 0.0
         self.samples = 0
-        self.last_t = float("nan")
 
     def initialise(self) -> None:
         """Start the learning clock."""
@@ -74,13 +103,6 @@ class ObservePerson(NaoLeaf):
         self.samples = 0
         self.last_t = float("nan")
         self.event("observe_start")
-
-    def _map(self) -> Any:
-        smap = self.get(bbk.MAP)
-        if smap is None and self.context.map_factory is not None:
-            smap = self.context.map_factory()
-            self.bb.set(bbk.MAP, smap)
-        return smap
 
     def update(self) -> Status:
         """Learn from this tick's person estimate; decide whether the map has stopped growing."""
@@ -91,12 +113,7 @@ class ObservePerson(NaoLeaf):
         self.act(STOP)
         now = self.now()
         est = self.get(bbk.ESTIMATE)
-        obs = self.get(bbk.OBSERVATION)
-        stamp = float(obs.ceiling_stamp) if obs is not None else float("nan")
-        if est is not None and not np.isfinite(stamp):
-            stamp = float(est.t)
-        if est is not None and stamp != self.last_t:
-            self.last_t = stamp
+        if self._new_image(est, self.get(bbk.OBSERVATION)):
             person = est.person
             if len(person) > 0 and person.confidence >= self.port("min_confidence"):
                 step = smap.observe_person(person.best())
