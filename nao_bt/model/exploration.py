@@ -19,10 +19,11 @@ class RobotLearningConfig:
 
     Attributes:
         sample_spacing_px: a robot position is learned only once the estimate moved this far from the
-            last one learned, [px]. The person walks 0.6-1.2 m/s, about 3-5 px between 10 Hz frames;
-            the robot walks 0.1 m/s (0.4 px per frame), so at every frame a neuron would win some 40
-            times per pass, fall to mu h0 after one pass and age its other edges past age_m (Eq. 12)
-            while the robot turns on the spot. 4 px gives the person's samples per distance.
+            last one learned, [px]. The person walks 0.6-1.2 m/s, about 2.5-5 px between 10 Hz frames;
+            the robot walks 0.1 m/s (0.4 px per frame), so at every frame a neuron wins some 40 times
+            per pass and its other edges age past age_m (Eq. 12) while the robot turns on the spot:
+            learned from every frame, a recorded walk gave a chain (mean degree 1.9), with 2 px a mesh
+            (mean degree 4.0, docs/robot_map.md). 2 px is about the slowest walking person's spacing.
         quiet_seconds: the map counts as no longer growing once no neuron was inserted for this much
             tracked time, [s] (time during which the ceiling camera saw the robot confidently) ...
         track_cell_px: ... and the robot's own track, counted in square cells of this side, [px], ...
@@ -30,7 +31,7 @@ class RobotLearningConfig:
         min_neurons: never done with fewer neurons than this, [neurons].
     """
 
-    sample_spacing_px: float = 4.0  # [px]
+    sample_spacing_px: float = 2.0  # [px]
     quiet_seconds: float = 60.0  # [s]
     track_cell_px: float = 20.0  # [px] (the GWR's sigma)
     track_growth: float = 0.02  # [1]
