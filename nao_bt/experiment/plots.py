@@ -122,3 +122,28 @@ def plot_success_bars(path: Path, names: Sequence[str], rates: Sequence[float], 
     ax.set_title(title)
     plt.setp(ax.get_xticklabels(), rotation=30, ha="right")
     _save(fig, path)
+
+
+def plot_coverage_over_time(path: Path, series: Mapping[str, Mapping[int, np.ndarray]], title: str) -> None:
+    """Coverage of the free floor over the time the map was learning, one colour per map, one line per seed.
+
+    Args:
+        path: PNG file to write (atomically).
+        series: map label -> seed -> rows (t [s], coverage in [0, 1], ...), shape (n, >= 2).
+        title: figure title.
+    """
+    fig, ax = plt.subplots(figsize=(7.0, 4.0))
+    for k, (label, seeds) in enumerate(series.items()):
+        colour = f"C{k}"
+        for j, (seed, rows) in enumerate(sorted(seeds.items())):
+            r = np.asarray(rows, dtype=float)
+            ax.plot(r[:, 0], 100.0 * r[:, 1], color=colour, lw=1.4, alpha=0.85,
+                    label=label if j == 0 else None)
+            ax.plot(r[-1, 0], 100.0 * r[-1, 1], "o", color=colour, ms=4)
+    ax.set_xlabel("learning time [s] (simulated)")
+    ax.set_ylabel("free floor within 2 sigma of a neuron [%]")
+    ax.set_ylim(0, 102)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title(title)
+    _save(fig, path)
