@@ -112,13 +112,16 @@ class _Step:
 
 
 class _StubMap:
-    """Stands in for a SensorimotorMap: every sample inserts a neuron or none, as told."""
+    """Stands in for a SensorimotorMap: every sample inserts a neuron or none, and walks no new connection."""
 
     def __init__(self, inserting: bool) -> None:
         self.inserting = inserting
 
     def observe_robot(self, xi: np.ndarray) -> _Step:
         return _Step(self.inserting)
+
+    def walked_connections(self) -> np.ndarray:
+        return np.zeros(3, dtype=bool)
 
     def forget_robot(self) -> None:
         pass
@@ -228,3 +231,35 @@ def test_a_reading_where_the_robot_walked_is_not_stored():
     mem.walked(np.array([1.0, 0.0]))
     assert mem.saw(np.zeros(2), np.array([math.pi / 2]), 1.0) == 0
     assert mem.obstacles.shape[0] == 0
+
+
+def test_walked_connections_are_those_with_a_learned_transition():
+    """A connection counts as walked once the robot moved along it, not before."""
+    smap = two_neuron_map()
+    assert smap.walked_connections().tolist() == [False]
+    smap.observe_robot(np.array([100.0, 100.0]))
+    smap.observe_robot(np.array([140.0, 100.0]))
+    assert smap.walked_connections().tolist() == [True]
+
+
+def test_a_newly_walked_connection_counts_as_growth():
+    """Walking a connection for the first time restarts the quiet time of the stop rule; walking it again does not."""
+    smap = two_neuron_map()
+    lr = RobotMapLearner(RobotLearningConfig(sample_spacing_px=0.0))
+    lr.step(smap, np.array([100.0, 100.0]), 0.0)
+    lr.step(smap, np.array([100.5, 100.0]), 10.0)
+    assert lr.quiet_s == pytest.approx(10.0)
+    lr.step(smap, np.array([140.0, 100.0]), 20.0)  # first move along the connection
+    assert lr.quiet_s == pytest.approx(0.0)
+    lr.step(smap, np.array([100.0, 100.0]), 30.0)  # back along it: nothing new
+    assert lr.quiet_s == pytest.approx(10.0)
+
+
+def test_novelty_is_drawn_to_a_connection_not_walked_yet():
+    """On known floor all round, the heading past the middle of an unwalked connection scores best."""
+    xs, ys = np.meshgrid(np.linspace(-3.0, 3.0, 13), np.linspace(-3.0, 3.0, 13))
+    neurons = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    angles = 2 * np.pi * np.arange(24) / 24
+    s = novelty_scores(np.zeros(2), angles, math.nan, neurons, np.full(len(neurons), 0.09), 1.0, np.zeros((0, 2)),
+                       3.0, 12, 0.5, 0.25, 0.0, unwalked=np.array([[0.0, -1.5]]), unwalked_weight=0.7)
+    assert angles[int(np.argmax(s))] == pytest.approx(math.pi)  # image angle pi: towards -y

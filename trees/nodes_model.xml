@@ -251,6 +251,7 @@
       <input_port name="sonar_cone_deg" type="double" default="60.0">each sonar's opening angle: a reading is taken to be anywhere across it [deg]</input_port>
       <input_port name="decide_seconds" type="double" default="8.0">choose a heading again after this long [s]</input_port>
       <input_port name="open_weight" type="double" default="0.2">score of free floor besides its novelty (leads out of pockets where everything is known)</input_port>
+      <input_port name="unwalked_weight" type="double" default="0.7">novelty of floor on a connection the robot has not walked along yet (no action weights)</input_port>
       <input_port name="body_radius_m" type="double" default="0.2">obstacle points this near the robot's own track are dropped (its body was there) [m]</input_port>
       <input_port name="turn_cost" type="double" default="0.1">score lost by a heading straight behind the robot</input_port>
       <input_port name="turn_gain" type="double" default="2.0">turn command per radian of heading error (clipped to 1) [1/rad]</input_port>

@@ -24,7 +24,8 @@ class RobotLearningConfig:
             per pass and its other edges age past age_m (Eq. 12) while the robot turns on the spot:
             learned from every frame, a recorded walk gave a chain (mean degree 1.9), with 2 px a mesh
             (mean degree 4.0, docs/robot_map.md). 2 px is about the slowest walking person's spacing.
-        quiet_seconds: the map counts as no longer growing once no neuron was inserted for this much
+        quiet_seconds: the map counts as no longer growing once it gained no neuron and no walked
+            connection (one whose action weights got their first transition, Eqs. 15-20) for this much
             tracked time, [s] (time during which the ceiling camera saw the robot confidently) ...
         track_cell_px: ... and the robot's own track, counted in square cells of this side, [px], ...
         track_growth: ... grew by at most this fraction of its cells over the last quiet_seconds, [1].
@@ -57,16 +58,19 @@ class RobotMapLearner:
     since the previous tracked image counts as walking time, the position's track cell is marked,
     and the position is learned once it lies ``sample_spacing_px`` from the last one learned. A
     call without a position (robot not tracked) ends the track: the map forgets the last winner,
-    so no transition is learned across the gap. ``stopped`` is the stop rule: at least
-    ``min_neurons`` neurons, no insertion for ``quiet_seconds`` of walking time, and the track's
-    cells grew by at most ``track_growth`` (relative) over those seconds.
+    so no transition is learned across the gap. The map grows when a sample inserts a neuron or
+    raises the number of walked connections (SensorimotorMap.walked_connections) above what it
+    was after the previous sample. ``stopped`` is the stop rule: at least ``min_neurons`` neurons,
+    no growth for ``quiet_seconds`` of walking time, and the track's cells grew by at most
+    ``track_growth`` (relative) over those seconds.
 
     Attributes:
         config: the parameters.
         walked_s: tracked time so far, [s].
-        last_insert_s: walking time of the last insertion (0 at the start), [s].
+        last_growth_s: walking time the map last grew (0 at the start), [s].
         samples: positions learned.
         insertions: neurons inserted by those samples.
+        walked: walked connections after the last sample.
         cells: track cells the robot's estimate has been in, (column, row) pairs.
         last_xi: the last position learned, shape (2,), [px], or None (start, or after a gap).
         last_t: time of the previous tracked image, [s], or None after a gap.
@@ -75,9 +79,10 @@ class RobotMapLearner:
     def __init__(self, config: RobotLearningConfig | None = None) -> None:
         self.config = config if config is not None else RobotLearningConfig()
         self.walked_s = 0.0
-        self.last_insert_s = 0.0
+        self.last_growth_s = 0.0
         self.samples = 0
         self.insertions = 0
+        self.walked = -1
         self.cells: set[tuple[int, int]] = set()
         self.last_xi: np.ndarray | None = None
         self.last_t: float | None = None
@@ -120,15 +125,17 @@ class RobotMapLearner:
         step = smap.observe_robot(xi)
         self.last_xi = xi
         self.samples += 1
-        if step.inserted:
-            self.insertions += 1
-            self.last_insert_s = self.walked_s
+        walked = int(np.count_nonzero(smap.walked_connections()))
+        if step.inserted or walked > self.walked:
+            self.last_growth_s = self.walked_s
+        self.insertions += int(step.inserted)
+        self.walked = walked
         return step
 
     @property
     def quiet_s(self) -> float:
-        """Walking time since the last insertion, [s]."""
-        return self.walked_s - self.last_insert_s
+        """Walking time since the map last grew (a neuron, or a walked connection), [s]."""
+        return self.walked_s - self.last_growth_s
 
     def cells_at(self, walked_s: float) -> int:
         """Track cells marked up to a walking time, [cells] (0 before the first)."""
@@ -145,7 +152,7 @@ class RobotMapLearner:
         return (now - before) / before
 
     def stopped(self, n_neurons: int) -> bool:
-        """The stop rule: enough neurons, no insertion for quiet_seconds of walking, the track no longer growing."""
+        """The stop rule: enough neurons, no growth for quiet_seconds of walking, the track no longer growing."""
         cfg = self.config
         return (n_neurons >= cfg.min_neurons and self.walked_s >= cfg.quiet_seconds
                 and self.quiet_s >= cfg.quiet_seconds and self.track_growth <= cfg.track_growth)
@@ -217,13 +224,16 @@ def free_points(points: np.ndarray, obstacles: np.ndarray, clearance: float) -> 
 
 def novelty_scores(origin: np.ndarray, angles: np.ndarray, heading: float, neurons: np.ndarray,
                    counters: np.ndarray, h0: float, obstacles: np.ndarray, length: float, n: int, width: float,
-                   clearance: float, turn_cost: float, open_weight: float = 0.0) -> np.ndarray:
+                   clearance: float, turn_cost: float, open_weight: float = 0.0,
+                   unwalked: np.ndarray | None = None, unwalked_weight: float = 0.0) -> np.ndarray:
     """Score of each heading for walking into new floor: unknown floor reachable along it, open floor, turning.
 
-    score_k = (1 / n) sum over the free points p of ray k of (1 - familiarity(p) + open_weight)
+    score_k = (1 / n) sum over the free points p of ray k of (novelty(p) + open_weight)
     - turn_cost |wrap(angle_k - heading)| / pi, the free points being those before the first one within
-    ``clearance`` of a remembered obstacle. Unknown floor comes first; where everything in reach is
-    known, ``open_weight`` leads towards the longest free way (out of a pocket).
+    ``clearance`` of a remembered obstacle; novelty(p) = max(1 - familiarity(p), unwalked_weight
+    max_j exp(-|p - u_j|^2 / (2 width^2))), u_j the midpoints of connections not walked yet. Unknown
+    floor comes first, then connections the robot has not walked along; where everything in reach
+    is known, ``open_weight`` leads towards the longest free way (out of a pocket).
 
     Args:
         origin: the robot's position, shape (2,), [m] (floor offsets in image axes).
@@ -239,12 +249,18 @@ def novelty_scores(origin: np.ndarray, angles: np.ndarray, heading: float, neuro
         clearance: obstacle clearance, [m].
         turn_cost: score lost for turning round (pi), [1].
         open_weight: score of a free point besides its novelty, [1].
+        unwalked: midpoints of the connections not walked yet, shape (u, 2), [m], or None.
+        unwalked_weight: novelty of floor on such a connection, [1].
 
     Returns:
         Shape (k,), [1]; the best heading has the largest score.
     """
     pts = ray_points(origin, angles, length, n)
     novel = 1.0 - familiarity(pts, neurons, counters, h0, width)
+    if unwalked is not None and np.asarray(unwalked).size and unwalked_weight > 0.0:
+        mids = np.asarray(unwalked, dtype=float).reshape(-1, 2)
+        near = np.exp(-((pts[..., None, :] - mids) ** 2).sum(-1) / (2.0 * width * width)).max(axis=-1)
+        novel = np.maximum(novel, unwalked_weight * near)
     free = free_points(pts, obstacles, clearance)
     score = ((novel + open_weight) * free).sum(axis=1) / n
     if math.isfinite(heading):

@@ -202,6 +202,12 @@ class SensorimotorMap:
         self.prev_robot_winner = step.winner
         return step
 
+    def walked_connections(self) -> np.ndarray:
+        """Which connections carry learned action weights (a transition along them was observed), shape (E,), bool."""
+        g = self.graph
+        e = g.n_edges
+        return (g.w_fwd[:e].max(axis=1, initial=0.0) > 0.0) | (g.w_bwd[:e].max(axis=1, initial=0.0) > 0.0)
+
     def forget_robot(self) -> None:
         """Forget the robot's previous winner (the robot was not tracked): the next sample starts a new track."""
         self.prev_robot_winner = -1

@@ -95,7 +95,7 @@ class ObserveRobot(MapObserver):
         lr = self.learner
         assert lr is not None
         self.event("map_learned", reason=reason, source="robot", neurons=smap.n_neurons, edges=smap.n_edges,
-                   samples=lr.samples, insertions=lr.insertions, walked_s=round(lr.walked_s, 1),
+                   samples=lr.samples, insertions=lr.insertions, walked_connections=lr.walked, walked_s=round(lr.walked_s, 1),
                    track_cells=len(lr.cells))
         return Status.SUCCESS
 
@@ -123,6 +123,8 @@ class ObserveRobot(MapObserver):
              minimum=0.1, unit="s"),
         Port("open_weight", "float", 0.2, description="score of free floor besides its novelty (leads out of "
              "pockets where everything is known)", minimum=0.0),
+        Port("unwalked_weight", "float", 0.7, description="novelty of floor on a connection the robot has not "
+             "walked along yet (no action weights)", minimum=0.0, maximum=1.0),
         Port("body_radius_m", "float", 0.2, description="obstacle points this near the robot's own track are "
              "dropped (its body was there)", minimum=0.0, unit="m"),
         Port("turn_cost", "float", 0.1, description="score lost by a heading straight behind the robot",
@@ -152,7 +154,8 @@ class Wander(NaoLeaf):
     `headings` directions by `exploration.novelty_scores` and takes the best: the unknown floor
     (far from the map's neurons, a Gaussian of width `width_m` weighted by their firing counters)
     at `ray_points` points within `lookahead_m`, up to the first point within `clearance_m` of an
-    obstacle, plus `open_weight` per free point, less `turn_cost` for turning round. It turns
+    obstacle, or `unwalked_weight` near the middle of a connection the robot has not walked along yet
+    (its action weights unlearned), plus `open_weight` per free point, less `turn_cost` for turning round. It turns
     towards it (`turn_gain` times the error, on the spot beyond `turn_in_place`) and walks at
     `speed` times the cosine of the error. While the robot estimate or its orientation is
     unconfident it walks straight on. Events: `wander_heading` (heading [deg], score) per choice.
@@ -212,14 +215,20 @@ class Wander(NaoLeaf):
     def _decide(self, smap: Any, here: np.ndarray, heading: float, calibration: Any) -> None:
         k = self.port("headings")
         angles = 2.0 * np.pi * np.arange(k) / k
+        unwalked = np.zeros((0, 2))
         if smap is not None and smap.n_neurons:
-            neurons = calibration.floor_offset(smap.graph.positions())
-            counters, h0 = smap.graph.counters(), smap.config.gwr.h0
+            g = smap.graph
+            neurons = calibration.floor_offset(g.positions())
+            counters, h0 = g.counters(), smap.config.gwr.h0
+            ends = g.edges()[~smap.walked_connections()]
+            if ends.shape[0]:
+                unwalked = 0.5 * (neurons[ends[:, 0]] + neurons[ends[:, 1]])
         else:
             neurons, counters, h0 = np.zeros((0, 2)), np.zeros(0), 1.0
         score = novelty_scores(here, angles, heading, neurons, counters, h0, self.memory.obstacles,
                                self.port("lookahead_m"), self.port("ray_points"), self.port("width_m"), self.port("clearance_m"),
-                               self.port("turn_cost"), self.port("open_weight"))
+                               self.port("turn_cost"), self.port("open_weight"),
+                               unwalked, self.port("unwalked_weight"))
         best = int(np.argmax(score))
         self.goal = float(wrap_angle(angles[best]))
         self.decided_at = self.now()
