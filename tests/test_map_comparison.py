@@ -17,7 +17,8 @@ def _learned(neurons: int, coverage: float, t: float) -> dict:
 
 
 def _trial(task: str, ok: bool) -> dict:
-    return {"task": task, "success": ok, "spl": 0.8 if ok else 0.0, "time_to_goal": 50.0, "final_distance": 0.5}
+    return {"task": task, "success": ok, "spl": 0.8 if ok else 0.0, "time_to_goal": 50.0, "final_distance": 0.5,
+            "reflex_activations": 2}
 
 
 def _write(root, seed: int) -> None:

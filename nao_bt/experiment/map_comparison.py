@@ -76,6 +76,7 @@ def coverage_series(runs: Mapping[int, Mapping[str, Mapping[str, Any]]], which: 
 
 
 def _learned(r: Mapping[str, Any], which: str) -> dict[str, Any]:
+    """What the map-making run of ``which`` reported (learn_map's map figures, or explore_map's)."""
     return r[which]["map"] if which == "person" else r[which]["extra"]["explore_map"]
 
 
@@ -101,8 +102,9 @@ def comparison_table(runs: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> str
     """
     head = ["| map | seeds | neurons | edges | learning time [s] | stopped growing | coverage (person's floor) "
             "| coverage (robot's floor) | go_to_person success | go_to_person SPL | narrow path reached "
-            "| narrow path time [s] | narrow path trial 1 reached |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            "| narrow path time [s] | narrow path end distance [m] | narrow path reflex activations per trial "
+            "| narrow path trial 1 reached |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     lines = list(head)
     for m, label in MAPS.items():
         have = [r for r in runs.values() if m in r]
@@ -127,13 +129,15 @@ def comparison_table(runs: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> str
             f"{_pct(sum(bool(t['success']) for t in gtp), len(gtp))} | {_mean([t['spl'] for t in gtp])} | "
             f"{_pct(sum(bool(t['success']) for t in nps), len(nps))} | "
             f"{_mean([t['time_to_goal'] for t in nps if t['success']], '.0f')} | "
+            f"{_mean([t['final_distance'] for t in nps])} | {_mean([t['reflex_activations'] for t in nps], '.0f')} | "
             f"{_pct(sum(bool(t['success']) for t in first), len(first))} |")
     return "\n".join(lines) + "\n"
 
 
 def per_seed_table(runs: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> str:
     """Markdown: per seed and map, neurons, coverage, go_to_person successes and each narrow-path trial."""
-    lines = ["| seed | map | neurons | coverage | go_to_person | narrow path trials (time [s] or not reached) |",
+    lines = ["| seed | map | neurons | coverage | go_to_person | narrow path trials: time, or how it ended "
+             "(reflex activations) |",
              "|---|---|---|---|---|---|"]
     for s in sorted(runs):
         r = runs[s]
@@ -143,8 +147,9 @@ def per_seed_table(runs: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> str:
             x = _learned(r, m)
             gtp = [t for t in r.get(f"gtp_{m}", {}).get("trials", []) if t["task"] == "go_to_person"]
             nps = [t for t in r.get(f"np_{m}", {}).get("trials", []) if t["task"] == "narrow_path"]
-            cells = ", ".join(f"{t['time_to_goal']:.0f}" if t["success"] else f"no ({t['final_distance']:.2f} m left)"
-                              for t in nps) or "n/a"
+            cells = ", ".join((f"{t['time_to_goal']:.0f} s" if t["success"] else
+                               f"no: {t['time_to_goal']:.0f} s, {t['final_distance']:.2f} m left")
+                              + f" ({t['reflex_activations']})" for t in nps) or "n/a"
             g = f"{sum(bool(t['success']) for t in gtp)}/{len(gtp)}" if gtp else "n/a"
             lines.append(f"| {s} | {m} | {x['neurons']} | {100 * x['coverage']:.0f} % | {g} | {cells} |")
     return "\n".join(lines) + "\n"
