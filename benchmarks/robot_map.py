@@ -6,8 +6,9 @@
 Per seed, one at a time (``python -m nao_bt.run`` in a subprocess; a run whose metrics.json exists is
 kept): learn_map for 240 s (the person's map), explore_map from an empty map (the robot's map) and
 explore_map from the person's map (the combined one), then go_to_person (4 trials) and the narrow-path
-trials on each of the three saved maps. Prints the comparison tables (markdown, for docs/robot_map.md)
-and draws the coverage of the person's free floor over the learning time.
+trials on each of the three saved maps. Prints the comparison tables (markdown, for docs/robot_map.md;
+the share of the robot's floor within one sigma of a neuron is measured on the saved maps) and draws the
+coverage of the person's free floor over the learning time.
 """
 
 from __future__ import annotations
@@ -18,8 +19,8 @@ import sys
 import time
 from pathlib import Path
 
-from nao_bt.experiment.map_comparison import MAPS, comparison_table, coverage_series, load_runs, per_seed_table, \
-    run_commands
+from nao_bt.experiment.map_comparison import (MAPS, comparison_table, coverage_series, load_runs, near_coverage,
+                                              per_seed_table, run_commands)
 from nao_bt.experiment.plots import plot_coverage_over_time
 
 
@@ -43,7 +44,7 @@ def main() -> int:
             rc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
             print(f"  exit {rc}, {time.time() - t0:.0f} s wall", flush=True)
     runs = load_runs(args.root, args.seeds)
-    print(comparison_table(runs))
+    print(comparison_table(runs, near_coverage(args.root, sorted(runs), args.world)))
     print(per_seed_table(runs))
     if args.figure is not None:
         series = {label: coverage_series(runs, m) for m, label in MAPS.items()}

@@ -55,6 +55,34 @@ def load_runs(root: Path, seeds: Sequence[int]) -> dict[int, dict[str, dict[str,
     return runs
 
 
+def near_coverage(root: Path, seeds: Sequence[int], world_path: str | Path, sigmas: float = 1.0
+                  ) -> dict[tuple[int, str], float]:
+    """Share of the robot's free floor within ``sigmas`` GWR sigmas of a neuron, for each saved map.
+
+    Args:
+        root: the runs' folder (root/s<seed>/<map>/map.npz).
+        seeds: the seeds.
+        world_path: the world file the maps were learned in (built once, seed 0, for its floor and camera).
+        sigmas: the radius, [GWRConfig.sigma].
+
+    Returns:
+        (seed, map) -> fraction, [1], for the maps that exist.
+    """
+    from nao_bt.experiment.trial_scoring import map_coverage
+    from nao_bt.model.persistence import load_map
+    from nao_bt.sim.loader import load_world
+    from nao_bt.sim.world import World
+
+    out: dict[tuple[int, str], float] = {}
+    with World(load_world(Path(world_path)), seed=0) as world:
+        for s in seeds:
+            for m in MAPS:
+                f = root / f"s{s}" / m / "map.npz"
+                if f.is_file():
+                    out[(s, m)] = map_coverage(world, load_map(f), "robot", sigmas)
+    return out
+
+
 def coverage_series(runs: Mapping[int, Mapping[str, Mapping[str, Any]]], which: str) -> dict[int, np.ndarray]:
     """Coverage of the person's free floor over time for one map: seed -> rows (t [s], coverage [1], neurons).
 
@@ -94,17 +122,20 @@ def _mean(values: Sequence[float], spec: str = ".2f") -> str:
     return f"{m:{spec}}" + ("" if not math.isfinite(h) else f" ± {h:{spec}}")
 
 
-def comparison_table(runs: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> str:
+def comparison_table(runs: Mapping[int, Mapping[str, Mapping[str, Any]]],
+                     near: Mapping[tuple[int, str], float] | None = None) -> str:
     """Markdown: per map, what was learned (over seeds) and how it navigates (go_to_person, narrow path).
 
     Rates carry their trial counts and 95 % Wilson intervals, means their 95 % t intervals over
-    seeds (map figures) or trials (SPL, times).
+    seeds (map figures) or trials (SPL, times). ``near`` (near_coverage) adds the share of the
+    robot's floor within one sigma of a neuron.
     """
+    near = near or {}
     head = ["| map | seeds | neurons | edges | learning time [s] | stopped growing | coverage (person's floor) "
-            "| coverage (robot's floor) | go_to_person success | go_to_person SPL | narrow path reached "
+            "| coverage (robot's floor) | robot's floor within sigma | go_to_person success | go_to_person SPL | narrow path reached "
             "| narrow path time [s] | narrow path end distance [m] | narrow path reflex activations per trial "
             "| narrow path trial 1 reached |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     lines = list(head)
     for m, label in MAPS.items():
         have = [r for r in runs.values() if m in r]
@@ -126,6 +157,7 @@ def comparison_table(runs: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> str
             f"| {label} | {len(have)} | {_mean([x['neurons'] for x in lm], '.0f')} | "
             f"{_mean([x['edges'] for x in lm], '.0f')} | {_mean(learn_t, '.0f')} | {stopped}/{len(lm)} | "
             f"{_mean([100 * x['coverage'] for x in lm], '.0f')} % | {_mean([100 * c for c in robot_cov], '.0f')} % | "
+            f"{_mean([100 * v for (_, mm), v in near.items() if mm == m], '.0f')} % | "
             f"{_pct(sum(bool(t['success']) for t in gtp), len(gtp))} | {_mean([t['spl'] for t in gtp])} | "
             f"{_pct(sum(bool(t['success']) for t in nps), len(nps))} | "
             f"{_mean([t['time_to_goal'] for t in nps if t['success']], '.0f')} | "

@@ -125,7 +125,7 @@ def plot_success_bars(path: Path, names: Sequence[str], rates: Sequence[float], 
 
 
 def plot_coverage_over_time(path: Path, series: Mapping[str, Mapping[int, np.ndarray]], title: str) -> None:
-    """Coverage of the free floor over the time the map was learning, one colour per map, one line per seed.
+    """Coverage of the free floor over the time the map was learning, one colour (and line style) per map, one line per seed.
 
     Args:
         path: PNG file to write (atomically).
@@ -133,12 +133,13 @@ def plot_coverage_over_time(path: Path, series: Mapping[str, Mapping[int, np.nda
         title: figure title.
     """
     fig, ax = plt.subplots(figsize=(7.0, 4.0))
+    styles = ("-", "-", "--", ":")
     for k, (label, seeds) in enumerate(series.items()):
         colour = f"C{k}"
         for j, (seed, rows) in enumerate(sorted(seeds.items())):
             r = np.asarray(rows, dtype=float)
-            ax.plot(r[:, 0], 100.0 * r[:, 1], color=colour, lw=1.4, alpha=0.85,
-                    label=label if j == 0 else None)
+            ax.plot(r[:, 0], 100.0 * r[:, 1], color=colour, lw=2.6 if k == 0 else 1.3, alpha=0.85,
+                    ls=styles[k % len(styles)], label=label if j == 0 else None, zorder=3 - k)
             ax.plot(r[-1, 0], 100.0 * r[-1, 1], "o", color=colour, ms=4)
     ax.set_xlabel("learning time [s] (simulated)")
     ax.set_ylabel("free floor within 2 sigma of a neuron [%]")

@@ -155,13 +155,14 @@ def follow_figures(log: Any, row: int, period: float) -> dict[str, Any]:
             "duration_s": float(duration)}
 
 
-def map_coverage(world: Any, smap: Any, kind: str = "person") -> float:
+def map_coverage(world: Any, smap: Any, kind: str = "person", sigmas: float = 2.0) -> float:
     """Fraction of the person's (or the robot's) free floor within 2 sigma of a neuron (pixel space).
 
     Args:
         world: the simulated home (its occupancy grids and ceiling camera).
         smap: the SensorimotorMap, or None.
         kind: whose free floor: "person" (the map-learning figure) or "robot" (where the robot fits).
+        sigmas: the radius in GWRConfig.sigma (2: the map-learning figure), [1].
 
     Returns:
         The fraction, [1] (0 without a map or neurons).
@@ -175,7 +176,7 @@ def map_coverage(world: Any, smap: Any, kind: str = "person") -> float:
     pos = smap.graph.positions()
     sigma = smap.config.gwr.sigma
     d2 = ((uv[:, None, :] - pos[None, :, :]) ** 2).sum(-1).min(axis=1) if len(uv) else np.zeros(0)
-    return float(np.mean(d2 <= (2.0 * sigma) ** 2)) if len(d2) else 0.0
+    return float(np.mean(d2 <= (sigmas * sigma) ** 2)) if len(d2) else 0.0
 
 
 def coverage_sample(world: Any, smap: Any, t: float) -> dict[str, Any]:
