@@ -62,8 +62,9 @@ def test_central_keypoints_drop_the_pictures_border():
 
 
 def harness(tmp_path, attrs: str = "") -> Harness:
-    """ApproachSeenObject alone, reading the query from {query}."""
-    return Harness(write_tree(tmp_path, f'<ApproachSeenObject features="{{query}}" {attrs}/>'), None)
+    """ApproachSeenObject alone, reading the query from {query}, looking at every head image."""
+    return Harness(write_tree(tmp_path, f'<ApproachSeenObject features="{{query}}" look_period_s="0" {attrs}/>'),
+                   None)
 
 
 def tick(h: Harness, view: FeatureSet | None, sonar=(1.0, 1.0)):

@@ -11,7 +11,7 @@ from py_trees.common import Access, Status
 
 from bt_fakes import Harness, corridor_map, estimate, observation, write_tree
 from nao_bt.bt import blackboard as bbk
-from nao_bt.bt.blackboard import Query
+from nao_bt.bt.blackboard import ObjectMemory, Query, Sighting
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.nodes import NODES
@@ -403,9 +403,19 @@ def test_explore_fails_when_coverage_reached(tmp_path):
 # ---- grasping --------------------------------------------------------------------------------
 
 
+def seen(label: str, t: float, bearing: float = 0.0) -> Query:
+    """Put a confirmed head-image sighting of ``label`` at time t [s] and bearing [rad] on /nao/object_memory."""
+    q = Query(label, None)
+    mem = ObjectMemory(q, sightings=[Sighting(t, bearing, 0.0, None, math.nan, 10)])
+    py_trees.blackboard.Blackboard.set("/nao/object_memory", mem)
+    py_trees.blackboard.Blackboard.set("/nao/query", q)
+    return q
+
+
 def test_pick_up_commands_grasp_until_holding(tmp_path):
     """PickUp sends grasp commands until the observation reports the object in hand."""
     h = leaf(tmp_path, '<PickUp object="book"/>')
+    seen("book", 0.0)
     h.tick(observation(0.0), estimate((0, 0), 0.0))
     cmd = h.io.command
     h.tick(observation(0.1, holding="book"), estimate((0, 0), 0.0))
@@ -415,7 +425,7 @@ def test_pick_up_commands_grasp_until_holding(tmp_path):
 def test_pick_up_takes_query_label(tmp_path):
     """PickUp object="{query}" grasps the object named by the Query."""
     h = leaf(tmp_path, '<PickUp object="{query}"/>')
-    py_trees.blackboard.Blackboard.set("/nao/query", Query("bottle", None))
+    seen("bottle", 0.0)
     h.tick(observation(0.0), estimate((0, 0), 0.0))
     assert h.io.command.grasp == "bottle"
 
@@ -423,11 +433,34 @@ def test_pick_up_takes_query_label(tmp_path):
 def test_pick_up_gives_up(tmp_path):
     """PickUp fails when the hand is still empty after its time limit."""
     h = leaf(tmp_path, '<PickUp object="book" seconds="0.5"/>')
+    seen("book", 0.0)
     statuses = []
     for k in range(6):
         h.tick(observation(0.1 * k), estimate((0, 0), 0.0))
         statuses.append(h.tree.root.status)
     assert statuses == [Status.RUNNING] * 5 + [Status.FAILURE]
+
+
+@pytest.mark.parametrize("what", ["never seen", "another object seen", "seen too long ago", "seen to the side"])
+def test_pick_up_refuses_without_a_recent_sighting_in_front(tmp_path, what):
+    """PickUp fails at once, asking for no grasp, unless the object was seen within seen_within_s inside the cone."""
+    h = leaf(tmp_path, '<PickUp object="book" seen_within_s="3" reach_cone_deg="35"/>')
+    if what == "another object seen":
+        seen("cup", 9.5)
+    elif what == "seen too long ago":
+        seen("book", 6.0)
+    elif what == "seen to the side":
+        seen("book", 9.5, bearing=math.radians(50.0))
+    h.tick(observation(10.0), estimate((0, 0), 0.0))
+    assert h.io.command.grasp is None and h.tree.root.status == Status.FAILURE
+
+
+def test_pick_up_asks_when_seen_recently_in_front(tmp_path):
+    """A sighting 2 s old at 20 deg (inside a 35 deg cone) lets PickUp ask for the grasp."""
+    h = leaf(tmp_path, '<PickUp object="book" seen_within_s="3" reach_cone_deg="35"/>')
+    seen("book", 8.0, bearing=math.radians(20.0))
+    h.tick(observation(10.0), estimate((0, 0), 0.0))
+    assert h.io.command.grasp == "book" and h.tree.root.status == Status.RUNNING
 
 
 def test_put_down_releases_until_empty(tmp_path):

@@ -1,9 +1,11 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- The paper's demonstration video: find the object shown in /nao/query, pick it up, carry it to
-     the person and put it down. The map brings the robot near the target node (Eq. 28; within about
-     1 m); the head camera takes it the rest of the way: ApproachSeenObject turns until the
-     query's keypoints are in view, walks at them and closes in once the sonar sees the support
-     just ahead. A failed grasp tries the approach once more (closing in again). -->
+     the person and put it down. The map brings the robot near the target node (Eq. 28); the head
+     camera finds the object there, its bearings and the target node give its position, and the
+     robot walks to the map's free floor nearest to it (the side of its support nearest to it),
+     then up to it as the head camera sees it, and asks for the grasp. A missed grasp: back off
+     and try the next approach point (three attempts); no sighting at the target node: the next
+     best target node (two). -->
 <root BTCPP_format="4" main_tree_to_execute="FetchObjectTask">
   <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
   <include path="common.xml"/>
@@ -20,40 +22,67 @@
 
   <BehaviorTree ID="FetchObject">
     <Sequence name="FetchObject">
-      <!-- the walk to the target node may end short of it (the reflex keeps the robot off the
-           furniture the object stands on); within 60 px (about 1.4 m) the head camera takes over -->
-      <ForceSuccess>
-        <SubTree ID="NearObject"/>
-      </ForceSuccess>
-      <GoalReached name="NearEnoughToLook" distance_px="60"/>
-      <SubTree ID="ReachAndGrasp"/>
+      <!-- a target node where the head camera does not find the object is left out the next time -->
+      <RetryUntilSuccessful name="FindAndGrasp" num_attempts="2">
+        <Sequence name="FindAndGraspOnce">
+          <ForceSuccess>
+            <SubTree ID="NearObject"/>
+          </ForceSuccess>
+          <SubTree ID="ReachAndGrasp"/>
+        </Sequence>
+      </RetryUntilSuccessful>
       <SubTree ID="GoToPerson"/>
       <PutDown seconds="5"/>
     </Sequence>
   </BehaviorTree>
 
-  <!-- FindObject's walk with a looser goal: within 40 px (about 1 m) of the target node the object
-       is in the head camera's reach; at most 120 s. -->
+  <!-- FindObject's walk with a looser goal: within 40 px (about 1 m) of the target node, or as soon
+       as the head camera sees the object within 1.5 m (WatchObject); at most 120 s. -->
   <BehaviorTree ID="NearObject">
     <Trial label="find_object">
       <Timeout msec="120000">
         <Sequence name="LocateAndApproach">
-          <SetTargetObject features="{query}"/>
-          <SubTree ID="Approach" goal_px="40"/>
+          <SetTargetObject features="{query}" skip_missed="true"/>
+          <ReactiveFallback name="WalkWatching">
+            <GoalReached distance_px="40"/>
+            <WatchObject features="{query}" max_distance_m="1.5" look_period_s="0.5"/>
+            <SubTree ID="SafeNavigation" goal_px="40"/>
+          </ReactiveFallback>
         </Sequence>
       </Timeout>
     </Trial>
   </BehaviorTree>
 
+  <!-- Up to three attempts: find the object in the head image and choose the free floor nearest
+       to it (LocateObject: the side of its support nearest to it), walk there (at most 60 s; or
+       until the object is estimated within 0.6 m), walk up to it as the head camera sees it, ask
+       for the grasp (PickUp refuses unless the object was seen in the last 3 s within 35 deg of
+       straight ahead). After a miss: back off 3 s and try the next approach point. -->
   <BehaviorTree ID="ReachAndGrasp">
     <Trial label="grasp">
-      <RetryUntilSuccessful num_attempts="2">
-        <Sequence name="ApproachAndGrasp">
-          <Timeout msec="60000">
-            <ApproachSeenObject features="{query}"/>
-          </Timeout>
-          <PickUp object="{query}" seconds="2"/>
-        </Sequence>
+      <RetryUntilSuccessful num_attempts="3">
+        <Fallback name="GraspOrBackOff">
+          <Sequence name="ApproachAndGrasp">
+            <LocateObject features="{query}"/>
+            <ForceSuccess>
+              <Timeout msec="60000">
+                <ReactiveFallback name="WalkToApproachPoint">
+                  <GoalReached distance_px="10"/>
+                  <WatchObject features="{query}" max_distance_m="0.6" seen_within_s="0" look_period_s="0.5"/>
+                  <SubTree ID="SafeNavigation" goal_px="10"/>
+                </ReactiveFallback>
+              </Timeout>
+            </ForceSuccess>
+            <Timeout msec="60000">
+              <ApproachSeenObject features="{query}"/>
+            </Timeout>
+            <PickUp object="{query}" seconds="2"/>
+          </Sequence>
+          <Sequence name="Recover">
+            <BackOff seconds="3"/>
+            <AlwaysFailure/>
+          </Sequence>
+        </Fallback>
       </RetryUntilSuccessful>
     </Trial>
   </BehaviorTree>

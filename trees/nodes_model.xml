@@ -7,25 +7,39 @@
       <input_port name="label" type="std::string" default="">trial name in the events (default: the node name)</input_port>
     </Decorator>
     <Action ID="ApproachSeenObject">
-      <!-- Finds the queried object in the head image and walks to it until it is within the hand's reach. -->
+      <!-- Walks up to the queried object as the head camera sees it until it is within the hand's reach. -->
       <input_port name="features" type="std::string">blackboard reference to a Query or FeatureSet, e.g. {query}</input_port>
       <input_port name="crop_width" type="double" default="0.5">use the query's keypoints in this central share of its width (the picture shows the object in its middle; the rest is background)</input_port>
       <input_port name="crop_height" type="double" default="0.7">... and in this central share of its height</input_port>
       <input_port name="query_height" type="double" default="240.0">query image height [px]</input_port>
       <input_port name="min_matches" type="int" default="4">ratio-test matches that count as seeing the object</input_port>
-      <input_port name="agree_deg" type="double" default="10.0">two sightings agree within this bearing (a first sighting needs a second one; a sighting this far off the tracked one needs two) [deg]</input_port>
+      <input_port name="agree_deg" type="double" default="10.0">two sightings agree within this bearing (a first sighting needs a second one within 1 s; a sighting this far off the last one needs two) [deg]</input_port>
       <input_port name="ratio" type="double" default="0.75">Lowe's ratio for matching the head image</input_port>
       <input_port name="hfov_deg" type="double" default="60.9">head camera's horizontal field of view [deg]</input_port>
       <input_port name="image_width" type="double" default="320.0">width of the head image and of the query picture [px]</input_port>
+      <input_port name="memory_seconds" type="double" default="3.0">a sighting agreeing with one this recent needs no second one [s]</input_port>
+      <input_port name="look_period_s" type="double" default="0.2">match a head image at most this often (each look renders and extracts one) [s]</input_port>
+      <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
+      <input_port name="head_features" type="FeatureSet" default="{features}">features of the head image taken this tick, or None</input_port>
+      <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
+      <inout_port name="object_memory" type="ObjectMemory" default="{object_memory}">what the head camera saw of the query: sightings, object estimate, approach points tried</inout_port>
       <input_port name="stop_sonar_m" type="double" default="0.3">close in when the nearer sonar reads under this [m]</input_port>
+      <input_port name="max_close_m" type="double" default="1.0">... and the object's estimated position is at most this far (farther: the sonar sees something else, FAILURE); 0: no check [m]</input_port>
       <input_port name="near_width" type="double" default="0.0">or when the middle 80 % of the matched keypoints span this share of the image width (0: off; for objects the sonar does not see)</input_port>
       <input_port name="creep_seconds" type="double" default="4.0">then walk on slowly this long (the hand reaches over) [s]</input_port>
       <input_port name="creep_speed" type="double" default="0.5">forward command while closing in</input_port>
-      <input_port name="memory_seconds" type="double" default="3.0">steer by the last sighting this long when it is out of view [s]</input_port>
       <input_port name="search_deg" type="double" default="400.0">turn on the spot at most this far looking for it (FAILURE) [deg]</input_port>
       <input_port name="search_turn" type="double" default="0.5">turn command while looking</input_port>
+      <input_port name="target" type="Target" default="{target}">the target being approached, or None</input_port>
+      <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
+      <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
+      <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
+    </Action>
+    <Action ID="BackOff">
+      <!-- Walks straight backwards for ``seconds`` (away from the support after a missed grasp), then SUCCESS. -->
+      <input_port name="seconds" type="double" default="3.0">walk backwards this long [s]</input_port>
+      <input_port name="speed" type="double" default="0.5">backward command (moveToward -x)</input_port>
       <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
-      <input_port name="head_features" type="FeatureSet" default="{features}">features of the head image taken this tick, or None</input_port>
       <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
       <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
       <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
@@ -59,6 +73,36 @@
       <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
       <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
       <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
+    </Action>
+    <Action ID="LocateObject">
+      <!-- Finds the object in the head image, estimates where it is, and marks where to stand to reach it. -->
+      <input_port name="features" type="std::string">blackboard reference to a Query or FeatureSet, e.g. {query}</input_port>
+      <input_port name="crop_width" type="double" default="0.5">use the query's keypoints in this central share of its width (the picture shows the object in its middle; the rest is background)</input_port>
+      <input_port name="crop_height" type="double" default="0.7">... and in this central share of its height</input_port>
+      <input_port name="query_height" type="double" default="240.0">query image height [px]</input_port>
+      <input_port name="min_matches" type="int" default="4">ratio-test matches that count as seeing the object</input_port>
+      <input_port name="agree_deg" type="double" default="10.0">two sightings agree within this bearing (a first sighting needs a second one within 1 s; a sighting this far off the last one needs two) [deg]</input_port>
+      <input_port name="ratio" type="double" default="0.75">Lowe's ratio for matching the head image</input_port>
+      <input_port name="hfov_deg" type="double" default="60.9">head camera's horizontal field of view [deg]</input_port>
+      <input_port name="image_width" type="double" default="320.0">width of the head image and of the query picture [px]</input_port>
+      <input_port name="memory_seconds" type="double" default="3.0">a sighting agreeing with one this recent needs no second one [s]</input_port>
+      <input_port name="look_period_s" type="double" default="0.2">match a head image at most this often (each look renders and extracts one) [s]</input_port>
+      <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
+      <input_port name="head_features" type="FeatureSet" default="{features}">features of the head image taken this tick, or None</input_port>
+      <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
+      <inout_port name="object_memory" type="ObjectMemory" default="{object_memory}">what the head camera saw of the query: sightings, object estimate, approach points tried</inout_port>
+      <input_port name="search_deg" type="double" default="400.0">turn on the spot at most this far looking for it (FAILURE) [deg]</input_port>
+      <input_port name="search_turn" type="double" default="0.8">turn command while looking</input_port>
+      <input_port name="seen_within_s" type="double" default="2.0">a sighting this recent needs no new look [s]</input_port>
+      <input_port name="min_weight" type="double" default="0.3">approach points lie on connections at least this strong</input_port>
+      <input_port name="spacing_px" type="double" default="5.0">approach points every this along a connection [px]</input_port>
+      <input_port name="standoff_m" type="double" default="0.3">approach points at least this far from the object (nearer: on its support) [m]</input_port>
+      <input_port name="exclude_m" type="double" default="0.4">an approach point this near one already tried is not tried again [m]</input_port>
+      <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
+      <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
+      <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
+      <input_port name="map" type="SensorimotorMap" default="{map}">the sensorimotor map (its weights may be adapted in place)</input_port>
+      <inout_port name="target" type="Target" default="{target}">the target being approached (written when it is set)</inout_port>
     </Action>
     <Action ID="LookAround">
       <!-- Turns on the spot through ``angle_deg`` so the head camera sweeps the room; then SUCCESS. -->
@@ -122,10 +166,13 @@
       <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
     </Action>
     <Action ID="PickUp">
-      <!-- Commands a grasp of the named object; succeeds once the observation says the hand holds it. -->
+      <!-- Asks the body to grasp the named object once the robot has seen it in front; succeeds once it holds it. -->
       <input_port name="object" type="std::string">name of the object to pick up, or {query} (a Query: its label)</input_port>
       <input_port name="seconds" type="double" default="5.0">give up (FAILURE) after this long [s]</input_port>
+      <input_port name="seen_within_s" type="double" default="3.0">ask for the grasp only if the head camera confirmed the object this recently (else FAILURE at once) [s]</input_port>
+      <input_port name="reach_cone_deg" type="double" default="35.0">... and its bearing, carried along with the odometry, lies this far either side of straight ahead [deg]</input_port>
       <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
+      <input_port name="object_memory" type="ObjectMemory" default="{object_memory}">what the head camera saw of the query (sightings), or None</input_port>
       <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
       <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
       <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
@@ -152,6 +199,8 @@
       <input_port name="image" type="std::string">query image file (relative to the tree file); or use features</input_port>
       <input_port name="features" type="std::string">blackboard reference to a Query or FeatureSet, e.g. {query}</input_port>
       <input_port name="label" type="std::string" default="">object name (default: the Query's label or the image's file name)</input_port>
+      <input_port name="skip_missed" type="bool" default="false">leave out the neurons within AppearanceConfig.place_radius of target nodes at which LocateObject did not see the object (/nao/object_memory)</input_port>
+      <input_port name="object_memory" type="ObjectMemory" default="{object_memory}">what the head camera saw of the query (sightings), or None</input_port>
       <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
       <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
       <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
@@ -266,6 +315,30 @@
       <input_port name="target" type="Target" default="{target}">the target being approached, or None</input_port>
       <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
       <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
+      <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
+      <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
+      <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
+    </Condition>
+    <Condition ID="WatchObject">
+      <!-- Looks for the queried object in the head image while another leaf walks; SUCCESS once it is near. -->
+      <input_port name="features" type="std::string">blackboard reference to a Query or FeatureSet, e.g. {query}</input_port>
+      <input_port name="crop_width" type="double" default="0.5">use the query's keypoints in this central share of its width (the picture shows the object in its middle; the rest is background)</input_port>
+      <input_port name="crop_height" type="double" default="0.7">... and in this central share of its height</input_port>
+      <input_port name="query_height" type="double" default="240.0">query image height [px]</input_port>
+      <input_port name="min_matches" type="int" default="4">ratio-test matches that count as seeing the object</input_port>
+      <input_port name="agree_deg" type="double" default="10.0">two sightings agree within this bearing (a first sighting needs a second one within 1 s; a sighting this far off the last one needs two) [deg]</input_port>
+      <input_port name="ratio" type="double" default="0.75">Lowe's ratio for matching the head image</input_port>
+      <input_port name="hfov_deg" type="double" default="60.9">head camera's horizontal field of view [deg]</input_port>
+      <input_port name="image_width" type="double" default="320.0">width of the head image and of the query picture [px]</input_port>
+      <input_port name="memory_seconds" type="double" default="3.0">a sighting agreeing with one this recent needs no second one [s]</input_port>
+      <input_port name="look_period_s" type="double" default="0.2">match a head image at most this often (each look renders and extracts one) [s]</input_port>
+      <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
+      <input_port name="head_features" type="FeatureSet" default="{features}">features of the head image taken this tick, or None</input_port>
+      <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
+      <inout_port name="object_memory" type="ObjectMemory" default="{object_memory}">what the head camera saw of the query: sightings, object estimate, approach points tried</inout_port>
+      <input_port name="max_distance_m" type="double" default="1.5">SUCCESS when the object's estimated position is at most this far from the robot [m]</input_port>
+      <input_port name="seen_within_s" type="double" default="1.0">... and it was seen this recently (0: the estimate alone) [s]</input_port>
+      <input_port name="target" type="Target" default="{target}">the target being approached, or None</input_port>
       <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
       <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
       <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import py_trees
 
+from nao_bt.conventions import wrap_angle
 from nao_bt.types import STOP, Command
 
 NAMESPACE = "/nao"
@@ -28,9 +29,11 @@ REQUEST = "request"  # dict asking the run loop to place the robot, or None (Req
 #                      the run loop answers by setting it to None)
 QUERY = "query"  # Query: the object being looked for (NextQuery or the run loop writes)
 QUERIES = "queries"  # list of Query still to look for (the run loop writes, NextQuery pops)
+OBJECT_MEMORY = "object_memory"  # ObjectMemory: what the head camera saw of the query (the fetch leaves write)
 
 ALL_KEYS: tuple[str, ...] = (
     OBSERVATION, ESTIMATE, FEATURES, MAP, TARGET, COMMAND, ACTIVE_LEAF, EVENTS, PLAN, PHASE, REQUEST, QUERY, QUERIES,
+    OBJECT_MEMORY,
 )
 
 
@@ -83,6 +86,57 @@ class Query:
     def __repr__(self) -> str:
         n = getattr(getattr(self.features, "descriptors", None), "shape", ("?",))[0]
         return f"Query({self.label!r}, {n} features)"
+
+
+@dataclass(frozen=True)
+class Sighting:
+    """One confirmed sighting of the queried object in the head image (two agreeing matches).
+
+    Attributes:
+        t: simulated time of the head image, [s].
+        bearing: the object's direction, counter-clockwise from straight ahead, [rad].
+        heading: odometry heading then, [rad] (carries the bearing along while the robot turns).
+        origin: the robot's floor position then (ceiling calibration's floor offset), shape (2,), [m],
+            or None while the robot was not localized.
+        angle: the ray's image angle, O^p + bearing (Eqs. 15 and 24's convention), [rad]; nan without O^p.
+        matches: ratio-test matches with the query, [1].
+    """
+
+    t: float
+    bearing: float
+    heading: float
+    origin: np.ndarray | None
+    angle: float
+    matches: int
+
+    def bearing_now(self, heading: float) -> float:
+        """The bearing carried to the odometry heading ``heading`` [rad]: where the object is now, [rad]."""
+        return float(wrap_angle(self.bearing - (heading - self.heading)))
+
+
+@dataclass
+class ObjectMemory:
+    """What the fetch leaves know of the object being fetched (one per query; the leaves start a new one).
+
+    Attributes:
+        query: the Query it is about.
+        sightings: confirmed sightings, oldest first.
+        tried: approach points walked to so far, floor offsets, [m] (each shape (2,)).
+        missed: target nodes at which the object was not seen after a whole turn, [px] (each shape (2,)).
+        prior: floor position (offset, [m]) of the latest object target node, the estimate's prior, or None.
+        estimate: the object's floor position (offset, [m]) from the sightings, or None.
+    """
+
+    query: Any
+    sightings: list[Sighting] = field(default_factory=list)
+    tried: list[np.ndarray] = field(default_factory=list)
+    missed: list[np.ndarray] = field(default_factory=list)
+    prior: np.ndarray | None = None
+    estimate: np.ndarray | None = None
+
+    def last(self) -> Sighting | None:
+        """The latest sighting, or None."""
+        return self.sightings[-1] if self.sightings else None
 
 
 @dataclass(frozen=True)
@@ -152,6 +206,7 @@ class RunLoopIO:
         self.client.set(REQUEST, None)
         self.client.set(QUERY, None)
         self.client.set(QUERIES, [])
+        self.client.set(OBJECT_MEMORY, None)
 
     def begin_tick(self, observation: Any, estimate: Any, features: Any = None) -> None:
         """Post this tick's inputs and reset the outputs (command STOP, no active leaf).

@@ -6,10 +6,12 @@ from nao_bt.bt.builtins import BUILTIN_NODES
 from nao_bt.bt.leaves import (
     TRIAL_NODE,
     ApproachSeenObject,
+    BackOff,
     Explore,
     GoalReached,
     HaveMap,
     LearnAppearance,
+    LocateObject,
     LookAround,
     NavigateDNF,
     NextQuery,
@@ -27,6 +29,7 @@ from nao_bt.bt.leaves import (
     SteerToPerson,
     TargetInSonarRange,
     Wait,
+    WatchObject,
 )
 from nao_bt.bt.registry import NodeSpec
 
@@ -55,6 +58,10 @@ NODES: tuple[NodeSpec | type, ...] = (
     SonarReflex,
     SteerToPerson,
     ApproachSeenObject,
+    # fetching (beyond the paper)
+    WatchObject,
+    LocateObject,
+    BackOff,
     # body and bookkeeping
     PickUp,
     PutDown,

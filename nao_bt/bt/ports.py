@@ -48,6 +48,10 @@ PHASE_OUT = binding(bbk.PHASE, "output", "str", "the name of the protocol phase 
 REQUEST_INOUT = binding(bbk.REQUEST, "inout", "dict",
                         'the request to place the robot {"kind", "start", "label", "id"}; None once answered')
 QUERY_OUT = binding(bbk.QUERY, "output", "Query", "the object to look for next")
+OBJECT_MEMORY_INOUT = binding(bbk.OBJECT_MEMORY, "inout", "ObjectMemory",
+                              "what the head camera saw of the query: sightings, object estimate, approach points tried")
+OBJECT_MEMORY_IN = binding(bbk.OBJECT_MEMORY, "input", "ObjectMemory",
+                           "what the head camera saw of the query (sightings), or None")
 QUERIES_INOUT = binding(bbk.QUERIES, "inout", "list[Query]", "the objects still to look for (the first is taken)")
 
 #: The ports of every leaf: NaoLeaf.act writes command and active_leaf, NaoLeaf.event appends to events.

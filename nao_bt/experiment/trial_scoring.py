@@ -77,7 +77,9 @@ def fetch_stages(session: Session, name: str, goal: np.ndarray, row: int, n_ev: 
 
     Returns:
         object, node_error_px, found, node_reached, seen, close, reach_m, grasped, at_person,
-        delivered, robot_to_person_m and time_s.
+        delivered, robot_to_person_m, time_s, and the counts approach_points (LocateObject's
+        approach_point events), grasps (grasp_start), grasps_refused (grasp_refused: PickUp saw no
+        recent sighting in front), blocked (object_blocked) and places_missed (object_not_seen).
     """
     world = session.world
     events = session.log.events[n_ev:]
@@ -113,6 +115,9 @@ def fetch_stages(session: Session, name: str, goal: np.ndarray, row: int, n_ev: 
         "at_person": person_end is not None and person_end["status"] == "SUCCESS",
         "delivered": released and gt.holding is None and at_person <= PERSON_SUCCESS_M,
         "robot_to_person_m": round(at_person, 2), "time_s": round(duration, 1),
+        **{key: sum(1 for e in events if e.get("event") == kind) for key, kind in (
+            ("approach_points", "approach_point"), ("grasps", "grasp_start"), ("grasps_refused", "grasp_refused"),
+            ("blocked", "object_blocked"), ("places_missed", "object_not_seen"))},
     }
 
 

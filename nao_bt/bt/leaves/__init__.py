@@ -3,6 +3,7 @@
 from nao_bt.bt.leaves.approach_object import ApproachSeenObject
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.explore import Explore, LookAround
+from nao_bt.bt.leaves.fetch import BackOff, LocateObject, WatchObject
 from nao_bt.bt.leaves.follow import PersonNear, SteerToPerson
 from nao_bt.bt.leaves.grasp import PickUp, PutDown
 from nao_bt.bt.leaves.learning import HaveMap, LearnAppearance, ObservePerson
@@ -22,10 +23,12 @@ from nao_bt.bt.leaves.wait import StandStill, Wait
 
 __all__ = [
     "ApproachSeenObject",
+    "BackOff",
     "Explore",
     "GoalReached",
     "HaveMap",
     "LearnAppearance",
+    "LocateObject",
     "LookAround",
     "NaoLeaf",
     "NavigateDNF",
@@ -47,4 +50,5 @@ __all__ = [
     "TargetLeaf",
     "Trial",
     "Wait",
+    "WatchObject",
 ]

@@ -1,4 +1,4 @@
-"""ApproachSeenObject: walk up to an object the head camera sees, steering at its matched keypoints."""
+"""Seeing the queried object in the head image (ObjectEye) and walking up to it (ApproachSeenObject)."""
 
 from __future__ import annotations
 
@@ -8,12 +8,13 @@ import numpy as np
 from py_trees.common import Status
 
 from nao_bt.bt import blackboard as bbk
-from nao_bt.bt.blackboard import Query
+from nao_bt.bt.blackboard import ObjectMemory, Query, Sighting
 from nao_bt.bt.leaves.base import NaoLeaf
-from nao_bt.bt.ports import HEAD_FEATURES_IN, OBSERVATION_IN
+from nao_bt.bt.ports import ESTIMATE_IN, HEAD_FEATURES_IN, OBJECT_MEMORY_INOUT, OBSERVATION_IN, TARGET_IN
 from nao_bt.bt.registry import Port, register
-from nao_bt.conventions import MOVE_TOWARD_FULL_TURN_RATE, wrap_angle
+from nao_bt.conventions import MOVE_TOWARD_FULL_TURN_RATE, image_angle, wrap_angle
 from nao_bt.model.descriptors import FeatureSet, keypoint_matches
+from nao_bt.model.fetch import locate_from_bearings
 from nao_bt.types import Command, Observation
 
 def keypoint_bearing(u: np.ndarray, width: float, hfov: float) -> float:
@@ -66,117 +67,143 @@ def steer(bearing: float, gain: float, walk_band: float) -> tuple[float, float]:
     return x, float(np.clip(gain * bearing, -1.0, 1.0))
 
 
-@register(
-    "ApproachSeenObject",
-    ports=(
-        Port("features", "str", required=True,
-             description="blackboard reference to a Query or FeatureSet, e.g. {query}"),
-        Port("crop_width", "float", 0.5, description="use the query's keypoints in this central share of its "
-             "width (the picture shows the object in its middle; the rest is background)", minimum=0.0,
-             maximum=1.0, unit="1"),
-        Port("crop_height", "float", 0.7, description="... and in this central share of its height", minimum=0.0,
-             maximum=1.0, unit="1"),
-        Port("query_height", "float", 240.0, description="query image height", minimum=1.0, unit="px"),
-        Port("min_matches", "int", 4, description="ratio-test matches that count as seeing the object", minimum=1),
-        Port("agree_deg", "float", 10.0, description="two sightings agree within this bearing (a first sighting "
-             "needs a second one; a sighting this far off the tracked one needs two)", minimum=0.0, unit="deg"),
-        Port("ratio", "float", 0.75, description="Lowe's ratio for matching the head image", minimum=0.0, maximum=1.0),
-        Port("hfov_deg", "float", 60.9, description="head camera's horizontal field of view", minimum=1.0,
-             maximum=179.0, unit="deg"),
-        Port("image_width", "float", 320.0, description="width of the head image and of the query picture",
-             minimum=1.0, unit="px"),
-        Port("stop_sonar_m", "float", 0.3, description="close in when the nearer sonar reads under this",
-             minimum=0.0, unit="m"),
-        Port("near_width", "float", 0.0, description="or when the middle 80 % of the matched keypoints span this "
-             "share of the image width (0: off; for objects the sonar does not see)", minimum=0.0, maximum=1.0,
-             unit="1"),
-        Port("creep_seconds", "float", 4.0, description="then walk on slowly this long (the hand reaches over)",
-             minimum=0.0, unit="s"),
-        Port("creep_speed", "float", 0.5, description="forward command while closing in", minimum=0.0, maximum=1.0),
-        Port("memory_seconds", "float", 3.0,
-             description="steer by the last sighting this long when it is out of view", minimum=0.0, unit="s"),
-        Port("search_deg", "float", 400.0, description="turn on the spot at most this far looking for it (FAILURE)",
-             minimum=0.0, unit="deg"),
-        Port("search_turn", "float", 0.5, description="turn command while looking", minimum=0.05, maximum=1.0),
-        OBSERVATION_IN,
-        HEAD_FEATURES_IN,
-    ),
+#: Ports of every leaf that looks for the queried object in the head image (ObjectEye's settings; it also reads
+#: /nao/target, which each such leaf declares itself).
+EYE_PORTS: tuple[Port, ...] = (
+    Port("features", "str", required=True,
+         description="blackboard reference to a Query or FeatureSet, e.g. {query}"),
+    Port("crop_width", "float", 0.5, description="use the query's keypoints in this central share of its "
+         "width (the picture shows the object in its middle; the rest is background)", minimum=0.0,
+         maximum=1.0, unit="1"),
+    Port("crop_height", "float", 0.7, description="... and in this central share of its height", minimum=0.0,
+         maximum=1.0, unit="1"),
+    Port("query_height", "float", 240.0, description="query image height", minimum=1.0, unit="px"),
+    Port("min_matches", "int", 4, description="ratio-test matches that count as seeing the object", minimum=1),
+    Port("agree_deg", "float", 10.0, description="two sightings agree within this bearing (a first sighting "
+         "needs a second one within 1 s; a sighting this far off the last one needs two)", minimum=0.0,
+         unit="deg"),
+    Port("ratio", "float", 0.75, description="Lowe's ratio for matching the head image", minimum=0.0, maximum=1.0),
+    Port("hfov_deg", "float", 60.9, description="head camera's horizontal field of view", minimum=1.0,
+         maximum=179.0, unit="deg"),
+    Port("image_width", "float", 320.0, description="width of the head image and of the query picture",
+         minimum=1.0, unit="px"),
+    Port("memory_seconds", "float", 3.0,
+         description="a sighting agreeing with one this recent needs no second one", minimum=0.0, unit="s"),
+    Port("look_period_s", "float", 0.2, description="match a head image at most this often (each look renders "
+         "and extracts one)", minimum=0.0, unit="s"),
+    OBSERVATION_IN,
+    HEAD_FEATURES_IN,
+    ESTIMATE_IN,
+    OBJECT_MEMORY_INOUT,
 )
-class ApproachSeenObject(NaoLeaf):
-    """Finds the queried object in the head image and walks to it until it is within the hand's reach.
+
+#: Sighting rays: spread of a head-image bearing and least sideways spread of a ray, [rad] and [m]
+#: (offline: bearings within 8 deg when seen, docs/model.md); spread of the target node as a prior, [m]
+#: (the appearance match's target node is within 30 px, about 0.7 m, of the object when found).
+RAY_BEARING_SIGMA: float = math.radians(8.0)
+RAY_MIN_SIGMA_M: float = 0.1
+PRIOR_SIGMA_M: float = 0.5
+
+
+def object_memory(leaf: NaoLeaf, query: object) -> ObjectMemory:
+    """The blackboard's ObjectMemory for ``query``: a new one (written) when it holds another query's or none."""
+    mem = leaf.get(bbk.OBJECT_MEMORY)
+    if not isinstance(mem, ObjectMemory) or mem.query is not query:
+        mem = ObjectMemory(query)
+        leaf.bb.set(bbk.OBJECT_MEMORY, mem)
+    return mem
+
+
+def robot_floor(leaf: NaoLeaf, min_confidence: float = 0.3) -> np.ndarray | None:
+    """The robot's floor position (ceiling calibration's floor offset), shape (2,), [m]; None if not localized."""
+    est = leaf.get(bbk.ESTIMATE)
+    cal = leaf.context.calibration
+    if est is None or cal is None or len(est.robot) == 0 or est.robot.confidence < min_confidence:
+        return None
+    return np.asarray(cal.floor_offset(est.robot.best()), float)
+
+
+class ObjectEye:
+    """Finds the queried object in head images and keeps the ObjectMemory (sightings, position estimate).
 
     Each new head image is matched with the query's central keypoints (``central_keypoints``:
     the picture shows the object in its middle) by ``descriptors.keypoint_matches``; with at
     least ``min_matches`` matches the median column of the matched keypoints gives the object's
-    bearing (pinhole model). Not seen yet: turn on the spot (FAILURE after ``search_deg``).
-    Seen: turn towards it and walk forward when roughly aligned; between sightings (and for
-    ``memory_seconds`` after the last one) the bearing is carried along with the odometry's
-    heading. When the nearer sonar reads under ``stop_sonar_m`` (the table or the object just
-    ahead) or (when near_width > 0) the matched keypoints span ``near_width`` of the image, close in: walk on at
-    ``creep_speed`` for ``creep_seconds`` (the sonar's 0.25 m floor is farther than the hand
-    reaches over a table), then SUCCESS. The sonar reflex is deliberately not above this leaf:
-    reaching an object means going nearer to its support than the reflex allows.
+    bearing (pinhole model). A sighting counts (is confirmed) when a second one within 1 s agrees
+    within ``agree_deg`` in the odometry frame, or when it agrees with the last confirmed one
+    (at most ``memory_seconds`` old): single chance matches rarely repeat at the same bearing.
+    Each confirmed sighting is a ray (robot floor position, O^p + bearing); the object's
+    position is re-estimated from all rays with the latest object target node as prior
+    (``model.fetch.locate_from_bearings``).
 
     Attributes:
-        bearing: last bearing to the object, counter-clockwise from straight ahead, [rad] (nan: never seen).
-        seen_at: simulated time of the last sighting, [s].
-        heading_at_sighting: odometry heading when the bearing was measured, [rad].
-        turned: angle turned while searching, [rad].
-        creep_start: time the close-in began, [s] (nan: not yet).
-        span: width of the last sighting's matched keypoints over the image width, [1].
-        last_t: time of the previous tick, [s].
+        leaf: the leaf whose ports and blackboard it uses.
         candidate: latest unconfirmed sighting (bearing in the odometry frame [rad], time [s]), or None.
+        columns: image columns of the last confirmed sighting's matched keypoints, [px].
     """
 
-    def initialise(self) -> None:
-        """Forget earlier sightings."""
-        self.bearing = math.nan
-        self.seen_at = -math.inf
-        self.heading_at_sighting = 0.0
-        self.turned = 0.0
-        self.creep_start = math.nan
-        self.span = 0.0
+    def __init__(self, leaf: NaoLeaf) -> None:
+        self.leaf = leaf
         self.candidate: tuple[float, float] | None = None
-        self.last_t = self.now()
+        self.columns = np.zeros(0)
+        self._query_in: object = None
+        self._query_crop: FeatureSet | None = None
+        self._next_look = -math.inf
 
-    def _query(self) -> FeatureSet | None:
-        value = self.port("features")
+    def query(self) -> tuple[object, FeatureSet | None]:
+        """(the port's value, the query's central keypoints or None)."""
+        value = self.leaf.port("features")
         fs = value.features if isinstance(value, Query) else value
         if not isinstance(fs, FeatureSet):
-            return None
-        if fs is not getattr(self, "_query_in", None):
+            return value, None
+        if fs is not self._query_in:
+            p = self.leaf.port
             self._query_in = fs
-            self._query_crop = central_keypoints(fs, self.port("image_width"), self.port("query_height"),
-                                                 self.port("crop_width"), self.port("crop_height"))
-        return self._query_crop
+            self._query_crop = central_keypoints(fs, p("image_width"), p("query_height"), p("crop_width"),
+                                                 p("crop_height"))
+        return value, self._query_crop
 
-    def _look(self, obs: Observation, heading: float) -> int:
-        """Match a new head image; update the bearing. Returns the number of matches (-1: no new image)."""
-        view = self.get(bbk.FEATURES)
-        if view is None and self.context.extractor is not None:
-            view = obs.head.features(self.context.extractor)  # renders and extracts only now, once per frame
-        query = self._query()
+    def memory(self) -> ObjectMemory:
+        """The ObjectMemory of the current query."""
+        return object_memory(self.leaf, self.query()[0])
+
+    def look(self, obs: Observation) -> tuple[int, Sighting | None]:
+        """Match a new head image: (matches, -1 without a new image or before look_period_s; the confirmed
+        Sighting or None)."""
+        leaf, p = self.leaf, self.leaf.port
+        if leaf.now() < self._next_look:
+            return -1, None
+        view = leaf.get(bbk.FEATURES)
+        if view is None and leaf.context.extractor is not None:
+            view = obs.head.features(leaf.context.extractor)  # renders and extracts only now, once per frame
+        value, query = self.query()
         if view is None or query is None:
-            return -1
-        qi, vi = keypoint_matches(query, view, self.port("ratio"))
-        if len(vi) < self.port("min_matches"):
-            return len(vi)
+            return -1, None
+        self._next_look = leaf.now() + p("look_period_s") - 1e-6
+        qi, vi = keypoint_matches(query, view, p("ratio"))
+        if len(vi) < p("min_matches"):
+            return len(vi), None
         u = view.keypoints[vi, 0]
-        bearing = keypoint_bearing(u, self.port("image_width"), math.radians(self.port("hfov_deg")))
+        heading = float(obs.odometry.theta)
+        bearing = keypoint_bearing(u, p("image_width"), math.radians(p("hfov_deg")))
         world = bearing + heading  # in the odometry frame, comparable across ticks while turning
-        agree = math.radians(self.port("agree_deg"))
-        t = self.now()
-        tracking = math.isfinite(self.bearing) and t - self.seen_at <= self.port("memory_seconds")
-        near_tracked = tracking and abs(float(wrap_angle(world - self.bearing - self.heading_at_sighting))) <= agree
-        if not near_tracked and not self._confirmed(world, t, agree):
-            return 0  # one sighting is not enough: chance matches rarely repeat at the same bearing
-        lo, hi = np.percentile(u, [10.0, 90.0])
-        self.span = float(hi - lo) / self.port("image_width")
-        self.bearing, self.heading_at_sighting = bearing, heading
-        if not math.isfinite(self.seen_at):
-            self.event("object_seen", matches=len(vi), bearing_deg=round(math.degrees(self.bearing), 1))
-        self.seen_at = t
-        return len(vi)
+        agree, t = math.radians(p("agree_deg")), self.leaf.now()
+        mem = object_memory(leaf, value)
+        last = mem.last()
+        near_last = (last is not None and t - last.t <= p("memory_seconds")
+                     and abs(float(wrap_angle(world - last.bearing - last.heading))) <= agree)
+        if not near_last and not self._confirmed(world, t, agree):
+            return 0, None
+        est = leaf.get(bbk.ESTIMATE)
+        o_p = float(est.robot_orientation) if est is not None else math.nan
+        origin = robot_floor(leaf)
+        sighting = Sighting(t, bearing, heading, origin, o_p + bearing, len(vi))
+        if not mem.sightings:
+            leaf.event("object_seen", matches=len(vi), bearing_deg=round(math.degrees(bearing), 1))
+        mem.sightings.append(sighting)
+        self.columns = u
+        self.update_estimate(mem)
+        return len(vi), sighting
 
     def _confirmed(self, world: float, t: float, agree: float) -> bool:
         """Remember a sighting at odometry-frame bearing ``world`` [rad] at time ``t`` [s]; True when the previous
@@ -187,26 +214,124 @@ class ApproachSeenObject(NaoLeaf):
             self.candidate = None
         return ok
 
+    def prior(self) -> np.ndarray | None:
+        """The object target node's floor position (the prior of the estimate), [m], or None."""
+        target, cal = self.leaf.get(bbk.TARGET), self.leaf.context.calibration
+        if target is None or target.kind != "object" or cal is None:
+            return None
+        return np.asarray(cal.floor_offset(np.asarray(target.position, float)), float)
+
+    def update_estimate(self, mem: ObjectMemory) -> None:
+        """Re-estimate the object's floor position from the memory's rays and the target node."""
+        prior = self.prior()
+        if prior is not None:
+            mem.prior = prior
+        rays = [s for s in mem.sightings if s.origin is not None and math.isfinite(s.angle)]
+        if mem.prior is None or not rays:
+            return
+        mem.estimate = locate_from_bearings(np.array([s.origin for s in rays]), np.array([s.angle for s in rays]),
+                                            mem.prior, PRIOR_SIGMA_M, RAY_BEARING_SIGMA, RAY_MIN_SIGMA_M)
+
+
+def estimated_range(leaf: NaoLeaf, mem: ObjectMemory) -> float:
+    """Floor distance from the robot to the estimated object, [m] (nan without an estimate or a robot position)."""
+    here = robot_floor(leaf)
+    if mem.estimate is None or here is None:
+        return math.nan
+    return float(np.hypot(*(mem.estimate - here)))
+
+
+@register(
+    "ApproachSeenObject",
+    ports=EYE_PORTS + (
+        Port("stop_sonar_m", "float", 0.3, description="close in when the nearer sonar reads under this",
+             minimum=0.0, unit="m"),
+        Port("max_close_m", "float", 1.0, description="... and the object's estimated position is at most this "
+             "far (farther: the sonar sees something else, FAILURE); 0: no check", minimum=0.0, unit="m"),
+        Port("near_width", "float", 0.0, description="or when the middle 80 % of the matched keypoints span this "
+             "share of the image width (0: off; for objects the sonar does not see)", minimum=0.0, maximum=1.0,
+             unit="1"),
+        Port("creep_seconds", "float", 4.0, description="then walk on slowly this long (the hand reaches over)",
+             minimum=0.0, unit="s"),
+        Port("creep_speed", "float", 0.5, description="forward command while closing in", minimum=0.0, maximum=1.0),
+        Port("search_deg", "float", 400.0, description="turn on the spot at most this far looking for it (FAILURE)",
+             minimum=0.0, unit="deg"),
+        Port("search_turn", "float", 0.5, description="turn command while looking", minimum=0.05, maximum=1.0),
+        TARGET_IN,
+    ),
+)
+class ApproachSeenObject(NaoLeaf):
+    """Walks up to the queried object as the head camera sees it until it is within the hand's reach.
+
+    ObjectEye finds the object in each new head image. Not seen yet: turn on the spot, towards
+    the object's estimated position if the memory has one (FAILURE after ``search_deg``).
+    Seen: turn towards it and walk forward when roughly aligned; between sightings (and for
+    ``memory_seconds`` after the last one) the bearing is carried along with the odometry's
+    heading. When the nearer sonar reads under ``stop_sonar_m`` (the support or the object just
+    ahead) or (when near_width > 0) the matched keypoints span ``near_width`` of the image, close
+    in: walk on at ``creep_speed`` for ``creep_seconds`` (the sonar's 0.25 m floor is farther
+    than the hand reaches over a table), then SUCCESS. When the sonar reads under
+    ``stop_sonar_m`` while the object's estimated position is farther than ``max_close_m``, the
+    sonar sees other furniture in the way: FAILURE (``object_blocked``), so the tree tries another
+    approach point. The sonar reflex is deliberately not above this leaf: reaching an object
+    means going nearer to its support than the reflex allows.
+
+    Attributes:
+        eye: the ObjectEye (sightings, estimate).
+        turned: angle turned while searching, [rad].
+        creep_start: time the close-in began, [s] (nan: not yet).
+        last_t: time of the previous tick, [s].
+    """
+
+    def initialise(self) -> None:
+        """Start looking afresh (the memory's sightings stay)."""
+        self.eye = ObjectEye(self)
+        self.turned = 0.0
+        self.creep_start = math.nan
+        self.last_t = self.now()
+
+    def _search_direction(self, obs: Observation, mem: ObjectMemory, last: Sighting | None) -> float:
+        """+1 (counter-clockwise) or -1: towards the last sighting, else towards the estimated position."""
+        if last is not None:
+            return 1.0 if last.bearing_now(float(obs.odometry.theta)) >= 0 else -1.0
+        here, est = robot_floor(self), self.get(bbk.ESTIMATE)
+        if mem.estimate is None or here is None or est is None or not math.isfinite(est.robot_orientation):
+            return 1.0
+        dx, dy = mem.estimate - here
+        return 1.0 if float(wrap_angle(image_angle(dx, dy) - est.robot_orientation)) >= 0 else -1.0
+
     def update(self) -> Status:
-        """RUNNING while searching, walking or closing in; SUCCESS after closing in; FAILURE after a vain search."""
+        """RUNNING while searching, walking or closing in; SUCCESS after closing in; FAILURE after a vain search
+        or when other furniture blocks the way."""
         obs = self.get(bbk.OBSERVATION)
-        if obs is None or self._query() is None:
+        if obs is None or self.eye.query()[1] is None:
             self.feedback_message = "no observation or no query"
             return Status.FAILURE
         t = self.now()
         dt, self.last_t = max(0.0, t - self.last_t), t
         heading = float(obs.odometry.theta)
-        n = self._look(obs, heading)
+        n, _ = self.eye.look(obs)
+        mem = self.eye.memory()
+        last = mem.last()
+        recent = last is not None and t - last.t <= self.port("memory_seconds")
+        ahead = last.bearing_now(heading) if last is not None else math.nan
         sonar = float(np.min(obs.sonar_m))
-        ahead = (float(wrap_angle(self.bearing - (heading - self.heading_at_sighting)))
-                 if math.isfinite(self.bearing) else math.nan)
-        if math.isnan(self.creep_start):
-            recent = t - self.seen_at <= self.port("memory_seconds")
-            wide = 0.0 < self.port("near_width") <= self.span and n >= self.port("min_matches")
-            if recent and (sonar < self.port("stop_sonar_m") or wide):
+        if math.isnan(self.creep_start) and recent:
+            span = 0.0
+            if len(self.eye.columns):
+                lo, hi = np.percentile(self.eye.columns, [10.0, 90.0])
+                span = float(hi - lo) / self.port("image_width")
+            wide = 0.0 < self.port("near_width") <= span and n >= self.port("min_matches")
+            if sonar < self.port("stop_sonar_m") or wide:
+                far = estimated_range(self, mem)
+                if not wide and 0.0 < self.port("max_close_m") < far:
+                    self.act(Command())
+                    self.event("object_blocked", sonar_m=round(sonar, 3), estimated_m=round(far, 2))
+                    self.feedback_message = f"sonar {sonar:.2f} m but the object is {far:.2f} m away"
+                    return Status.FAILURE
                 self.creep_start = t
-                self.event("object_close", sonar_m=round(sonar, 3), span=round(self.span, 2),
-                           bearing_deg=round(math.degrees(ahead), 1))
+                self.event("object_close", sonar_m=round(sonar, 3), span=round(span, 2),
+                           bearing_deg=round(math.degrees(ahead), 1), estimated_m=round(far, 2))
         if not math.isnan(self.creep_start):
             if t - self.creep_start >= self.port("creep_seconds"):
                 self.act(Command())
@@ -216,7 +341,7 @@ class ApproachSeenObject(NaoLeaf):
             self.act(Command(x=self.port("creep_speed"), theta=turn))
             self.feedback_message = f"closing in, sonar {sonar:.2f} m"
             return Status.RUNNING
-        if t - self.seen_at <= self.port("memory_seconds"):
+        if recent:
             x, theta = steer(ahead, 2.0, math.radians(20.0))
             self.act(Command(x=x, theta=theta))
             self.feedback_message = f"walking to it: bearing {math.degrees(ahead):.0f} deg, sonar {sonar:.2f} m"
@@ -225,7 +350,7 @@ class ApproachSeenObject(NaoLeaf):
             self.event("object_not_seen", turned_deg=round(math.degrees(self.turned)))
             self.feedback_message = "not seen after a whole turn"
             return Status.FAILURE
-        direction = 1.0 if math.isnan(ahead) or ahead >= 0 else -1.0  # turn towards where it was last
+        direction = self._search_direction(obs, mem, last)
         self.turned += abs(self.port("search_turn")) * MOVE_TOWARD_FULL_TURN_RATE * dt
         self.act(Command(theta=direction * self.port("search_turn")))
         self.feedback_message = f"looking for it: turned {math.degrees(self.turned):.0f} deg"

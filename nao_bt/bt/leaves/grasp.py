@@ -1,13 +1,17 @@
-"""Simulated grasping: PickUp and PutDown ask the body to attach or release an object and wait for the hand."""
+"""Grasping as an actuator abstraction: PickUp and PutDown ask the body to attach or release an object."""
 
 from __future__ import annotations
+
+import math
 
 from py_trees.common import Status
 
 from nao_bt.bt import blackboard as bbk
+from nao_bt.bt.blackboard import ObjectMemory
 from nao_bt.bt.leaves.base import NaoLeaf
-from nao_bt.bt.ports import OBSERVATION_IN
+from nao_bt.bt.ports import OBJECT_MEMORY_IN, OBSERVATION_IN
 from nao_bt.bt.registry import Port, register
+from nao_bt.model.fetch import in_reach_cone
 from nao_bt.types import Command
 
 _TIMEOUT = Port("seconds", "float", 5.0, description="give up (FAILURE) after this long", minimum=0.0, unit="s")
@@ -33,24 +37,60 @@ def _holding(leaf: NaoLeaf) -> str | None:
             description="name of the object to pick up, or {query} (a Query: its label)",
         ),
         _TIMEOUT,
+        Port("seen_within_s", "float", 3.0, description="ask for the grasp only if the head camera confirmed the "
+             "object this recently (else FAILURE at once)", minimum=0.0, unit="s"),
+        Port("reach_cone_deg", "float", 35.0, description="... and its bearing, carried along with the odometry, "
+             "lies this far either side of straight ahead", minimum=0.0, maximum=180.0, unit="deg"),
         OBSERVATION_IN,
+        OBJECT_MEMORY_IN,
     ),
 )
 class PickUp(NaoLeaf):
-    """Commands a grasp of the named object; succeeds once the observation says the hand holds it.
+    """Asks the body to grasp the named object once the robot has seen it in front; succeeds once it holds it.
+
+    The grasp itself is an actuator abstraction: the body (in simulation World._try_grasp)
+    attaches the object to the hand when its centre is within reach of the torso, whatever the
+    arm would have to do. What the robot must perceive before it may ask is checked here, on
+    the first tick: /nao/object_memory holds a confirmed head-image sighting of this object
+    (ObjectEye: two agreeing matches with the query) at most ``seen_within_s`` old, and its
+    bearing now (carried along with the odometry's heading) lies within ``reach_cone_deg`` of
+    straight ahead. Otherwise FAILURE at once (``grasp_refused``) and no grasp is asked for.
 
     Attributes:
         start: simulated time the grasp began, [s].
+        refused: why the grasp was not asked for ("" when it was).
     """
 
     def initialise(self) -> None:
-        """Start the attempt."""
+        """Check what the robot saw; start the attempt when allowed."""
         self.start = self.now()
-        self.event("grasp_start", object=_name(self.port("object")))
+        name = _name(self.port("object"))
+        self.refused = self._refusal(name)
+        if self.refused:
+            self.event("grasp_refused", object=name, reason=self.refused)
+        else:
+            self.event("grasp_start", object=name)
+
+    def _refusal(self, name: str) -> str:
+        """Why the robot may not ask for ``name`` now ("" when it may)."""
+        mem, obs = self.get(bbk.OBJECT_MEMORY), self.get(bbk.OBSERVATION)
+        last = mem.last() if isinstance(mem, ObjectMemory) and _name(mem.query) == name else None
+        if last is None or obs is None:
+            return "never seen"
+        age = self.now() - last.t
+        if age > self.port("seen_within_s"):
+            return f"last seen {age:.1f} s ago"
+        bearing = last.bearing_now(float(obs.odometry.theta))
+        if not in_reach_cone(bearing, math.radians(self.port("reach_cone_deg"))):
+            return f"bearing {math.degrees(bearing):.0f} deg outside the reach cone"
+        return ""
 
     def update(self) -> Status:
-        """SUCCESS when holding the object, FAILURE after ``seconds``, else RUNNING (grasp command)."""
+        """FAILURE when refused or after ``seconds``; SUCCESS when holding the object; else RUNNING (grasp command)."""
         name = _name(self.port("object"))
+        if self.refused:
+            self.feedback_message = f"not asking for {name!r}: {self.refused}"
+            return Status.FAILURE
         held = _holding(self)
         if held == name:
             self.event("grasped", object=name)

@@ -16,6 +16,7 @@ from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.ports import (
     ESTIMATE_IN,
     MAP_IN,
+    OBJECT_MEMORY_IN,
     OBSERVATION_IN,
     PERSON_MIN_CONFIDENCE_FOR_TARGET,
     QUERIES_INOUT,
@@ -155,6 +156,9 @@ class SetTargetPixel(TargetLeaf):
         Port("image", "path", None, description="query image file (relative to the tree file); or use features"),
         Port("features", "str", None, description="blackboard reference to a Query or FeatureSet, e.g. {query}"),
         Port("label", "str", "", description="object name (default: the Query's label or the image's file name)"),
+        Port("skip_missed", "bool", False, description="leave out the neurons within AppearanceConfig.place_radius "
+             "of target nodes at which LocateObject did not see the object (/nao/object_memory)"),
+        OBJECT_MEMORY_IN,
     ),
 )
 class SetTargetObject(TargetLeaf):
@@ -165,7 +169,9 @@ class SetTargetObject(TargetLeaf):
     so what the robot saw everywhere does not count. The goal position is the target node, the
     neuron with the highest initial reward (the paper's object-finding criterion). Fails, with
     an ``object_not_found`` event, for a query with fewer than AppearanceConfig.min_features
-    keypoints (featureless) and when no stored feature matches the query.
+    keypoints (featureless) and when no stored feature matches the query. With ``skip_missed``
+    the neurons near target nodes where the head camera did not find this query's object
+    (ObjectMemory.missed) get no match, so the next try goes to the next best place.
 
     Attributes:
         image_features: FeatureSet extracted from the ``image`` port at load time, or None.
@@ -225,6 +231,10 @@ class SetTargetObject(TargetLeaf):
             self.event("object_not_found", label=label, reason="featureless query", keypoints=len(features))
             return Status.FAILURE
         match = smap.object_match(features)
+        mem = self.get(bbk.OBJECT_MEMORY)
+        if self.port("skip_missed") and mem is not None and mem.missed and mem.query is self.port("features"):
+            d = np.hypot(*(smap.graph.positions()[:, None, :] - np.array(mem.missed)[None, :, :]).transpose(2, 0, 1))
+            match = np.where(d.min(axis=1) <= cfg.place_radius, 0.0, match)
         if not np.any(match > 0.0):
             self.feedback_message = f"no stored feature matches {label!r}"
             self.event("object_not_found", label=label, reason="no stored feature matches")

@@ -1,0 +1,122 @@
+"""Where a seen object is and where to stand to reach it: bearing rays, and approach points on the map's free floor."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def ray_directions(angles: np.ndarray) -> np.ndarray:
+    """Unit floor directions of image angles (from image +y towards +x, the convention of Eqs. 15 and 24).
+
+    Args:
+        angles: image angles, shape (k,), [rad].
+
+    Returns:
+        Directions (dx, dy) in image axes, shape (k, 2), [1].
+    """
+    a = np.asarray(angles, dtype=float).reshape(-1)
+    return np.stack([np.sin(a), np.cos(a)], axis=1)
+
+
+def locate_from_bearings(origins: np.ndarray, angles: np.ndarray, prior: np.ndarray, prior_sigma: float,
+                         bearing_sigma: float, min_sigma: float) -> np.ndarray:
+    """The floor point nearest to every sighting ray, drawn towards a prior (weighted least squares).
+
+    Each sighting is a ray from where the robot stood along the direction it saw the object in
+    (its heading plus the head-image bearing). The point x minimizes
+    sum_i (n_i . (x - p_i))^2 / s_i^2 + |x - prior|^2 / prior_sigma^2, with n_i the ray's normal and
+    s_i = max(min_sigma, r_i * bearing_sigma) its sideways spread at the prior's range r_i, so
+    rays that cross fix the point and a single ray (or parallel ones) leave its range to the prior.
+
+    Args:
+        origins: where the robot stood at each sighting, shape (k, 2), [m] (k may be 0).
+        angles: image angle of each ray, shape (k,), [rad].
+        prior: where the object was believed to be before (e.g. the target node), shape (2,), [m].
+        prior_sigma: spread of the prior, [m] (> 0).
+        bearing_sigma: spread of a bearing, [rad].
+        min_sigma: smallest sideways spread of a ray, [m] (> 0).
+
+    Returns:
+        The object's position, shape (2,), [m].
+    """
+    p = np.asarray(origins, dtype=float).reshape(-1, 2)
+    prior = np.asarray(prior, dtype=float).reshape(2)
+    d = ray_directions(angles)
+    n = np.stack([-d[:, 1], d[:, 0]], axis=1)  # normals, shape (k, 2)
+    r = np.hypot(*(prior - p).T) if len(p) else np.zeros(0)
+    w = 1.0 / np.maximum(min_sigma, r * bearing_sigma) ** 2
+    a = np.einsum("k,ki,kj->ij", w, n, n) + np.eye(2) / prior_sigma**2
+    b = np.einsum("k,ki,k->i", w, n, np.einsum("ki,ki->k", n, p)) + prior / prior_sigma**2
+    return np.linalg.solve(a, b)
+
+
+def free_floor_points(positions: np.ndarray, edges: np.ndarray, weights: np.ndarray, min_weight: float,
+                      spacing: float) -> np.ndarray:
+    """Points on the map's free floor: its connected neurons and points every ``spacing`` along its connections.
+
+    The map's neurons and connections lie where the person walked (Eqs. 1-12), so they trace
+    the free floor round the furniture; connections the reflex lowered below ``min_weight``
+    (Eqs. 37-38: the robot was blocked there) are left out, and so are neurons left without one.
+
+    Args:
+        positions: neuron positions, shape (m, 2), [px] or [m].
+        edges: connections, shape (e, 2), neuron indices.
+        weights: connection weights c, shape (e,), [1].
+        min_weight: connections with a lower weight are left out, [1].
+        spacing: largest distance between points along a connection, in the unit of ``positions`` (> 0).
+
+    Returns:
+        The points, shape (n, 2), in the unit of ``positions``: the kept neurons first (all of them
+        when no connection is kept).
+    """
+    pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+    e = np.asarray(edges, dtype=int).reshape(-1, 2)[np.asarray(weights, dtype=float).reshape(-1) >= min_weight]
+    if len(e) == 0:
+        return pos
+    a, b = pos[e[:, 0]], pos[e[:, 1]]
+    steps = np.maximum(1, np.ceil(np.hypot(*(b - a).T) / spacing).astype(int))
+    owner = np.repeat(np.arange(len(e)), steps - 1)  # one row per inner point
+    first = np.cumsum(steps - 1) - (steps - 1)  # each connection's first row
+    frac = (np.arange(len(owner)) - first[owner] + 1) / steps[owner]
+    inner = a[owner] + frac[:, None] * (b[owner] - a[owner])
+    return np.vstack([pos[np.unique(e)], inner])
+
+
+def rank_approach_points(points: np.ndarray, obj: np.ndarray, tried: np.ndarray, exclude_m: float,
+                         min_standoff_m: float) -> np.ndarray:
+    """Free-floor points to walk to for reaching an object, nearest to the object first.
+
+    The free floor nearest to an object on a piece of furniture is beside the side of the
+    furniture nearest to the object, so the ranking picks that side. Points nearer than
+    ``min_standoff_m`` to the object (on its support, where the map drifted) and points within
+    ``exclude_m`` of one already tried are left out.
+
+    Args:
+        points: candidate floor points, shape (n, 2), [m].
+        obj: the object's floor position, shape (2,), [m].
+        tried: approach points already tried, shape (j, 2), [m] (j may be 0).
+        exclude_m: radius round a tried point, [m].
+        min_standoff_m: nearest a candidate may be to the object, [m].
+
+    Returns:
+        Indices into ``points``, best first, shape (q,) (q may be 0).
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    d = np.hypot(*(pts - np.asarray(obj, dtype=float).reshape(2)).T)
+    ok = d >= min_standoff_m
+    t = np.asarray(tried, dtype=float).reshape(-1, 2)
+    if len(t):
+        near_tried = np.hypot(pts[:, None, 0] - t[None, :, 0], pts[:, None, 1] - t[None, :, 1]).min(axis=1)
+        ok &= near_tried >= exclude_m
+    idx = np.flatnonzero(ok)
+    return idx[np.argsort(d[idx], kind="stable")]
+
+
+def in_reach_cone(bearing: float, cone: float) -> bool:
+    """Whether a bearing lies within the hand's reach cone straight ahead.
+
+    Args:
+        bearing: the object's direction, counter-clockwise from straight ahead, [rad].
+        cone: half-width of the cone, [rad].
+    """
+    return bool(np.isfinite(bearing) and abs(bearing) <= cone)
