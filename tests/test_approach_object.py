@@ -9,7 +9,9 @@ import pytest
 from py_trees.common import Status
 
 from bt_fakes import Harness, estimate, observation, write_tree
-from nao_bt.bt.blackboard import Query
+from nao_bt.bt.blackboard import Query, Target
+from nao_bt.bt.context import TreeContext
+from nao_bt.geometry import CeilingCameraModel
 from nao_bt.bt.leaves.approach_object import central_keypoints, keypoint_bearing, steer
 from nao_bt.model.descriptors import FeatureSet
 
@@ -132,3 +134,17 @@ def test_one_sighting_is_not_enough_and_two_far_apart_do_not_agree(tmp_path):
     once = tick(h, view_showing(q, 160.0))
     apart = tick(h, view_showing(q, 300.0, seed=2))  # 25 deg to the right of the first sighting
     assert once.x == 0.0 and apart.x == 0.0 and abs(apart.theta) == pytest.approx(0.5)
+
+
+def test_fails_when_the_sonar_sees_something_well_short_of_the_object(tmp_path):
+    """Sonar at 0.2 m while the object's estimate (target node 2.5 m ahead) is far: FAILURE, object_blocked."""
+    cal = CeilingCameraModel("pinhole", 40.0 * 2.7, (160.0, 120.0), 2.7)
+    h = Harness(write_tree(tmp_path, '<ApproachSeenObject features="{query}" look_period_s="0" max_close_m="1.0"/>'),
+                None, context=TreeContext(calibration=cal))
+    q = picture()
+    h.io.client.set("query", Query("book", q))
+    h.io.client.set("target", Target("object", "book", np.zeros(1), np.zeros(1), np.array([100.0, 200.0]), 0))
+    for k in range(4):
+        tick(h, view_showing(q, 160.0, seed=k), sonar=(-0.2, -0.2))
+    assert h.tree.root.status == Status.FAILURE
+    assert any(e["event"] == "object_blocked" for e in h.io.client.get("events"))

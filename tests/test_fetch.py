@@ -121,3 +121,12 @@ def test_grasp_retries_are_bounded():
     """A grasp that never succeeds is tried three times, then ReachAndGrasp fails."""
     status, events, _ = run_reach_and_grasp(grasped_on_attempt=None, ticks=1000)
     assert status == Status.FAILURE and [e["event"] for e in events].count("grasp_start") == 3
+
+
+def test_an_object_seen_from_the_north_is_approached_from_the_north():
+    """With the object 0.15 m inside the south edge but seen only from the north, side_m 2 m picks the north side."""
+    pos, edges, w = table_ring()
+    pts = free_floor_points(pos, edges, w, 0.3, 0.1)
+    obj = np.array([-0.6, -0.35])
+    best = pts[rank_approach_points(pts, obj, np.zeros((0, 2)), 0.4, 0.3, np.array([0.0, 1.0]), 2.0)[0]]
+    assert best[1] == pytest.approx(1.0)

@@ -37,7 +37,7 @@
   </BehaviorTree>
 
   <!-- FindObject's walk with a looser goal: within 40 px (about 1 m) of the target node, or as soon
-       as the head camera sees the object within 1.5 m (WatchObject); at most 120 s. -->
+       as the head camera sees the object within 2.5 m (WatchObject); at most 120 s. -->
   <BehaviorTree ID="NearObject">
     <Trial label="find_object">
       <Timeout msec="120000">
@@ -45,7 +45,7 @@
           <SetTargetObject features="{query}" skip_missed="true"/>
           <ReactiveFallback name="WalkWatching">
             <GoalReached distance_px="40"/>
-            <WatchObject features="{query}" max_distance_m="1.5" look_period_s="0.5"/>
+            <WatchObject features="{query}" max_distance_m="2.5" look_period_s="0.5"/>
             <SubTree ID="SafeNavigation" goal_px="40"/>
           </ReactiveFallback>
         </Sequence>

@@ -83,13 +83,18 @@ def free_floor_points(positions: np.ndarray, edges: np.ndarray, weights: np.ndar
 
 
 def rank_approach_points(points: np.ndarray, obj: np.ndarray, tried: np.ndarray, exclude_m: float,
-                         min_standoff_m: float) -> np.ndarray:
+                         min_standoff_m: float, seen_from: np.ndarray | None = None,
+                         side_m: float = 0.0) -> np.ndarray:
     """Free-floor points to walk to for reaching an object, nearest to the object first.
 
     The free floor nearest to an object on a piece of furniture is beside the side of the
-    furniture nearest to the object, so the ranking picks that side. Points nearer than
-    ``min_standoff_m`` to the object (on its support, where the map drifted) and points within
-    ``exclude_m`` of one already tried are left out.
+    furniture nearest to the object, so ranking by floor distance d picks that side. An object
+    may be recognizable from one side only (a book's cover), and the grasp needs it confirmed
+    in the head image, so with ``seen_from`` (the direction from the object to where it was
+    seen) a point on another side costs more: d + side_m * (1 - cos a) / 2, a the angle between
+    the point's direction from the object and ``seen_from`` (the far side costs ``side_m``
+    more). Points nearer than ``min_standoff_m`` to the object (on its support, where the map
+    drifted) and points within ``exclude_m`` of one already tried are left out.
 
     Args:
         points: candidate floor points, shape (n, 2), [m].
@@ -97,19 +102,46 @@ def rank_approach_points(points: np.ndarray, obj: np.ndarray, tried: np.ndarray,
         tried: approach points already tried, shape (j, 2), [m] (j may be 0).
         exclude_m: radius round a tried point, [m].
         min_standoff_m: nearest a candidate may be to the object, [m].
+        seen_from: unit direction from the object towards where it was seen, shape (2,), or None.
+        side_m: the far side's extra cost, [m].
 
     Returns:
         Indices into ``points``, best first, shape (q,) (q may be 0).
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
-    d = np.hypot(*(pts - np.asarray(obj, dtype=float).reshape(2)).T)
+    rel = pts - np.asarray(obj, dtype=float).reshape(2)
+    d = np.hypot(*rel.T)
+    cost = d.copy()
+    if seen_from is not None and side_m > 0.0:
+        cos = rel @ np.asarray(seen_from, dtype=float).reshape(2) / np.maximum(d, 1e-9)
+        cost += side_m * 0.5 * (1.0 - cos)
     ok = d >= min_standoff_m
     t = np.asarray(tried, dtype=float).reshape(-1, 2)
     if len(t):
         near_tried = np.hypot(pts[:, None, 0] - t[None, :, 0], pts[:, None, 1] - t[None, :, 1]).min(axis=1)
         ok &= near_tried >= exclude_m
     idx = np.flatnonzero(ok)
-    return idx[np.argsort(d[idx], kind="stable")]
+    return idx[np.argsort(cost[idx], kind="stable")]
+
+
+def seen_direction(obj: np.ndarray, origins: np.ndarray) -> np.ndarray | None:
+    """Unit direction from an object towards where it was seen from (the mean of the unit directions).
+
+    Args:
+        obj: the object's floor position, shape (2,), [m].
+        origins: where the robot stood at the sightings, shape (k, 2), [m].
+
+    Returns:
+        Shape (2,), or None without sightings or when they surround the object evenly.
+    """
+    rel = np.asarray(origins, dtype=float).reshape(-1, 2) - np.asarray(obj, dtype=float).reshape(2)
+    n = np.hypot(*rel.T)
+    rel = rel[n > 1e-9] / n[n > 1e-9, None]
+    if len(rel) == 0:
+        return None
+    m = rel.mean(axis=0)
+    norm = float(np.hypot(*m))
+    return m / norm if norm > 1e-6 else None
 
 
 def in_reach_cone(bearing: float, cone: float) -> bool:

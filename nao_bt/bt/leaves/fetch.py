@@ -8,13 +8,13 @@ import numpy as np
 from py_trees.common import Status
 
 from nao_bt.bt import blackboard as bbk
-from nao_bt.bt.leaves.approach_object import EYE_PORTS, ObjectEye, estimated_range
+from nao_bt.bt.leaves.approach_object import EYE_PORTS, ObjectEye, estimated_range, robot_floor
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.targets import TargetLeaf
 from nao_bt.bt.ports import OBSERVATION_IN, TARGET_IN
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import MOVE_TOWARD_FULL_TURN_RATE
-from nao_bt.model.fetch import free_floor_points, rank_approach_points
+from nao_bt.model.fetch import free_floor_points, rank_approach_points, seen_direction
 from nao_bt.model.sensorimotor_map import PersonTarget
 from nao_bt.types import Command
 
@@ -77,8 +77,6 @@ class WatchObject(NaoLeaf):
         Port("search_deg", "float", 400.0, description="turn on the spot at most this far looking for it (FAILURE)",
              minimum=0.0, unit="deg"),
         Port("search_turn", "float", 0.8, description="turn command while looking", minimum=0.05, maximum=1.0),
-        Port("seen_within_s", "float", 2.0, description="a sighting this recent needs no new look", minimum=0.0,
-             unit="s"),
         Port("min_weight", "float", 0.3, description="approach points lie on connections at least this strong",
              minimum=0.0, maximum=1.0, unit="1"),
         Port("spacing_px", "float", 5.0, description="approach points every this along a connection", minimum=0.5,
@@ -87,16 +85,28 @@ class WatchObject(NaoLeaf):
              "on its support)", minimum=0.0, unit="m"),
         Port("exclude_m", "float", 0.4, description="an approach point this near one already tried is not tried "
              "again", minimum=0.0, unit="m"),
+        Port("direct_within_s", "float", 2.0, description="first attempt: with a sighting this recent, the goal is "
+             "where the robot stands (ApproachSeenObject walks straight at the object as seen); 0: off",
+             minimum=0.0, unit="s"),
+        Port("side_m", "float", 0.5, description="extra cost of an approach point on the far side of the object "
+             "from where it was seen (it may be recognizable from one side only); 0: distance alone", minimum=0.0,
+             unit="m"),
     ),
 )
 class LocateObject(TargetLeaf):
     """Finds the object in the head image, estimates where it is, and marks where to stand to reach it.
 
-    Without a sighting in the last ``seen_within_s`` it turns on the spot (towards the estimated
-    position if there is one) until ObjectEye confirms one. Then it ranks the map's free floor
+    On the first attempt, with a sighting at most ``direct_within_s`` old, the goal is where the
+    robot stands: ApproachSeenObject then walks straight at the object as seen, arriving at the
+    side of its support that faces the robot, from which it is recognizable. On a retry the
+    place the last attempt ended counts as tried, and the goal is an approach point:
+    without an estimate of the object's position (no sighting yet) it turns on the spot until
+    ObjectEye confirms one (an object may be recognizable from one side only, so an estimate
+    from an earlier sighting is used as it is; ApproachSeenObject looks again). Then it ranks the map's free floor
     (neurons and points along connections at least ``min_weight`` strong) by floor distance to
     the object's estimated position (``model.fetch.rank_approach_points``: the side of the
-    furniture nearest to the object first), leaving out points within ``exclude_m`` of those
+    furniture nearest to the object first; a side other than the one it was seen from costs up
+    to ``side_m`` more), leaving out points within ``exclude_m`` of those
     tried before, and marks the best as the goal (a Target of kind "approach", Eq. 27 with one
     hypothesis there) and as tried. FAILURE after ``search_deg`` without a sighting (the target
     node is remembered as missed: SetTargetObject skip_missed leaves it out), at once at a
@@ -113,6 +123,7 @@ class LocateObject(TargetLeaf):
         self.eye = getattr(self, "eye", None) or ObjectEye(self)
         self.turned = 0.0
         self.last_t = self.now()
+        self.first_tick = True
 
     def _target_node_missed(self, mem) -> bool:  # type: ignore[no-untyped-def]
         target = self.get(bbk.TARGET)
@@ -134,8 +145,20 @@ class LocateObject(TargetLeaf):
         t = self.now()
         dt, self.last_t = max(0.0, t - self.last_t), t
         self.eye.look(obs)
-        last = mem.last()
-        if last is None or t - last.t > self.port("seen_within_s") or mem.estimate is None:
+        here = robot_floor(self)
+        if self.first_tick and here is not None:
+            self.first_tick = False
+            last = mem.last()
+            if mem.tried:  # a retry: where the last attempt ended (backed off from) counts as tried
+                mem.tried.append(here.copy())
+            elif self.port("direct_within_s") > 0.0 and last is not None and t - last.t <= self.port("direct_within_s"):
+                mem.tried.append(here.copy())
+                xy = np.asarray(self.get(bbk.ESTIMATE).robot.best(), float)
+                self.event("approach_point", x=round(float(xy[0]), 1), y=round(float(xy[1]), 1), direct=True,
+                           attempt=1, sightings=len(mem.sightings))
+                match = smap.goodness(PersonTarget(xy.reshape(1, 2), np.ones(1)))
+                return self.post("approach", str(getattr(mem.query, "label", "object")), match, xy)
+        if mem.estimate is None:
             if self.turned >= math.radians(self.port("search_deg")):
                 target = self.get(bbk.TARGET)
                 if target is not None and target.kind == "object":
@@ -143,7 +166,7 @@ class LocateObject(TargetLeaf):
                 self.event("object_not_seen", turned_deg=round(math.degrees(self.turned)))
                 self.feedback_message = "not seen after a whole turn"
                 return Status.FAILURE
-            direction = 1.0 if last is None or last.bearing_now(float(obs.odometry.theta)) >= 0 else -1.0
+            direction = 1.0
             self.turned += self.port("search_turn") * MOVE_TOWARD_FULL_TURN_RATE * dt
             self.act(Command(theta=direction * self.port("search_turn")))
             self.feedback_message = f"looking for it: turned {math.degrees(self.turned):.0f} deg"
@@ -156,8 +179,10 @@ class LocateObject(TargetLeaf):
         pts_px = free_floor_points(smap.graph.positions(), smap.graph.edges(), smap.graph.weights(),
                                    self.port("min_weight"), self.port("spacing_px"))
         pts_m = np.asarray(cal.floor_offset(pts_px), float)
+        origins = np.array([s.origin for s in mem.sightings if s.origin is not None]).reshape(-1, 2)
         order = rank_approach_points(pts_m, mem.estimate, np.array(mem.tried).reshape(-1, 2),
-                                     self.port("exclude_m"), self.port("standoff_m"))
+                                     self.port("exclude_m"), self.port("standoff_m"),
+                                     seen_direction(mem.estimate, origins), self.port("side_m"))
         if len(order) == 0:
             self.event("no_approach_point", tried=len(mem.tried))
             self.feedback_message = "no approach point left"
