@@ -148,3 +148,16 @@ def test_fails_when_the_sonar_sees_something_well_short_of_the_object(tmp_path):
         tick(h, view_showing(q, 160.0, seed=k), sonar=(-0.2, -0.2))
     assert h.tree.root.status == Status.FAILURE
     assert any(e["event"] == "object_blocked" for e in h.io.client.get("events"))
+
+
+def test_a_sighting_far_off_the_target_node_is_not_the_object(tmp_path):
+    """Matches whose ray passes 5 m from the object target node are dropped: the leaf keeps searching."""
+    cal = CeilingCameraModel("pinhole", 40.0 * 2.7, (160.0, 120.0), 2.7)
+    h = Harness(write_tree(tmp_path, '<ApproachSeenObject features="{query}" look_period_s="0" gate_m="1.0"/>'),
+                None, context=TreeContext(calibration=cal))
+    q = picture()
+    h.io.client.set("query", Query("book", q))
+    h.io.client.set("target", Target("object", "book", np.zeros(1), np.zeros(1), np.array([300.0, 100.0]), 0))
+    cmds = [tick(h, view_showing(q, 160.0, seed=k)) for k in range(4)]
+    assert all(c.x == 0.0 and c.theta != 0.0 for c in cmds)
+    assert h.io.client.get("object_memory").sightings == []

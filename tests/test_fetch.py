@@ -13,7 +13,7 @@ from nao_bt.bt.blackboard import Query, Target
 from nao_bt.bt.context import TreeContext
 from nao_bt.geometry import CeilingCameraModel
 from nao_bt.model.descriptors import FeatureSet
-from nao_bt.model.fetch import free_floor_points, locate_from_bearings, rank_approach_points
+from nao_bt.model.fetch import free_floor_points, locate_from_bearings, rank_approach_points, ray_offsets
 from nao_bt.paths import TREES_DIR
 
 PX_PER_M = 40.0
@@ -130,3 +130,9 @@ def test_an_object_seen_from_the_north_is_approached_from_the_north():
     obj = np.array([-0.6, -0.35])
     best = pts[rank_approach_points(pts, obj, np.zeros((0, 2)), 0.4, 0.3, np.array([0.0, 1.0]), 2.0)[0]]
     assert best[1] == pytest.approx(1.0)
+
+
+def test_ray_offsets_measure_along_and_across():
+    """A point 2 m along a ray pointing +y and 0.5 m to its side is (2, +-0.5) from it."""
+    along, across = ray_offsets(np.zeros(2), 0.0, np.array([0.5, 2.0]))
+    assert along == pytest.approx(2.0) and abs(across) == pytest.approx(0.5)

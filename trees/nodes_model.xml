@@ -18,6 +18,7 @@
       <input_port name="hfov_deg" type="double" default="60.9">head camera's horizontal field of view [deg]</input_port>
       <input_port name="image_width" type="double" default="320.0">width of the head image and of the query picture [px]</input_port>
       <input_port name="memory_seconds" type="double" default="3.0">a sighting agreeing with one this recent needs no second one [s]</input_port>
+      <input_port name="gate_m" type="double" default="1.0">a sighting whose ray passes farther than this from the object target node (or points away from it) is not the object (0: no gate) [m]</input_port>
       <input_port name="look_period_s" type="double" default="0.2">match a head image at most this often (each look renders and extracts one) [s]</input_port>
       <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
       <input_port name="head_features" type="FeatureSet" default="{features}">features of the head image taken this tick, or None</input_port>
@@ -86,6 +87,7 @@
       <input_port name="hfov_deg" type="double" default="60.9">head camera's horizontal field of view [deg]</input_port>
       <input_port name="image_width" type="double" default="320.0">width of the head image and of the query picture [px]</input_port>
       <input_port name="memory_seconds" type="double" default="3.0">a sighting agreeing with one this recent needs no second one [s]</input_port>
+      <input_port name="gate_m" type="double" default="1.0">a sighting whose ray passes farther than this from the object target node (or points away from it) is not the object (0: no gate) [m]</input_port>
       <input_port name="look_period_s" type="double" default="0.2">match a head image at most this often (each look renders and extracts one) [s]</input_port>
       <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
       <input_port name="head_features" type="FeatureSet" default="{features}">features of the head image taken this tick, or None</input_port>
@@ -332,6 +334,7 @@
       <input_port name="hfov_deg" type="double" default="60.9">head camera's horizontal field of view [deg]</input_port>
       <input_port name="image_width" type="double" default="320.0">width of the head image and of the query picture [px]</input_port>
       <input_port name="memory_seconds" type="double" default="3.0">a sighting agreeing with one this recent needs no second one [s]</input_port>
+      <input_port name="gate_m" type="double" default="1.0">a sighting whose ray passes farther than this from the object target node (or points away from it) is not the object (0: no gate) [m]</input_port>
       <input_port name="look_period_s" type="double" default="0.2">match a head image at most this often (each look renders and extracts one) [s]</input_port>
       <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
       <input_port name="head_features" type="FeatureSet" default="{features}">features of the head image taken this tick, or None</input_port>

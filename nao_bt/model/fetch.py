@@ -18,6 +18,22 @@ def ray_directions(angles: np.ndarray) -> np.ndarray:
     return np.stack([np.sin(a), np.cos(a)], axis=1)
 
 
+def ray_offsets(origin: np.ndarray, angle: float, point: np.ndarray) -> tuple[float, float]:
+    """Where a point lies relative to a ray: distance along it and signed distance across it.
+
+    Args:
+        origin: the ray's start, shape (2,), [m].
+        angle: the ray's image angle, [rad].
+        point: the point, shape (2,), [m].
+
+    Returns:
+        (along, across), [m]: along > 0 ahead of the origin; across > 0 to the ray's left in image axes.
+    """
+    d = ray_directions(np.array([angle]))[0]
+    rel = np.asarray(point, dtype=float).reshape(2) - np.asarray(origin, dtype=float).reshape(2)
+    return float(rel @ d), float(d[0] * rel[1] - d[1] * rel[0])
+
+
 def locate_from_bearings(origins: np.ndarray, angles: np.ndarray, prior: np.ndarray, prior_sigma: float,
                          bearing_sigma: float, min_sigma: float) -> np.ndarray:
     """The floor point nearest to every sighting ray, drawn towards a prior (weighted least squares).

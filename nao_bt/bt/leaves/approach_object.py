@@ -14,7 +14,7 @@ from nao_bt.bt.ports import ESTIMATE_IN, HEAD_FEATURES_IN, OBJECT_MEMORY_INOUT, 
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import MOVE_TOWARD_FULL_TURN_RATE, image_angle, wrap_angle
 from nao_bt.model.descriptors import FeatureSet, keypoint_matches
-from nao_bt.model.fetch import locate_from_bearings
+from nao_bt.model.fetch import locate_from_bearings, ray_offsets
 from nao_bt.types import Command, Observation
 
 def keypoint_bearing(u: np.ndarray, width: float, hfov: float) -> float:
@@ -89,6 +89,8 @@ EYE_PORTS: tuple[Port, ...] = (
          minimum=1.0, unit="px"),
     Port("memory_seconds", "float", 3.0,
          description="a sighting agreeing with one this recent needs no second one", minimum=0.0, unit="s"),
+    Port("gate_m", "float", 1.0, description="a sighting whose ray passes farther than this from the object "
+         "target node (or points away from it) is not the object (0: no gate)", minimum=0.0, unit="m"),
     Port("look_period_s", "float", 0.2, description="match a head image at most this often (each look renders "
          "and extracts one)", minimum=0.0, unit="s"),
     OBSERVATION_IN,
@@ -132,6 +134,9 @@ class ObjectEye:
     bearing (pinhole model). A sighting counts (is confirmed) when a second one within 1 s agrees
     within ``agree_deg`` in the odometry frame, or when it agrees with the last confirmed one
     (at most ``memory_seconds`` old): single chance matches rarely repeat at the same bearing.
+    A confirmed sighting whose ray passes farther than ``gate_m`` from the object target node
+    (or points away from it) is dropped: background that looks like the query's (the same wood
+    on another table) is seen elsewhere, the object near its target node.
     Each confirmed sighting is a ray (robot floor position, O^p + bearing); the object's
     position is re-estimated from all rays with the latest object target node as prior
     (``model.fetch.locate_from_bearings``).
@@ -198,6 +203,9 @@ class ObjectEye:
         o_p = float(est.robot_orientation) if est is not None else math.nan
         origin = robot_floor(leaf)
         sighting = Sighting(t, bearing, heading, origin, o_p + bearing, len(vi))
+        if not self._plausible(mem, sighting):
+            self.candidate = None
+            return 0, None
         if not mem.sightings:
             leaf.event("object_seen", matches=len(vi), bearing_deg=round(math.degrees(bearing), 1))
         mem.sightings.append(sighting)
@@ -213,6 +221,17 @@ class ObjectEye:
         if ok:
             self.candidate = None
         return ok
+
+    def _plausible(self, mem: ObjectMemory, s: Sighting) -> bool:
+        """Whether a sighting's ray passes within gate_m of the object target node, ahead of the robot (True when
+        there is no gate, target node, robot position or orientation)."""
+        gate = self.leaf.port("gate_m")
+        prior = self.prior()
+        prior = mem.prior if prior is None else prior
+        if gate <= 0.0 or prior is None or s.origin is None or not math.isfinite(s.angle):
+            return True
+        along, across = ray_offsets(s.origin, s.angle, prior)
+        return along > -gate and abs(across) <= gate
 
     def prior(self) -> np.ndarray | None:
         """The object target node's floor position (the prior of the estimate), [m], or None."""
