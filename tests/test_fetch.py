@@ -136,3 +136,21 @@ def test_ray_offsets_measure_along_and_across():
     """A point 2 m along a ray pointing +y and 0.5 m to its side is (2, +-0.5) from it."""
     along, across = ray_offsets(np.zeros(2), 0.0, np.array([0.5, 2.0]))
     assert along == pytest.approx(2.0) and abs(across) == pytest.approx(0.5)
+
+
+def test_never_seen_the_approach_point_is_round_the_target_node_and_the_node_is_missed(tmp_path):
+    """Without a sighting LocateObject marks free floor near the target node (0.3 m or more) and remembers it missed."""
+    from bt_fakes import write_tree
+
+    cal = CeilingCameraModel("pinhole", PX_PER_M * 2.7, (160.0, 120.0), 2.7)
+    h = Harness(write_tree(tmp_path, '<LocateObject features="{query}"/>'), corridor_map(),
+                context=TreeContext(calibration=cal))
+    h.io.client.set("query", Query("book", picture()))
+    node = np.array([250.0, 120.0])
+    h.io.client.set("target", Target("object", "book", np.zeros(1), np.zeros(1), node, 0))
+    h.io.begin_tick(observation(0.0), estimate((50, 120), 0.0), None)
+    h.tree.tick()
+    target, mem = h.io.client.get("target"), h.io.client.get("object_memory")
+    d_m = np.hypot(*(target.position - node)) / PX_PER_M
+    assert h.tree.root.status == Status.SUCCESS and target.kind == "approach" and 0.3 <= d_m < 0.6
+    assert len(mem.missed) == 1 and np.allclose(mem.missed[0], node)

@@ -53,8 +53,9 @@
     </Trial>
   </BehaviorTree>
 
-  <!-- Up to three attempts: find the object in the head image and choose the free floor nearest
-       to it (LocateObject: the side of its support nearest to it), walk there (at most 60 s; or
+  <!-- Up to three attempts: choose where to stand (LocateObject: first straight at the object if
+       it was just seen, else the map's free floor nearest to where it was seen, the side of its
+       support nearest to it; never seen: round the target node), walk there (at most 45 s, or
        until the object is estimated within 0.6 m), walk up to it as the head camera sees it, ask
        for the grasp (PickUp refuses unless the object was seen in the last 3 s within 35 deg of
        straight ahead). After a miss: back off 3 s and try the next approach point. -->
@@ -65,7 +66,7 @@
           <Sequence name="ApproachAndGrasp">
             <LocateObject features="{query}"/>
             <ForceSuccess>
-              <Timeout msec="60000">
+              <Timeout msec="45000">
                 <ReactiveFallback name="WalkToApproachPoint">
                   <GoalReached distance_px="10"/>
                   <WatchObject features="{query}" max_distance_m="0.6" seen_within_s="0" look_period_s="0.5"/>

@@ -76,7 +76,7 @@
       <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
     </Action>
     <Action ID="LocateObject">
-      <!-- Finds the object in the head image, estimates where it is, and marks where to stand to reach it. -->
+      <!-- Marks where to stand to reach the object: the map's free floor nearest to where it was seen. -->
       <input_port name="features" type="std::string">blackboard reference to a Query or FeatureSet, e.g. {query}</input_port>
       <input_port name="crop_width" type="double" default="0.5">use the query's keypoints in this central share of its width (the picture shows the object in its middle; the rest is background)</input_port>
       <input_port name="crop_height" type="double" default="0.7">... and in this central share of its height</input_port>
@@ -93,13 +93,11 @@
       <input_port name="head_features" type="FeatureSet" default="{features}">features of the head image taken this tick, or None</input_port>
       <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
       <inout_port name="object_memory" type="ObjectMemory" default="{object_memory}">what the head camera saw of the query: sightings, object estimate, approach points tried</inout_port>
-      <input_port name="search_deg" type="double" default="400.0">turn on the spot at most this far looking for it (FAILURE) [deg]</input_port>
-      <input_port name="search_turn" type="double" default="0.8">turn command while looking</input_port>
+      <input_port name="direct_within_s" type="double" default="2.0">first attempt: with a sighting this recent, the goal is where the robot stands (ApproachSeenObject walks straight at the object as seen); 0: off [s]</input_port>
       <input_port name="min_weight" type="double" default="0.3">approach points lie on connections at least this strong</input_port>
       <input_port name="spacing_px" type="double" default="5.0">approach points every this along a connection [px]</input_port>
       <input_port name="standoff_m" type="double" default="0.3">approach points at least this far from the object (nearer: on its support) [m]</input_port>
       <input_port name="exclude_m" type="double" default="0.4">an approach point this near one already tried is not tried again [m]</input_port>
-      <input_port name="direct_within_s" type="double" default="2.0">first attempt: with a sighting this recent, the goal is where the robot stands (ApproachSeenObject walks straight at the object as seen); 0: off [s]</input_port>
       <input_port name="side_m" type="double" default="0.5">extra cost of an approach point on the far side of the object from where it was seen (it may be recognizable from one side only); 0: distance alone [m]</input_port>
       <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
       <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
