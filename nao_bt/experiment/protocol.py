@@ -250,13 +250,16 @@ class Protocol:
         world-file order; a fetched object stays where it was put down): a photo as in
         find_object, the person standing at a random spot of open floor, the robot at a random
         start at least min_start_distance from the object, then trees/fetch_object.xml's
-        FetchObject for at most fetch_time. Every stage is scored from
-        the events and ground truth: ``found`` (target node within OBJECT_NODE_RADIUS_PX of the
-        object), ``node_reached`` (the walk ended within 40 px of the target node: the tree's
-        NearObject), ``seen`` (the head camera matched the query), ``close`` (the approach closed
-        in), ``grasped`` (the hand holds the object), ``at_person`` (the go-to-person trial
-        succeeded) and ``delivered`` (put down with the robot within PERSON_SUCCESS_M of the
-        person); ``reach_m`` is the robot's distance to the object when the first grasp began.
+        FetchObject for at most fetch_time. Every stage is scored from the events and ground
+        truth: ``found`` (target node within OBJECT_NODE_RADIUS_PX of the object),
+        ``node_reached`` (the tree's NearObject succeeded: the walk ended within 40 px of the
+        target node, or with the object seen within 2.5 m), ``seen`` (the head camera confirmed
+        the query), ``close`` (the approach closed in), ``grasped`` (the hand holds the object),
+        ``at_person`` (the go-to-person trial succeeded) and ``delivered`` (put down with the
+        robot within PERSON_SUCCESS_M of the person); ``reach_m`` is the robot's distance to the
+        object when the first grasp began, and the counts of approach points, grasps, refused
+        grasps, blocked approaches and missed places
+        come with each trial (fetch_stages).
         """
         world, session = self.session.world, self.session
         if session.map is not None and session.map.appearance.n_sets == 0:
