@@ -57,7 +57,7 @@
        it was just seen, else the map's free floor nearest to where it was seen, the side of its
        support nearest to it; never seen: round the target node), walk there (at most 45 s, or
        until the object is estimated within 0.6 m), walk up to it as the head camera sees it, ask
-       for the grasp (PickUp refuses unless the object was seen in the last 3 s within 35 deg of
+       for the grasp (PickUp refuses unless the object was seen in the last 8 s within 35 deg of
        straight ahead). After a miss: back off 3 s and try the next approach point. -->
   <BehaviorTree ID="ReachAndGrasp">
     <Trial label="grasp">

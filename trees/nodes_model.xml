@@ -170,7 +170,7 @@
       <!-- Asks the body to grasp the named object once the robot has seen it in front; succeeds once it holds it. -->
       <input_port name="object" type="std::string">name of the object to pick up, or {query} (a Query: its label)</input_port>
       <input_port name="seconds" type="double" default="5.0">give up (FAILURE) after this long [s]</input_port>
-      <input_port name="seen_within_s" type="double" default="3.0">ask for the grasp only if the head camera confirmed the object this recently (else FAILURE at once) [s]</input_port>
+      <input_port name="seen_within_s" type="double" default="8.0">ask for the grasp only if the head camera confirmed the object this recently (else FAILURE at once); ApproachSeenObject closes in for 4 s after a sighting at most 3 s old, and at the hand the object fills the image and no longer matches [s]</input_port>
       <input_port name="reach_cone_deg" type="double" default="35.0">... and its bearing, carried along with the odometry, lies this far either side of straight ahead [deg]</input_port>
       <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
       <input_port name="object_memory" type="ObjectMemory" default="{object_memory}">what the head camera saw of the query (sightings), or None</input_port>

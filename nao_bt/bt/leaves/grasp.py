@@ -37,8 +37,10 @@ def _holding(leaf: NaoLeaf) -> str | None:
             description="name of the object to pick up, or {query} (a Query: its label)",
         ),
         _TIMEOUT,
-        Port("seen_within_s", "float", 3.0, description="ask for the grasp only if the head camera confirmed the "
-             "object this recently (else FAILURE at once)", minimum=0.0, unit="s"),
+        Port("seen_within_s", "float", 8.0, description="ask for the grasp only if the head camera confirmed the "
+             "object this recently (else FAILURE at once); ApproachSeenObject closes in for 4 s after a sighting "
+             "at most 3 s old, and at the hand the object fills the image and no longer matches", minimum=0.0,
+             unit="s"),
         Port("reach_cone_deg", "float", 35.0, description="... and its bearing, carried along with the odometry, "
              "lies this far either side of straight ahead", minimum=0.0, maximum=180.0, unit="deg"),
         OBSERVATION_IN,
