@@ -13,7 +13,13 @@ from nao_bt.bt.blackboard import Query, Target
 from nao_bt.bt.context import TreeContext
 from nao_bt.geometry import CeilingCameraModel
 from nao_bt.model.descriptors import FeatureSet
-from nao_bt.model.fetch import free_floor_points, locate_from_bearings, rank_approach_points, ray_offsets
+from nao_bt.model.fetch import (
+    free_floor_points,
+    locate_from_bearings,
+    merge_rays,
+    rank_approach_points,
+    ray_offsets,
+)
 from nao_bt.paths import TREES_DIR
 
 PX_PER_M = 40.0
@@ -154,3 +160,13 @@ def test_never_seen_the_approach_point_is_round_the_target_node_and_the_node_is_
     d_m = np.hypot(*(target.position - node)) / PX_PER_M
     assert h.tree.root.status == Status.SUCCESS and target.kind == "approach" and 0.3 <= d_m < 0.6
     assert len(mem.missed) == 1 and np.allclose(mem.missed[0], node)
+
+
+def test_many_rays_from_one_spot_leave_the_range_to_the_prior():
+    """Forty jittered rays from one spot, merged into one, put the object at the prior's range, not on the robot."""
+    rng = np.random.default_rng(0)
+    origins = rng.normal(0.0, 0.02, (40, 2))
+    angles = rng.normal(0.0, math.radians(5.0), 40)  # all looking along +y
+    merged = merge_rays(origins, angles, 0.2)
+    got = locate_from_bearings(*merged[:2], np.array([0.2, 1.0]), 0.5, math.radians(8.0), 0.1)
+    assert len(merged[2]) == 1 and merged[2][0] == 40 and got[1] == pytest.approx(1.0, abs=0.1)

@@ -34,6 +34,42 @@ def ray_offsets(origin: np.ndarray, angle: float, point: np.ndarray) -> tuple[fl
     return float(rel @ d), float(d[0] * rel[1] - d[1] * rel[0])
 
 
+def merge_rays(origins: np.ndarray, angles: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One ray per viewpoint: sightings whose origins lie within ``radius`` of a viewpoint's first one are merged.
+
+    Rays from one spot only cross at that spot, so many of them (the robot turning, or standing
+    while the bearing jitters) would pull a least-squares point onto the robot; merged, they
+    give one bearing from there and leave the range to the prior or to other viewpoints.
+
+    Args:
+        origins: where the robot stood at each sighting, shape (k, 2), [m].
+        angles: image angle of each ray, shape (k,), [rad].
+        radius: sightings this near a viewpoint belong to it, [m].
+
+    Returns:
+        (origins, angles, counts): the mean origin and circular mean angle of each viewpoint,
+        shapes (v, 2) and (v,), and its number of sightings, shape (v,).
+    """
+    p = np.asarray(origins, dtype=float).reshape(-1, 2)
+    a = np.asarray(angles, dtype=float).reshape(-1)
+    label = np.full(len(p), -1)
+    firsts: list[int] = []
+    for i in range(len(p)):
+        for v, j in enumerate(firsts):
+            if np.hypot(*(p[i] - p[j])) <= radius:
+                label[i] = v
+                break
+        else:
+            label[i] = len(firsts)
+            firsts.append(i)
+    v = len(firsts)
+    counts = np.bincount(label, minlength=v).astype(float)
+    mean_p = np.stack([np.bincount(label, p[:, 0], v), np.bincount(label, p[:, 1], v)], axis=1) / np.maximum(
+        counts, 1.0)[:, None]
+    mean_a = np.arctan2(np.bincount(label, np.sin(a), v), np.bincount(label, np.cos(a), v))
+    return mean_p, mean_a, counts
+
+
 def locate_from_bearings(origins: np.ndarray, angles: np.ndarray, prior: np.ndarray, prior_sigma: float,
                          bearing_sigma: float, min_sigma: float) -> np.ndarray:
     """The floor point nearest to every sighting ray, drawn towards a prior (weighted least squares).

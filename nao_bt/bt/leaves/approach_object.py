@@ -14,7 +14,7 @@ from nao_bt.bt.ports import ESTIMATE_IN, HEAD_FEATURES_IN, OBJECT_MEMORY_INOUT, 
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import MOVE_TOWARD_FULL_TURN_RATE, image_angle, wrap_angle
 from nao_bt.model.descriptors import FeatureSet, keypoint_matches
-from nao_bt.model.fetch import locate_from_bearings, ray_offsets
+from nao_bt.model.fetch import locate_from_bearings, merge_rays, ray_offsets
 from nao_bt.types import Command, Observation
 
 def keypoint_bearing(u: np.ndarray, width: float, hfov: float) -> float:
@@ -105,6 +105,8 @@ EYE_PORTS: tuple[Port, ...] = (
 RAY_BEARING_SIGMA: float = math.radians(8.0)
 RAY_MIN_SIGMA_M: float = 0.1
 PRIOR_SIGMA_M: float = 0.5
+#: Sightings from within this of one another are one viewpoint, one ray (model.fetch.merge_rays), [m].
+VIEWPOINT_M: float = 0.2
 
 
 def object_memory(leaf: NaoLeaf, query: object) -> ObjectMemory:
@@ -138,8 +140,8 @@ class ObjectEye:
     (or points away from it) is dropped: background that looks like the query's (the same wood
     on another table) is seen elsewhere, the object near its target node.
     Each confirmed sighting is a ray (robot floor position, O^p + bearing); the object's
-    position is re-estimated from all rays with the latest object target node as prior
-    (``model.fetch.locate_from_bearings``).
+    position is re-estimated from all rays, one per viewpoint (``model.fetch.merge_rays``), with
+    the latest object target node as prior (``model.fetch.locate_from_bearings``).
 
     Attributes:
         leaf: the leaf whose ports and blackboard it uses.
@@ -248,8 +250,10 @@ class ObjectEye:
         rays = [s for s in mem.sightings if s.origin is not None and math.isfinite(s.angle)]
         if mem.prior is None or not rays:
             return
-        mem.estimate = locate_from_bearings(np.array([s.origin for s in rays]), np.array([s.angle for s in rays]),
-                                            mem.prior, PRIOR_SIGMA_M, RAY_BEARING_SIGMA, RAY_MIN_SIGMA_M)
+        origins, angles, _ = merge_rays(np.array([s.origin for s in rays]), np.array([s.angle for s in rays]),
+                                        VIEWPOINT_M)
+        mem.estimate = locate_from_bearings(origins, angles, mem.prior, PRIOR_SIGMA_M, RAY_BEARING_SIGMA,
+                                            RAY_MIN_SIGMA_M)
 
 
 def estimated_range(leaf: NaoLeaf, mem: ObjectMemory) -> float:
