@@ -6,10 +6,12 @@ from nao_bt.bt.builtins import BUILTIN_NODES
 from nao_bt.bt.leaves import (
     TRIAL_NODE,
     ApproachSeenObject,
+    BackOff,
     Explore,
     GoalReached,
     HaveMap,
     LearnAppearance,
+    LocateObject,
     LookAround,
     NavigateDNF,
     NextQuery,
@@ -29,6 +31,7 @@ from nao_bt.bt.leaves import (
     TargetInSonarRange,
     Wait,
     Wander,
+    WatchObject,
 )
 from nao_bt.bt.registry import NodeSpec
 
@@ -60,6 +63,10 @@ NODES: tuple[NodeSpec | type, ...] = (
     SonarReflex,
     SteerToPerson,
     ApproachSeenObject,
+    # fetching (beyond the paper)
+    WatchObject,
+    LocateObject,
+    BackOff,
     # body and bookkeeping
     PickUp,
     PutDown,

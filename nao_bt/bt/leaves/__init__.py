@@ -4,6 +4,7 @@ from nao_bt.bt.leaves.approach_object import ApproachSeenObject
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.explore import Explore, LookAround
 from nao_bt.bt.leaves.explore_map import ObserveRobot, Wander
+from nao_bt.bt.leaves.fetch import BackOff, LocateObject, WatchObject
 from nao_bt.bt.leaves.follow import PersonNear, SteerToPerson
 from nao_bt.bt.leaves.grasp import PickUp, PutDown
 from nao_bt.bt.leaves.learning import HaveMap, LearnAppearance, ObservePerson
@@ -23,10 +24,12 @@ from nao_bt.bt.leaves.wait import StandStill, Wait
 
 __all__ = [
     "ApproachSeenObject",
+    "BackOff",
     "Explore",
     "GoalReached",
     "HaveMap",
     "LearnAppearance",
+    "LocateObject",
     "LookAround",
     "NaoLeaf",
     "NavigateDNF",
@@ -50,4 +53,5 @@ __all__ = [
     "Trial",
     "Wait",
     "Wander",
+    "WatchObject",
 ]
