@@ -84,6 +84,15 @@ PERSON_MIN_CONFIDENCE_TO_LEARN = Port("min_confidence", "float", 0.5,
                                       description="learn only from person estimates at least this confident",
                                       minimum=0.0, maximum=1.0, unit="1")
 
+#: ObserveRobot: below this robot confidence the map learns nothing from the robot (and forgets its last winner).
+ROBOT_MIN_CONFIDENCE_TO_LEARN = Port("min_confidence", "float", 0.5,
+                                     description="learn only from robot estimates at least this confident",
+                                     minimum=0.0, maximum=1.0, unit="1")
+#: Wander: below this robot confidence it walks straight on instead of steering by the map.
+ROBOT_MIN_CONFIDENCE_TO_STEER = Port("min_confidence", "float", 0.3,
+                                     description="walk straight on while the robot estimate is less confident",
+                                     minimum=0.0, maximum=1.0, unit="1")
+
 # ---- other shared tunables ---------------------------------------------------------------------------------
 
 #: NavigateDNF, SteerToPerson: after the reflex turned the robot, keep turning that way this long.

@@ -12,7 +12,14 @@ from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.learning import MapObserver
-from nao_bt.bt.ports import ESTIMATE_IN, MAP_IN, MAP_INOUT, OBSERVATION_IN
+from nao_bt.bt.ports import (
+    ESTIMATE_IN,
+    MAP_IN,
+    MAP_INOUT,
+    OBSERVATION_IN,
+    ROBOT_MIN_CONFIDENCE_TO_LEARN,
+    ROBOT_MIN_CONFIDENCE_TO_STEER,
+)
 from nao_bt.bt.registry import Port, register
 from nao_bt.conventions import wrap_angle
 from nao_bt.model.exploration import ObstacleMemory, RobotMapLearner, novelty_scores
@@ -27,8 +34,7 @@ ORIENTATION_MIN_CONFIDENCE: float = 0.2
 @register(
     "ObserveRobot",
     ports=(
-        Port("min_confidence", "float", 0.5, description="learn only from robot estimates at least this confident",
-             minimum=0.0, maximum=1.0, unit="1"),
+        ROBOT_MIN_CONFIDENCE_TO_LEARN,
         Port("max_seconds", "float", 900.0, description="time budget; done when it runs out", minimum=0.0, unit="s"),
         MAP_INOUT,
         ESTIMATE_IN,
@@ -133,8 +139,7 @@ class ObserveRobot(MapObserver):
              minimum=0.0, unit="1/rad"),
         Port("turn_in_place", "float", 0.8, description="turn on the spot while the heading error is larger",
              minimum=0.0, maximum=3.14159, unit="rad"),
-        Port("min_confidence", "float", 0.3, description="walk straight on while the robot estimate is less "
-             "confident", minimum=0.0, maximum=1.0, unit="1"),
+        ROBOT_MIN_CONFIDENCE_TO_STEER,
         MAP_IN,
         ESTIMATE_IN,
         OBSERVATION_IN,

@@ -82,3 +82,10 @@ appearance:  # appearance memory, Eqs. 13 and 28
   dedup: false         # Eq. 13 as printed: every view is stored, repeats included
   match: pooled        # Eq. 28 as printed: Lowe's test against all of a neuron's features as one set
   match_fraction: false  # Eq. 28 as printed: m_i is the number of matched keypoints
+
+robot_learning:  # learning from the robot's own walking (explore_map): beyond the paper, the same in both presets
+  sample_spacing_px: 2.0  # [px] not in the paper: a robot position is learned once the estimate moved this far
+  quiet_seconds: 60.0     # [s] not in the paper: tracked time without a new neuron or walked connection that ends learning
+  track_cell_px: 20.0     # [px] not in the paper: the cell of the robot's own track (the GWR's sigma)
+  track_growth: 0.02      # [1] not in the paper: ... and the track grew by at most this fraction of its cells
+  min_neurons: 10         # [neurons] not in the paper: never done with fewer neurons

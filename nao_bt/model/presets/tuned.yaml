@@ -84,6 +84,14 @@ appearance:
   match_fraction: true
 
 # One line per field that differs from paper.yaml: why tuned departs (not part of MapConfig).
+
+robot_learning:  # learning from the robot's own walking (beyond the paper): as paper.yaml
+  sample_spacing_px: 2.0  # [px]
+  quiet_seconds: 60.0     # [s]
+  track_cell_px: 20.0     # [px]
+  track_growth: 0.02      # [1]
+  min_neurons: 10         # [neurons]
+
 reasons:
   action.uphill_only: "with lambda = 0.9 the printed sum lets sideways and backward transitions feed the action layer almost as strongly as those towards the goal: point robot 11/30 printed, 25/30 gated (lambda 0.3: 27/30, 28/30)"
   action.learn_all_winner_edges: "our reading of 'a connection is active' as the one the person just walked; no gain measured (point robot 25/30 against 29/30 printed), kept as the runs' setting"
