@@ -124,6 +124,7 @@ def test_departures_and_directions_select_a_part_of_the_grid(tmp_path: Path) -> 
     text = out.read_text()
     assert "| tuned, obstacle.tau_1 printed |" in text
     assert "uphill_only printed |" not in text and "paper, obstacle.tau_1 tuned |" not in text
+    assert "1 of the 4 switched variants were run" in text
 
 
 def test_an_unknown_departure_is_a_config_error_naming_the_option(tmp_path: Path,

@@ -166,6 +166,10 @@ def ablation_page(rows: Sequence[tuple[Variant, Cell, Mapping[str, Any] | None]]
            "95 % Wilson interval, means the half-width of their 95 % Student-t interval; *differs* says whether "
            "the variant's interval and its base's are disjoint; the difference is to the base: its preset for a "
            "switched departure, tuned for paper (tuned itself has none).", ""]
+    switched = sum(1 for v in grid if v.departure is not None)
+    if switched < 2 * len(departures):
+        out += [f"**A part of the grid**: {switched} of the {2 * len(departures)} switched variants were run "
+                "(`--departures`, `--directions`); the others are not measured here.", ""]
     if note:
         out += [note, ""]
     out += ["## The departures", "", "| field | paper | tuned | reason |", "|---|---|---|---|"]
