@@ -89,8 +89,9 @@ def view_ahead(query: FeatureSet, k: int) -> FeatureSet:
 
 
 def run_reach_and_grasp(grasped_on_attempt: int | None, ticks: int = 400) -> tuple[Status, list[dict], list]:
-    """ReachAndGrasp of trees/fetch_object.xml, the object always ahead and the sonar at its support (0.2 m);
-    the hand reports the object held after the given grasp attempt starts (None: never)."""
+    """ReachAndGrasp of trees/fetch_object.xml, the object always ahead and the sonar at its support (0.2 m), the
+    robot at each approach point as soon as it is chosen; the hand reports the object held after the given grasp
+    attempt starts (None: never)."""
     cal = CeilingCameraModel("pinhole", PX_PER_M * 2.7, (160.0, 120.0), 2.7)
     h = Harness(TREES_DIR / "fetch_object.xml", corridor_map(), main_tree="ReachAndGrasp",
                 context=TreeContext(calibration=cal))
@@ -103,7 +104,9 @@ def run_reach_and_grasp(grasped_on_attempt: int | None, ticks: int = 400) -> tup
         events = h.io.client.get("events")
         held = "book" if grasped_on_attempt is not None and sum(
             e["event"] == "grasp_start" for e in events) >= grasped_on_attempt else None
-        h.io.begin_tick(observation(h.t, sonar=(-0.2, -0.2), holding=held), estimate((150, 120), 0.0, t=h.t),
+        target = h.io.client.get("target")
+        here = target.position if target is not None and target.kind == "approach" else (150, 120)  # arrives at once
+        h.io.begin_tick(observation(h.t, sonar=(-0.2, -0.2), holding=held), estimate(here, 0.0, t=h.t),
                         view_ahead(q, k))
         h.tree.tick()
         h.t += h.dt

@@ -55,10 +55,9 @@
 
   <!-- Up to three attempts: choose where to stand (LocateObject: first straight at the object if
        it was just seen, else the map's free floor nearest to where it was seen, the side of its
-       support nearest to it; never seen: round the target node), walk there (at most 45 s, or
-       until the object is estimated within 0.6 m), walk up to it as the head camera sees it, ask
-       for the grasp (PickUp refuses unless the object was seen in the last 8 s within 35 deg of
-       straight ahead). After a miss: back off 3 s and try the next approach point. -->
+       support nearest to it; never seen: round the target node), walk there (at most 45 s),
+       walk up to it as the head camera sees it, ask for the grasp (PickUp refuses unless the
+       object was seen in the last 8 s within 35 deg of straight ahead). After a miss: back off 3 s and try the next approach point. -->
   <BehaviorTree ID="ReachAndGrasp">
     <Trial label="grasp">
       <RetryUntilSuccessful num_attempts="3">
@@ -69,7 +68,6 @@
               <Timeout msec="45000">
                 <ReactiveFallback name="WalkToApproachPoint">
                   <GoalReached distance_px="10"/>
-                  <WatchObject features="{query}" max_distance_m="0.6" seen_within_s="0" look_period_s="0.5"/>
                   <SubTree ID="SafeNavigation" goal_px="10"/>
                 </ReactiveFallback>
               </Timeout>
