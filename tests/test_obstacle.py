@@ -341,3 +341,30 @@ def test_table_a3_recovery_undoes_a_block_within_seconds():
     for _ in range(100):
         c = adapt_activation(c, EDGES, S_R, obstacle_signal(1.0, 1.0), -1, 1.0, cfg, 0.1)
     assert c[1] > 0.5
+
+
+# Neuron 0 (robot) with a neighbour east (1) and one west (2), image angle convention atan2(dx, dy).
+VIEW_POS = np.array([[100.0, 100.0], [130.0, 100.0], [70.0, 100.0]])
+VIEW_EDGES = np.array([[0, 1], [2, 0]])
+EAST = math.atan2(1.0, 0.0)
+
+
+def test_recovery_in_view_raises_only_the_connection_ahead():
+    """recover with positions and a heading: facing east raises the east connection, not the west one."""
+    new = recover(np.zeros(2), VIEW_EDGES, np.array([1.0, 0.0, 0.0]), 1.0, 0.3, 0.5, True, VIEW_POS, EAST, 1.0)
+    assert new[0] > 0.0 and new[1] == 0.0
+
+
+def test_recovery_in_view_follows_either_end_of_a_connection():
+    """recover with positions: a connection listed towards the robot recovers when the robot faces its other end."""
+    west = EAST + math.pi
+    new = recover(np.zeros(2), VIEW_EDGES, np.array([1.0, 0.0, 0.0]), 1.0, 0.3, 0.5, True, VIEW_POS, west, 1.0)
+    assert new[1] > 0.0 and new[0] == 0.0
+
+
+def test_recovery_in_view_switch_off_is_eq_39_as_printed():
+    """recover_in_view false: clear readings raise the connections on every side of the robot."""
+    cfg = ObstacleConfig(recover_in_view=False, tau_2=0.5)
+    new = adapt_activation(np.zeros(2), VIEW_EDGES, np.array([1.0, 0.0, 0.0]), 1.0, -1, 1.0, cfg, None,
+                           VIEW_POS, EAST)
+    assert np.all(new > 0.0)

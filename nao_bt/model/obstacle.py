@@ -53,6 +53,11 @@ class ObstacleConfig:
             distances) and the blocked connection with the q^d of that moment (``reflex.Reflex``);
             False: both re-evaluated on every reading with G < gamma, as printed (Eq. 36's "else"
             turns right on a tie; Eq. 37 from the current s^r and the reward held since the onset).
+        recover_in_view: Eq. 39 raises only connections the sonars look along: from an end with
+            s^r > e towards the other end within ``view_half_angle`` of the robot's heading, when the
+            heading is known (False: every connection around the robot, as printed; a robot turning
+            on the spot beside a blocked gap then recovered the gap's connections while it faced
+            the free side, as fast as the reflex lowered them when it faced the gap).
     """
 
     sonar_min: float = 0.3  # [m] paper, Section 6
@@ -75,6 +80,7 @@ class ObstacleConfig:
     compound: bool = True  # our choice (docs/model.md, Obstacle interaction)
     min_block_steps: float = 1.0  # [steps] our choice (docs/model.md, Obstacle interaction)
     hold_activation: bool = True  # our choice (docs/model.md, Obstacle interaction)
+    recover_in_view: bool = True  # our choice (docs/model.md, Obstacle interaction)
 
     def __post_init__(self) -> None:
         checks = [
@@ -99,7 +105,7 @@ class ObstacleConfig:
                 raise ConfigError(f"ObstacleConfig.{name}: expected {want}, got {getattr(self, name)!r}")
         if not np.isfinite(self.c):
             raise ConfigError(f"ObstacleConfig.c: expected a finite number, got {self.c!r}")
-        for name in ("winner_only", "recover_up_only", "compound", "hold_activation"):
+        for name in ("winner_only", "recover_up_only", "compound", "hold_activation", "recover_in_view"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"ObstacleConfig.{name}: expected true or false, got {getattr(self, name)!r}")
 
@@ -205,6 +211,27 @@ def _weights(c: np.ndarray, n_edges: int | None = None) -> np.ndarray:
     return w
 
 
+def in_view(edges: np.ndarray, positions: np.ndarray, heading: float, half_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """Which directions of each connection point within ``half_angle`` of the robot's heading.
+
+    Args:
+        edges: undirected connections, shape (E, 2), int node indices.
+        positions: neuron positions, shape (m, 2), [px].
+        heading: the robot's orientation O^p, image angle (Eq. 15 convention), [rad].
+        half_angle: largest angle between a direction and the heading, [rad].
+
+    Returns:
+        (forward, backward): bool arrays of shape (E,), True where edges[k, 0] -> edges[k, 1]
+        (forward) or edges[k, 1] -> edges[k, 0] (backward) lies in view.
+    """
+    e = _edges(edges)
+    pos = np.asarray(positions, dtype=np.float64)
+    d = pos[e[:, 1]] - pos[e[:, 0]]
+    ang = np.arctan2(d[:, 0], d[:, 1])  # i1 -> i2 (Eq. 15); i2 -> i1 is ang + pi
+    cos_lim = math.cos(half_angle)
+    return np.cos(ang - heading) >= cos_lim, np.cos(ang + math.pi - heading) >= cos_lim
+
+
 def blocked_connection(
     edges: np.ndarray,
     s_r: np.ndarray,
@@ -254,11 +281,9 @@ def blocked_connection(
         pos = np.asarray(positions, dtype=np.float64)
         if pos.shape != (s.shape[0], 2):
             raise ValueError(f"positions: expected shape ({s.shape[0]}, 2) in px, got {pos.shape}")
-        d = pos[e[:, 1]] - pos[e[:, 0]]
-        ang = np.arctan2(d[:, 0], d[:, 1])  # i1 -> i2 (Eq. 15); i2 -> i1 is ang + pi
-        cos_lim = math.cos(half_angle)
-        fwd = np.where(np.cos(ang - heading) >= cos_lim, fwd, 0.0)
-        bwd = np.where(np.cos(ang + math.pi - heading) >= cos_lim, bwd, 0.0)
+        ahead, behind = in_view(e, pos, heading, half_angle)
+        fwd = np.where(ahead, fwd, 0.0)
+        bwd = np.where(behind, bwd, 0.0)
     score = np.maximum(fwd, bwd)
     k = int(np.argmax(score))
     return k if score[k] > 0.0 else -1
@@ -293,12 +318,17 @@ def recover(
     e: float = 0.3,
     tau_2: float = 0.05,
     up_only: bool = False,
+    positions: np.ndarray | None = None,
+    heading: float = math.nan,
+    half_angle: float = math.pi,
 ) -> np.ndarray:
     """Move the connections around the robot towards G (Eq. 39): c += tau_2 (G - c).
 
     Every connection with an end neuron whose robot activity s^r exceeds e adapts (the
     connections are undirected, so either end may be the paper's i1). With ``up_only`` only
-    connections weaker than G change (a recovery, never a lowering).
+    connections weaker than G change (a recovery, never a lowering). With ``positions`` and a
+    finite ``heading`` a connection adapts only from an end with s^r > e whose way to the other end
+    points within ``half_angle`` of the heading (the sonars read along it).
 
     Args:
         c: connection weights, shape (E,), in [0, 1].
@@ -308,6 +338,9 @@ def recover(
         e: activity threshold, [1].
         tau_2: learning rate, [1].
         up_only: change only weights below G.
+        positions: neuron positions, shape (m, 2), [px]; None: no direction test.
+        heading: the robot's orientation O^p, image angle, [rad]; nan: no direction test.
+        half_angle: largest angle between a connection's direction and the heading, [rad].
 
     Returns:
         The new weights, shape (E,), clipped to [0, 1] (a new array).
@@ -315,7 +348,14 @@ def recover(
     s = _activity("s_r", s_r)
     ed = _edges(edges, s.shape[0])
     w = _weights(c, ed.shape[0])
-    near = (s[ed[:, 0]] > e) | (s[ed[:, 1]] > e)
+    if positions is not None and math.isfinite(heading):
+        pos = np.asarray(positions, dtype=np.float64)
+        if pos.shape != (s.shape[0], 2):
+            raise ValueError(f"positions: expected shape ({s.shape[0]}, 2) in px, got {pos.shape}")
+        ahead, behind = in_view(ed, pos, heading, half_angle)
+        near = ((s[ed[:, 0]] > e) & ahead) | ((s[ed[:, 1]] > e) & behind)
+    else:
+        near = (s[ed[:, 0]] > e) | (s[ed[:, 1]] > e)
     if up_only:
         near &= w < float(G)
     w[near] += tau_2 * (float(G) - w[near])
@@ -378,13 +418,16 @@ def adapt_activation(
     onset_weight: float,
     config: ObstacleConfig | None = None,
     dt: float | None = None,
+    positions: np.ndarray | None = None,
+    heading: float = math.nan,
 ) -> np.ndarray:
     """One reading's adaptation when the blocked connection is fixed for the whole reflex activation.
 
     When G < gamma, Eq. 38 moves connection ``edge`` (chosen by ``blocked_connection`` when the
     reflex fired) towards ``activation_target`` (never upwards with ``recover_up_only``: a weight
     already under the target, lowered meanwhile by something else, stays); when G > gamma, Eq. 39
-    (``recover``).
+    (``recover``; with ``recover_in_view``, ``positions`` and a finite ``heading``, only the
+    connections in the sonars' view).
 
     Args:
         c: connection weights, shape (E,), in [0, 1].
@@ -395,6 +438,8 @@ def adapt_activation(
         onset_weight: that connection's weight when the reflex fired, [1].
         config: parameters (Table A3 defaults if None).
         dt: time the reading stands for, [s]; None: one walking step.
+        positions: neuron positions, shape (m, 2), [px], for ``recover_in_view``; None: no test.
+        heading: the robot's orientation O^p, image angle, [rad]; nan: no test.
 
     Returns:
         The new weights, shape (E,), in [0, 1] (a new array).
@@ -408,5 +453,6 @@ def adapt_activation(
         return adapt_blocked(c, edge, target, rate)
     if G > cfg.gamma:
         rate = rate_for(cfg.tau_2, dt, cfg.step_period)
-        return recover(c, edges, s_r, G, cfg.e, rate, cfg.recover_up_only)
+        view = positions if cfg.recover_in_view else None
+        return recover(c, edges, s_r, G, cfg.e, rate, cfg.recover_up_only, view, heading, cfg.view_half_angle)
     return np.clip(_weights(c), 0.0, 1.0)

@@ -148,7 +148,7 @@ class Reflex:
                 self._rechoose_blocked(smap, s_r, heading)
             if n_e:
                 edge = self.blocked_edge if firing and self.blocked_edge < n_e else -1
-                smap.adapt_to_obstacle(s_r, G, edge, self.onset_weight, dt)
+                smap.adapt_to_obstacle(s_r, G, edge, self.onset_weight, dt, heading)
                 if edge >= 0:
                     self.n_lowered += 1
                     lowered = True

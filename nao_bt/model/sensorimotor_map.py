@@ -427,7 +427,7 @@ class SensorimotorMap:
                                          softmax_temperature=self._next_state_temperature)
 
     def adapt_to_obstacle(self, s_r: np.ndarray, G: float, edge: int, onset_weight: float,
-                          dt: float | None) -> None:
+                          dt: float | None, heading: float = math.nan) -> None:
         """One reading's weight adaptation: Eq. 38 on the held blocked connection, or Eq. 39 (recovery).
 
         Writes ``obstacle.adapt_activation`` into the graph's connection weights (nothing without
@@ -439,13 +439,15 @@ class SensorimotorMap:
             edge: the connection held since the reflex fired, or -1 (nothing to lower).
             onset_weight: its weight when the reflex fired, [1].
             dt: time the reading stands for, [s]; None: one walking step.
+            heading: O^p, image angle, [rad], for ObstacleConfig.recover_in_view; nan: every
+                connection around the robot recovers.
         """
         g = self.graph
         n_e = g.n_edges
         if not n_e:
             return
         new_c = obs.adapt_activation(g.edge_c[:n_e], g.edge_ends[:n_e], s_r, G, edge, onset_weight,
-                                     self.config.obstacle, dt)
+                                     self.config.obstacle, dt, g.positions(), heading)
         g.set_weights(np.arange(n_e), new_c)
 
     def lower_walked(self, s_r: np.ndarray, q_d: np.ndarray, heading: float) -> int:
