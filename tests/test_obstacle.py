@@ -368,3 +368,32 @@ def test_recovery_in_view_switch_off_is_eq_39_as_printed():
     new = adapt_activation(np.zeros(2), VIEW_EDGES, np.array([1.0, 0.0, 0.0]), 1.0, -1, 1.0, cfg, None,
                            VIEW_POS, EAST)
     assert np.all(new > 0.0)
+
+
+def test_weighted_argmax_skips_a_connection_already_lowered():
+    """Eq. 37 with weights: a connection at 0 into the desired neuron gives way to another one into it."""
+    edges = np.array([[0, 2], [1, 2]])  # two robot neurons (0 and 1) both lead to the desired neuron 2
+    s_r = np.array([1.0, 0.6, 0.0])
+    q_d = np.array([0.0, 0.0, 1.0])
+    c = np.array([0.0, 1.0])
+    assert blocked_connection(edges, s_r, q_d) == 0
+    assert blocked_connection(edges, s_r, q_d, c=c) == 1
+
+
+def test_weighted_argmax_is_a_map_switch():
+    """SensorimotorMap.blocked_connection passes the weights only with ObstacleConfig.weighted_argmax."""
+    from nao_bt.model.config import MapConfig
+    from nao_bt.model.graph import Graph
+    from nao_bt.model.sensorimotor_map import SensorimotorMap
+
+    def chosen(flag: bool) -> int:
+        g = Graph(36)
+        for x, y in ((0.0, 0.0), (5.0, 0.0), (0.0, 20.0)):
+            g.add_neuron(x, y, 1.0)
+        g.add_edge(0, 2, c=0.0)
+        g.add_edge(1, 2)
+        smap = SensorimotorMap(MapConfig(obstacle=ObstacleConfig(weighted_argmax=flag)), graph=g)
+        e = g.edges()[smap.blocked_connection(np.array([1.0, 0.6, 0.0]), np.array([0.0, 0.0, 1.0]))]
+        return int(e.min())
+
+    assert chosen(False) == 0 and chosen(True) == 1

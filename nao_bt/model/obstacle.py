@@ -53,6 +53,10 @@ class ObstacleConfig:
             distances) and the blocked connection with the q^d of that moment (``reflex.Reflex``);
             False: both re-evaluated on every reading with G < gamma, as printed (Eq. 36's "else"
             turns right on a tie; Eq. 37 from the current s^r and the reward held since the onset).
+        weighted_argmax: Eq. 37 ranks each directed connection by c s^r_i1 q^d_i2, its term in
+            Eq. 34's sum, instead of s^r_i1 q^d_i2 (False: as printed; the argmax then ignores c, so
+            once the blocked connection is at 0 every later block lowers it again, while the
+            other connections into the same neuron keep its q^d, and the robot's heading, as before).
         recover_in_view: Eq. 39 raises only connections the sonars look along: from an end with
             s^r > e towards the other end within ``view_half_angle`` of the robot's heading, when the
             heading is known (False: every connection around the robot, as printed; a robot turning
@@ -80,6 +84,7 @@ class ObstacleConfig:
     compound: bool = True  # our choice (docs/model.md, Obstacle interaction)
     min_block_steps: float = 1.0  # [steps] our choice (docs/model.md, Obstacle interaction)
     hold_activation: bool = True  # our choice (docs/model.md, Obstacle interaction)
+    weighted_argmax: bool = True  # our choice (docs/model.md, Obstacle interaction)
     recover_in_view: bool = True  # our choice (docs/model.md, Obstacle interaction)
 
     def __post_init__(self) -> None:
@@ -105,7 +110,8 @@ class ObstacleConfig:
                 raise ConfigError(f"ObstacleConfig.{name}: expected {want}, got {getattr(self, name)!r}")
         if not np.isfinite(self.c):
             raise ConfigError(f"ObstacleConfig.c: expected a finite number, got {self.c!r}")
-        for name in ("winner_only", "recover_up_only", "compound", "hold_activation", "recover_in_view"):
+        for name in ("winner_only", "recover_up_only", "compound", "hold_activation", "recover_in_view",
+                     "weighted_argmax"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"ObstacleConfig.{name}: expected true or false, got {getattr(self, name)!r}")
 
@@ -240,6 +246,7 @@ def blocked_connection(
     positions: np.ndarray | None = None,
     heading: float = math.nan,
     half_angle: float = math.pi,
+    c: np.ndarray | None = None,
 ) -> int:
     """The connection along the current travelling direction (Eq. 37).
 
@@ -250,7 +257,9 @@ def blocked_connection(
     ``half_angle`` of the robot's heading count: the sonars report what is in front of the robot;
     without the test, where neurons lie closer together than the width of s^r, the product also
     picked connections of the way round the obstacle (to the robot's side, near the goal, so with a
-    large q^d). ``winner_only`` restricts i1 to the robot's most active neuron.
+    large q^d). ``winner_only`` restricts i1 to the robot's most active neuron. With weights ``c``
+    each product is multiplied by its connection's weight (its term in Eq. 34's q^d), so a
+    connection already at 0 is not chosen again while another one still leads into the same neuron.
 
     Args:
         edges: undirected connections, shape (E, 2), int node indices.
@@ -261,6 +270,7 @@ def blocked_connection(
         positions: neuron positions, shape (m, 2), [px]; None: no direction test.
         heading: the robot's orientation O^p, image angle (Eq. 15 convention), [rad]; nan: no test.
         half_angle: largest angle between a connection i1 -> i2 and the heading, [rad].
+        c: connection weights, shape (E,), in [0, 1]; None: the products as printed.
 
     Returns:
         The index of that connection in ``edges``, or -1 when every product is 0 (no travelling
@@ -277,6 +287,9 @@ def blocked_connection(
         s = np.where(np.arange(s.shape[0]) == int(np.argmax(s)), s, 0.0)
     fwd = s[e[:, 0]] * q[e[:, 1]]
     bwd = s[e[:, 1]] * q[e[:, 0]]
+    if c is not None:
+        w = _weights(c, e.shape[0])
+        fwd, bwd = fwd * w, bwd * w
     if positions is not None and math.isfinite(heading):
         pos = np.asarray(positions, dtype=np.float64)
         if pos.shape != (s.shape[0], 2):

@@ -409,7 +409,7 @@ class SensorimotorMap:
         g = self.graph
         oc = self.config.obstacle
         return obs.blocked_connection(g.edge_ends[: g.n_edges], s_r, q_d, oc.winner_only, g.positions(), heading,
-                                      oc.view_half_angle)
+                                      oc.view_half_angle, g.edge_c[: g.n_edges] if oc.weighted_argmax else None)
 
     def travel_q_d(self, s_r: np.ndarray, r: np.ndarray) -> np.ndarray:
         """q^d (Eq. 34) from a given reward and the current weights, for Eq. 37 when the reflex fires.

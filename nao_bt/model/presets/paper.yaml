@@ -57,6 +57,7 @@ obstacle:  # obstacle interaction, Eqs. 35-39: Table A3
   compound: false      # Eq. 38 as printed: the target is G
   min_block_steps: 0.0 # [steps] Eq. 38 as printed: each reading for its own duration
   hold_activation: false  # Eqs. 36-37 as printed: re-evaluated on every reading
+  weighted_argmax: false  # Eq. 37 as printed: argmax of s^r q^d
   recover_in_view: false  # Eq. 39 as printed: every connection with an end of s^r > e
 
 planning:  # reward spreading, Eqs. 27-34

@@ -57,6 +57,7 @@ obstacle:
   compound: true
   min_block_steps: 1.0
   hold_activation: true
+  weighted_argmax: true
   recover_in_view: true
 
 planning:
@@ -110,6 +111,7 @@ reasons:
   obstacle.compound: "with G about 0.4 at firing a weight never fell under 0.4 however often the robot was blocked there, not enough for a detour of 10+ connections"
   obstacle.min_block_steps: "the reflex fires for 1-2 ticks; scaled per 0.1 s tick an activation took a fresh weight only to 0.83"
   obstacle.hold_activation: "re-evaluated each tick, Eq. 37 moved to the next-best connection (the lowered weight) and followed the robot's own turn"
+  obstacle.weighted_argmax: "as printed the argmax ignores c: at the sofa's end (home test 1) one connection already at 0 was lowered 110 times in a trial while the others into the same neuron kept the heading into the gap for 120 s"
   obstacle.recover_in_view: "a robot turning on the spot beside a blocked gap recovered the gap's connections while facing the free side as fast as the reflex lowered them facing the gap (flat test 1: 0.27 -> 0.39 between trials)"
   planning.robot_sigma: "20 px is 0.48 m in this ceiling camera (0.18 m in the paper's): a neuron on a chair 0.56 m away pulled the robot under the dining table"
   planning.threshold: "with the relative softmax (T = 0.2) the seeds are the neurons matching at least 54 % as well as the best"
