@@ -120,6 +120,7 @@
       <input_port name="speed" type="double" default="1.0">forward speed while heading roughly right (moveToward x)</input_port>
       <input_port name="goal_distance" type="double" default="30.0">SUCCESS within this distance of the target; 0: never (follow) [px]</input_port>
       <input_port name="turn_in_place" type="double" default="1.2">turn on the spot while the heading error O^d - O^p is larger than this either way [rad]</input_port>
+      <input_port name="hold_turn_side" type="bool" default="true">an on-the-spot turn keeps the side it began with until the heading is within turn_in_place of O^d (false: Eq. 26's side on every tick)</input_port>
       <input_port name="min_confidence" type="double" default="0.1">stand still while the robot estimate is less confident</input_port>
       <input_port name="follow_reflex_seconds" type="double" default="10.0">after a pre-emption during which the robot turned, turn on the spot the same way (not back across the obstacle) for this long; 0: off [s]</input_port>
       <input_port name="min_orientation_confidence" type="double" default="0.2">treat the robot estimate as lost while the orientation confidence is lower</input_port>

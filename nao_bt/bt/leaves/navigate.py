@@ -55,6 +55,13 @@ from nao_bt.types import STOP, Command
             maximum=math.pi,
             unit="rad",
         ),
+        Port(
+            "hold_turn_side",
+            "bool",
+            True,
+            description="an on-the-spot turn keeps the side it began with until the heading is within "
+            "turn_in_place of O^d (false: Eq. 26's side on every tick)",
+        ),
         ROBOT_MIN_CONFIDENCE_TO_WALK,
         FOLLOW_REFLEX_SECONDS,
         Port(
@@ -122,6 +129,9 @@ class NavigateDNF(NaoLeaf):
     which the robot turned (the reflex turning away from an obstacle, seen in the odometry), an
     on-the-spot turn goes on the same way for up to ``follow_reflex_seconds`` instead of Eq. 26's
     shorter way back across the obstacle (reflex and plan otherwise turn against each other).
+    With ``hold_turn_side`` any on-the-spot turn keeps the side it began with until the heading is
+    within ``turn_in_place`` of O^d: with O^d nearly behind the robot, Eq. 26's shorter side flips
+    with the noise of O^d and O^p, and the robot turned left and right on the spot for a whole trial.
     When the robot estimate becomes unconfident after it had been good (the ceiling camera lost
     the robot, typically under a table top that its forward sonars do not see; also when only the
     orientation is unconfident, ``min_orientation_confidence``: with the head marker hidden under a
@@ -180,6 +190,8 @@ class NavigateDNF(NaoLeaf):
         if self._map is not None:
             self._map.dnf.reset()
         self.no_route_since = None
+        if self.turn_side_until == math.inf:
+            self.turn_side = 0.0  # a side held by hold_turn_side ends with the navigation it began in
         obs = self.get(bbk.OBSERVATION)
         if obs is not None and self._cancel_theta is not None and self.port("follow_reflex_seconds") > 0.0:
             turned = float(wrap_angle(float(obs.odometry.theta) - self._cancel_theta))
@@ -263,6 +275,9 @@ class NavigateDNF(NaoLeaf):
             forward = 0.0
             if self.turn_side != 0.0 and now < self.turn_side_until and math.isfinite(o_d):
                 turn = self.turn_side * smap.config.dnf.c_o  # on round the way the reflex turned
+            elif self.port("hold_turn_side") and math.isfinite(o_d) and turn != 0.0:
+                self.turn_side = 1.0 if turn > 0.0 else -1.0  # keep this side until the heading is right
+                self.turn_side_until = math.inf
         cmd = Command(x=forward, y=0.0, theta=turn)
         self.act(cmd)
         self._last_plan = (result, o_p, robot.best().copy(), forward > 0.0)
