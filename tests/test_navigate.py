@@ -104,3 +104,26 @@ def test_turn_on_the_spot_continues_the_reflexs_turn(tmp_path, side):
     cmds = [step((1.0, 1.0), 0.3 * side) for _ in range(30)]
     turning = [c.theta for c in cmds if c.x == 0.0 and c.theta != 0.0]
     assert turning and all(math.copysign(1.0, t) == side for t in turning)
+
+
+def _turns_with_goal_behind(tmp_path, hold: str) -> list[float]:
+    """In-place turn commands with the goal straight behind and the heading estimate jittering across it."""
+    tree = f'<Sequence><SetTargetPixel x="280" y="120"/><NavigateDNF hold_turn_side="{hold}"/></Sequence>'
+    h = Harness(write_tree(tmp_path, tree), corridor_map())
+    cmds = []
+    for k in range(60):
+        heading = -math.pi / 2 + (0.15 if k % 2 else -0.15)  # facing west, goal east: error near +-pi
+        cmds.append(h.tick(observation(h.t), estimate((150.0, 120.0), heading, t=h.t)))
+    return [c.theta for c in cmds if c.x == 0.0 and c.theta != 0.0]
+
+
+def test_turn_on_the_spot_keeps_its_side_with_the_goal_behind(tmp_path):
+    """hold_turn_side: with the heading error jittering across pi, every in-place turn command has one sign."""
+    turning = _turns_with_goal_behind(tmp_path, "true")
+    assert turning and len({math.copysign(1.0, t) for t in turning}) == 1
+
+
+def test_without_hold_the_turn_side_follows_the_jitter(tmp_path):
+    """hold_turn_side false: Eq. 26's side flips with a heading error jittering across pi."""
+    turning = _turns_with_goal_behind(tmp_path, "false")
+    assert len({math.copysign(1.0, t) for t in turning}) == 2
