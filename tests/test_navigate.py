@@ -127,3 +127,28 @@ def test_without_hold_the_turn_side_follows_the_jitter(tmp_path):
     """hold_turn_side false: Eq. 26's side flips with a heading error jittering across pi."""
     turning = _turns_with_goal_behind(tmp_path, "false")
     assert len({math.copysign(1.0, t) for t in turning}) == 2
+
+
+def _leaf_after_turning_near_a_wall(tmp_path, spare: str) -> str:
+    """The acting leaf when readings of 0.23 (0.415 m: gamma > G > 0.8 gamma) arrive during an on-the-spot turn."""
+    tree = ('<Sequence><SetTargetPixel x="280" y="120"/><ReactiveFallback>'
+            f'<SonarReflex adapt="false" spare_turns="{spare}"/><NavigateDNF/></ReactiveFallback></Sequence>')
+    h = Harness(write_tree(tmp_path, tree), corridor_map())
+
+    def step(sonar):
+        h.tick(observation(h.t, sonar), estimate((150.0, 120.0), -math.pi / 2, t=h.t))  # facing west, goal east
+        return h.io.active_leaf
+
+    for _ in range(20):
+        step((1.0, 1.0))
+    return step((0.23, 0.23))
+
+
+def test_reflex_spares_an_on_the_spot_turn(tmp_path):
+    """spare_turns: a reading that fires the reflex but is not close enough to back off leaves the turn to NavigateDNF."""
+    assert _leaf_after_turning_near_a_wall(tmp_path, "true") == "NavigateDNF"
+
+
+def test_without_spare_turns_the_reflex_takes_over_the_turn(tmp_path):
+    """spare_turns false: the same reading makes the reflex pre-empt the on-the-spot turn."""
+    assert _leaf_after_turning_near_a_wall(tmp_path, "false") == "SonarReflex"

@@ -178,6 +178,18 @@ class Reflex:
         return ReflexStep(G, s1, s2, False, False, 0.0, 0.0, cfg.gamma, -1, lowered, events)
 
     @staticmethod
+    def backs_off(sonar_m: np.ndarray, smap: SensorimotorMap | None = None) -> bool:
+        """Whether the readings are close enough for the reflex to walk backwards: G < backward_fraction gamma.
+
+        Args:
+            sonar_m: left and right sonar distances, shape (2,), [m].
+            smap: the map whose ObstacleConfig applies, or None (defaults).
+        """
+        cfg = smap.config.obstacle if smap is not None else _DEFAULT_OBSTACLE
+        s = np.clip(obs.normalize_sonar(np.asarray(sonar_m, dtype=float).reshape(2), cfg), 0.0, 1.0)
+        return bool(obs.obstacle_signal(float(s[0]), float(s[1]), cfg) < cfg.backward_fraction * cfg.gamma)
+
+    @staticmethod
     def _turn_sign(s1: float, s2: float, metres: np.ndarray) -> float:
         """Eq. 36's side, +1 (left, counter-clockwise) or -1: the freer sonar; on a tie of the normalized
         readings (both under sonar_min or both beyond sonar_max) the raw distances decide, right if equal."""

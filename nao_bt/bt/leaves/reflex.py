@@ -25,6 +25,13 @@ from nao_bt.types import Command
             True,
             description="adapt connection weights: Eqs. 37-38 while firing, Eq. 39 while clear",
         ),
+        Port(
+            "spare_turns",
+            "bool",
+            True,
+            description="while the navigation turns the robot on the spot (its last Plan's command: no "
+            "forward motion, a turn) the reflex stands aside unless the readings are close enough to back off",
+        ),
         OBSERVATION_IN,
         ESTIMATE_IN,
         MAP_IN,
@@ -42,7 +49,11 @@ class SonarReflex(NaoLeaf):
     ``adapt`` false, or without a map, nothing is adapted), writes its command while the reflex has
     control (fired, and G not yet above ``ObstacleConfig.release``) and records its reflex_on and
     reflex_off events. So no separate always-running obstacle-memory leaf is needed: being first
-    under the ReactiveFallback, this leaf is ticked on every tick of the arbitration.
+    under the ReactiveFallback, this leaf is ticked on every tick of the arbitration. With
+    ``spare_turns``, while the reflex is clear and the navigation's step on the previous tick (its
+    Plan) turned the robot on the spot, the reflex neither fires nor adapts unless G < backward_fraction gamma: a turn on
+    the spot walks into nothing, and in a corridor narrower than the sonars' reach a reflex that
+    fired on the side walls turned the robot back every time it turned round.
 
     Attributes:
         reflex: the model's reflex with its activation state (one per leaf).
@@ -60,11 +71,16 @@ class SonarReflex(NaoLeaf):
             return Status.FAILURE
         est = self.get(bbk.ESTIMATE)
         plan = self.get(bbk.PLAN)
+        smap = self.get(bbk.MAP)
+        if self.port("spare_turns") and self.reflex.active_since is None and self._navigation_turning_on_the_spot(plan):
+            if not self.reflex.backs_off(obs.sonar_m, smap):
+                self.feedback_message = "standing aside: the robot turns on the spot"
+                return Status.FAILURE
         step = self.reflex.step(
             obs.sonar_m,
             self.now(),
             self.context.control_period,
-            smap=self.get(bbk.MAP),
+            smap=smap,
             robot=None if est is None else est.robot,
             heading=math.nan if est is None else float(est.robot_orientation),
             plan_reward=None if plan is None else plan.reward,
@@ -79,3 +95,9 @@ class SonarReflex(NaoLeaf):
             return Status.RUNNING
         self.feedback_message = f"clear (G={step.G:.2f})"
         return Status.FAILURE
+
+    def _navigation_turning_on_the_spot(self, plan: Any) -> bool:
+        """The navigation's step on the previous tick (its Plan) turned the robot without forward motion."""
+        if plan is None or not self.now() - plan.t <= 1.5 * self.context.control_period + 1e-9:
+            return False
+        return bool(plan.command.x == 0.0 and plan.command.theta != 0.0)
