@@ -145,7 +145,7 @@ def _leaf_after_turning_near_a_wall(tmp_path, spare: str) -> str:
 
 
 def test_reflex_spares_an_on_the_spot_turn(tmp_path):
-    """spare_turns: a reading that fires the reflex but is not close enough to back off leaves the turn to NavigateDNF."""
+    """spare_turns true: a reading that fires the reflex but is not close enough to back off leaves the turn to NavigateDNF."""
     assert _leaf_after_turning_near_a_wall(tmp_path, "true") == "NavigateDNF"
 
 

@@ -246,7 +246,7 @@
     <Action ID="SonarReflex">
       <!-- The reflex guard: RUNNING (turning away, backing off) while the reflex has control, FAILURE while clear. -->
       <input_port name="adapt" type="bool" default="true">adapt connection weights: Eqs. 37-38 while firing, Eq. 39 while clear</input_port>
-      <input_port name="spare_turns" type="bool" default="true">while the navigation turns the robot on the spot (its last Plan's command: no forward motion, a turn) the reflex stands aside unless the readings are close enough to back off</input_port>
+      <input_port name="spare_turns" type="bool" default="false">while the navigation turns the robot on the spot (its last Plan's command: no forward motion, a turn) the reflex stands aside unless the readings are close enough to back off</input_port>
       <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>
       <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
       <input_port name="map" type="SensorimotorMap" default="{map}">the sensorimotor map (its weights may be adapted in place)</input_port>

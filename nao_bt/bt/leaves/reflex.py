@@ -28,7 +28,7 @@ from nao_bt.types import Command
         Port(
             "spare_turns",
             "bool",
-            True,
+            False,
             description="while the navigation turns the robot on the spot (its last Plan's command: no "
             "forward motion, a turn) the reflex stands aside unless the readings are close enough to back off",
         ),
@@ -72,7 +72,8 @@ class SonarReflex(NaoLeaf):
         est = self.get(bbk.ESTIMATE)
         plan = self.get(bbk.PLAN)
         smap = self.get(bbk.MAP)
-        if self.port("spare_turns") and self.reflex.active_since is None and self._navigation_turning_on_the_spot(plan):
+        spare = self.port("spare_turns") and self.reflex.active_since is None
+        if spare and self._navigation_turning_on_the_spot(plan):
             if not self.reflex.backs_off(obs.sonar_m, smap):
                 self.feedback_message = "standing aside: the robot turns on the spot"
                 return Status.FAILURE
