@@ -11,7 +11,7 @@ from py_trees.common import Status
 from bt_fakes import CLEAR, Harness, KinematicRobot, corridor_map, estimate, observation, walk, write_tree
 from nao_bt.bt.leaves.navigate import NavigateDNF
 from nao_bt.bt.leaves.reflex import SonarReflex
-from nao_bt.model.obstacle import obstacle_signal
+from nao_bt.model.obstacle import in_view, obstacle_signal
 from nao_bt.model.sensorimotor_map import SensorimotorMap
 
 ARBITRATION = (
@@ -153,13 +153,15 @@ def test_one_tick_of_reflex_counts_as_a_walking_step(run):
 
 
 def test_clear_readings_recover_nearby_connections(run):
-    """With clear sonars, connection weights around the robot move back towards G (Eq. 39)."""
+    """With clear sonars, the weights of the connections ahead of the robot move back towards G (Eq. 39 in view)."""
     h, robot, leaves, tick = run
     smap = h.io.map
     g = smap.graph
     s_r = smap.robot_activity(estimate(robot.xy, robot.angle).robot)
     e = g.edges()
-    near = np.flatnonzero((s_r[e[:, 0]] > 0.5) | (s_r[e[:, 1]] > 0.5))
+    ahead, behind = in_view(e, g.positions(), robot.angle, smap.config.obstacle.view_half_angle)
+    near = np.flatnonzero(((s_r[e[:, 0]] > 0.5) & ahead) | ((s_r[e[:, 1]] > 0.5) & behind))
+    assert near.size
     g.set_weights(near, np.full(near.size, 0.2))
     tick()
     assert np.all(g.weights()[near] > 0.2)
