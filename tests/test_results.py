@@ -87,8 +87,8 @@ def test_summary_says_how_a_failed_narrow_trial_ended_and_shows_both_oracles() -
     runs = {"tuned": {1: {"world": "w", "map": {}, "trials": [miss, ok],
                           "extra": {"narrow_path": {"oracle_time_s": 28.0, "oracle_limited_time_s": 41.5}}}}}
     text = summarize(runs)
-    assert "| tuned | 1 | not reached: 120 s, 1.63 m left (9) | 40.0 (2) | 28.0 | 41.5 |" in text
-    assert "| trial 1: reached [95 % CI] | 0 % (0/1) [0, 79] % |" in text
+    assert "| tuned | 1 | 1 | not reached: 120 s, 1.63 m left (9) | 40.0 (2) | 28.0 | 41.5 | 0.96 |" in text
+    assert "| test 1, trial 1: reached | 0 % (0/1) [0, 79] % |" in text
 
 
 def test_summary_reports_both_follow_trees() -> None:
@@ -113,13 +113,13 @@ def test_summary_declares_the_versions_the_runs_recorded() -> None:
 
 
 def test_summarize_only_reads_each_presets_runs(tmp_path: Path) -> None:
-    """--summarize-only writes the page from runs/<preset>-seed<N>/metrics.json of both presets."""
+    """--summarize-only writes the page from runs/<world>-<preset>-seed<N>/metrics.json of both presets."""
     for preset, ok in (("paper", False), ("tuned", True)):
-        folder = tmp_path / "runs" / f"{preset}-seed1"
+        folder = tmp_path / "runs" / f"home-{preset}-seed1"
         folder.mkdir(parents=True)
         (folder / "metrics.json").write_text(json.dumps({"world": "w", "map": {}, "trials": [person(ok)]}))
     out = tmp_path / "results.md"
-    assert main(["--summarize-only", "--seeds", "1", "--runs", str(tmp_path / "runs"), "--out", str(out),
+    assert main(["--summarize-only", "--world", "worlds/home.yaml", "--seeds", "1", "--runs", str(tmp_path / "runs"), "--out", str(out),
                  "--notes", str(tmp_path / "none.md")]) == 0
     text = out.read_text()
     assert "| success [95 % CI] | 0 % (0/1) [0, 79] % | 100 % (1/1) [21, 100] % |" in text

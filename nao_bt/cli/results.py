@@ -12,7 +12,10 @@ from typing import Any
 from nao_bt.cli.common import run_main
 from nao_bt.errors import ConfigError
 from nao_bt.io import atomic_write_text
-from nao_bt.paths import HOME_WORLD, ROOT
+from nao_bt.paths import HOME_WORLD, ROOT, WORLDS_DIR
+
+#: The worlds 'all' stands for: the repository's rooms for the protocol (home_distractor is the tracker's test).
+RESULT_WORLDS: tuple[str, ...] = ("home.yaml", "flat.yaml", "loft.yaml")
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -58,7 +61,9 @@ def preset_label(model: str) -> str:
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     """The command line (see --help)."""
     ap = argparse.ArgumentParser(prog="python -m nao_bt.results", description=__doc__)
-    ap.add_argument("--world", type=Path, default=HOME_WORLD)
+    ap.add_argument("--world", default="all",
+                    help="world files, comma-separated, or 'all' (default: " + ", ".join(RESULT_WORLDS) + "; "
+                         "--ablation: worlds/home.yaml)")
     ap.add_argument("--seeds", default=None, help="seeds, e.g. 1-5 or 1,3 (default 1-5; --ablation: 1-10)")
     ap.add_argument("--model", default="paper,tuned",
                     help="model presets to run, comma-separated: paper, tuned or YAML files (default paper,tuned: a "
@@ -102,24 +107,54 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     return args
 
 
+def parse_worlds(text: str) -> list[Path]:
+    """World files from "all" or "worlds/a.yaml,worlds/b.yaml", each checked to exist.
+
+    Raises:
+        ConfigError: an empty list, a repeated entry, two files with one name, or a file that does not exist.
+    """
+    if text.strip() == "all":
+        return [WORLDS_DIR / w for w in RESULT_WORLDS]
+    worlds = [Path(w.strip()) for w in text.split(",") if w.strip()]
+    if not worlds:
+        raise ConfigError(f"--world: expected world files like worlds/home.yaml or 'all', got {text!r}")
+    for w in worlds:
+        if not w.is_file():
+            raise ConfigError(f"--world: {w} does not exist")
+    if len({w.stem for w in worlds}) != len(worlds):
+        raise ConfigError(f"--world: two worlds share a file name in {text!r} (the page and the run folders are "
+                          "named by it)")
+    return worlds
+
+
+def world_label(path: Path) -> str:
+    """A world as the page names it: worlds/NAME.yaml for the repository's rooms, else the path as given."""
+    return f"worlds/{path.name}" if path.resolve().parent == WORLDS_DIR.resolve() else str(path)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run what is not yet complete (through the sweep runner) and write the page."""
     args = parse_args(argv)
-    if not args.world.is_file():
-        raise ConfigError(f"--world: {args.world} does not exist")
+    worlds = [HOME_WORLD] if args.ablation and args.world == "all" else parse_worlds(args.world)
     if not args.summarize_only:
         from nao_bt.sim.loader import load_world
 
-        load_world(args.world)  # a bad world is one line here, not one traceback per run
+        for w in worlds:
+            load_world(w)  # a bad world is one line here, not one traceback per run
     if args.ablation:
         from nao_bt.cli.ablation import run_ablation
 
+        if len(worlds) != 1:
+            raise ConfigError("--ablation runs on one world: give --world FILE")
+        args.world = worlds[0]
         return run_ablation(args)
-    return _results(args)
+    return _results(args, worlds)
 
 
-def _results(args: argparse.Namespace) -> int:
-    """docs/results.md: every seed of every preset of --model."""
+def _results(args: argparse.Namespace, worlds: list[Path]) -> int:
+    """docs/results.md: every seed of every preset of --model in every world of --world."""
+    import time
+
     from nao_bt.experiment import summary
 
     seeds = parse_seeds(args.seeds or "1-5")
@@ -129,41 +164,49 @@ def _results(args: argparse.Namespace) -> int:
         raise ConfigError(f"--model: two presets share the label of {args.model!r}; rename a file")
     runs_dir = args.runs or ROOT / "runs" / "results"
     info_file = runs_dir / "info.json"  # wall times and provenance, so --summarize-only can still show them
-    walls: dict[str, dict[int, float]] = {}
-    provenance = None
+    walls: dict[str, dict[str, dict[int, float]]] = {}
+    provenance, command_wall = None, 0.0
     if info_file.is_file():
         info = json.loads(info_file.read_text())
-        walls = {p: {int(k): float(v) for k, v in w.items()} for p, w in info.get("walls", {}).items()
-                 if isinstance(w, dict)}
+        walls = {w: {p: {int(k): float(v) for k, v in by_p.items()} for p, by_p in by_w.items() if isinstance(by_p, dict)}
+                 for w, by_w in info.get("walls", {}).items() if isinstance(by_w, dict)}
         provenance = info.get("provenance")
+        command_wall = float(info.get("command_wall_s", 0.0))
     if not args.summarize_only:
         from nao_bt.experiment.sweep import Cell, run_sweep
 
-        cells = [Cell(world=args.world.resolve(), seed=s, preset=m, person_trials=args.person_trials,
-                      name=f"{labels[m]}-seed{s}") for m in models for s in seeds]
-        label_of = {c.folder_name(): labels[str(c.preset)] for c in cells}
+        cells = [Cell(world=w.resolve(), seed=s, preset=m, person_trials=args.person_trials,
+                      name=f"{w.stem}-{labels[m]}-seed{s}") for w in worlds for m in models for s in seeds]
+        key_of = {c.folder_name(): (world_label(c.world), labels[str(c.preset)]) for c in cells}
 
         def report(cell: Cell, rec: dict[str, Any]) -> None:
-            print(f"{label_of[cell.folder_name()]} seed {cell.seed}: exit {rec['exit_code']}, {rec['wall_s']:.0f} s wall")
+            w, p = key_of[cell.folder_name()]
+            print(f"{w} {p} seed {cell.seed}: exit {rec['exit_code']}, {rec['wall_s']:.0f} s wall")
             if rec["status"] == "complete":
-                walls.setdefault(label_of[cell.folder_name()], {})[cell.seed] = rec["wall_s"]
+                walls.setdefault(w, {}).setdefault(p, {})[cell.seed] = rec["wall_s"]
 
+        t0 = time.monotonic()
         res = run_sweep(cells, runs_dir, jobs=args.jobs, ray=args.ray, rerun=args.rerun, on_cell=report)
         if res.ran:
             provenance = summary.provenance(args.jobs)
+            command_wall += time.monotonic() - t0
         runs_dir.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(info_file, json.dumps({"provenance": provenance, "walls": {
-            p: {str(k): v for k, v in sorted(w.items())} for p, w in walls.items()}}, indent=1))
-    runs: dict[str, dict[int, Any]] = {}
-    for m in models:
-        for s in seeds:
-            f = runs_dir / f"{labels[m]}-seed{s}" / "metrics.json"
-            if f.is_file():
-                runs.setdefault(labels[m], {})[s] = json.loads(f.read_text())
-    if not runs:
+        atomic_write_text(info_file, json.dumps({"provenance": provenance, "command_wall_s": command_wall, "walls": {
+            w: {p: {str(k): v for k, v in sorted(by_p.items())} for p, by_p in by_w.items()}
+            for w, by_w in walls.items()}}, indent=1))
+    by_world: dict[str, dict[str, dict[int, Any]]] = {}
+    for w in worlds:
+        for m in models:
+            for s in seeds:
+                f = runs_dir / f"{w.stem}-{labels[m]}-seed{s}" / "metrics.json"
+                if f.is_file():
+                    by_world.setdefault(world_label(w), {}).setdefault(labels[m], {})[s] = json.loads(f.read_text())
+    if not by_world:
         raise ConfigError(f"no metrics.json under {runs_dir}")
-    cmd = f"python -m nao_bt.results --model {args.model} --seeds {args.seeds or '1-5'} --person-trials {args.person_trials}"
-    text = summary.summarize(runs, walls, provenance) + f"\nCommand: `{cmd}`\n"
+    cmd = (f"python -m nao_bt.results --world {args.world} --model {args.model} --seeds {args.seeds or '1-5'} "
+           f"--person-trials {args.person_trials}")
+    text = summary.summarize_worlds({w: by_world[w] for w in by_world}, walls or None, provenance,
+                                    command_wall or None) + f"\nCommand: `{cmd}`\n"
     if args.notes.is_file():
         text += "\n" + args.notes.read_text(encoding="utf-8")
     out = args.out or ROOT / "docs" / "results.md"

@@ -13,9 +13,11 @@ from typing import Any
 import numpy as np
 
 from nao_bt.experiment.config import ProtocolConfig
-from nao_bt.experiment.object_finding import OBJECT_APPROACH_TIME_S
+from nao_bt.experiment.narrow_page import narrow_section
+from nao_bt.experiment.object_finding import OBJECT_APPROACH_TIME_S, OBJECT_FLOOR_RADIUS_M
 from nao_bt.experiment.protocol import PERSON_MIN_CLEARANCE_M, START_MIN_CLEARANCE_M
 from nao_bt.experiment.sweep.tables import mean_text, rate_text
+from nao_bt.experiment.targets import targets_table
 from nao_bt.experiment.trial_scoring import OBJECT_NODE_RADIUS_PX, PERSON_SUCCESS_M
 from nao_bt.paths import ROOT
 from nao_bt.sim.occupancy import ROBOT_CLEARANCE
@@ -76,7 +78,7 @@ def _min_start_distance(runs: Runs) -> float:
 
 def summarize(runs: Runs, walls: Mapping[str, Mapping[int, float]] | None = None,
               provenance: str | None = None) -> str:
-    """docs/results.md's text: one column per model preset for every experiment.
+    """docs/results.md's text for one world: one column per model preset for every experiment.
 
     Args:
         runs: preset label -> seed -> parsed metrics.json (columns in this order).
@@ -86,11 +88,28 @@ def summarize(runs: Runs, walls: Mapping[str, Mapping[int, float]] | None = None
     Returns:
         Markdown.
     """
-    presets = [p for p in runs if runs[p]]
-    seeds = sorted({s for p in presets for s in runs[p]})
-    first = runs[presets[0]][min(runs[presets[0]])] if presets else {}
+    world = _world_of(runs)
+    return summarize_worlds({world: runs}, {world: walls} if walls else None, provenance)
+
+
+def summarize_worlds(by_world: Mapping[str, Runs], walls: Mapping[str, Mapping[str, Mapping[int, float]]] | None = None,
+                     provenance: str | None = None, command_wall_s: float | None = None) -> str:
+    """docs/results.md's text for one or several worlds: the targets first, then every experiment per world.
+
+    Args:
+        by_world: world label -> preset label -> seed -> parsed metrics.json.
+        walls: world label -> preset label -> seed -> wall time of that run, [s]; None leaves the table out.
+        provenance: a line saying when, at which commit and how the runs were made; None leaves it out.
+        command_wall_s: wall time of the whole command that made the runs, [s]; None leaves it out.
+
+    Returns:
+        Markdown.
+    """
+    worlds = [w for w in by_world if any(by_world[w].values())]
+    presets = list(dict.fromkeys(p for w in worlds for p in by_world[w] if by_world[w][p]))
+    seeds = sorted({s for w in worlds for p in by_world[w] for s in by_world[w][p]})
     out = ["# Results", "",
-           f"The paper's protocol on `{_world_name(first.get('world'))}`, seeds {', '.join(map(str, seeds))}, "
+           f"The paper's protocol on {', '.join(f'`{w}`' for w in worlds)}, seeds {', '.join(map(str, seeds))}, "
            f"with the model presets {', '.join(presets)} (`--model`), one column each. Written by "
            "`python -m nao_bt.results` (see the end of this page for the exact command).", ""]
     out += [f"- **{p}**: {PRESET_MEANING.get(p, 'the model file ' + p)}" for p in presets]
@@ -98,19 +117,39 @@ def summarize(runs: Runs, walls: Mapping[str, Mapping[int, float]] | None = None
             "their 95 % Student-t interval and their count.", ""]
     if provenance:
         out += [provenance, ""]
-    out += _map_section(runs, presets)
-    out += _person_section(runs, presets)
-    out += _object_section(runs, presets)
-    out += _narrow_section(runs, presets)
-    out += _follow_section(runs, presets)
-    if walls:
-        out += ["", "## Run time", "",
-                "Wall time of each run (the whole default protocol), with the simulated time it covered.", ""]
-        rows = [[p, str(s), f"{walls[p][s] / 60:.1f}", _fmt(runs[p][s].get("sim_time_s", math.nan) / 60, ".1f")]
-                for p in presets for s in sorted(runs[p]) if s in walls.get(p, {})]
-        out += _table(["preset", "seed", "wall [min]", "simulated [min]"], rows)
-    out += versions_section({f"{p} seed {s}": runs[p][s] for p in presets for s in sorted(runs[p])})
+    if command_wall_s is not None:
+        out += [f"The command took {command_wall_s / 3600:.2f} h of wall time for these runs.", ""]
+    out += ["## Targets", "", "Each target per world and preset; a rate is met when its point estimate reaches the "
+            "threshold (the interval says how sure that is); \"all\" targets need every trial.", ""]
+    out += targets_table({w: by_world[w] for w in worlds})
+    several = len(worlds) > 1
+    for w in worlds:
+        runs = by_world[w]
+        ps = [p for p in runs if runs[p]]
+        body = _map_section(runs, ps) + _person_section(runs, ps) + _object_section(runs, ps)
+        body += narrow_section(runs, ps) + _follow_section(runs, ps)
+        if walls and walls.get(w):
+            body += _wall_section(runs, ps, walls[w])
+        if several:  # one chapter per world, its sections a level down
+            body = ["", f"# World `{w}`", ""] + [("#" + line if line.startswith("#") else line) for line in body]
+        out += body
+    out += versions_section({f"{w}: {p} seed {s}" if several else f"{p} seed {s}": by_world[w][p][s]
+                             for w in worlds for p in by_world[w] for s in sorted(by_world[w][p])})
     return "\n".join(out) + "\n"
+
+
+def _world_of(runs: Runs) -> str:
+    for by_seed in runs.values():
+        for m in by_seed.values():
+            return _world_name(m.get("world"))
+    return "n/a"
+
+
+def _wall_section(runs: Runs, presets: Sequence[str], walls: Mapping[str, Mapping[int, float]]) -> list[str]:
+    rows = [[p, str(s), f"{walls[p][s] / 60:.1f}", _fmt(runs[p][s].get("sim_time_s", math.nan) / 60, ".1f")]
+            for p in presets for s in sorted(runs[p]) if s in walls.get(p, {})]
+    return ["", "## Run time", "", "Wall time of each run (the whole default protocol), with the simulated time it "
+            "covered.", ""] + _table(["preset", "seed", "wall [min]", "simulated [min]"], rows)
 
 
 def _map_section(runs: Runs, presets: Sequence[str]) -> list[str]:
@@ -169,52 +208,27 @@ def _object_section(runs: Runs, presets: Sequence[str]) -> list[str]:
            f"the robot starts at a random free spot at least {_min_start_distance(runs)} m from the object, facing a "
            f"random direction, and walks towards the target node for at most {OBJECT_APPROACH_TIME_S:.0f} s. "
            f"**Success**: the target node (highest initial reward) lies within {OBJECT_NODE_RADIUS_PX:.0f} px of the "
-           "object (the walk does not count).", ""]
-    rows = [[n, *(_rate([t for t in groups[p] if t["task"] == f"find_object:{n}"]) for p in presets)] for n in names]
-    rows.append(["all objects", *(_rate(groups[p]) for p in presets)])
-    return out + _table(["object", *presets], rows)
-
-
-def _narrow_section(runs: Runs, presets: Sequence[str]) -> list[str]:
-    extras = {p: {s: runs[p][s].get("extra", {}).get("narrow_path") for s in sorted(runs[p])} for p in presets}
-    limits = next((x.get("oracle_limits") for e in extras.values() for x in e.values()
-                   if isinstance(x, dict) and x.get("oracle_limits")), None)
-    lim = ("" if not limits else f" ({limits['forward_mps']:.2f} m/s, {limits['turn_rad_s']:.2f} rad/s)")
-    out = ["", "## Narrow path (the paper's Figures 7 and 8B)", "",
-           "**Trial selection.** Every trial starts from the world file's narrow_path start pose with the person "
-           "standing at its spot behind the 25 cm gap between sofa and tea table; the map adapts from trial to "
-           f"trial. **Success** as in go_to_person ({PERSON_SUCCESS_M} m). Two shortest-path oracles with ground "
-           "truth (the paper's manual control) drive from the same start: with the walk engine's full range "
-           "(0.10 m/s, 0.60 rad/s) and with the robot's own limits" + lim + " (NavigateDNF's speed, the fastest "
-           "turn of Eq. 26's and Eq. 36's c_o).", ""]
-    per_run = {p: [[t for t in runs[p][s].get("trials", []) if t["task"] == "narrow_path"] for s in sorted(runs[p])]
-               for p in presets}
-    n_trials = max((len(ts) for p in presets for ts in per_run[p]), default=0)
+           f"object in the ceiling image (the paper's criterion), or, metric, its floor point within "
+           f"{OBJECT_FLOOR_RADIUS_M} m of the object's (the walk does not count). Each experiment places every object "
+           "at another of its candidate placements and explores afresh.", ""]
+    metric = {p: [d for s in sorted(runs[p]) for d in _object_details(runs[p][s])] for p in presets}
     rows = []
-    for k in range(n_trials):
-        per = {p: [ts[k] for ts in per_run[p] if len(ts) > k] for p in presets}
-        rows.append([f"trial {k + 1}: reached [95 % CI]", *(_rate(per[p]) for p in presets)])
-        rows.append([f"trial {k + 1}: time of the reached [s]",
-                     *(mean_text((t["time_to_goal"] for t in per[p] if t.get("success")), ".1f") for p in presets)])
-    for key, name in (("oracle_time_s", "oracle, full range"), ("oracle_limited_time_s", "oracle, robot's limits")):
-        rows.append([f"{name} [s]", *(mean_text((x.get(key) for x in extras[p].values() if isinstance(x, dict)),
-                                                ".1f") for p in presets)])
-    out += _table(["", *presets], rows)
-    out += ["", "Per run; a trial that did not reach the person shows how it ended (the time it used and how far from "
-            "the person it was left); reflex activations per trial in brackets.", ""]
-    body = []
-    for p in presets:
-        for s in sorted(runs[p]):
-            npx = extras[p][s]
-            nts = [t for t in runs[p][s].get("trials", []) if t["task"] == "narrow_path"]
-            if isinstance(npx, dict) and (nts or npx):
-                cells = [_narrow_cell(t) for t in nts] or [_fmt(x, ".1f") for x in npx.get("trial_times_s", [])]
-                cells += [""] * max(0, n_trials - len(cells))
-                body.append([p, str(s), *cells, _fmt(npx.get("oracle_time_s", math.nan), ".1f"),
-                             _fmt(npx.get("oracle_limited_time_s", math.nan), ".1f")])
-    heads = ["preset", "seed", *(f"trial {k + 1} [s]" for k in range(n_trials)), "oracle [s]",
-             "oracle, robot's limits [s]"]
-    return out + _table(heads, body)
+    for n in [*names, None]:
+        px = [_rate([t for t in groups[p] if n is None or t["task"] == f"find_object:{n}"]) for p in presets]
+        m = [_flags([d["found_m"] for d in metric[p] if n is None or d.get("object") == n]) for p in presets]
+        rows.append(["all objects" if n is None else n, *(x for pair in zip(px, m) for x in pair)])
+    heads = [f"{p}: {k}" for p in presets for k in (f"{OBJECT_NODE_RADIUS_PX:.0f} px", f"{OBJECT_FLOOR_RADIUS_M} m")]
+    return out + _table(["object", *heads], rows)
+
+
+def _object_details(run: Mapping[str, Any]) -> list[Mapping[str, Any]]:
+    """A run's find_object trials with both criteria (extra.find_object.trials), or none."""
+    x = (run.get("extra") or {}).get("find_object")
+    return [d for d in x.get("trials", []) if isinstance(d, dict) and "found_m" in d] if isinstance(x, dict) else []
+
+
+def _flags(flags: Sequence[bool]) -> str:
+    return rate_text(sum(bool(f) for f in flags), len(flags))
 
 
 def _follow_section(runs: Runs, presets: Sequence[str]) -> list[str]:
@@ -276,15 +290,6 @@ def versions_section(runs: Mapping[Any, Mapping[str, Any]]) -> list[str]:
         found = sorted({str(v.get(name) or "n/a") for v in per_run.values()})
         out.append(f"| {name} | {', '.join(found) if len(found) > 1 else found[0]} |")
     return out
-
-
-def _narrow_cell(t: Mapping[str, Any]) -> str:
-    """One narrow-path trial: its time, or how it ended when it did not reach the person; reflex count."""
-    flex = f" ({t.get('reflex_activations', 0)})"
-    if t.get("success"):
-        return _fmt(t.get("time_to_goal", math.nan), ".1f") + flex
-    return (f"not reached: {_fmt(t.get('time_to_goal', math.nan), '.0f')} s, "
-            f"{_fmt(t.get('final_distance', math.nan))} m left" + flex)
 
 
 def provenance(jobs: int) -> str:
