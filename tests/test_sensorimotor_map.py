@@ -384,3 +384,16 @@ def test_object_match_counts_matched_keypoints_without_match_fraction():
     query = FeatureSet(obj.keypoints, obj.descriptors + 0.01, "sift")
     assert np.array_equal(count.object_match(query), frac.object_match(query) * len(query))
     assert count.object_match(query)[0] == len(query)
+
+
+def test_planning_again_on_an_unchanged_map_gives_the_same_reward_and_a_lowered_weight_changes_it():
+    """The remembered reward spread is reused only for equal inputs: lowering a connection's weight spreads anew."""
+    smap = grid_map()
+    goal = PersonTarget(smap.graph.positions()[29][None, :], ONE)
+    first = smap.plan(at(smap, 0), goal, 0.0).r.copy()
+    again = smap.plan(at(smap, 0), goal, 0.0).r
+    np.testing.assert_array_equal(first, again)
+    k = int(np.flatnonzero((smap.graph.edges() == [28, 29]).all(axis=1))[0])
+    smap.graph.set_weights(np.array([k]), np.array([0.0]))
+    lowered = smap.plan(at(smap, 0), goal, 0.0).r
+    assert lowered[28] < first[28]

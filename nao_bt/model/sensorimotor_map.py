@@ -127,6 +127,7 @@ class SensorimotorMap:
         self.appearance = appearance if appearance is not None else AppearanceMemory(config=cfg.appearance)
         self.prev_winner = -1
         self.prev_robot_winner = -1
+        self._spread_memo: tuple[tuple[Any, ...], np.ndarray] | None = None  # _spread's last inputs and result
 
     def __repr__(self) -> str:
         return (f"SensorimotorMap(neurons={self.graph.n_neurons}, edges={self.graph.n_edges}, "
@@ -356,9 +357,23 @@ class SensorimotorMap:
             r, shape (m,).
         """
         g = self.graph
+        return self._spread(g.edge_ends[: g.n_edges], g.edge_c[: g.n_edges], np.asarray(r0, dtype=float))
+
+    def _spread(self, edges: np.ndarray, c: np.ndarray, r0: np.ndarray) -> np.ndarray:
+        """reward.spread_reward on the map's graph, remembered for the last inputs (read-only result).
+
+        The spread is a pure function of the connections, their weights and r(0): while none of them
+        changes (a fixed object target on an unchanged map; a planning tick repeated) the last result
+        is returned instead of running Dijkstra again. Bit-identical either way.
+        """
         pc = self.config.planning
-        return reward.spread_reward(g.n_neurons, g.edge_ends[: g.n_edges], g.edge_c[: g.n_edges], r0, pc.discount,
-                                    pc.combine)
+        key = (self.graph.n_neurons, pc.discount, pc.combine, edges.tobytes(), c.tobytes(), r0.tobytes())
+        if self._spread_memo is not None and self._spread_memo[0] == key:
+            return self._spread_memo[1]
+        r = reward.spread_reward(self.graph.n_neurons, edges, c, r0, pc.discount, pc.combine)
+        r.flags.writeable = False
+        self._spread_memo = (key, r)
+        return r
 
     def plan(self, robot: Any, target: Target, robot_orientation: float = math.nan,
              weights: np.ndarray | None = None) -> PlanResult:
@@ -383,7 +398,7 @@ class SensorimotorMap:
         edges = g.edge_ends[: g.n_edges]
         c = g.edge_c[: g.n_edges]
         r0 = reward.initial_reward(m, pc)
-        r = reward.spread_reward(g.n_neurons, edges, c, r0, pc.discount, pc.combine)
+        r = self._spread(edges, c, r0)
         q_d = reward.desired_next_state(edges, c, s_r, r, pc.active_threshold, pc.exclude_alpha,
                                         self._next_state_temperature)
         inp = self.actions.action_input(s_r, q_d, r)
