@@ -123,3 +123,10 @@ def test_summarize_only_reads_each_presets_runs(tmp_path: Path) -> None:
                  "--notes", str(tmp_path / "none.md")]) == 0
     text = out.read_text()
     assert "| success [95 % CI] | 0 % (0/1) [0, 79] % | 100 % (1/1) [21, 100] % |" in text
+
+
+def test_robot_map_section_is_left_out_without_runs(tmp_path: Path) -> None:
+    """A world with no robot-map runs gets no robot-map section on the page."""
+    from nao_bt.cli.results import robot_map_section
+
+    assert robot_map_section(tmp_path / "home", Path("worlds/home.yaml")) == []

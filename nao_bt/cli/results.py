@@ -81,6 +81,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--summarize-only", action="store_true", help="only rewrite the page from existing runs")
     ap.add_argument("--notes", type=Path, default=ROOT / "docs" / "results_notes.md",
                     help="hand-written reading of the figures, appended to the page if the file exists")
+    ap.add_argument("--robot-map", type=Path, default=ROOT / "runs" / "robot_map",
+                    help="runs of benchmarks/robot_map.py, one folder per world (<DIR>/<world>/s<seed>/); the "
+                         "page compares the person's, the robot's and the combined map for each world found there")
     ap.add_argument("--ablation", action="store_true",
                     help="the ablation grid instead: tuned, paper, tuned with each departure switched back to its "
                          "printed value, paper with each switched forward; tasks --tasks; page docs/ablation.md")
@@ -205,14 +208,43 @@ def _results(args: argparse.Namespace, worlds: list[Path]) -> int:
         raise ConfigError(f"no metrics.json under {runs_dir}")
     cmd = (f"python -m nao_bt.results --world {args.world} --model {args.model} --seeds {args.seeds or '1-5'} "
            f"--person-trials {args.person_trials}")
+    extra = {world_label(w): robot_map_section(args.robot_map / w.stem, w) for w in worlds}
     text = summary.summarize_worlds({w: by_world[w] for w in by_world}, walls or None, provenance,
-                                    command_wall or None) + f"\nCommand: `{cmd}`\n"
+                                    command_wall or None, extra) + f"\nCommand: `{cmd}`\n"
     if args.notes.is_file():
         text += "\n" + args.notes.read_text(encoding="utf-8")
     out = args.out or ROOT / "docs" / "results.md"
     atomic_write_text(out, text)
     print(f"wrote {out}")
     return 0
+
+
+def robot_map_section(root: Path, world: Path) -> list[str]:
+    """The page's section comparing the person's, the robot's and the combined map in one world, or none.
+
+    Args:
+        root: benchmarks/robot_map.py's --root for this world (seed folders s1, s2, ...).
+        world: the world file (for the share of the robot's floor near a neuron).
+    """
+    from nao_bt.experiment.map_comparison import comparison_table, load_runs, near_coverage, per_seed_table
+
+    seeds = sorted(int(d.name[1:]) for d in root.glob("s*") if d.is_dir() and d.name[1:].isdigit())
+    runs = load_runs(root, seeds) if seeds else {}
+    if not runs:
+        return []
+    done = sorted(runs)
+    out = ["## The map from the robot's own walking", "",
+           f"The person's map (learn_map, 240 s), the robot's own map (explore_map: wandering under the sonar reflex, "
+           f"learning from the tracker's estimate of its own position, until the map stops growing) and the "
+           f"combined one (the person's map refined by the robot's walking), seeds {', '.join(map(str, done))}, each "
+           f"map driven through the same go_to_person (4 trials) and narrow-path trials. Made with `PYTHONPATH=. "
+           f"python benchmarks/robot_map.py --world {world_label(world)} --seeds {' '.join(map(str, done))} --root "
+           f"{root} --figure docs/figures/robot_map_{world.stem}.png`.", "",
+           comparison_table(runs, near_coverage(root, done, world)).rstrip(), "", per_seed_table(runs).rstrip()]
+    fig = ROOT / "docs" / "figures" / f"robot_map_{world.stem}.png"
+    if fig.is_file():
+        out += ["", f"![coverage of the person's free floor over learning time, {world.stem}](figures/{fig.name})"]
+    return out
 
 
 def cli() -> None:

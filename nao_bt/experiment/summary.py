@@ -93,7 +93,8 @@ def summarize(runs: Runs, walls: Mapping[str, Mapping[int, float]] | None = None
 
 
 def summarize_worlds(by_world: Mapping[str, Runs], walls: Mapping[str, Mapping[str, Mapping[int, float]]] | None = None,
-                     provenance: str | None = None, command_wall_s: float | None = None) -> str:
+                     provenance: str | None = None, command_wall_s: float | None = None,
+                     sections: Mapping[str, Sequence[str]] | None = None) -> str:
     """docs/results.md's text for one or several worlds: the targets first, then every experiment per world.
 
     Args:
@@ -101,6 +102,8 @@ def summarize_worlds(by_world: Mapping[str, Runs], walls: Mapping[str, Mapping[s
         walls: world label -> preset label -> seed -> wall time of that run, [s]; None leaves the table out.
         provenance: a line saying when, at which commit and how the runs were made; None leaves it out.
         command_wall_s: wall time of the whole command that made the runs, [s]; None leaves it out.
+        sections: world label -> further markdown lines of that world (sections with "## " headings), placed
+            after its experiments.
 
     Returns:
         Markdown.
@@ -128,6 +131,7 @@ def summarize_worlds(by_world: Mapping[str, Runs], walls: Mapping[str, Mapping[s
         ps = [p for p in runs if runs[p]]
         body = _map_section(runs, ps) + _person_section(runs, ps) + _object_section(runs, ps)
         body += narrow_section(runs, ps) + _follow_section(runs, ps)
+        body += list((sections or {}).get(w, []))
         if walls and walls.get(w):
             body += _wall_section(runs, ps, walls[w])
         if several:  # one chapter per world, its sections a level down
