@@ -172,6 +172,9 @@ def ablation_page(rows: Sequence[tuple[Variant, Cell, Mapping[str, Any] | None]]
                 "(`--departures`, `--directions`); the others are not measured here.", ""]
     if note:
         out += [note, ""]
+    out += ["A fast screen of the navigation departures on the model alone (a point robot on synthetic maps, 60 "
+            "trials per variant, `benchmarks/ablation_screen.py`) is in [ablation_screen.md](ablation_screen.md); it "
+            "says which of the cells below to run first.", ""]
     out += ["## The departures", "", "| field | paper | tuned | reason |", "|---|---|---|---|"]
     out += [f"| {d.section}.{d.field} | {d.paper_value} | {d.tuned_value} | {d.reason} |" for d in departures]
     findings: list[str] = []
