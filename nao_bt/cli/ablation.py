@@ -10,7 +10,7 @@ from typing import Any
 
 from nao_bt.errors import ConfigError
 from nao_bt.io import atomic_write_text
-from nao_bt.paths import ROOT
+from nao_bt.paths import HOME_WORLD, ROOT
 
 #: Default seeds of the ablation: 10 seeds x 4 go_to_person trials = 40 trials per variant.
 ABLATION_SEEDS: str = "1-10"
@@ -74,7 +74,8 @@ def run_ablation(args: argparse.Namespace, departures: Sequence[Any] | None = No
     directions = parse_list(getattr(args, "directions", None), "--directions", ["back", "forward"]) or \
         ["back", "forward"]
     grid = select(variants(deps), names, directions)
-    pairs = ablation_cells(args.world, seeds, tasks, grid, person_trials=args.person_trials,
+    world = HOME_WORLD if str(args.world) == "all" else Path(args.world)  # the ablation runs on one world
+    pairs = ablation_cells(world, seeds, tasks, grid, person_trials=args.person_trials,
                            time=args.time, map_file=args.map)
     missing = sorted({str(c.map) for _, c in pairs if c.map is not None and not c.map.is_file()})
     if missing:
