@@ -130,3 +130,20 @@ def test_robot_map_section_is_left_out_without_runs(tmp_path: Path) -> None:
     from nao_bt.cli.results import robot_map_section
 
     assert robot_map_section(tmp_path / "home", Path("worlds/home.yaml")) == []
+
+
+def test_results_spread_twenty_object_experiments_over_the_seeds(tmp_path: Path, monkeypatch) -> None:
+    """With five seeds, each run gets four find_object experiments, twenty per object in all (the paper's count)."""
+    import nao_bt.experiment.sweep as sweep_pkg
+
+    seen = []
+
+    def fake_sweep(cells, *a, **k):
+        seen.extend(cells)
+        raise SystemExit(0)
+
+    monkeypatch.setattr(sweep_pkg, "run_sweep", fake_sweep)
+    with pytest.raises(SystemExit):
+        main(["--world", "worlds/home.yaml", "--model", "tuned", "--seeds", "1-5", "--runs", str(tmp_path)])
+    assert {c.object_experiments for c in seen} == {4} and len(seen) == 5
+    assert "--object-experiments" in seen[0].command() and "4" in seen[0].command()

@@ -78,6 +78,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--rerun", action="store_true",
                     help="run everything again (default: a complete run is kept)")
     ap.add_argument("--person-trials", type=int, default=4, help="go_to_person trials per run (5 seeds x 4 = 20)")
+    ap.add_argument("--object-experiments", type=int, default=20,
+                    help="find_object experiments per object, world and preset, spread over the seeds (default 20, "
+                         "as the paper; each explores afresh)")
     ap.add_argument("--summarize-only", action="store_true", help="only rewrite the page from existing runs")
     ap.add_argument("--notes", type=Path, default=ROOT / "docs" / "results_notes.md",
                     help="hand-written reading of the figures, appended to the page if the file exists")
@@ -105,6 +108,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         raise ConfigError(f"--jobs: expected a positive integer, got {args.jobs}")
     if args.person_trials < 1:
         raise ConfigError(f"--person-trials: expected a positive integer, got {args.person_trials}")
+    if args.object_experiments < 1:
+        raise ConfigError(f"--object-experiments: expected a positive integer, got {args.object_experiments}")
     if not args.ablation and (args.tasks is not None or args.time is not None or args.map is not None):
         raise ConfigError("--tasks, --time and --map go with --ablation")
     return args
@@ -178,8 +183,10 @@ def _results(args: argparse.Namespace, worlds: list[Path]) -> int:
     if not args.summarize_only:
         from nao_bt.experiment.sweep import Cell, run_sweep
 
+        per_seed = -(-args.object_experiments // len(seeds))  # at least --object-experiments over the seeds
         cells = [Cell(world=w.resolve(), seed=s, preset=m, person_trials=args.person_trials,
-                      name=f"{w.stem}-{labels[m]}-seed{s}") for w in worlds for m in models for s in seeds]
+                      object_experiments=per_seed, name=f"{w.stem}-{labels[m]}-seed{s}")
+                 for w in worlds for m in models for s in seeds]
         key_of = {c.folder_name(): (world_label(c.world), labels[str(c.preset)]) for c in cells}
 
         def report(cell: Cell, rec: dict[str, Any]) -> None:
@@ -207,7 +214,7 @@ def _results(args: argparse.Namespace, worlds: list[Path]) -> int:
     if not by_world:
         raise ConfigError(f"no metrics.json under {runs_dir}")
     cmd = (f"python -m nao_bt.results --world {args.world} --model {args.model} --seeds {args.seeds or '1-5'} "
-           f"--person-trials {args.person_trials}")
+           f"--person-trials {args.person_trials} --object-experiments {args.object_experiments}")
     extra = {world_label(w): robot_map_section(args.robot_map / w.stem, w) for w in worlds}
     text = summary.summarize_worlds({w: by_world[w] for w in by_world}, walls or None, provenance,
                                     command_wall or None, extra) + f"\nCommand: `{cmd}`\n"

@@ -47,6 +47,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--fast", action="store_true", help="with --viz: run as fast as possible")
     ap.add_argument("--quick", action="store_true", help="short protocol (fewer and shorter trials)")
     ap.add_argument("--person-trials", type=int, default=None, help="go_to_person trials (default 5)")
+    ap.add_argument("--object-experiments", type=int, default=None,
+                    help="find_object experiments: each places every object at a new candidate and explores afresh "
+                         "(default 2; the paper runs 20 per object)")
     ap.add_argument("--time", type=float, default=None,
                     help="time budget of a single task, [s] simulated: of learn_map, explore or a tree file, of "
                          "each trial of go_to_person, find_object or narrow_path, of each fetch, of a follow phase")
@@ -110,6 +113,8 @@ def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any]:
         raise ConfigError(f"--seed: expected an integer in [0, {SEED_MAX}], got {args.seed}")
     if args.person_trials is not None and args.person_trials < 1:
         raise ConfigError(f"--person-trials: expected a positive integer, got {args.person_trials}")
+    if args.object_experiments is not None and args.object_experiments < 1:
+        raise ConfigError(f"--object-experiments: expected a positive integer, got {args.object_experiments}")
     if args.time is not None and not (args.time > 0 and math.isfinite(args.time)):
         raise ConfigError(f"--time: expected a positive number of seconds, got {args.time}")
     from nao_bt.experiment.model_choice import choose_model, with_config
@@ -166,7 +171,8 @@ class Progress:
 def _command_line(args: argparse.Namespace) -> dict[str, Any]:
     """The command-line values that shape a run (for metrics.json's config; --out and the viewer's are left out)."""
     return {"task": args.task, "seed": args.seed, "quick": args.quick, "person_trials": args.person_trials,
-            "time": args.time, "map": args.map, "query_image": args.query_image, "realtime": args.realtime,
+            "object_experiments": args.object_experiments, "time": args.time, "map": args.map,
+            "query_image": args.query_image, "realtime": args.realtime,
             "viz": args.viz, "fast": args.fast, "model": args.model,
             "model_override": None if args.model_override is None else json.loads(args.model_override),
             "fault": list(args.fault)}
@@ -372,6 +378,10 @@ def _run(args: argparse.Namespace, world: Any, smap: Any, query: Any, choice: An
         import dataclasses
 
         pcfg = dataclasses.replace(pcfg, person_trials=args.person_trials)
+    if args.object_experiments is not None:
+        import dataclasses
+
+        pcfg = dataclasses.replace(pcfg, object_experiments=args.object_experiments)
 
     viewer = None
     try:

@@ -53,6 +53,7 @@ class Cell:
         map: nao_bt.run --map: a saved map to start from (absolute path), None: the cell learns its own.
         quick: nao_bt.run --quick (the short protocol).
         person_trials: nao_bt.run --person-trials (None: its default).
+        object_experiments: nao_bt.run --object-experiments (None: its default).
         time: nao_bt.run --time, the budget of a single task, [s] simulated (None: the task's default).
         name: the cell's folder name (None: made from the parameters by folder_name).
     """
@@ -66,6 +67,7 @@ class Cell:
     quick: bool = False
     person_trials: int | None = None
     time: float | None = None
+    object_experiments: int | None = None
     name: str | None = field(default=None, compare=False)
 
     def preset_argument(self) -> str | None:
@@ -80,6 +82,8 @@ class Cell:
         task = repo_relative(Path(self.task)) if self.task.endswith(".xml") else self.task
         out: dict[str, Any] = {"world": repo_relative(self.world), "task": task, "seed": self.seed,
                                "quick": self.quick, "person_trials": self.person_trials, "time": self.time}
+        if self.object_experiments is not None:
+            out["object_experiments"] = self.object_experiments
         if self.preset is not None:
             out["preset"] = self.preset_argument()
         if self.map is not None:
@@ -113,6 +117,8 @@ class Cell:
             argv += ["--person-trials", str(self.person_trials)]
         if self.time is not None:
             argv += ["--time", repr(float(self.time))]
+        if self.object_experiments is not None:
+            argv += ["--object-experiments", str(self.object_experiments)]
         if self.map is not None:
             argv += ["--map", repo_relative(self.map)]
         if self.preset is not None:

@@ -18,8 +18,8 @@ from nao_bt.sim.fields import FieldReader, join_path, show_value
 #: Task names a cell can run besides a tree file (nao_bt.run --task).
 TASK_NAMES: tuple[str, ...] = ("protocol", *PHASES, *EXTRA_PHASES)
 #: Top-level keys of a spec file.
-SPEC_KEYS: tuple[str, ...] = ("worlds", "seeds", "tasks", "quick", "person_trials", "time", "presets", "model",
-                               "out")
+SPEC_KEYS: tuple[str, ...] = ("worlds", "seeds", "tasks", "quick", "person_trials", "object_experiments", "time",
+                               "presets", "model", "out")
 
 
 def seed_list(value: Any, where: str) -> list[int]:
@@ -67,6 +67,7 @@ class SweepSpec:
         tasks: task names of nao_bt.run or tree files (absolute paths).
         quick: every cell runs the short protocol (nao_bt.run --quick).
         person_trials: go_to_person trials per cell (None: nao_bt.run's default).
+        object_experiments: find_object experiments per cell (None: nao_bt.run's default).
         time: time budget of a single task, [s] simulated (None: the task's default).
         presets: the model presets of the grid (nao_bt.run --model: "paper", "tuned" or a YAML file's
             absolute path); (None,): no --model (nao_bt.run's default, tuned).
@@ -81,6 +82,7 @@ class SweepSpec:
     tasks: tuple[str, ...] = ("protocol",)
     quick: bool = False
     person_trials: int | None = None
+    object_experiments: int | None = None
     time: float | None = None
     presets: tuple[str | None, ...] = (None,)
     model: tuple[tuple[str, tuple[Any, ...]], ...] = ()
@@ -91,7 +93,7 @@ class SweepSpec:
         keys = [k for k, _ in self.model]
         combos = list(itertools.product(*(vals for _, vals in self.model)))
         return [Cell(world=w, seed=s, task=t, preset=p, overrides=tuple(zip(keys, combo)), quick=self.quick,
-                     person_trials=self.person_trials, time=self.time)
+                     person_trials=self.person_trials, time=self.time, object_experiments=self.object_experiments)
                 for w in self.worlds for t in self.tasks for p in self.presets for combo in combos
                 for s in self.seeds]
 
@@ -150,14 +152,19 @@ def load_spec(path: str | Path) -> SweepSpec:
         person_trials = rd.integer(d["person_trials"], "person_trials")
         if person_trials < 1:
             rd.fail("person_trials", f"expected a positive integer, got {person_trials}")
+    object_experiments = None
+    if d.get("object_experiments") is not None:
+        object_experiments = rd.integer(d["object_experiments"], "object_experiments")
+        if object_experiments < 1:
+            rd.fail("object_experiments", f"expected a positive integer, got {object_experiments}")
     time = rd.number(d["time"], "time", positive=True) if d.get("time") is not None else None
     presets = _presets(rd, d.get("presets"))
     model = _model_axes(rd, d.get("model"), presets)
     out_raw = d.get("out", f"runs/sweep-{path.stem}")
     out = rd.folder / rd.string(out_raw, "out")
     return SweepSpec(path=path, worlds=worlds, seeds=tuple(seeds), tasks=tuple(tasks), quick=quick,
-                     person_trials=person_trials, time=time, presets=presets, model=model,
-                     out=out.resolve())
+                     person_trials=person_trials, object_experiments=object_experiments, time=time,
+                     presets=presets, model=model, out=out.resolve())
 
 
 def _presets(rd: FieldReader, raw: Any) -> tuple[str | None, ...]:
