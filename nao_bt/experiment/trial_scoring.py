@@ -181,7 +181,7 @@ def map_coverage(world: Any, smap: Any, kind: str = "person", sigmas: float = 2.
     if smap is None or smap.n_neurons == 0:
         return 0.0
     grid = world.occupancy(kind)
-    cells = np.argwhere(grid.free)
+    cells = np.argwhere(grid.free)[:, ::-1]  # (iy, ix) rows -> (ix, iy), as cell_to_world takes them
     pts = grid.cell_to_world(cells)
     uv = world.ceiling.floor_to_pixel(pts)
     pos = smap.graph.positions()
