@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -13,6 +14,7 @@ from nao_bt.bt.blackboard import RunLoopIO
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.model.sensorimotor_map import SensorimotorMap
+from nao_bt.model.view_coverage import ViewExplorationConfig
 from nao_bt.perception.tracker import Hypotheses, TrackEstimate
 from nao_bt.types import Command, HeadFrame, Observation
 
@@ -121,3 +123,9 @@ def write_tree(tmp_path: Path, body: str, name: str = "t.xml") -> Path:
     head = '<root BTCPP_format="4" main_tree_to_execute="Main">\n<BehaviorTree ID="Main">'
     p.write_text(f"{head}\n{body}\n</BehaviorTree>\n</root>\n")
     return p
+
+
+def with_view_rule(m: SensorimotorMap, rule: str) -> SensorimotorMap:
+    """The map with MapConfig.view_exploration.done_rule set to ``rule`` (Explore's mode)."""
+    m.config = dataclasses.replace(m.config, view_exploration=ViewExplorationConfig(done_rule=rule))
+    return m

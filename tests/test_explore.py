@@ -7,7 +7,7 @@ import math
 import numpy as np
 from py_trees.common import Status
 
-from bt_fakes import Harness, corridor_map, estimate, observation, write_tree
+from bt_fakes import Harness, corridor_map, estimate, observation, with_view_rule, write_tree
 from nao_bt.bt.leaves.explore import appearance_coverage, path_distances
 from nao_bt.model.descriptors import FeatureSet
 from nao_bt.types import Observation, Odometry
@@ -41,7 +41,7 @@ def test_path_distances_follow_the_connections():
 
 def test_viewpoints_skip_neurons_near_where_the_robot_stood(tmp_path):
     """With spacing_px, neurons near the robot count as seen and the next target lies beyond the spacing."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
     h.tick(observation(0.0), estimate((100, 120), 0.0))
     target = m.graph.positions()[h.io.target.node]
@@ -62,7 +62,7 @@ def walk_to_viewpoints(h, start: tuple[float, float] = (20.0, 120.0), ticks: int
 
 def test_viewpoints_end_when_every_neuron_was_seen(tmp_path):
     """Explore in viewpoint mode fails (done) once the robot has stood at the viewpoints it chose."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
     statuses = walk_to_viewpoints(h)
     assert statuses[-1] == Status.FAILURE and 4 <= len(statuses) <= 12
@@ -70,7 +70,7 @@ def test_viewpoints_end_when_every_neuron_was_seen(tmp_path):
 
 def test_a_viewpoint_not_reached_is_skipped_with_its_surroundings(tmp_path):
     """When the robot did not get to the last viewpoint, neurons near that viewpoint are not chosen again."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
     h.tick(observation(0.0), estimate((25, 120), 0.0))  # at the corridor's west end: all targets lie east
     first = np.asarray(h.io.target.position, float)
@@ -81,7 +81,7 @@ def test_a_viewpoint_not_reached_is_skipped_with_its_surroundings(tmp_path):
 
 def test_path_metric_does_not_choose_an_unreachable_neuron(tmp_path):
     """With metric="path" a neuron the map's connections do not reach is never a target."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     g = m.graph
     pos = g.positions()
     cut = np.flatnonzero(np.any(pos[g.edges()][:, :, 0] > 200.0, axis=1) & np.any(pos[g.edges()][:, :, 0] <= 200.0,
@@ -112,7 +112,7 @@ def test_look_around_turns_until_the_odometry_says_a_whole_turn(tmp_path):
 
 def test_gaze_assignment_stores_the_view_ahead_of_the_robot(tmp_path):
     """assign="gaze" stores the view at the neuron gaze_px ahead along the robot's heading, not under it."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     h = leaf(tmp_path, '<LearnAppearance assign="gaze" gaze_px="60"/>', m)
     heading = math.pi / 2  # image angle: towards +x
     h.io.begin_tick(observation(0.0, head_stamp=0.0), estimate((100, 120), heading), features(3))
@@ -124,7 +124,7 @@ def test_gaze_assignment_stores_the_view_ahead_of_the_robot(tmp_path):
 
 def test_view_gate_waits_for_a_turn(tmp_path):
     """With min_turn_deg, new head images are skipped until the odometry heading has turned that much."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     h = leaf(tmp_path, '<LearnAppearance min_turn_deg="20" min_move_m="0.25"/>', m)
     for k, deg in enumerate([0, 5, 10, 15, 25]):
         h.io.begin_tick(odo_obs(0.1 * k, theta=math.radians(deg), head_stamp=0.1 * k), estimate((150, 120), 0.0),
@@ -147,7 +147,7 @@ def test_tour_sees_every_neuron_and_walks_the_line_once():
 
 def test_tour_order_ends_after_its_viewpoints(tmp_path):
     """Explore with order="tour" gives viewpoints until the robot has stood at them, then fails (done)."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0" order="tour" metric="path"/>', m)
     statuses = walk_to_viewpoints(h)
     assert statuses[-1] == Status.FAILURE and 3 <= len(statuses) <= 8
@@ -174,7 +174,7 @@ def test_appearance_coverage_counts_neurons_near_a_stored_view():
 
 def test_explore_is_done_when_every_region_has_appearance(tmp_path):
     """With appearance_px, Explore fails (done) at once when every neuron lies near a stored view."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     pos = m.graph.positions()
     for k, x in enumerate(range(20, 320, 30)):
         m.appearance.add(int(np.argmin(np.hypot(pos[:, 0] - x, pos[:, 1] - 120))), features(k))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,7 +10,7 @@ import py_trees
 import pytest
 from py_trees.common import Access, Status
 
-from bt_fakes import Harness, corridor_map, estimate, observation, write_tree
+from bt_fakes import Harness, corridor_map, estimate, observation, with_view_rule, write_tree
 from nao_bt.bt import blackboard as bbk
 from nao_bt.bt.blackboard import ObjectMemory, Query, Sighting
 from nao_bt.bt.context import TreeContext
@@ -19,7 +20,9 @@ from nao_bt.bt.registry import register
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.errors import ImageError, TreeError
 from nao_bt.geometry import CeilingCameraModel
+from nao_bt.model.config import MapConfig
 from nao_bt.model.descriptors import FeatureSet
+from nao_bt.model.map_growth import PersonLearningConfig
 from nao_bt.model.sensorimotor_map import ObjectTarget, SensorimotorMap
 from nao_bt.types import STOP
 
@@ -290,16 +293,17 @@ def test_navigate_writes_plan(tmp_path, smap):
 def test_observe_person_grows_a_map_from_the_factory(tmp_path):
     """ObservePerson starts a map from the context's factory and inserts neurons as the person walks."""
     ctx = TreeContext(map_factory=SensorimotorMap)
-    h = leaf(tmp_path, '<ObservePerson quiet_seconds="100" max_seconds="1000"/>', None, context=ctx)
+    h = leaf(tmp_path, '<ObservePerson max_seconds="1000"/>', None, context=ctx)
     for k in range(150):
         h.tick(observation(0.1 * k), estimate((0, 0), 0.0, person_xy=(20 + 2 * k, 120), t=0.1 * k))
     assert h.io.map.n_neurons > 5 and h.tree.root.status == Status.RUNNING and h.io.command == STOP
 
 
 def test_observe_person_succeeds_when_the_map_stops_growing(tmp_path):
-    """With the person standing still, no insertion for quiet_seconds ends learning with SUCCESS."""
+    """With the person standing still, no insertion for person_learning.quiet_seconds ends learning with SUCCESS."""
     m = corridor_map()
-    h = leaf(tmp_path, '<ObservePerson quiet_seconds="2" min_neurons="10"/>', m)
+    m.config = dataclasses.replace(m.config, person_learning=PersonLearningConfig(stop_rule="insertions", quiet_seconds=2.0))
+    h = leaf(tmp_path, "<ObservePerson/>", m)
     n0 = m.n_neurons
     statuses = []
     for k in range(21):
@@ -330,7 +334,8 @@ def test_observe_person_learns_once_per_ceiling_frame(tmp_path):
 
 def test_observe_person_fails_when_budget_runs_out_small(tmp_path):
     """The time budget ends learning with FAILURE while the map is smaller than min_neurons."""
-    h = leaf(tmp_path, '<ObservePerson max_seconds="1" min_neurons="50"/>', SensorimotorMap())
+    m = SensorimotorMap(MapConfig(person_learning=PersonLearningConfig(min_neurons=50)))
+    h = leaf(tmp_path, '<ObservePerson max_seconds="1"/>', m)
     for k in range(11):
         h.tick(observation(0.1 * k), estimate((0, 0), 0.0, person_xy=(50 + k, 50), t=0.1 * k))
     assert h.tree.root.status == Status.FAILURE
@@ -371,7 +376,7 @@ def test_have_map(tmp_path, smap):
 
 def test_explore_picks_nearest_neuron_without_appearance(tmp_path):
     """Explore targets the nearest neuron that has no stored view yet."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     here = m.observe_appearance(estimate((100, 120), 0.0).robot, features(4))
     h = leaf(tmp_path, "<Explore/>", m)
     h.tick(observation(0.0), estimate((100, 120), 0.0))
@@ -383,7 +388,7 @@ def test_explore_picks_nearest_neuron_without_appearance(tmp_path):
 
 def test_explore_does_not_repeat_a_target(tmp_path):
     """Explore never picks the same neuron twice."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     h = leaf(tmp_path, "<Explore/>", m)
     nodes = []
     for k in range(4):
@@ -394,7 +399,7 @@ def test_explore_does_not_repeat_a_target(tmp_path):
 
 def test_explore_fails_when_coverage_reached(tmp_path):
     """Explore fails (exploring done) once the wanted fraction of neurons has appearance."""
-    m = corridor_map()
+    m = with_view_rule(corridor_map(), "seen")
     h = leaf(tmp_path, '<Explore coverage="0.0"/>', m)
     h.tick(observation(0.0), estimate((100, 120), 0.0))
     assert h.tree.root.status == Status.FAILURE

@@ -1,7 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Learn what the room looks like (Eq. 13): look around on the spot (one whole turn), walk to the
      nearest part of the map not seen from close by yet (viewpoints about 55 px = 1.3 m apart, nearest
-     along the map's connections), look around again, until every neuron was seen. Meanwhile
+     along the map's connections), look around again, until every neuron was seen (MapConfig.view_exploration
+     done_rule "seen"), or, with "views" (the default), at standpoints chosen for the neurons lacking a view
+     until no untried standpoint would give one a view. Meanwhile
      LearnAppearance stores a head-camera view every 20 deg of turn or 0.25 m of walk at the neuron the
      robot looks at, 40 px ahead (assign="robot" is the paper's: at the robot's own neuron). -->
 <root BTCPP_format="4" main_tree_to_execute="ExploreForViews">
@@ -22,7 +24,9 @@
               <ForceSuccess name="UntilSeen">
                 <KeepRunningUntilFailure>
                   <Sequence name="NextViewpoint">
-                    <Explore spacing_px="50" coverage="1.0" metric="path" order="tour"/>
+                    <!-- which viewpoints, and when all is seen, is the model's view_exploration.done_rule: with "views"
+                         standpoints for the neurons lacking views, gaze_px as LearnAppearance's -->
+                    <Explore spacing_px="50" coverage="1.0" metric="path" order="tour" gaze_px="40"/>
                     <!-- a viewpoint not reached in 60 s is given up: turn away from what blocked the walk -->
                     <Fallback name="GoAndLookOrTurnAway">
                       <Sequence name="GoAndLook">

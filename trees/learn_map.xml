@@ -6,7 +6,8 @@
   <BehaviorTree ID="LearnMap">
     <Sequence name="LearnMap">
       <Phase label="learn_map"/>
-      <ObservePerson min_confidence="0.5" quiet_seconds="60" max_seconds="900" min_neurons="10"/>
+      <!-- when the map has stopped growing is the model's decision (MapConfig.person_learning) -->
+      <ObservePerson min_confidence="0.5" max_seconds="900"/>
     </Sequence>
   </BehaviorTree>
 

@@ -53,6 +53,7 @@
       <input_port name="spacing_px" type="double" default="0.0">viewpoint mode: neurons this close to where the robot looked around count as seen [px]</input_port>
       <input_port name="metric" type="std::string" default="straight">nearest by straight line in the image or by walking along the map's connections (one of straight, path)</input_port>
       <input_port name="order" type="std::string" default="nearest">viewpoint mode: the nearest neuron still to visit, or a tour planned once (plan_tour) (one of nearest, tour)</input_port>
+      <input_port name="gaze_px" type="double" default="40.0">view_exploration done_rule views: how far ahead of the robot its views are stored (LearnAppearance's gaze_px; 0: at its own neuron) [px]</input_port>
       <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
       <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
       <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
@@ -148,9 +149,7 @@
     <Action ID="ObservePerson">
       <!-- Watches the person and feeds each new position estimate to the map (GWR, Eqs. 1-12; actions, Eqs. 15-20). -->
       <input_port name="min_confidence" type="double" default="0.5">learn only from person estimates at least this confident</input_port>
-      <input_port name="quiet_seconds" type="double" default="60.0">done when no neuron was inserted for this long [s]</input_port>
       <input_port name="max_seconds" type="double" default="900.0">time budget; done when it runs out [s]</input_port>
-      <input_port name="min_neurons" type="int" default="10">not done before the map has this many neurons</input_port>
       <inout_port name="map" type="SensorimotorMap" default="{map}">the sensorimotor map; a new one from the context's map_factory is written when there is none</inout_port>
       <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
       <input_port name="observation" type="Observation" default="{observation}">this tick's observation (time, sonar, odometry, head image, holding)</input_port>

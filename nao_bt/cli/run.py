@@ -194,8 +194,8 @@ def _summary_table(metrics: dict[str, Any]) -> str:
 
 
 def _write_outputs(stage: Path, session: Any, protocol: Any, metrics: dict[str, Any]) -> None:
-    from nao_bt.experiment.plots import (narrow_path_figure_data, plot_map, plot_narrow_path, plot_object_finding,
-                                         plot_trajectories)
+    from nao_bt.experiment.plots import (narrow_path_figure_data, plot_map, plot_map_growth, plot_narrow_path,
+                                         plot_object_finding, plot_trajectories)
     from nao_bt.experiment.session import TRAJECTORY_COLUMNS
     from nao_bt.model.persistence import save_map
 
@@ -210,6 +210,12 @@ def _write_outputs(stage: Path, session: Any, protocol: Any, metrics: dict[str, 
     if smap is not None and smap.n_neurons > 0:
         save_map(stage / "map.npz", smap)
         plot_map(stage / "map.png", session.log.last_ceiling, smap.graph.positions(), smap.graph.edges(), smap.graph.weights())
+    growth = metrics.get("map", {}).get("coverage_over_time")
+    if growth:
+        stop = metrics["map"].get("watch_time_s") if metrics["map"].get("stopped_growing") else None
+        plot_map_growth(stage / "map_growth.png", {f"seed {metrics.get('seed')}": growth},
+                        stops=None if stop is None else {f"seed {metrics.get('seed')}": float(stop)},
+                        title=f"map learning, {Path(str(metrics.get('world', ''))).stem} (Fig. 5E-G)")
     if protocol is not None and protocol.trajectories:
         plot_trajectories(stage / "trials.png", session.log.last_ceiling, protocol.trajectories, protocol.goals)
         found = protocol.result.extra.get("find_object")

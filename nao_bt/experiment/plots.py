@@ -236,3 +236,36 @@ def plot_coverage_over_time(path: Path, series: Mapping[str, Mapping[int, np.nda
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title(title)
     _save(fig, path)
+
+
+def plot_map_growth(path: Path, runs: Mapping[str, Sequence[Mapping[str, Any]]], target: float = 0.95,
+                    stops: Mapping[str, float] | None = None, title: str = "map learning (Fig. 5E-G)") -> None:
+    """Coverage, neurons and edges of maps over watch time, one line per run (the paper's Figure 5E-G as curves).
+
+    Args:
+        path: PNG file to write (atomically).
+        runs: run label -> coverage samples, each with t [s], coverage [1], neurons and edges
+            (nao_bt.experiment.trial_scoring.coverage_sample rows, in time order).
+        target: coverage drawn as a dashed line, [1].
+        stops: run label -> watch time a stop rule ended (or would have ended) learning, [s], drawn as a mark.
+        title: figure title.
+    """
+    fig, (ax_c, ax_n, ax_e) = plt.subplots(1, 3, figsize=(13.0, 3.8))
+    for k, (label, samples) in enumerate(runs.items()):
+        t = np.array([float(s["t"]) for s in samples])
+        colour = f"C{k % 10}"
+        for ax, key in ((ax_c, "coverage"), (ax_n, "neurons"), (ax_e, "edges")):
+            y = np.array([float(s[key]) for s in samples]) * (100.0 if key == "coverage" else 1.0)
+            ax.plot(t, y, lw=1.2, color=colour, label=label)
+            if stops is not None and label in stops and np.isfinite(stops[label]) and len(t):
+                ax.plot(stops[label], np.interp(stops[label], t, y), "v", color=colour, ms=6)
+    ax_c.axhline(100.0 * target, ls="--", lw=0.8, color="k")
+    ax_c.set_ylim(0.0, 101.0)
+    for ax, name in ((ax_c, "coverage of the person's free floor [%]"), (ax_n, "neurons"), (ax_e, "edges")):
+        ax.set_xlabel("watch time [s]")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    if runs:
+        ax_c.legend(fontsize=6, loc="lower right", ncol=1 + len(runs) // 6)
+    fig.suptitle(title + ("" if stops is None else "; v: stop rule"))
+    _save(fig, path)

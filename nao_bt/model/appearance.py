@@ -221,6 +221,11 @@ class AppearanceMemory:
         """Descriptors stored over all neurons."""
         return int(self._len[: self.n_sets].sum())
 
+    def counts(self, n_neurons: int) -> np.ndarray:
+        """Stored sets per neuron, shape (n_neurons,), int64 (sets of neurons >= n_neurons are left out)."""
+        owners = self._owner[: self.n_sets]
+        return np.bincount(owners[owners < n_neurons], minlength=n_neurons)[:n_neurons]
+
     def neurons_with_appearance(self, n_neurons: int | None = None) -> np.ndarray:
         """Which neurons have at least one stored set.
 

@@ -1,8 +1,9 @@
 """Frozen configuration of the sensorimotor map, with units; the defaults are the tuned preset (nao_bt.model.presets).
 
 ObstacleConfig (Table A3) lives in obstacle.py, PlanningConfig in reward.py, AppearanceConfig in
-appearance.py and RobotLearningConfig in exploration.py, next to the equations they parametrize; they
-are re-exported here and composed into MapConfig.
+appearance.py, RobotLearningConfig in exploration.py, PersonLearningConfig in map_growth.py and
+ViewExplorationConfig in view_coverage.py, next to the equations they parametrize; they are re-exported here
+and composed into MapConfig.
 """
 
 from __future__ import annotations
@@ -15,11 +16,14 @@ from typing import Any
 from nao_bt.errors import ConfigError
 from nao_bt.model.appearance import AppearanceConfig
 from nao_bt.model.exploration import RobotLearningConfig
+from nao_bt.model.map_growth import PersonLearningConfig
 from nao_bt.model.obstacle import ObstacleConfig
 from nao_bt.model.reward import PlanningConfig
+from nao_bt.model.view_coverage import ViewExplorationConfig
 
 __all__ = ["ActionConfig", "AppearanceConfig", "DNFConfig", "GWRConfig", "MapConfig", "ObstacleConfig",
-           "PlanningConfig", "RobotLearningConfig"]
+           "PersonLearningConfig", "PlanningConfig", "RobotLearningConfig",
+           "ViewExplorationConfig"]
 
 
 def _check(cls_name: str, name: str, value: float, lo: float | None = None, hi: float | None = None,
@@ -189,6 +193,10 @@ class MapConfig:
         appearance: appearance memory (nao_bt.model.appearance.AppearanceConfig).
         robot_learning: learning from the robot's own walking, and its stop rule (beyond the paper;
             nao_bt.model.exploration.RobotLearningConfig).
+        person_learning: when watching the person has taught the map enough (learn_map's stop rule;
+            nao_bt.model.map_growth.PersonLearningConfig).
+        view_exploration: when exploring for views is done and where it goes next (beyond the paper;
+            nao_bt.model.view_coverage.ViewExplorationConfig).
     """
 
     gwr: GWRConfig = field(default_factory=GWRConfig)
@@ -198,6 +206,8 @@ class MapConfig:
     planning: PlanningConfig = field(default_factory=PlanningConfig)
     appearance: AppearanceConfig = field(default_factory=AppearanceConfig)
     robot_learning: RobotLearningConfig = field(default_factory=RobotLearningConfig)
+    person_learning: PersonLearningConfig = field(default_factory=PersonLearningConfig)
+    view_exploration: ViewExplorationConfig = field(default_factory=ViewExplorationConfig)
 
     def __post_init__(self) -> None:
         if self.action.n_directions != self.dnf.n:
@@ -253,4 +263,5 @@ class MapConfig:
 
 
 _SECTIONS.update(gwr=GWRConfig, action=ActionConfig, dnf=DNFConfig, obstacle=ObstacleConfig,
-                 planning=PlanningConfig, appearance=AppearanceConfig, robot_learning=RobotLearningConfig)
+                 planning=PlanningConfig, appearance=AppearanceConfig, robot_learning=RobotLearningConfig,
+                 person_learning=PersonLearningConfig, view_exploration=ViewExplorationConfig)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -11,6 +10,7 @@ import numpy as np
 
 from nao_bt.conventions import wrap_angle
 from nao_bt.errors import ConfigError
+from nao_bt.model.map_growth import GrowthWatch, check_growth_fields
 
 
 @dataclass(frozen=True)
@@ -40,15 +40,10 @@ class RobotLearningConfig:
 
     def __post_init__(self) -> None:
         n = type(self).__name__
-        for name in ("sample_spacing_px", "quiet_seconds", "track_growth"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0.0:
-                raise ConfigError(f"{n}.{name}: expected a finite number >= 0, got {v!r}")
-        v = self.track_cell_px
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0.0:
-            raise ConfigError(f"{n}.track_cell_px: expected a finite number > 0, got {v!r}")
-        if isinstance(self.min_neurons, bool) or not isinstance(self.min_neurons, int) or self.min_neurons < 2:
-            raise ConfigError(f"{n}.min_neurons: expected an integer >= 2, got {self.min_neurons!r}")
+        v = self.sample_spacing_px
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0.0:
+            raise ConfigError(f"{n}.sample_spacing_px: expected a finite number >= 0, got {v!r}")
+        check_growth_fields(n, self.quiet_seconds, self.track_cell_px, self.track_growth, self.min_neurons)
 
 
 class RobotMapLearner:
@@ -66,6 +61,7 @@ class RobotMapLearner:
 
     Attributes:
         config: the parameters.
+        watch: the tracked time, the time of the last growth and the track's cells (map_growth.GrowthWatch).
         walked_s: tracked time so far, [s].
         last_growth_s: walking time the map last grew (0 at the start), [s].
         samples: positions learned.
@@ -78,20 +74,35 @@ class RobotMapLearner:
 
     def __init__(self, config: RobotLearningConfig | None = None) -> None:
         self.config = config if config is not None else RobotLearningConfig()
-        self.walked_s = 0.0
-        self.last_growth_s = 0.0
+        self.watch = GrowthWatch(self.config.track_cell_px)
         self.samples = 0
         self.insertions = 0
         self.walked = -1
-        self.cells: set[tuple[int, int]] = set()
         self.last_xi: np.ndarray | None = None
-        self.last_t: float | None = None
-        self._history_s: list[float] = [0.0]  # walking times at which the cell count changed
-        self._history_n: list[int] = [0]  # ... and the count from then on
 
     def __repr__(self) -> str:
         return (f"RobotMapLearner(walked={self.walked_s:.1f} s, samples={self.samples}, insertions={self.insertions}, "
                 f"quiet={self.quiet_s:.1f} s, cells={len(self.cells)})")
+
+    @property
+    def walked_s(self) -> float:
+        """Tracked time so far, [s]."""
+        return self.watch.walked_s
+
+    @property
+    def last_growth_s(self) -> float:
+        """Walking time the map last grew (0 at the start), [s]."""
+        return self.watch.last_growth_s
+
+    @property
+    def cells(self) -> set[tuple[int, int]]:
+        """Track cells the robot's estimate has been in, (column, row) pairs."""
+        return self.watch.cells
+
+    @property
+    def last_t(self) -> float | None:
+        """Time of the previous tracked image, [s], or None after a gap."""
+        return self.watch.last_t
 
     def step(self, smap: Any, xi: np.ndarray | None, t: float) -> Any:
         """One ceiling image: learn the robot's position if it moved far enough, or end the track.
@@ -106,20 +117,11 @@ class RobotMapLearner:
         """
         if xi is None:
             smap.forget_robot()
-            self.last_xi, self.last_t = None, None
+            self.watch.see(None, t)
+            self.last_xi = None
             return None
         xi = np.asarray(xi, dtype=float).reshape(2)
-        if self.last_t is not None and t > self.last_t:
-            self.walked_s += t - self.last_t
-        self.last_t = t
-        cell = (int(math.floor(xi[0] / self.config.track_cell_px)), int(math.floor(xi[1] / self.config.track_cell_px)))
-        if cell not in self.cells:
-            self.cells.add(cell)
-            if self._history_s[-1] == self.walked_s:
-                self._history_n[-1] = len(self.cells)
-            else:
-                self._history_s.append(self.walked_s)
-                self._history_n.append(len(self.cells))
+        self.watch.see(xi, t)
         if self.last_xi is not None and math.hypot(*(xi - self.last_xi)) < self.config.sample_spacing_px:
             return None
         step = smap.observe_robot(xi)
@@ -127,7 +129,7 @@ class RobotMapLearner:
         self.samples += 1
         walked = int(np.count_nonzero(smap.walked_connections()))
         if step.inserted or walked > self.walked:
-            self.last_growth_s = self.walked_s
+            self.watch.grew()
         self.insertions += int(step.inserted)
         self.walked = walked
         return step
@@ -135,27 +137,21 @@ class RobotMapLearner:
     @property
     def quiet_s(self) -> float:
         """Walking time since the map last grew (a neuron, or a walked connection), [s]."""
-        return self.walked_s - self.last_growth_s
+        return self.watch.quiet_s
 
     def cells_at(self, walked_s: float) -> int:
         """Track cells marked up to a walking time, [cells] (0 before the first)."""
-        k = bisect.bisect_right(self._history_s, walked_s) - 1
-        return self._history_n[k] if k >= 0 else 0
+        return self.watch.cells_at(walked_s)
 
     @property
     def track_growth(self) -> float:
         """Relative growth of the track's cells over the last quiet_seconds of walking, [1] (inf from none)."""
-        before = self.cells_at(self.walked_s - self.config.quiet_seconds)
-        now = len(self.cells)
-        if before == 0:
-            return math.inf if now else 0.0
-        return (now - before) / before
+        return self.watch.track_growth(self.config.quiet_seconds)
 
     def stopped(self, n_neurons: int) -> bool:
         """The stop rule: enough neurons, no growth for quiet_seconds of walking, the track no longer growing."""
         cfg = self.config
-        return (n_neurons >= cfg.min_neurons and self.walked_s >= cfg.quiet_seconds
-                and self.quiet_s >= cfg.quiet_seconds and self.track_growth <= cfg.track_growth)
+        return self.watch.settled(n_neurons, cfg.min_neurons, cfg.quiet_seconds, cfg.track_growth)
 
 
 def ray_points(origin: np.ndarray, angles: np.ndarray, length: float, n: int) -> np.ndarray:

@@ -18,6 +18,7 @@ from nao_bt.bt.leaves.targets import TargetLeaf
 from nao_bt.bt.ports import ESTIMATE_IN, OBSERVATION_IN
 from nao_bt.bt.registry import Port, register
 from nao_bt.model.sensorimotor_map import PersonTarget
+from nao_bt.model.view_coverage import gaze_cover, lacking_views, views_left
 from nao_bt.types import Command
 
 
@@ -74,7 +75,7 @@ def open_sectors(positions: np.ndarray, radius: float, sectors: int = 8) -> np.n
 
 
 def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, radius: float,
-              min_open: int = 7, allowed: np.ndarray | None = None) -> list[int]:
+              min_open: int = 7, allowed: np.ndarray | None = None, sees: np.ndarray | None = None) -> list[int]:
     """Viewpoints that see every neuron still to visit, in a short walking order from the start.
 
     Viewpoints: greedy set cover, repeatedly the reachable neuron with the most uncovered neurons
@@ -92,6 +93,8 @@ def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, ra
         radius: what a look-around sees, [px].
         min_open: occupied directions (of 8) a preferred viewpoint needs, [1].
         allowed: which neurons may be viewpoints, shape (m,), bool (None: all).
+        sees: which neurons a look-around at each neuron sees, shape (m, m), bool (None: those within
+            ``radius``; e.g. view_coverage.gaze_cover).
 
     Returns:
         Viewpoint neurons in walking order (empty if nothing is left).
@@ -100,8 +103,9 @@ def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, ra
     need = np.asarray(todo, dtype=bool) & reach
     if allowed is not None:
         reach = reach & np.asarray(allowed, dtype=bool)
-    near = np.hypot(positions[:, None, 0] - positions[None, :, 0],
-                    positions[:, None, 1] - positions[None, :, 1]) <= radius  # (m, m)
+    near = (np.hypot(positions[:, None, 0] - positions[None, :, 0],
+                     positions[:, None, 1] - positions[None, :, 1]) <= radius if sees is None
+            else np.asarray(sees, dtype=bool))  # (m, m)
     roomy = reach & (open_sectors(positions, radius) >= min_open)
     views: list[int] = []
     while need.any():
@@ -201,6 +205,15 @@ def appearance_coverage(positions: np.ndarray, has_appearance: np.ndarray, radiu
             choices=("nearest", "tour"),
             description="viewpoint mode: the nearest neuron still to visit, or a tour planned once (plan_tour)",
         ),
+        Port(
+            "gaze_px",
+            "float",
+            40.0,
+            description="view_exploration done_rule views: how far ahead of the robot its views are stored "
+            "(LearnAppearance's gaze_px; 0: at its own neuron)",
+            minimum=0.0,
+            unit="px",
+        ),
         ESTIMATE_IN,
     ),
 )
@@ -227,6 +240,17 @@ class Explore(TargetLeaf):
     map has appearance), when nothing is left to try, or after ``max_targets``. Use it under
     KeepRunningUntilFailure with the navigation after it; a neuron is tried once, so an
     unreachable one is not chosen again.
+
+    The map's ``MapConfig.view_exploration.done_rule`` decides which of this is used. "seen" is the
+    above. "views" (nao_bt.model.view_coverage) drives the robot to the neurons lacking views: a
+    neuron lacks them while it holds fewer than ``min_views`` stored views; a standpoint (a neuron
+    reachable along the connections, not chosen before) gives a look-around's views to the neurons
+    ``gaze_cover`` names (nearest the points ``gaze_px`` round it); standpoints in open floor
+    (``open_sectors`` >= 7 of 8 within max(spacing_px, gaze_px): room to turn, and where the walk
+    there rarely fails) come first, the others only once no open one gives a view; they are planned
+    as a tour (``plan_tour`` over those neurons with that cover) and chosen in its order while they
+    still give a view to a neuron lacking one. FAILURE (done) once no neuron lacking views is left that an untried
+    reachable standpoint would give one (``views_left``), or after ``max_targets``.
 
     Attributes:
         tried: neurons already chosen as targets.
@@ -309,6 +333,8 @@ class Explore(TargetLeaf):
             self.feedback_message = "no map" if smap is None else "robot not localized"
             return Status.FAILURE
         here = est.robot.best()
+        if smap.config.view_exploration.done_rule == "views":
+            return self._update_views(smap, here)
         n = smap.n_neurons
         done = self._done_mask(smap, here)
         frac = float(done.mean()) if n else 0.0
@@ -340,6 +366,53 @@ class Explore(TargetLeaf):
         match = smap.goodness(PersonTarget(xy.reshape(1, 2), np.ones(1)))
         status = self.post("explore", f"neuron {node}", match, xy)
         self.feedback_message = f"neuron {node} ({100 * frac:.0f} % covered)"
+        return status
+
+    def _update_views(self, smap: Any, here: np.ndarray) -> Status:
+        """done_rule "views": the next standpoint that gives a view to a neuron lacking one, or FAILURE (done)."""
+        cfg = smap.config.view_exploration
+        n = smap.n_neurons
+        pos = smap.graph.positions()
+        lack = lacking_views(smap.appearance.counts(n), cfg.min_views)
+        start = int(np.argmin(np.hypot(*(pos - here).T)))
+        walk = self._walk(smap)
+        reach = np.isfinite(walk([start])[0])
+        if np.count_nonzero(reach) <= 1:  # the robot's neuron is cut off (blocked connections): straight lines
+            walk = lambda src: np.hypot(pos[np.asarray(src)][:, None, 0] - pos[None, :, 0],  # noqa: E731
+                                        pos[np.asarray(src)][:, None, 1] - pos[None, :, 1])
+            reach = np.ones(n, dtype=bool)
+        allowed = reach.copy()
+        allowed[[i for i in self.tried if i < n]] = False
+        cover = gaze_cover(pos, self.port("gaze_px"), cfg.headings)
+        left = views_left(lack, cover, allowed)
+        radius = max(self.port("spacing_px"), self.port("gaze_px"))
+        roomy = allowed & (open_sectors(pos, radius) >= 7)
+        if views_left(lack, cover, roomy).any():  # standpoints in open floor first, the others only after them
+            allowed = roomy
+            left = views_left(lack, cover, allowed)
+        limit = self.port("max_targets")
+        node: int | None = None
+        if left.any() and not (limit >= 0 and self.chosen >= limit):
+            for attempt in range(2):
+                while self.tour and node is None:
+                    v = self.tour.pop(0)
+                    if v < n and allowed[v] and np.any(cover[v] & left):
+                        node = v
+                if node is not None or attempt == 1:
+                    break
+                self.tour = plan_tour(pos, walk, start, left, radius, allowed=allowed, sees=cover)
+        if node is None:
+            self.event("explore_done", rule="views", neurons=n, lacking=int(lack.sum()), left=int(left.sum()),
+                       targets=self.chosen)
+            self.feedback_message = f"done: {n - int(lack.sum())} of {n} neurons hold views"
+            return Status.FAILURE
+        self.tried.add(node)
+        self.chosen += 1
+        xy = pos[node]
+        self.last_target = xy.copy()
+        match = smap.goodness(PersonTarget(xy.reshape(1, 2), np.ones(1)))
+        status = self.post("explore", f"neuron {node}", match, xy)
+        self.feedback_message = f"standpoint {node} ({int(left.sum())} neurons still to give views)"
         return status
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -21,6 +22,7 @@ from nao_bt.bt.ports import (
     ROBOT_MIN_CONFIDENCE_FOR_VIEWS,
 )
 from nao_bt.bt.registry import Port, register
+from nao_bt.model.map_growth import STOP_RULES, GrowthWatch, person_map_done
 from nao_bt.types import STOP
 
 
@@ -58,16 +60,7 @@ class MapObserver(NaoLeaf):
     "ObservePerson",
     ports=(
         PERSON_MIN_CONFIDENCE_TO_LEARN,
-        Port(
-            "quiet_seconds",
-            "float",
-            60.0,
-            description="done when no neuron was inserted for this long",
-            minimum=0.0,
-            unit="s",
-        ),
         Port("max_seconds", "float", 900.0, description="time budget; done when it runs out", minimum=0.0, unit="s"),
-        Port("min_neurons", "int", 10, description="not done before the map has this many neurons", minimum=2),
         MAP_INOUT,
         ESTIMATE_IN,
         OBSERVATION_IN,
@@ -79,15 +72,20 @@ class ObservePerson(MapObserver):
     The robot stands still. One sample per new ceiling image (observation.ceiling_stamp; the
     estimate's time when there is no stamp), so predictions between frames are not learned;
     when the person is lost the map forgets the previous winner, so no transition is learned
-    across the gap. SUCCESS once the map has at least ``min_neurons`` and either no
-    neuron was inserted for ``quiet_seconds`` or ``max_seconds`` passed; FAILURE if the budget
-    ran out with fewer neurons. Without a map on the blackboard it starts one from the
-    context's map_factory.
+    across the gap. Whether the map has stopped growing is the model's decision
+    (map_growth.person_map_done with the map's MapConfig.person_learning): SUCCESS (reason
+    "quiet") when it says so, SUCCESS (reason "budget") once ``max_seconds`` passed with at least
+    person_learning.min_neurons neurons, FAILURE if the budget ran out with fewer. Without a map
+    on the blackboard it starts one from the context's map_factory.
 
     Attributes:
         start: simulated time learning began, [s].
         last_insert: simulated time of the last neuron insertion, [s].
         samples: samples learned in this run.
+        watch: the person's tracked time and track (map_growth.GrowthWatch), or None before the first tick.
+        rules: every stop rule but "budget", each with the map's other person_learning values.
+        rules_met: the rules that would have ended learning by now (a "stop_rule_met" event each, the
+            first time).
         last_t: stamp of the last ceiling image (or estimate) learned from, [s].
     """
 
@@ -96,47 +94,66 @@ class ObservePerson(MapObserver):
         self.start = 0.0
         self.last_insert = 0.0
         self.samples = 0
+        self.watch: GrowthWatch | None = None
+        self.rules: list[tuple[str, Any]] = []
+        self.rules_met: set[str] = set()
 
     def initialise(self) -> None:
         """Start the learning clock."""
         self.start = self.last_insert = self.now()
         self.samples = 0
+        self.watch = None
+        self.rules_met = set()
         self.last_t = float("nan")
         self.event("observe_start")
 
     def update(self) -> Status:
-        """Learn from this tick's person estimate; decide whether the map has stopped growing."""
+        """Learn from this tick's person estimate; ask the model whether the map has stopped growing."""
         smap = self._map()
         if smap is None:
             self.feedback_message = "no map and no map_factory in the context"
             return Status.FAILURE
+        cfg = smap.config.person_learning
+        if self.watch is None:
+            self.watch = GrowthWatch(cfg.track_cell_px)
+            self.rules = [(r, dataclasses.replace(cfg, stop_rule=r)) for r in STOP_RULES if r != "budget"]
         self.act(STOP)
         now = self.now()
         est = self.get(bbk.ESTIMATE)
         if self._new_image(est, self.get(bbk.OBSERVATION)):
             person = est.person
             if len(person) > 0 and person.confidence >= self.port("min_confidence"):
-                step = smap.observe_person(person.best())
+                xi = person.best()
+                self.watch.see(xi, self.last_t)
+                step = smap.observe_person(xi)
                 self.samples += 1
                 if step.inserted:
                     self.last_insert = now
+                    self.watch.grew()
             else:
                 smap.forget_person()
+                self.watch.see(None, self.last_t)
         n = smap.n_neurons
         quiet = now - self.last_insert
         self.feedback_message = f"{n} neurons, {self.samples} samples, quiet {quiet:.0f} s"
-        enough = n >= self.port("min_neurons")
-        if enough and quiet >= self.port("quiet_seconds"):
+        for rule, rule_cfg in self.rules:  # which rules would have ended learning by now (for the record)
+            if rule not in self.rules_met and person_map_done(rule_cfg, self.watch, n, quiet):
+                self.rules_met.add(rule)
+                self.event("stop_rule_met", rule=rule, watch_s=round(now - self.start, 1), neurons=n)
+        if person_map_done(cfg, self.watch, n, quiet):
             return self._done("quiet", smap)
         if now - self.start >= self.port("max_seconds"):
-            if enough:
+            if n >= cfg.min_neurons:
                 return self._done("budget", smap)
             self.event("map_failed", neurons=n, samples=self.samples)
             return Status.FAILURE
         return Status.RUNNING
 
     def _done(self, reason: str, smap: Any) -> Status:
-        self.event("map_learned", reason=reason, neurons=smap.n_neurons, edges=smap.n_edges, samples=self.samples)
+        w = self.watch
+        self.event("map_learned", reason=reason, neurons=smap.n_neurons, edges=smap.n_edges, samples=self.samples,
+                   rule=smap.config.person_learning.stop_rule, tracked_s=round(w.walked_s, 1) if w else 0.0,
+                   track_cells=len(w.cells) if w else 0)
         return Status.SUCCESS
 
 

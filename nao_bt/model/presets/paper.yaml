@@ -89,3 +89,15 @@ robot_learning:  # learning from the robot's own walking (explore_map): beyond t
   track_cell_px: 20.0     # [px] not in the paper: the cell of the robot's own track (the GWR's sigma)
   track_growth: 0.02      # [1] not in the paper: ... and the track grew by at most this fraction of its cells
   min_neurons: 10         # [neurons] not in the paper: never done with fewer neurons
+
+person_learning:  # when watching the person (learn_map) is done: the paper says "until most of the free space has been visited"
+  stop_rule: insertions   # the GWR "grows only when novelty is detected": done once no neuron was inserted for quiet_seconds
+  quiet_seconds: 60.0     # [s] not in the paper
+  track_cell_px: 20.0     # [px] used only by the track rule, which is off here
+  track_growth: 0.02      # [1] used only by the track rule, which is off here
+  min_neurons: 10         # [neurons] not in the paper: never done with fewer neurons
+
+view_exploration:  # beyond the paper (it explored by joystick): the same in both presets
+  done_rule: views        # drive to the neurons lacking views; done when no untried standpoint would give one a view
+  min_views: 1            # [sets] views a neuron needs
+  headings: 18            # [1] gaze directions per look-around the standpoint model counts (a view every 20 deg)

@@ -92,7 +92,20 @@ robot_learning:  # learning from the robot's own walking (beyond the paper): as 
   track_growth: 0.02      # [1]
   min_neurons: 10         # [neurons]
 
+person_learning:  # when watching the person (learn_map) is done
+  stop_rule: visited      # the person's track no longer reaches new cells (docs/map_learning.md)
+  quiet_seconds: 60.0     # [s]
+  track_cell_px: 20.0     # [px]
+  track_growth: 0.02      # [1]
+  min_neurons: 10         # [neurons]
+
+view_exploration:  # as paper.yaml
+  done_rule: views        # drive to the neurons lacking views; done when no untried standpoint would give one a view
+  min_views: 1            # [sets] views a neuron needs
+  headings: 18            # [1] gaze directions per look-around the standpoint model counts (a view every 20 deg)
+
 reasons:
+  person_learning.stop_rule: "the paper stops \"when most of the free space has been visited\"; no insertion for 60 s (the printed GWR's own sign) came 0-100 s later still, as border neurons drift and are replaced (docs/map_learning.md)"
   action.uphill_only: "with lambda = 0.9 the printed sum lets sideways and backward transitions feed the action layer almost as strongly as those towards the goal: point robot 11/30 printed, 25/30 gated (lambda 0.3: 27/30, 28/30)"
   action.learn_all_winner_edges: "our reading of 'a connection is active' as the one the person just walked; no gain measured (point robot 25/30 against 29/30 printed), kept as the runs' setting"
   dnf.beta: "strong excitation with strong inhibition (beta 6, c 4) also picks one of two equal opposite inputs, which no scanned setting with c = 0.3 does"
