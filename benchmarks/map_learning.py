@@ -79,7 +79,7 @@ def main() -> int:
         cells = [f"{r[k]['t']:.0f} s, {100 * r[k]['coverage']:.1f} %, {r[k]['neurons']}"
                  if math.isfinite(r[k]["t"]) else "never" for k in RULES]
         print(f"| {name} | {r['t95']:.0f} | {100 * r['c150']:.1f} % | {100 * r['c240']:.1f} % | "
-              f"{100 * f['coverage']:.1f} % ({f['neurons']} neurons, {f['t']:.0f} s) | {cells[0]} | {cells[1]} |")
+              f"{100 * f['coverage']:.1f} % ({f['neurons']} neurons, {f['t']:.0f} s) | " + " | ".join(cells) + " |")
     for world in args.worlds:
         mine = [r for n, r in rows.items() if n.startswith(Path(world).stem + "_s")]
         if not mine:
@@ -92,8 +92,8 @@ def main() -> int:
         print(f"{Path(world).stem} (mean, 95 % t interval, {len(mine)} seeds): " + "; ".join(parts))
     if args.figure is not None and rows:
         plot_map_growth(args.figure, {n: r["samples"] for n, r in rows.items()},
-                        stops={n: r["track"]["t"] for n, r in rows.items()},
-                        title="learn_map, stop rule off (Fig. 5E-G); v: track rule")
+                        stops={n: r["visited"]["t"] for n, r in rows.items()},
+                        title="learn_map with the stop rule off (Fig. 5E-G as curves); v: where the visited rule fires")
         print(f"wrote {args.figure}", file=sys.stderr)
     return 0
 

@@ -118,3 +118,13 @@ def test_visited_rule_fires_when_the_track_stops_growing_despite_insertions():
         t = _walk(w, LOOP, t)
         w.grew()
     assert person_map_done(cfg, w, 20, since_insert_s=0.0)
+
+
+def test_growth_plot_is_a_png(tmp_path):
+    """plot_map_growth writes a PNG of coverage, neurons and edges over watch time, stop marks included."""
+    from nao_bt.experiment.plots import plot_map_growth
+
+    samples = [{"t": float(t), "coverage": min(1.0, t / 100.0), "neurons": t // 5, "edges": t // 3} for t in range(0, 200, 10)]
+    path = tmp_path / "growth.png"
+    plot_map_growth(path, {"a": samples, "b": samples[:10]}, stops={"a": 150.0})
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -69,6 +69,7 @@ def test_metrics_record_the_full_configuration(tmp_path: Path) -> None:
     assert {"trees/learn_map.xml", "trees/go_to_person.xml"} <= set(cfg["trees"])
     assert metrics["pacing"]["late_ticks"] == 0 and metrics["pacing"]["realtime"] is False
     assert "map" in metrics and "trials" in metrics  # the earlier fields stay
+    assert (out / "map_growth.png").read_bytes()[:4] == b"\x89PNG"  # learn_map draws its coverage over time
 
 
 def fake_run(folder: Path, label: str) -> Path:

@@ -215,7 +215,8 @@ def _write_outputs(stage: Path, session: Any, protocol: Any, metrics: dict[str, 
         stop = metrics["map"].get("watch_time_s") if metrics["map"].get("stopped_growing") else None
         plot_map_growth(stage / "map_growth.png", {f"seed {metrics.get('seed')}": growth},
                         stops=None if stop is None else {f"seed {metrics.get('seed')}": float(stop)},
-                        title=f"map learning, {Path(str(metrics.get('world', ''))).stem} (Fig. 5E-G)")
+                        title=f"map learning, {Path(str(metrics.get('world', ''))).stem} (Fig. 5E-G)"
+                        + ("" if stop is None else "; v: the stop rule ended it"))
     if protocol is not None and protocol.trajectories:
         plot_trajectories(stage / "trials.png", session.log.last_ceiling, protocol.trajectories, protocol.goals)
         found = protocol.result.extra.get("find_object")

@@ -247,7 +247,8 @@ def plot_map_growth(path: Path, runs: Mapping[str, Sequence[Mapping[str, Any]]],
         runs: run label -> coverage samples, each with t [s], coverage [1], neurons and edges
             (nao_bt.experiment.trial_scoring.coverage_sample rows, in time order).
         target: coverage drawn as a dashed line, [1].
-        stops: run label -> watch time a stop rule ended (or would have ended) learning, [s], drawn as a mark.
+        stops: run label -> watch time a stop rule ended (or would have ended) learning, [s], drawn as a
+            triangle (say so in the title).
         title: figure title.
     """
     fig, (ax_c, ax_n, ax_e) = plt.subplots(1, 3, figsize=(13.0, 3.8))
@@ -267,5 +268,5 @@ def plot_map_growth(path: Path, runs: Mapping[str, Sequence[Mapping[str, Any]]],
         ax.grid(alpha=0.3)
     if runs:
         ax_c.legend(fontsize=6, loc="lower right", ncol=1 + len(runs) // 6)
-    fig.suptitle(title + ("" if stops is None else "; v: stop rule"))
+    fig.suptitle(title)
     _save(fig, path)

@@ -174,6 +174,7 @@ class Protocol:
             "edges": 0 if smap is None else int(smap.n_edges),
             "watch_time_s": round(world.t - t0, 2),
             "stopped_growing": status == Status.SUCCESS,
+            "stop_rule": None if smap is None else smap.config.person_learning.stop_rule,
             "coverage": self.coverage(),
             "learned_from": "person",
             "coverage_over_time": samples,
@@ -236,6 +237,8 @@ class Protocol:
             "sets": 0 if smap is None else int(smap.appearance.n_sets), "time_s": round(world.t - t0, 1),
             "look_arounds": sum(1 for e in events if e.get("event") == "looked_around"),
             "finished": status != Status.RUNNING,
+            "done_rule": None if smap is None else smap.config.view_exploration.done_rule,
+            "done": next((e for e in reversed(events) if e.get("event") == "explore_done"), None),
         }
 
     def _open_spot(self, min_clearance: float, away_from: np.ndarray | None = None) -> np.ndarray:
