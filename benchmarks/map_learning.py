@@ -50,6 +50,36 @@ def run_figures(folder: Path, target: float = 0.95) -> dict[str, Any]:
     return row
 
 
+def explore_table(roots: list[Path]) -> None:
+    """Print neurons with views, explore time and look-arounds per world and seed, one column group per root."""
+    names = sorted({d.name for r in roots for d in r.iterdir() if (d / "metrics.json").exists()})
+    print("| run | " + " | ".join(f"{r.name}: with views, time, look-arounds, done" for r in roots) + " |")
+    print("|---|" + "---|" * len(roots))
+    totals = {r: [0, 0, [], 0] for r in roots}
+    for name in names:
+        cells = []
+        for r in roots:
+            f = r / name / "metrics.json"
+            if not f.exists():
+                cells.append("-")
+                continue
+            e = json.loads(f.read_text())["extra"]["explore"]
+            done = "done" if e["finished"] else "cap"
+            cells.append(f"{e['neurons_with_appearance']}/{e['neurons']}, {e['time_s']:.0f} s, {e['look_arounds']}, {done}")
+            t = totals[r]
+            t[0] += e["neurons_with_appearance"]
+            t[1] += e["neurons"]
+            t[2].append(float(e["time_s"]))
+            t[3] += 1
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    parts = []
+    for r, (have, n, times, k) in totals.items():
+        m, h, _ = mean_ci(times)
+        parts.append(f"{r.name}: {have}/{n} neurons with views ({100 * have / max(n, 1):.0f} %), explore time "
+                     f"{m:.0f} +- {h:.0f} s (mean, 95 % t interval, {k} runs)")
+        print("; ".join(parts[-1:]))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--root", type=Path, required=True, help="folder for the runs (<world>_s<seed> each)")
@@ -58,7 +88,13 @@ def main() -> int:
     ap.add_argument("--time", type=float, default=600.0, help="watch time of each run, [s] simulated")
     ap.add_argument("--figure", type=Path, default=None, help="PNG of coverage, neurons and edges over watch time")
     ap.add_argument("--no-run", action="store_true", help="only read the runs that exist")
+    ap.add_argument("--explore", type=Path, nargs="+", default=None, metavar="ROOT",
+                    help="instead: tabulate explore runs, one folder of <world>_s<seed> runs per label (e.g. the "
+                         "seen rule's and the views rule's); nothing is run")
     args = ap.parse_args()
+    if args.explore:
+        explore_table(args.explore)
+        return 0
     rows: dict[str, dict[str, Any]] = {}
     for world in args.worlds:
         for seed in args.seeds:
