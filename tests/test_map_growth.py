@@ -128,3 +128,34 @@ def test_growth_plot_is_a_png(tmp_path):
     path = tmp_path / "growth.png"
     plot_map_growth(path, {"a": samples, "b": samples[:10]}, stops={"a": 150.0})
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _observe_loop(tmp_path, rule: str, seconds: float) -> tuple[object, list]:
+    """ObservePerson on a learned corridor map while the person walks a small loop in it for ``seconds``."""
+    import dataclasses
+
+    from bt_fakes import Harness, corridor_map, estimate, observation, write_tree
+
+    m = corridor_map()
+    m.config = dataclasses.replace(m.config, person_learning=PersonLearningConfig(stop_rule=rule, quiet_seconds=5.0))
+    h = Harness(write_tree(tmp_path, '<ObservePerson max_seconds="900"/>'), m)
+    for k in range(int(seconds * 10)):
+        t = 0.1 * k
+        xy = (100 + 20 * np.cos(t), 120 + 10 * np.sin(t))
+        h.tick(observation(t), estimate((0, 0), 0.0, person_xy=xy, t=t))
+        if h.tree.root.status.name != "RUNNING":
+            break
+    return h.tree.root.status.name, h.io.drain_events()
+
+
+def test_observe_person_ends_when_the_model_says_the_floor_was_visited(tmp_path):
+    """With the visited rule, ObservePerson succeeds once the person only walks floor its track already holds."""
+    status, events = _observe_loop(tmp_path, "visited", 20.0)
+    done = [e for e in events if e["event"] == "map_learned"]
+    assert status == "SUCCESS" and done and done[0]["rule"] == "visited"
+
+
+def test_observe_person_keeps_watching_under_the_budget_rule(tmp_path):
+    """With the budget rule, the same walk leaves ObservePerson running (the time budget ends it)."""
+    status, events = _observe_loop(tmp_path, "budget", 20.0)
+    assert status == "RUNNING" and not any(e["event"] == "map_learned" for e in events)
