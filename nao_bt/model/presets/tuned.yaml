@@ -105,7 +105,7 @@ view_exploration:  # as paper.yaml
   headings: 18            # [1] gaze directions per look-around the standpoint model counts (a view every 20 deg)
 
 reasons:
-  person_learning.stop_rule: "the paper stops \"when most of the free space has been visited\"; no insertion for 60 s (the printed GWR's own sign) came 0-100 s later still, as border neurons drift and are replaced (docs/map_learning.md)"
+  person_learning.stop_rule: "the paper stops \"until most of the free space has been visited\": the person's track stopped growing in 9 of 9 runs (3 worlds x 3 seeds) at 203-385 s with 100 % coverage; no insertion for 60 s (insertions) came in 6 of 9 within 360-420 s (docs/map_learning.md)"
   action.uphill_only: "with lambda = 0.9 the printed sum lets sideways and backward transitions feed the action layer almost as strongly as those towards the goal: point robot 11/30 printed, 25/30 gated (lambda 0.3: 27/30, 28/30)"
   action.learn_all_winner_edges: "our reading of 'a connection is active' as the one the person just walked; no gain measured (point robot 25/30 against 29/30 printed), kept as the runs' setting"
   dnf.beta: "strong excitation with strong inhibition (beta 6, c 4) also picks one of two equal opposite inputs, which no scanned setting with c = 0.3 does"
