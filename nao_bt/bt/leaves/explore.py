@@ -249,9 +249,10 @@ class Explore(TargetLeaf):
     (``open_sectors`` >= 7 of 8 within max(spacing_px, gaze_px): room to turn, and where the walk
     there rarely fails) come first, the others only once no open one gives a view; they are planned
     as a tour (``plan_tour`` over those neurons with that cover) and chosen in its order while they
-    still give a view to a neuron lacking one; a standpoint not reached (the robot is farther than
-    ``spacing_px`` / 2 from it at the next tick) has the neurons within ``spacing_px`` / 2 of it marked
-    as tried. FAILURE (done) once no neuron lacking views is left that an untried
+    still give a view to a neuron lacking one. Where the robot looked around (the first tick, and
+    each standpoint reached within ``spacing_px`` / 2), the neurons within ``spacing_px`` count as
+    tried: standpoints lie at least ``spacing_px`` apart, as viewpoints do; a standpoint not reached
+    has the neurons within ``spacing_px`` / 2 of it marked as tried. FAILURE (done) once no neuron lacking views is left that an untried
     reachable standpoint would give one (``views_left``), or after ``max_targets``.
 
     Attributes:
@@ -383,10 +384,12 @@ class Explore(TargetLeaf):
             walk = lambda src: np.hypot(pos[np.asarray(src)][:, None, 0] - pos[None, :, 0],  # noqa: E731
                                         pos[np.asarray(src)][:, None, 1] - pos[None, :, 1])
             reach = np.ones(n, dtype=bool)
-        last = self.last_target
-        if last is not None and np.hypot(*(here - last)) > 0.5 * self.port("spacing_px"):
-            # the previous standpoint was not reached: its surroundings are not tried again one by one
-            self.tried.update(int(i) for i in np.flatnonzero(np.hypot(*(pos - last).T) <= 0.5 * self.port("spacing_px")))
+        last, spacing = self.last_target, self.port("spacing_px")
+        if last is None or np.hypot(*(here - last)) <= 0.5 * spacing:
+            # the robot looked around here: no standpoint within spacing_px of it (its views are stored)
+            self.tried.update(int(i) for i in np.flatnonzero(np.hypot(*(pos - here).T) <= spacing))
+        else:  # the previous standpoint was not reached: its surroundings are not tried again one by one
+            self.tried.update(int(i) for i in np.flatnonzero(np.hypot(*(pos - last).T) <= 0.5 * spacing))
         allowed = reach.copy()
         allowed[[i for i in self.tried if i < n]] = False
         cover = gaze_cover(pos, self.port("gaze_px"), cfg.headings)
