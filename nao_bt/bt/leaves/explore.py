@@ -242,18 +242,16 @@ class Explore(TargetLeaf):
     unreachable one is not chosen again.
 
     The map's ``MapConfig.view_exploration.done_rule`` decides which of this is used. "seen" is the
-    above. "views" (nao_bt.model.view_coverage) drives the robot to the neurons lacking views: a
-    neuron lacks them while it holds fewer than ``min_views`` stored views; a standpoint (a neuron
-    reachable along the connections, not chosen before) gives a look-around's views to the neurons
-    ``gaze_cover`` names (nearest the points ``gaze_px`` round it); standpoints in open floor
-    (``open_sectors`` >= 7 of 8 within max(spacing_px, gaze_px): room to turn, and where the walk
-    there rarely fails) come first, the others only once no open one gives a view; they are planned
-    as a tour (``plan_tour`` over those neurons with that cover) and chosen in its order while they
-    still give a view to a neuron lacking one. Where the robot looked around (the first tick, and
-    each standpoint reached within ``spacing_px`` / 2), the neurons within ``spacing_px`` count as
-    tried: standpoints lie at least ``spacing_px`` apart, as viewpoints do; a standpoint not reached
-    has the neurons within ``spacing_px`` / 2 of it marked as tried. FAILURE (done) once no neuron lacking views is left that an untried
-    reachable standpoint would give one (``views_left``), or after ``max_targets``.
+    above. "views" (nao_bt.model.view_coverage) drives the robot to the neurons lacking views (fewer
+    than ``min_views`` stored views) and needs ``spacing_px`` > 0: first the viewpoint tour above
+    over the neurons that lack views and were not seen (a neuron already holding a view needs no
+    visit); once none is left, standpoints for the neurons still lacking views: neurons in open floor
+    (``open_sectors`` >= 7 of 8 within max(spacing_px, gaze_px); all neurons in a map without open
+    floor), reachable along the connections, not tried and not seen, whose look-around gives views
+    to the neurons ``gaze_cover`` names (nearest the points ``gaze_px`` round it), planned as a tour
+    (``plan_tour`` with that cover). FAILURE (done) once neither is left: no unseen neuron lacking
+    views, and no lacking neuron that an untried standpoint would give a view (``views_left``); or
+    after ``max_targets``.
 
     Attributes:
         tried: neurons already chosen as targets.
@@ -262,6 +260,7 @@ class Explore(TargetLeaf):
             shape (m,), bool (grows with the map).
         last_target: position of the previous target, shape (2,), [px], or None.
         tour: viewpoints still ahead in the planned tour (order="tour").
+        stand_tour: done_rule "views": standpoints still ahead in their planned tour.
     """
 
     def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
@@ -271,6 +270,7 @@ class Explore(TargetLeaf):
         self.seen = np.zeros(0, dtype=bool)
         self.last_target: np.ndarray | None = None
         self.tour: list[int] = []
+        self.stand_tour: list[int] = []
 
     def _done_mask(self, smap: Any, here: np.ndarray) -> np.ndarray:
         """Which neurons need no visit: with appearance, or seen (viewpoint mode)."""
@@ -384,32 +384,31 @@ class Explore(TargetLeaf):
             walk = lambda src: np.hypot(pos[np.asarray(src)][:, None, 0] - pos[None, :, 0],  # noqa: E731
                                         pos[np.asarray(src)][:, None, 1] - pos[None, :, 1])
             reach = np.ones(n, dtype=bool)
-        last, spacing = self.last_target, self.port("spacing_px")
-        if last is None or np.hypot(*(here - last)) <= 0.5 * spacing:
-            # the robot looked around here: no standpoint within spacing_px of it (its views are stored)
-            self.tried.update(int(i) for i in np.flatnonzero(np.hypot(*(pos - here).T) <= spacing))
-        else:  # the previous standpoint was not reached: its surroundings are not tried again one by one
-            self.tried.update(int(i) for i in np.flatnonzero(np.hypot(*(pos - last).T) <= 0.5 * spacing))
-        allowed = reach.copy()
-        allowed[[i for i in self.tried if i < n]] = False
+        seen = self._done_mask(smap, here)  # where the robot looked around; a standpoint not reached is tried
+        tried = np.zeros(n, dtype=bool)
+        tried[[i for i in self.tried if i < n]] = True
+        node: int | None = None
+        limit = self.port("max_targets")
+        over = limit >= 0 and self.chosen >= limit
+        need = lack & ~seen & ~tried
+        if need.any() and not over:  # first: viewpoints as the seen rule's, for the unseen neurons lacking views
+            node = self._next_on_tour(smap, here, need)
+        allowed = reach & ~tried & ~seen  # then: standpoints whose look-around gives a lacking neuron a view
+        radius = max(self.port("spacing_px"), self.port("gaze_px"))
+        open_floor = open_sectors(pos, radius) >= 7
+        if open_floor.any():  # standpoints only in open floor (a map without any: all neurons)
+            allowed &= open_floor
         cover = gaze_cover(pos, self.port("gaze_px"), cfg.headings)
         left = views_left(lack, cover, allowed)
-        radius = max(self.port("spacing_px"), self.port("gaze_px"))
-        roomy = allowed & (open_sectors(pos, radius) >= 7)
-        if views_left(lack, cover, roomy).any():  # standpoints in open floor first, the others only after them
-            allowed = roomy
-            left = views_left(lack, cover, allowed)
-        limit = self.port("max_targets")
-        node: int | None = None
-        if left.any() and not (limit >= 0 and self.chosen >= limit):
+        if node is None and left.any() and not over:
             for attempt in range(2):
-                while self.tour and node is None:
-                    v = self.tour.pop(0)
+                while self.stand_tour and node is None:
+                    v = self.stand_tour.pop(0)
                     if v < n and allowed[v] and np.any(cover[v] & left):
                         node = v
                 if node is not None or attempt == 1:
                     break
-                self.tour = plan_tour(pos, walk, start, left, radius, allowed=allowed, sees=cover)
+                self.stand_tour = plan_tour(pos, walk, start, left, radius, allowed=allowed, sees=cover)
         if node is None:
             self.event("explore_done", rule="views", neurons=n, lacking=int(lack.sum()), left=int(left.sum()),
                        targets=self.chosen)
