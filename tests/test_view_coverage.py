@@ -91,3 +91,17 @@ def test_explore_gives_up_once_every_standpoint_was_tried(tmp_path):
             break
         chosen.append(h.io.target.node)
     assert h.tree.root.status == Status.FAILURE and len(set(chosen)) == len(chosen)
+
+
+def test_explore_skips_the_region_that_already_holds_views(tmp_path):
+    """Under the views rule the first target lies by the neurons lacking views, not by the robot amid viewed ones."""
+    m = with_view_rule(corridor_map(), "views")
+    pos = m.graph.positions()
+    for i in np.flatnonzero(pos[:, 0] < 200.0):
+        m.appearance.add(int(i), features(100 + int(i)))
+    h = Harness(write_tree(tmp_path, '<Explore gaze_px="40" spacing_px="50" metric="path" order="tour"/>'), m)
+    h.tick(observation(0.0), estimate((100, 120), 0.0))
+    target = pos[h.io.target.node]
+    lacking = pos[m.appearance.counts(m.n_neurons) == 0]
+    assert h.tree.root.status == Status.SUCCESS and target[0] > 150.0
+    assert np.hypot(*(lacking - target).T).min() <= 50.0
