@@ -247,7 +247,7 @@ class Explore(TargetLeaf):
     over the neurons that lack views and were not seen (a neuron already holding a view needs no
     visit); once none is left, standpoints for the neurons still lacking views: neurons in open floor
     (``open_sectors`` >= 7 of 8 within max(spacing_px, gaze_px); all neurons in a map without open
-    floor), reachable along the connections, not tried and not seen, whose look-around gives views
+    floor), reachable along the connections, not chosen before, whose look-around gives views
     to the neurons ``gaze_cover`` names (nearest the points ``gaze_px`` round it), planned as a tour
     (``plan_tour`` with that cover). FAILURE (done) once neither is left: no unseen neuron lacking
     views, and no lacking neuron that an untried standpoint would give a view (``views_left``); or
@@ -393,7 +393,7 @@ class Explore(TargetLeaf):
         need = lack & ~seen & ~tried
         if need.any() and not over:  # first: viewpoints as the seen rule's, for the unseen neurons lacking views
             node = self._next_on_tour(smap, here, need)
-        allowed = reach & ~tried & ~seen  # then: standpoints whose look-around gives a lacking neuron a view
+        allowed = reach & ~tried  # then: standpoints whose look-around gives a lacking neuron a view
         radius = max(self.port("spacing_px"), self.port("gaze_px"))
         open_floor = open_sectors(pos, radius) >= 7
         if open_floor.any():  # standpoints only in open floor (a map without any: all neurons)
