@@ -18,6 +18,7 @@ from nao_bt.bt.leaves.targets import TargetLeaf
 from nao_bt.bt.ports import ESTIMATE_IN, OBSERVATION_IN
 from nao_bt.bt.registry import Port, register
 from nao_bt.model.sensorimotor_map import PersonTarget
+from nao_bt.model.view_coverage import gaze_cover, lacking_views, views_left
 from nao_bt.types import Command
 
 
@@ -74,7 +75,7 @@ def open_sectors(positions: np.ndarray, radius: float, sectors: int = 8) -> np.n
 
 
 def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, radius: float,
-              min_open: int = 7, allowed: np.ndarray | None = None) -> list[int]:
+              min_open: int = 7, allowed: np.ndarray | None = None, sees: np.ndarray | None = None) -> list[int]:
     """Viewpoints that see every neuron still to visit, in a short walking order from the start.
 
     Viewpoints: greedy set cover, repeatedly the reachable neuron with the most uncovered neurons
@@ -92,6 +93,8 @@ def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, ra
         radius: what a look-around sees, [px].
         min_open: occupied directions (of 8) a preferred viewpoint needs, [1].
         allowed: which neurons may be viewpoints, shape (m,), bool (None: all).
+        sees: which neurons a look-around at each neuron sees, shape (m, m), bool (None: those within
+            ``radius``; e.g. view_coverage.gaze_cover).
 
     Returns:
         Viewpoint neurons in walking order (empty if nothing is left).
@@ -100,8 +103,9 @@ def plan_tour(positions: np.ndarray, walk: Any, start: int, todo: np.ndarray, ra
     need = np.asarray(todo, dtype=bool) & reach
     if allowed is not None:
         reach = reach & np.asarray(allowed, dtype=bool)
-    near = np.hypot(positions[:, None, 0] - positions[None, :, 0],
-                    positions[:, None, 1] - positions[None, :, 1]) <= radius  # (m, m)
+    near = (np.hypot(positions[:, None, 0] - positions[None, :, 0],
+                     positions[:, None, 1] - positions[None, :, 1]) <= radius if sees is None
+            else np.asarray(sees, dtype=bool))  # (m, m)
     roomy = reach & (open_sectors(positions, radius) >= min_open)
     views: list[int] = []
     while need.any():
@@ -201,6 +205,15 @@ def appearance_coverage(positions: np.ndarray, has_appearance: np.ndarray, radiu
             choices=("nearest", "tour"),
             description="viewpoint mode: the nearest neuron still to visit, or a tour planned once (plan_tour)",
         ),
+        Port(
+            "gaze_px",
+            "float",
+            40.0,
+            description="view_exploration done_rule views: how far ahead of the robot its views are stored "
+            "(LearnAppearance's gaze_px; 0: at its own neuron)",
+            minimum=0.0,
+            unit="px",
+        ),
         ESTIMATE_IN,
     ),
 )
@@ -228,6 +241,18 @@ class Explore(TargetLeaf):
     KeepRunningUntilFailure with the navigation after it; a neuron is tried once, so an
     unreachable one is not chosen again.
 
+    The map's ``MapConfig.view_exploration.done_rule`` decides which of this is used. "seen" is the
+    above. "views" (nao_bt.model.view_coverage) drives the robot to the neurons lacking views (fewer
+    than ``min_views`` stored views) and needs ``spacing_px`` > 0: first the viewpoint tour above
+    over the neurons that lack views and were not seen (a neuron already holding a view needs no
+    visit); once none is left, standpoints for the neurons still lacking views: neurons in open floor
+    (``open_sectors`` >= 7 of 8 within max(spacing_px, gaze_px); all neurons in a map without open
+    floor), reachable along the connections, not chosen before, whose look-around gives views
+    to the neurons ``gaze_cover`` names (nearest the points ``gaze_px`` round it), planned as a tour
+    (``plan_tour`` with that cover). FAILURE (done) once neither is left: no unseen neuron lacking
+    views, and no lacking neuron that an untried standpoint would give a view (``views_left``); or
+    after ``max_targets``.
+
     Attributes:
         tried: neurons already chosen as targets.
         chosen: number of targets chosen.
@@ -235,6 +260,7 @@ class Explore(TargetLeaf):
             shape (m,), bool (grows with the map).
         last_target: position of the previous target, shape (2,), [px], or None.
         tour: viewpoints still ahead in the planned tour (order="tour").
+        stand_tour: done_rule "views": standpoints still ahead in their planned tour.
     """
 
     def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
@@ -244,6 +270,7 @@ class Explore(TargetLeaf):
         self.seen = np.zeros(0, dtype=bool)
         self.last_target: np.ndarray | None = None
         self.tour: list[int] = []
+        self.stand_tour: list[int] = []
 
     def _done_mask(self, smap: Any, here: np.ndarray) -> np.ndarray:
         """Which neurons need no visit: with appearance, or seen (viewpoint mode)."""
@@ -309,6 +336,8 @@ class Explore(TargetLeaf):
             self.feedback_message = "no map" if smap is None else "robot not localized"
             return Status.FAILURE
         here = est.robot.best()
+        if smap.config.view_exploration.done_rule == "views":
+            return self._update_views(smap, here)
         n = smap.n_neurons
         done = self._done_mask(smap, here)
         frac = float(done.mean()) if n else 0.0
@@ -340,6 +369,58 @@ class Explore(TargetLeaf):
         match = smap.goodness(PersonTarget(xy.reshape(1, 2), np.ones(1)))
         status = self.post("explore", f"neuron {node}", match, xy)
         self.feedback_message = f"neuron {node} ({100 * frac:.0f} % covered)"
+        return status
+
+    def _update_views(self, smap: Any, here: np.ndarray) -> Status:
+        """done_rule "views": the next standpoint that gives a view to a neuron lacking one, or FAILURE (done)."""
+        cfg = smap.config.view_exploration
+        n = smap.n_neurons
+        pos = smap.graph.positions()
+        lack = lacking_views(smap.appearance.counts(n), cfg.min_views)
+        start = int(np.argmin(np.hypot(*(pos - here).T)))
+        walk = self._walk(smap)
+        reach = np.isfinite(walk([start])[0])
+        if np.count_nonzero(reach) <= 1:  # the robot's neuron is cut off (blocked connections): straight lines
+            walk = lambda src: np.hypot(pos[np.asarray(src)][:, None, 0] - pos[None, :, 0],  # noqa: E731
+                                        pos[np.asarray(src)][:, None, 1] - pos[None, :, 1])
+            reach = np.ones(n, dtype=bool)
+        seen = self._done_mask(smap, here)  # where the robot looked around; a standpoint not reached is tried
+        tried = np.zeros(n, dtype=bool)
+        tried[[i for i in self.tried if i < n]] = True
+        node: int | None = None
+        limit = self.port("max_targets")
+        over = limit >= 0 and self.chosen >= limit
+        need = lack & ~seen & ~tried
+        if need.any() and not over:  # first: viewpoints as the seen rule's, for the unseen neurons lacking views
+            node = self._next_on_tour(smap, here, need)
+        allowed = reach & ~tried  # then: standpoints whose look-around gives a lacking neuron a view
+        radius = max(self.port("spacing_px"), self.port("gaze_px"))
+        open_floor = open_sectors(pos, radius) >= 7
+        if open_floor.any():  # standpoints only in open floor (a map without any: all neurons)
+            allowed &= open_floor
+        cover = gaze_cover(pos, self.port("gaze_px"), cfg.headings)
+        left = views_left(lack, cover, allowed)
+        if node is None and left.any() and not over:
+            for attempt in range(2):
+                while self.stand_tour and node is None:
+                    v = self.stand_tour.pop(0)
+                    if v < n and allowed[v] and np.any(cover[v] & left):
+                        node = v
+                if node is not None or attempt == 1:
+                    break
+                self.stand_tour = plan_tour(pos, walk, start, left, radius, allowed=allowed, sees=cover)
+        if node is None:
+            self.event("explore_done", rule="views", neurons=n, lacking=int(lack.sum()), left=int(left.sum()),
+                       targets=self.chosen)
+            self.feedback_message = f"done: {n - int(lack.sum())} of {n} neurons hold views"
+            return Status.FAILURE
+        self.tried.add(node)
+        self.chosen += 1
+        xy = pos[node]
+        self.last_target = xy.copy()
+        match = smap.goodness(PersonTarget(xy.reshape(1, 2), np.ones(1)))
+        status = self.post("explore", f"neuron {node}", match, xy)
+        self.feedback_message = f"standpoint {node} ({int(left.sum())} neurons still to give views)"
         return status
 
 
