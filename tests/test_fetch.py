@@ -19,6 +19,7 @@ from nao_bt.model.fetch import (
     merge_rays,
     rank_approach_points,
     ray_offsets,
+    stalled,
 )
 from nao_bt.paths import TREES_DIR
 
@@ -173,3 +174,32 @@ def test_many_rays_from_one_spot_leave_the_range_to_the_prior():
     merged = merge_rays(origins, angles, 0.2)
     got = locate_from_bearings(*merged[:2], np.array([0.2, 1.0]), 0.5, math.radians(8.0), 0.1)
     assert len(merged[2]) == 1 and merged[2][0] == 40 and got[1] == pytest.approx(1.0, abs=0.1)
+
+
+def test_a_walk_held_in_one_place_is_stalled_and_a_slow_detour_is_not():
+    """Distances stuck near 2 m for 40 s are stalled over a 30 s window; a walk nearing 0.05 m/s is not."""
+    t = np.arange(0.0, 40.0, 0.5)
+    held = 2.0 + 0.1 * np.sin(t)  # walking in and backing out in one spot
+    detour = np.concatenate([3.0 + 0.05 * t[:20], 3.5 - 0.05 * (t[20:] - 10.0)])  # away 10 s, then nearer
+    assert stalled(t, held, 30.0, 0.3) and not stalled(t, detour, 30.0, 0.3)
+    assert not stalled(t[:50], held[:50], 30.0, 0.3)  # 25 s of history: too early to tell
+
+
+def test_near_object_gives_up_a_walk_that_gets_no_nearer():
+    """NearObject of trees/fetch_object.xml fails (walk_stalled) after 30 s of a robot held 3 m from the target."""
+    cal = CeilingCameraModel("pinhole", PX_PER_M * 2.7, (160.0, 120.0), 2.7)
+    smap = corridor_map()
+    pos = smap.graph.positions()
+    q = picture()
+    smap.appearance.add(int(np.argmin(np.hypot(pos[:, 0] - 270.0, pos[:, 1] - 120.0))), q)  # seen at x = 270 px
+    smap.appearance.add(int(np.argmin(np.hypot(pos[:, 0] - 30.0, pos[:, 1] - 120.0))), picture(seed=1))
+    h = Harness(TREES_DIR / "fetch_object.xml", smap, main_tree="NearObject", context=TreeContext(calibration=cal))
+    h.io.client.set("query", Query("book", q))
+    status = Status.RUNNING
+    while status == Status.RUNNING and h.t < 60.0:
+        h.io.begin_tick(observation(h.t), estimate((150, 120), 0.0, t=h.t), None)  # the robot never moves
+        h.tree.tick()
+        h.t += h.dt
+        status = h.tree.root.status
+    kinds = [e["event"] for e in h.io.client.get("events")]
+    assert status == Status.FAILURE and "walk_stalled" in kinds and 30.0 <= h.t < 35.0

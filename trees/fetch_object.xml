@@ -5,7 +5,7 @@
      robot walks to the map's free floor nearest to it (the side of its support nearest to it),
      then up to it as the head camera sees it, and asks for the grasp. A missed grasp: back off
      and try the next approach point (three attempts); no sighting at the target node: the next
-     best target node (two). -->
+     best target node (three in all). -->
 <root BTCPP_format="4" main_tree_to_execute="FetchObjectTask">
   <include path="nodes_model.xml"/>  <!-- the node palette, for Groot2 -->
   <include path="common.xml"/>
@@ -23,7 +23,7 @@
   <BehaviorTree ID="FetchObject">
     <Sequence name="FetchObject">
       <!-- a target node where the head camera does not find the object is left out the next time -->
-      <RetryUntilSuccessful name="FindAndGrasp" num_attempts="2">
+      <RetryUntilSuccessful name="FindAndGrasp" num_attempts="3">
         <Sequence name="FindAndGraspOnce">
           <ForceSuccess>
             <SubTree ID="NearObject"/>
@@ -37,17 +37,22 @@
   </BehaviorTree>
 
   <!-- FindObject's walk with a looser goal: within 40 px (about 1 m) of the target node, or as soon
-       as the head camera sees the object within 2.5 m (WatchObject); at most 120 s. -->
+       as the head camera sees the object within 2.5 m (WatchObject); at most 120 s, and it gives up
+       once it has got no nearer for 30 s (Progressing: the reflex and the navigation holding it in
+       one place), so the approach points round the target node are tried instead. -->
   <BehaviorTree ID="NearObject">
     <Trial label="find_object">
       <Timeout msec="120000">
         <Sequence name="LocateAndApproach">
           <SetTargetObject features="{query}" skip_missed="true"/>
-          <ReactiveFallback name="WalkWatching">
-            <GoalReached distance_px="40"/>
-            <WatchObject features="{query}" max_distance_m="2.5" look_period_s="0.5"/>
-            <SubTree ID="SafeNavigation" goal_px="40"/>
-          </ReactiveFallback>
+          <ReactiveSequence name="WalkWhileProgressing">
+            <Progressing/>
+            <ReactiveFallback name="WalkWatching">
+              <GoalReached distance_px="40"/>
+              <WatchObject features="{query}" max_distance_m="2.5" look_period_s="0.5"/>
+              <SubTree ID="SafeNavigation" goal_px="40"/>
+            </ReactiveFallback>
+          </ReactiveSequence>
         </Sequence>
       </Timeout>
     </Trial>
@@ -66,10 +71,13 @@
             <LocateObject features="{query}"/>
             <ForceSuccess>
               <Timeout msec="45000">
-                <ReactiveFallback name="WalkToApproachPoint">
-                  <GoalReached distance_px="10"/>
-                  <SubTree ID="SafeNavigation" goal_px="10"/>
-                </ReactiveFallback>
+                <ReactiveSequence name="WalkToApproachPointWhileProgressing">
+                  <Progressing/>
+                  <ReactiveFallback name="WalkToApproachPoint">
+                    <GoalReached distance_px="10"/>
+                    <SubTree ID="SafeNavigation" goal_px="10"/>
+                  </ReactiveFallback>
+                </ReactiveSequence>
               </Timeout>
             </ForceSuccess>
             <Timeout msec="60000">

@@ -344,6 +344,16 @@
       <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
       <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
     </Condition>
+    <Condition ID="Progressing">
+      <!-- SUCCESS while the walk to /nao/target gets nearer to it; FAILURE once it is stalled (model.fetch.stalled). -->
+      <input_port name="window_s" type="double" default="30.0">FAILURE when the robot's nearest distance to the target so far shrank by less than min_progress_m over this long [s]</input_port>
+      <input_port name="min_progress_m" type="double" default="0.3">least shrinking of the nearest distance over the window (0: never FAILURE) [m]</input_port>
+      <input_port name="target" type="Target" default="{target}">the target being approached, or None</input_port>
+      <input_port name="estimate" type="TrackEstimate" default="{estimate}">this tick's person and robot hypotheses and robot orientation O^p</input_port>
+      <output_port name="command" type="Command" default="{command}">the command for the walk engine (when this leaf acts)</output_port>
+      <output_port name="active_leaf" type="str" default="{active_leaf}">the name of the leaf that acted this tick</output_port>
+      <inout_port name="events" type="list[dict]" default="{events}">events for the metrics, appended {"t", "leaf", "event", ...}</inout_port>
+    </Condition>
     <Condition ID="TargetInSonarRange">
       <!-- SUCCESS when the sonars see the target just ahead: the arrival test for a target that is a body (a person). -->
       <input_port name="sonar_m" type="double" default="0.47">SUCCESS when the mean of both sonars reads under this (the reflex fires at about 0.42 m) [m]</input_port>

@@ -20,6 +20,7 @@ from nao_bt.bt.leaves import (
     PersonNear,
     Phase,
     PickUp,
+    Progressing,
     PutDown,
     RequestPlacement,
     SetTargetObject,
@@ -66,6 +67,7 @@ NODES: tuple[NodeSpec | type, ...] = (
     # fetching (beyond the paper)
     WatchObject,
     LocateObject,
+    Progressing,
     BackOff,
     # body and bookkeeping
     PickUp,

@@ -290,8 +290,8 @@ class Protocol:
         ``node_reached`` (the tree's NearObject succeeded: the walk ended within 40 px of the
         target node, or with the object seen within 2.5 m), ``seen`` (the head camera confirmed
         the query), ``close`` (the approach closed in), ``grasped`` (the hand holds the object),
-        ``at_person`` (the go-to-person trial succeeded) and ``delivered`` (put down with the
-        robot within PERSON_SUCCESS_M of the person); ``reach_m`` is the robot's distance to the
+        ``at_person`` (the go-to-person trial succeeded) and ``delivered`` (put down, the
+        object within PERSON_SUCCESS_M of the person); ``reach_m`` is the robot's distance to the
         object when the first grasp began, and the counts of approach points, grasps, refused
         grasps, blocked approaches and missed places
         come with each trial (fetch_stages).

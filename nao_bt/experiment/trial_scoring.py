@@ -84,7 +84,8 @@ def fetch_stages(session: Session, name: str, goal: np.ndarray, row: int, n_ev: 
 
     Returns:
         object, node_error_px, found, node_reached, seen, close, reach_m, grasped, at_person,
-        delivered, robot_to_person_m, time_s, and the counts approach_points (LocateObject's
+        delivered (released, and the object's centre within PERSON_SUCCESS_M of the person's, on the
+        floor), robot_to_person_m, object_to_person_m, time_s, and the counts approach_points (LocateObject's
         approach_point events), grasps (grasp_start), grasps_refused (grasp_refused: PickUp saw no
         recent sighting in front), blocked (object_blocked) and places_missed (object_not_seen).
     """
@@ -114,14 +115,17 @@ def fetch_stages(session: Session, name: str, goal: np.ndarray, row: int, n_ev: 
     gt = world.ground_truth()
     released = first("released") is not None and first("grasped") is not None
     at_person = math.hypot(gt.robot_x - gt.person_x, gt.robot_y - gt.person_y)
+    ox, oy, _ = gt.objects[name]
+    object_to_person = math.hypot(ox - gt.person_x, oy - gt.person_y)
     return {
         "object": name, "node_error_px": round(err, 1), "found": err <= OBJECT_NODE_RADIUS_PX,
         "node_reached": find_end is not None and find_end["status"] == "SUCCESS",
         "seen": first("object_seen") is not None, "close": first("object_reached") is not None,
         "reach_m": round(reach, 3), "grasped": first("grasped") is not None,
         "at_person": person_end is not None and person_end["status"] == "SUCCESS",
-        "delivered": released and gt.holding is None and at_person <= PERSON_SUCCESS_M,
-        "robot_to_person_m": round(at_person, 2), "time_s": round(duration, 1),
+        "delivered": released and gt.holding is None and object_to_person <= PERSON_SUCCESS_M,
+        "robot_to_person_m": round(at_person, 2), "object_to_person_m": round(object_to_person, 2),
+        "time_s": round(duration, 1),
         **{key: sum(1 for e in events if e.get("event") == kind) for key, kind in (
             ("approach_points", "approach_point"), ("grasps", "grasp_start"), ("grasps_refused", "grasp_refused"),
             ("blocked", "object_blocked"), ("places_missed", "object_not_seen"))},

@@ -204,3 +204,33 @@ def in_reach_cone(bearing: float, cone: float) -> bool:
         cone: half-width of the cone, [rad].
     """
     return bool(np.isfinite(bearing) and abs(bearing) <= cone)
+
+
+def stalled(times: np.ndarray, distances: np.ndarray, window_s: float, min_progress_m: float) -> bool:
+    """Whether a walk has stopped getting nearer its goal: the nearest distance so far shrank by less
+    than ``min_progress_m`` over the last ``window_s``.
+
+    A walk held in one place (the sonar reflex and the navigation taking turns, or a goal behind
+    furniture the map leads into) keeps its nearest distance; a detour may walk away for a while,
+    but over a long enough window it gets nearer than before. Without ``window_s`` of history
+    (or with no finite distance before the window) nothing is stalled yet.
+
+    Args:
+        times: when each distance was measured, shape (k,), increasing, [s].
+        distances: the robot's distance to the goal, shape (k,), [m] (nan where unknown).
+        window_s: the window, [s] (> 0).
+        min_progress_m: least shrinking of the nearest distance over the window, [m].
+
+    Returns:
+        True when stalled.
+    """
+    t = np.asarray(times, dtype=float).reshape(-1)
+    d = np.asarray(distances, dtype=float).reshape(-1)
+    if len(t) == 0 or t[-1] - t[0] < window_s:
+        return False
+    before = d[t <= t[-1] - window_s]
+    before = before[np.isfinite(before)]
+    finite = d[np.isfinite(d)]
+    if len(before) == 0:
+        return False
+    return bool(before.min() - finite.min() < min_progress_m)

@@ -4,7 +4,7 @@ from nao_bt.bt.leaves.approach_object import ApproachSeenObject
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.explore import Explore, LookAround
 from nao_bt.bt.leaves.explore_map import ObserveRobot, Wander
-from nao_bt.bt.leaves.fetch import BackOff, LocateObject, WatchObject
+from nao_bt.bt.leaves.fetch import BackOff, LocateObject, Progressing, WatchObject
 from nao_bt.bt.leaves.follow import PersonNear, SteerToPerson
 from nao_bt.bt.leaves.grasp import PickUp, PutDown
 from nao_bt.bt.leaves.learning import HaveMap, LearnAppearance, ObservePerson
@@ -39,6 +39,7 @@ __all__ = [
     "PersonNear",
     "Phase",
     "PickUp",
+    "Progressing",
     "PutDown",
     "RequestPlacement",
     "SetTargetObject",

@@ -14,9 +14,9 @@ from nao_bt.bt.blackboard import ObjectMemory
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.leaves.base import NaoLeaf
 from nao_bt.bt.leaves.targets import TargetLeaf
-from nao_bt.bt.ports import OBSERVATION_IN, TARGET_IN
+from nao_bt.bt.ports import ESTIMATE_IN, OBSERVATION_IN, TARGET_IN
 from nao_bt.bt.registry import Port, register
-from nao_bt.model.fetch import free_floor_points, rank_approach_points, seen_direction
+from nao_bt.model.fetch import free_floor_points, rank_approach_points, seen_direction, stalled
 from nao_bt.model.sensorimotor_map import PersonTarget
 from nao_bt.types import Command
 
@@ -166,6 +166,61 @@ class LocateObject(TargetLeaf):
                    to_object_m=round(float(np.hypot(*(pts_m[k] - centre))), 2), attempt=len(mem.tried),
                    sightings=len(mem.sightings))
         return self.post("approach", label, smap.goodness(PersonTarget(xy.reshape(1, 2), np.ones(1))), xy)
+
+
+@register(
+    "Progressing",
+    kind="condition",
+    ports=(
+        Port("window_s", "float", 30.0, description="FAILURE when the robot's nearest distance to the target so "
+             "far shrank by less than min_progress_m over this long", minimum=0.1, unit="s"),
+        Port("min_progress_m", "float", 0.3, description="least shrinking of the nearest distance over the window "
+             "(0: never FAILURE)", minimum=0.0, unit="m"),
+        TARGET_IN,
+        ESTIMATE_IN,
+    ),
+)
+class Progressing(NaoLeaf):
+    """SUCCESS while the walk to /nao/target gets nearer to it; FAILURE once it is stalled (model.fetch.stalled).
+
+    Keeps the robot's floor distance to the target (ceiling estimate, calibration; ticks without
+    a confident robot position count as unknown) since the target was set, and starts afresh
+    for each new target (another kind, node or time set). FAILURE also without a target. Under
+    a ReactiveSequence above a walk it ends a walk that the sonar reflex and the navigation
+    hold in one place, so the tree can try another goal near the object instead of waiting.
+
+    Attributes:
+        key: the target the history belongs to (kind, node, time set), or None.
+        times: when each distance was measured, [s].
+        distances: the robot's floor distance to the target then, [m] (nan: not localized).
+    """
+
+    def __init__(self, name: str, ports: dict[str, Any], context: TreeContext) -> None:
+        super().__init__(name, ports, context)
+        self.key: tuple[str, int, float] | None = None
+        self.times: list[float] = []
+        self.distances: list[float] = []
+
+    def update(self) -> Status:
+        """Add this tick's distance; SUCCESS unless stalled."""
+        target, cal = self.get(bbk.TARGET), self.context.calibration
+        if target is None or cal is None:
+            self.feedback_message = "no target or calibration"
+            return Status.FAILURE
+        key = (str(target.kind), int(target.node), float(target.t))
+        if key != self.key:
+            self.key, self.times, self.distances = key, [], []
+        here = robot_floor(self)
+        goal = np.asarray(cal.floor_offset(np.asarray(target.position, float)), float)
+        self.times.append(self.now())
+        self.distances.append(math.nan if here is None else float(np.hypot(*(goal - here))))
+        if stalled(np.array(self.times), np.array(self.distances), self.port("window_s"),
+                   self.port("min_progress_m")):
+            self.event("walk_stalled", nearest_m=round(float(np.nanmin(self.distances)), 2),
+                       window_s=self.port("window_s"))
+            self.feedback_message = "stalled"
+            return Status.FAILURE
+        return Status.SUCCESS
 
 
 @register(
