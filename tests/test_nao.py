@@ -286,9 +286,10 @@ def test_joint_positions_names(scene: Scene) -> None:
     scene.run(nao, Command(1.0, 0.5, 0.5), 1.0)
     q = nao.joint_positions()
     assert len(q) == 26 and "LHipYawPitch" in q and "RHand" in q
+    kin = nao.kinematics
     limits = {}
-    for i in range(p.getNumJoints(nao.body_id, physicsClientId=scene.c)):
-        info = p.getJointInfo(nao.body_id, i, physicsClientId=scene.c)
+    for i in range(p.getNumJoints(kin.body, physicsClientId=kin.client)):
+        info = p.getJointInfo(kin.body, i, physicsClientId=kin.client)
         limits[info[1].decode()] = (info[8], info[9])
     for name, angle in q.items():
         assert limits[name][0] - 1e-3 <= angle <= limits[name][1] + 1e-3, name

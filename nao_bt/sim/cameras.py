@@ -63,6 +63,68 @@ def _get_image(client: int, view: list[float], proj: list[float], width: int, he
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
 
 
+@dataclass(frozen=True)
+class RenderModel:
+    """A moving body drawn from a model in a PyBullet client of its own (the Nao's articulated model).
+
+    Attributes:
+        client: the model's client.
+        body: the model's body id there.
+        sync: poses the model like the body it draws, now.
+    """
+
+    client: int
+    body: int
+    sync: Callable[[], None]
+
+
+def grab(client: int, view: list[float], proj: list[float], width: int, height: int, shadows: bool = False,
+         segmentation: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """One TinyRenderer render: RGB (h, w, 3) uint8, depth buffer (h, w) float32, body ids (h, w) int64 or None.
+
+    Depth buffers of renders with the same view and projection matrices are comparable across clients.
+    """
+    _, _, rgba, depth, seg = p.getCameraImage(
+        width, height, viewMatrix=view, projectionMatrix=proj, shadow=int(bool(shadows)),
+        lightDirection=list(LIGHT_DIRECTION), renderer=p.ER_TINY_RENDERER,
+        flags=0 if segmentation else p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
+    rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+    z = np.asarray(depth, dtype=np.float32).reshape(height, width)
+    ids = np.asarray(seg, dtype=np.int64).reshape(height, width) if segmentation else None
+    return rgb, z, ids
+
+
+def depth_merge(layers: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Renders of the same view in different clients, combined pixel by pixel: the nearest drawn body wins.
+
+    Args:
+        layers: (rgb (h, w, 3), depth (h, w), ids (h, w)) per render; ids < 0 where nothing was drawn.
+
+    Returns:
+        The combined (rgb, depth, ids); ids say only whether something was drawn (>= 0), not which body.
+    """
+    if len(layers) == 1:
+        return layers[0]
+    rgb, z, ids = (a.copy() for a in layers[0])
+    for rgb2, z2, ids2 in layers[1:]:
+        take = (ids2 >= 0) & ((ids < 0) | (z2 < z))
+        rgb[take], z[take], ids[take] = rgb2[take], z2[take], ids2[take]
+    return rgb, z, ids
+
+
+def _render_with(client: int, overlays: list[RenderModel], view: list[float], proj: list[float], width: int,
+                 height: int, shadows: bool) -> np.ndarray:
+    """RGB render of a client with the overlays' models drawn in by depth, (h, w, 3) uint8."""
+    if not overlays:
+        return _get_image(client, view, proj, width, height, shadows)
+    layers = [grab(client, view, proj, width, height, shadows)]
+    for model in overlays:
+        model.sync()
+        layers.append(grab(model.client, view, proj, width, height, False))
+    rgb = depth_merge(layers)[0]
+    return np.ascontiguousarray(rgb)
+
+
 def render_view(
     client: int,
     eye: np.ndarray,
@@ -165,6 +227,8 @@ class CeilingCamera:
         fov_deg: horizontal field of view of the output image, [deg].
         floor_visible: True when the whole room floor lies inside the image.
         period: time between frames, [s].
+        overlays: bodies drawn from models in clients of their own (the robot), merged into every
+            render by depth (they cast no shadows on the room).
     """
 
     def __init__(self, client: int, config: CeilingCameraConfig, room_size: tuple[float, float]) -> None:
@@ -177,6 +241,7 @@ class CeilingCamera:
         """
         self.client = client
         self.config = config
+        self.overlays: list[RenderModel] = []
         w, d = (float(v) for v in room_size)
         if not (w > 0 and d > 0):
             raise ValueError(f"ceiling camera: room size must be positive, got {room_size}")
@@ -300,7 +365,7 @@ class CeilingCamera:
             RGB image, shape (render height, render width, 3), uint8.
         """
         wr, hr = self._render_size
-        return _get_image(self.client, self._view, self._proj, wr, hr, self.config.shadows)
+        return _render_with(self.client, self.overlays, self._view, self._proj, wr, hr, self.config.shadows)
 
     def remap(self, wide: np.ndarray) -> np.ndarray:
         """Turn an intermediate pinhole render into the fish-eye image (identity for the pinhole model).

@@ -9,7 +9,7 @@ from typing import Any, Protocol
 import numpy as np
 from nao_bt.sim._pybullet import pybullet as p
 
-from nao_bt.sim.cameras import LIGHT_DIRECTION, CeilingCamera
+from nao_bt.sim.cameras import CeilingCamera, RenderModel, depth_merge, grab
 
 
 class World(Protocol):
@@ -24,6 +24,8 @@ class World(Protocol):
         movable_bodies: body ids of graspable objects and non-static furniture.
         render_copies: body id -> a function building the same visuals in another client (returning
             the new body's id), for the moving bodies whose windows may be rendered on their own.
+        render_models: body id -> the model that draws it from a client of its own (the robot, whose
+            body in the world's client is an invisible rigid proxy).
     """
 
     client: int
@@ -33,6 +35,7 @@ class World(Protocol):
     head: Any
     movable_bodies: list[int]
     render_copies: dict[int, Callable[[int], int]]
+    render_models: dict[int, RenderModel]
 
 #: Where hidden bodies wait during a render, relative to where they are, [m] (under the floor).
 HIDDEN_DZ: float = -50.0
@@ -97,42 +100,53 @@ class _Shifted:
 
 
 class _Twin:
-    """A copy of one moving body's visuals alone in a PyBullet client of its own, posed like the original.
+    """A moving body's visuals alone in a PyBullet client, posed like the body: a render copy or a render model.
 
     TinyRenderer's cost grows with every visual shape in the client (each one's vertices are transformed
     for every render, even off screen), so a window holding one body is cheapest rendered where that
-    body is all there is. Posed with the original's base pose and joint angles, the copy renders the
-    same pixels, depths and mask as the original does with the other bodies out of sight.
+    body is all there is. A render copy (World.render_copies) is built in a client of its own and posed
+    with the original's base pose and joint angles; a render model (World.render_models, the robot's
+    kinematic model) has its own client already and poses itself. Either renders the same pixels,
+    depths and mask as the original does with the other bodies out of sight.
 
     Attributes:
-        client: the copy's own PyBullet client (DIRECT).
-        body: the copy's body id there.
+        client: the twin's PyBullet client.
+        body: the twin's body id there.
     """
 
-    def __init__(self, source_client: int, source: int, build: Callable[[int], int]) -> None:
-        """Args: source_client: the world's client; source: the original body; build: makes the copy in a client."""
-        self._src_client, self._src = source_client, source
-        self.client: int = p.connect(p.DIRECT)
-        self.body = build(self.client)
-        self._joints = [j for j in range(p.getNumJoints(source, physicsClientId=source_client))
-                        if p.getJointInfo(source, j, physicsClientId=source_client)[2] != p.JOINT_FIXED]
+    def __init__(self, client: int, body: int, sync: Callable[[], None], owned: bool) -> None:
+        """Args: client, body: where the twin is; sync: poses it like the original; owned: close() disconnects client."""
+        self.client, self.body, self._sync, self._owned = client, body, sync, owned
+
+    @classmethod
+    def copy_of(cls, source_client: int, source: int, build: Callable[[int], int]) -> "_Twin":
+        """A render copy: build(client) makes the same visuals in a new DIRECT client, synced from the source."""
+        client = p.connect(p.DIRECT)
+        body = build(client)
+        joints = [j for j in range(p.getNumJoints(source, physicsClientId=source_client))
+                  if p.getJointInfo(source, j, physicsClientId=source_client)[2] != p.JOINT_FIXED]
+
+        def sync() -> None:
+            pos, q = p.getBasePositionAndOrientation(source, physicsClientId=source_client)
+            p.resetBasePositionAndOrientation(body, pos, q, physicsClientId=client)
+            if joints:
+                states = p.getJointStates(source, joints, physicsClientId=source_client)
+                p.resetJointStatesMultiDof(body, joints, [[st[0]] for st in states], physicsClientId=client)
+
+        return cls(client, body, sync, owned=True)
 
     def sync(self) -> None:
-        """Give the copy the original's base pose and joint angles."""
-        pos, q = p.getBasePositionAndOrientation(self._src, physicsClientId=self._src_client)
-        p.resetBasePositionAndOrientation(self.body, pos, q, physicsClientId=self.client)
-        if self._joints:
-            states = p.getJointStates(self._src, self._joints, physicsClientId=self._src_client)
-            p.resetJointStatesMultiDof(self.body, self._joints, [[st[0]] for st in states], physicsClientId=self.client)
+        """Pose the twin like the original now."""
+        self._sync()
 
     def close(self) -> None:
-        """Disconnect the copy's client (idempotent)."""
-        if self.client >= 0:
+        """Disconnect the twin's client if it owns it (idempotent)."""
+        if self._owned and self.client >= 0:
             try:
                 p.disconnect(physicsClientId=self.client)
             except p.error:
                 pass
-            self.client = -1
+        self.client = -1
 
 
 class LayeredCeiling:
@@ -146,9 +160,12 @@ class LayeredCeiling:
     the room (a table top still hides the robot under it). The composite is then remapped like
     CeilingCamera.render(). TinyRenderer's cost is per drawn pixel, so this is several times cheaper
     than a full render; it matches a full render except for about 0.3 % of pixels on the moving
-    bodies' edges, where the two rasterizations round differently. A window that holds one body with a
-    render copy (World.render_copies: the robot, the people) is rendered from that copy, alone in its
-    own client (_Twin): the same pixels, without the room's shapes to transform or move out of sight.
+    bodies' edges, where the two rasterizations round differently. The robot is drawn from its
+    kinematic model (World.render_models) and the people from render copies (World.render_copies),
+    each alone in its own client (_Twin): the same pixels, without the room's shapes to transform or
+    move out of sight. A window holding several moving bodies renders each twin and, for the bodies
+    without one (moved objects and furniture), the world's client with everything else moved out of
+    sight, and keeps at each pixel the nearest body (cameras.depth_merge).
 
     Needs the ceiling camera's view_matrix, projection_matrix, render_size and remap(), and no
     shadows; World falls back to CeilingCamera.render() otherwise.
@@ -205,14 +222,8 @@ class LayeredCeiling:
     def _grab(self, proj: Any, w: int, h: int, segmentation: bool,
               client: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """One render (in the world's client, or ``client``): RGB (h, w, 3) uint8, depth (h, w) float32, body ids (h, w) or None."""
-        _, _, rgba, depth, seg = p.getCameraImage(
-            w, h, viewMatrix=self._view, projectionMatrix=proj, shadow=0, lightDirection=list(LIGHT_DIRECTION),
-            renderer=p.ER_TINY_RENDERER, flags=0 if segmentation else p.ER_NO_SEGMENTATION_MASK,
-            physicsClientId=self.world.client if client is None else client)
-        rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3]
-        z = np.asarray(depth, dtype=np.float32).reshape(h, w)
-        ids = np.asarray(seg, dtype=np.int64).reshape(h, w) if segmentation else None
-        return rgb, z, ids
+        return grab(self.world.client if client is None else client, self._view, proj, w, h,
+                    segmentation=segmentation)
 
     def background(self) -> tuple[np.ndarray, np.ndarray]:
         """The room's wide render and depth buffer without the robot, the person and displaced movable bodies.
@@ -231,6 +242,11 @@ class LayeredCeiling:
             self._rest = {b: _pose(w.client, b) for b in w.movable_bodies if b not in self._moving}
         return self._bg
 
+    def _moving_bodies(self) -> list[int]:
+        """The bodies drawn over the cached room: the robot, the people in the room, the moved bodies."""
+        w = self.world
+        return [w.nao.body_id] + [q.body_id for q in _people(w) if not q.hidden] + sorted(self._moving)
+
     def _boxes(self) -> list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
         """Every moving body with the world-axis box holding it: (body, low (3,), high (3,), state), [m].
 
@@ -239,12 +255,16 @@ class LayeredCeiling:
         tells whether the body has moved since an earlier frame.
         """
         w = self.world
-        bodies = [w.nao.body_id] + [q.body_id for q in _people(w) if not q.hidden] + sorted(self._moving)
+        models = getattr(w, "render_models", {})
         boxes = []
-        for b in bodies:
-            links = range(-1, p.getNumJoints(b, physicsClientId=w.client))
-            aabbs = np.array([p.getAABB(b, k, physicsClientId=w.client) for k in links], float)  # (n, 2, 3)
-            pos, q = _pose(w.client, b)
+        for b in self._moving_bodies():
+            client, body = w.client, b
+            if b in models:  # the robot: its articulated model's links, not the proxy's
+                models[b].sync()
+                client, body = models[b].client, models[b].body
+            links = range(-1, p.getNumJoints(body, physicsClientId=client))
+            aabbs = np.array([p.getAABB(body, k, physicsClientId=client) for k in links], float)  # (n, 2, 3)
+            pos, q = _pose(client, body)
             state = np.concatenate([pos, q, aabbs.reshape(-1)])
             boxes.append((b, aabbs[:, 0].min(axis=0) - self.PAD_M, aabbs[:, 1].max(axis=0) + self.PAD_M, state))
         return boxes
@@ -313,36 +333,53 @@ class LayeredCeiling:
             else:
                 todo.append((rect, owners))
         self.reused += len(patches)
-        shared = []
+        plain: list[tuple[tuple[int, int, int, int], list[tuple[int, np.ndarray]], list[Any]]] = []
         for rect, owners in todo:
-            twin = self._twin(owners[0][0]) if len(owners) == 1 else None
-            if twin is None:
-                shared.append((rect, owners))
-                continue
-            twin.sync()
             u0, u1, v0, v1 = rect
-            grab = self._grab(self._window_projection(u0, u1, v0, v1), u1 - u0, v1 - v0, True, twin.client)
-            patches.append((rect, grab))
-            self._patches[owners[0][0]] = (rect, owners[0][1], grab)
-        if shared:
+            proj = self._window_projection(u0, u1, v0, v1)
+            layers, rest = [], False
+            for body in [b for b, _ in owners] or self._moving_bodies():  # no owners: the whole frame
+                twin = self._twin(body)
+                if twin is None:
+                    rest = True
+                    continue
+                twin.sync()
+                layers.append(self._grab(proj, u1 - u0, v1 - v0, True, twin.client))
+            if rest:  # bodies without a twin (moved objects, furniture) are drawn in the world's client
+                plain.append((rect, owners, layers))
+            else:
+                self._patch(rect, owners, depth_merge(layers), patches)
+        if plain:
             w = self.world
-            with _Shifted(w.client, w.static_bodies + [b for b in w.movable_bodies if b not in self._moving]):
-                for rect, owners in shared:
+            out = w.static_bodies + [b for b in w.movable_bodies if b not in self._moving]
+            out += [q.body_id for q in _people(w) if self._twin(q.body_id) is not None]  # drawn from their copies
+            with _Shifted(w.client, out):
+                for rect, owners, layers in plain:
                     u0, u1, v0, v1 = rect
-                    grab = self._grab(self._window_projection(u0, u1, v0, v1), u1 - u0, v1 - v0, True)
-                    patches.append((rect, grab))
-                    if len(owners) == 1:
-                        self._patches[owners[0][0]] = (rect, owners[0][1], grab)
+                    layers.append(self._grab(self._window_projection(u0, u1, v0, v1), u1 - u0, v1 - v0, True))
+            for rect, owners, layers in plain:
+                self._patch(rect, owners, depth_merge(layers), patches)
         return self._composite(bg_rgb, bg_z, patches)
 
+    def _patch(self, rect: tuple[int, int, int, int], owners: list[tuple[int, np.ndarray]], grabbed: Any,
+               patches: list[tuple[tuple[int, int, int, int], Any]]) -> None:
+        """Add a window's render to the frame's patches (and to the cache when it holds one body)."""
+        patches.append((rect, grabbed))
+        if len(owners) == 1:
+            self._patches[owners[0][0]] = (rect, owners[0][1], grabbed)
+
     def _twin(self, body: int) -> _Twin | None:
-        """The render copy of a body (made on first use), or None for a body without one."""
+        """The render model or render copy of a body (a copy is made on first use), or None for a body without one."""
         twin = self._twins.get(body)
         if twin is None:
+            model = getattr(self.world, "render_models", {}).get(body)
+            if model is not None:
+                twin = self._twins[body] = _Twin(model.client, model.body, model.sync, owned=False)
+                return twin
             build = getattr(self.world, "render_copies", {}).get(body)
             if build is None:
                 return None
-            twin = self._twins[body] = _Twin(self.world.client, body, build)
+            twin = self._twins[body] = _Twin.copy_of(self.world.client, body, build)
         return twin
 
     def close(self) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,6 +12,7 @@ from nao_bt.sim._pybullet import pybullet as p
 
 from nao_bt.conventions import MOVE_TOWARD_FULL_SPEED, MOVE_TOWARD_FULL_TURN_RATE
 from nao_bt.errors import ConfigError
+from nao_bt.sim.nao_kinematics import NaoKinematics
 from nao_bt.types import Command, Odometry
 
 #: Joints the gait animates (legs and shoulders), in the order Nao._gait computes them.
@@ -36,12 +38,6 @@ CARRY: dict[str, dict[str, float]] = {
     "l_gripper": {"LShoulderPitch": 0.95, "LShoulderRoll": 0.10, "LElbowYaw": -1.40, "LElbowRoll": -0.35,
                   "LHand": 0.0},
 }
-
-#: Links whose contacts with the floor are switched off (the feet would drag the constrained body).
-LEG_LINKS: tuple[str, ...] = tuple(
-    f"{s}{part}" for s in "LR" for part in ("Pelvis", "Hip", "Thigh", "Tibia", "Ankle", "Foot")
-) + ("l_sole", "r_sole")
-
 
 @dataclass(frozen=True)
 class WalkConfig:
@@ -131,21 +127,28 @@ def _yaw_quat(yaw: float) -> tuple[float, float, float, float]:
 class Nao:
     """A Nao H25 on the floor, walked by a bounded-force base constraint with a procedural gait.
 
-    The base (torso) is held by a fixed constraint to the world with a bounded force (15 N by
-    default; an extra upward force carries the weight). Every step its target, the commanded
-    pose, is set to the actual pose plus the lead that makes the constraint move the body at the
-    moveToward velocity (v dt / erp: 2 mm and 0.7 deg at full speed), so walls and furniture stop
-    the robot without being pushed, nothing winds up while it is blocked and nothing lurches when
-    the way clears. The torso stays upright (yaw only) at a constant height. Joints are animated kinematically (their
-    motors are off and every step resets all 26 joint angles: legs and shoulders follow a sine
-    gait, the rest hold the posture), which costs far less than 26 position motors; all
-    collision shapes sit on the torso (urdf/README.md), so the robot collides as one rigid body.
+    Its physics is one rigid body in the world's client (the proxy, body_id): the torso's five
+    collision shapes (urdf/README.md: all of the robot's collision shapes sit on the torso) with
+    the whole robot's mass, centre of mass and inertia in the standing posture. The proxy is held by
+    a fixed constraint to the world with a bounded force (15 N by default; an extra upward force
+    carries the weight). Every step its target, the commanded pose, is set to the actual pose plus
+    the lead that makes the constraint move the body at the moveToward velocity (v dt / erp: 2 mm
+    and 0.7 deg at full speed), so walls and furniture stop the robot without being pushed, nothing
+    winds up while it is blocked and nothing lurches when the way clears. The torso stays upright
+    (yaw only) at a constant height. The gait (a sine on legs and shoulders, the rest holding the
+    posture) is arithmetic every step; the articulated URDF model (NaoKinematics, in a client of its
+    own that is never stepped) is posed with the torso pose and these joint angles only when a link
+    is read (link_pose, link_aabbs, rendering), at most once per physics state.
 
     Attributes:
-        body_id: PyBullet body id of the robot.
+        body_id: PyBullet body id of the robot's rigid proxy in the world's client (what collides and
+            what rays hit).
+        kinematics: the articulated model (its own client; link frames, boxes and renders).
         config: the walk settings.
         holding: body id of the grasped object, or None.
         height: height of the torso frame above the floor, [m].
+        mass: the robot's total mass, [kg].
+        com: the proxy's centre of mass in the torso frame (the robot's in the standing posture), shape (3,), [m].
     """
 
     def __init__(self, client: int, urdf_path: Path, x: float, y: float, yaw: float,
@@ -160,7 +163,8 @@ class Nao:
             yaw: start heading, counter-clockwise from +X, [rad].
             config: walk settings.
             rng: the source of every random draw (actuator and odometry noise).
-            floor_id: body id of the floor; leg/foot contacts with it are switched off.
+            floor_id: body id of the floor (accepted for compatibility: the proxy's lowest shape, the
+                leg block, stays 17 mm above the floor, so nothing needs filtering).
         """
         urdf_path = Path(urdf_path)
         if not urdf_path.is_file():
@@ -170,38 +174,23 @@ class Nao:
         self.config = config
         self._c = client
         self._rng = rng
-        self.body_id: int = p.loadURDF(str(urdf_path), [x, y, 0.5], _yaw_quat(yaw),
-                                       flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
-        self._joint_index: dict[str, int] = {}
-        self._link_index: dict[str, int] = {"torso": -1}
-        self._revolute: list[int] = []
-        for i in range(p.getNumJoints(self.body_id, physicsClientId=client)):
-            info = p.getJointInfo(self.body_id, i, physicsClientId=client)
-            self._link_index[info[12].decode()] = i
-            if info[2] == p.JOINT_REVOLUTE:
-                self._joint_index[info[1].decode()] = i
-                self._revolute.append(i)
-        self._revolute_names = list(self._joint_index)
-        dyn = p.getDynamicsInfo(self.body_id, -1, physicsClientId=client)
-        self._com = (float(dyn[3][0]), float(dyn[3][1]), float(dyn[3][2]))  # base COM in the torso frame
+        self.kinematics = kin = NaoKinematics(urdf_path)
+        self._finalizer = weakref.finalize(self, kin.close)
+        self._link_index = kin.link_index
+        self._revolute_names = kin.revolute_names
         self._gait_slots = [self._revolute_names.index(n) for n in GAIT_JOINTS]
-        p.setJointMotorControlArray(self.body_id, self._revolute, p.VELOCITY_CONTROL,
-                                    targetVelocities=[0.0] * len(self._revolute),
-                                    forces=[0.0] * len(self._revolute), physicsClientId=client)
         self._grasp_idx = self._link_index[config.grasp_link]
-        self.mass: float = sum(p.getDynamicsInfo(self.body_id, i, physicsClientId=client)[0]
-                               for i in range(-1, len(self._link_index) - 1))
-        self._weight = 0.0  # upward force that carries the robot, [N]; refreshed from the gravity setting
-        self._steps = 0
-
-        self._posture: dict[str, float] = {n: STANCE.get(n, 0.0) for n in self._joint_index}
+        self._posture: dict[str, float] = {n: STANCE.get(n, 0.0) for n in self._revolute_names}
+        self._state = 0  # the joint angles' version (bumped by the gait and by posture changes)
         self._apply_posture()
         self.height: float = self._stance_height()
-
-        if floor_id is not None:
-            for name in LEG_LINKS:
-                p.setCollisionFilterPair(floor_id, self.body_id, -1, self._link_index[name], 0,
-                                         physicsClientId=client)
+        self.mass, com, inertia = kin.mass_properties(self._angles)
+        self.com = com
+        self._com = (float(com[0]), float(com[1]), float(com[2]))
+        self.body_id: int = self._make_proxy(kin, com, inertia)
+        self._kin_state: object = None  # (proxy pose, joint version) the kinematic model was last posed in
+        self._weight = 0.0  # upward force that carries the robot, [N]; refreshed from the gravity setting
+        self._steps = 0
 
         self._place(x, y, yaw)
         self._cid = p.createConstraint(self.body_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0],
@@ -228,18 +217,48 @@ class Nao:
         self._prev = (x, y, yaw)
         self.holding: int | None = None
         self._grip_q: tuple[float, ...] = (0.0, 0.0, 0.0, 1.0)  # held object's orientation, heading removed
+        self._grip_offset = (0.0, 0.0, 0.0)  # the grasp frame in the torso frame while holding, [m]
         self._refresh_weight()
 
     # ---------------------------------------------------------------- setup helpers
+    def _make_proxy(self, kin: NaoKinematics, com: np.ndarray, inertia: np.ndarray) -> int:
+        """The rigid body standing in for the robot in the world's client; returns its body id.
+
+        It has the torso's collision shapes (same poses), the total mass, and the centre of mass and
+        inertia of the whole robot rigid in the standing posture: the tensor's diagonal in the torso's
+        axes (the body is posed by its inertial frame, which therefore keeps the torso's axes; the one
+        product of inertia of the left-right symmetric robot, Ixz, is left out). Its collision shapes would render
+        as PyBullet's default visuals, so they are made fully transparent (TinyRenderer skips them):
+        the robot is drawn from the kinematic model.
+        """
+        c = self._c
+        types, dims, frames, quats = [], [], [], []
+        for geom, d, pos, q in kin.torso_collision_shapes():
+            types.append(geom)
+            dims.append(d)
+            frames.append(list(pos))
+            quats.append(list(q))
+        kw: dict[str, list] = {"radii": [d[0] for d in dims],
+                               "halfExtents": [[0.5 * v for v in d] if g == p.GEOM_BOX else [0.0, 0.0, 0.0]
+                                               for g, d in zip(types, dims)]}
+        shape = p.createCollisionShapeArray(types, collisionFramePositions=frames,
+                                            collisionFrameOrientations=quats, physicsClientId=c, **kw)
+        moments = [float(inertia[k, k]) for k in range(3)]  # torso axes (PyBullet poses bodies by this frame)
+        body = p.createMultiBody(self.mass, shape, -1, [0.0, 0.0, self.height], [0.0, 0.0, 0.0, 1.0],
+                                 baseInertialFramePosition=com.tolist(), physicsClientId=c)
+        src = p.getDynamicsInfo(kin.body, -1, physicsClientId=kin.client)
+        p.changeDynamics(body, -1, localInertiaDiagonal=moments, lateralFriction=src[1], restitution=src[5],
+                         rollingFriction=src[6], spinningFriction=src[7], physicsClientId=c)
+        p.changeVisualShape(body, -1, rgbaColor=[1.0, 1.0, 1.0, 0.0], physicsClientId=c)
+        return body
+
     def _stance_height(self) -> float:
         """Torso height that puts the lower sole on the floor in the current posture, [m]."""
-        p.resetBasePositionAndOrientation(self.body_id, [0, 0, 1.0], [0, 0, 0, 1], physicsClientId=self._c)
-        pos, _ = self.link_pose("torso")
-        zl = p.getLinkState(self.body_id, self._link_index["l_sole"], computeForwardKinematics=True,
-                            physicsClientId=self._c)[4][2]
-        zr = p.getLinkState(self.body_id, self._link_index["r_sole"], computeForwardKinematics=True,
-                            physicsClientId=self._c)[4][2]
-        return float(pos[2] - min(zl, zr))
+        kin = self.kinematics
+        kin.set_pose(np.array([0.0, 0.0, 1.0]), (0.0, 0.0, 0.0, 1.0), self._angles)
+        zl = kin.link_pose(self._link_index["l_sole"])[0][2]
+        zr = kin.link_pose(self._link_index["r_sole"])[0][2]
+        return float(1.0 - min(zl, zr))
 
     def _refresh_weight(self) -> None:
         """Read the world's gravity and set the upward force that carries the robot's weight."""
@@ -249,8 +268,8 @@ class Nao:
     def _apply_posture(self) -> None:
         """Take the posture as the base of every joint's angle and set the joints to it at once."""
         self._base_angles = [self._posture[n] for n in self._revolute_names]
-        self._angles = [[a] for a in self._base_angles]  # what _gait hands to pybullet (its slots rewritten)
-        p.resetJointStatesMultiDof(self.body_id, self._revolute, self._angles, physicsClientId=self._c)
+        self._angles = [[a] for a in self._base_angles]  # the joint angles now (_gait rewrites its slots)
+        self._state += 1
 
     def _place(self, x: float, y: float, yaw: float) -> None:
         """Put the torso frame at (x, y, height) with heading yaw, at rest."""
@@ -275,8 +294,8 @@ class Nao:
         """Advance the walk engine by one physics step; call once before each p.stepSimulation.
 
         Updates the velocity (acceleration limits, actuator noise), the commanded pose and its
-        leash, the base constraint, the weight-carrying force, the gait joints, a held object
-        and the odometry.
+        leash, the base constraint, the weight-carrying force, the gait's joint angles (arithmetic:
+        the kinematic model is posed only when read), a held object and the odometry.
 
         Args:
             dt: the physics time step, [s].
@@ -370,7 +389,7 @@ class Nao:
         angles = self._angles  # the posture's angles everywhere else (only these slots are ever rewritten)
         for slot, a in zip(self._gait_slots, gait):
             angles[slot][0] = a
-        p.resetJointStatesMultiDof(self.body_id, self._revolute, angles, physicsClientId=self._c)
+        self._state += 1
 
     def _update_odometry(self, x: float, y: float, yaw: float, dt: float) -> None:
         """Dead-reckon the measured motion since the last step, with scale error, noise and drift."""
@@ -437,8 +456,7 @@ class Nao:
 
     def joint_positions(self) -> dict[str, float]:
         """Angles of the 26 revolute joints by Aldebaran name, [rad] (LHand/RHand: opening 0..1)."""
-        states = p.getJointStates(self.body_id, self._revolute, physicsClientId=self._c)
-        return {n: float(st[0]) for n, st in zip(self._revolute_names, states)}
+        return {n: float(a[0]) for n, a in zip(self._revolute_names, self._angles)}
 
     def link_index(self, name: str) -> int:
         """PyBullet link index of a link name ("torso" is the base, -1)."""
@@ -458,11 +476,33 @@ class Nao:
         """
         i = self.link_index(name)
         if i == -1:
-            pos, q = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._c)
-            r = np.array(p.getMatrixFromQuaternion(q)).reshape(3, 3)
-            return np.asarray(pos, dtype=float) - r @ np.asarray(self._com), np.asarray(q, dtype=float)
-        st = p.getLinkState(self.body_id, i, computeForwardKinematics=True, physicsClientId=self._c)
-        return np.asarray(st[4], dtype=float), np.asarray(st[5], dtype=float)
+            return self._torso_pose()
+        self.sync_kinematics()
+        return self.kinematics.link_pose(i)
+
+    def link_aabbs(self) -> np.ndarray:
+        """World-axis box of every link of the articulated model (torso first), shape (links, 2, 3), [m]."""
+        self.sync_kinematics()
+        return self.kinematics.aabbs()
+
+    def sync_kinematics(self) -> None:
+        """Pose the kinematic model like the robot now (torso pose and joint angles), unless it already is."""
+        base = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._c)
+        key = (base, self._state)
+        if key != self._kin_state:
+            pos, q = self._torso_pose()
+            self.kinematics.set_pose(pos, tuple(q), self._angles)
+            self._kin_state = key
+
+    def _torso_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """World pose of the torso frame from the proxy: position (3,) [m], quaternion xyzw (4,)."""
+        pos, q = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._c)
+        r = np.array(p.getMatrixFromQuaternion(q)).reshape(3, 3)
+        return np.asarray(pos, dtype=float) - r @ self.com, np.asarray(q, dtype=float)
+
+    def close(self) -> None:
+        """Disconnect the kinematic model's client (idempotent; also done when the Nao is collected)."""
+        self._finalizer()
 
     # ---------------------------------------------------------------- teleport and grasp
     def teleport(self, x: float, y: float, yaw: float) -> None:
@@ -514,15 +554,34 @@ class Nao:
         self.holding = body_id
         self._posture.update(CARRY[self.config.grasp_link])
         self._apply_posture()
+        self._grip_offset = self._grasp_offset()
         yaw = self.pose()[2]
         self._grip_q = p.multiplyTransforms([0, 0, 0], _yaw_quat(-yaw), [0, 0, 0], q_obj)[1]
         self._carry()
 
+    def _grasp_offset(self) -> tuple[float, float, float]:
+        """The grasp frame's position in the torso frame in the current posture, [m].
+
+        While the hand holds, no joint between the torso and the grasp frame moves (the gait does not
+        swing the holding arm), so this offset holds until detach().
+        """
+        self.sync_kinematics()
+        pos, q = self._torso_pose()
+        hand, _ = self.kinematics.link_pose(self._grasp_idx)
+        r = np.array(p.getMatrixFromQuaternion(q)).reshape(3, 3)
+        off = r.T @ (hand - pos)
+        return (float(off[0]), float(off[1]), float(off[2]))
+
     def _carry(self) -> None:
         """Put the held object at the hand frame, at rest, turned with the robot's heading."""
-        st = p.getLinkState(self.body_id, self._grasp_idx, computeForwardKinematics=True, physicsClientId=self._c)
-        q = p.multiplyTransforms([0, 0, 0], _yaw_quat(self.pose()[2]), [0, 0, 0], self._grip_q)[1]
-        p.resetBasePositionAndOrientation(self.holding, st[4], q, physicsClientId=self._c)
+        pos, q = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._c)
+        qx, qy, qz, qw = q
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        c, s = math.cos(yaw), math.sin(yaw)
+        ox, oy, oz = (a - b for a, b in zip(self._grip_offset, self._com))  # the hand relative to the proxy's COM
+        hand = (pos[0] + c * ox - s * oy, pos[1] + s * ox + c * oy, pos[2] + oz)  # the torso stays upright
+        q = p.multiplyTransforms([0, 0, 0], _yaw_quat(yaw), [0, 0, 0], self._grip_q)[1]
+        p.resetBasePositionAndOrientation(self.holding, hand, q, physicsClientId=self._c)
         p.resetBaseVelocity(self.holding, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=self._c)
 
     def detach(self) -> None:
@@ -536,9 +595,8 @@ class Nao:
         self._apply_posture()
 
     def _set_object_collisions(self, body_id: int, enable: int) -> None:
-        """Switch contacts between an object and every robot link on (1) or off (0)."""
-        for i in self._link_index.values():
-            p.setCollisionFilterPair(self.body_id, body_id, i, -1, enable, physicsClientId=self._c)
+        """Switch contacts between an object and the robot's proxy on (1) or off (0)."""
+        p.setCollisionFilterPair(self.body_id, body_id, -1, -1, enable, physicsClientId=self._c)
 
     def __repr__(self) -> str:
         x, y, yaw = self.pose()

@@ -15,7 +15,8 @@ from nao_bt.sim._pybullet import pybullet as p
 from nao_bt.errors import ConfigError
 from nao_bt.paths import NAO_URDF
 from nao_bt.sim.builder import SceneBuilder
-from nao_bt.sim.cameras import CeilingCamera, CeilingCameraConfig, HeadCamera, HeadCameraConfig, render_view
+from nao_bt.sim.cameras import (CeilingCamera, CeilingCameraConfig, HeadCamera, HeadCameraConfig, RenderModel,
+                                 render_view)
 from nao_bt.sim.config import WorldConfig
 from nao_bt.sim.faults import FaultSchedule
 from nao_bt.sim.layers import HeadFrameCache, Hide, LayeredCeiling
@@ -105,11 +106,6 @@ def component_rng(seed: int, component: str) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(STREAMS[component],)))
 
 
-def _nao_copy(client: int) -> int:
-    """The robot's URDF loaded into another client (the same visuals; World.render_copies)."""
-    return p.loadURDF(str(NAO_URDF), [0.0, 0.0, 0.0], flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
-
-
 def _as_config(cls: type, value: Any, where: str) -> Any:
     """A config dataclass from a loaded section (already an instance, or a mapping when the loader lacked cls)."""
     if isinstance(value, cls):
@@ -154,8 +150,10 @@ class World:
         head: the head camera.
         sonars: the left and right sonar cones.
         faults: the run's fault schedule (nao_bt.sim.faults), applied to every observation.
-        render_copies: body id -> a function building the same visuals in another client (the robot and
-            the people; the layered ceiling renders a window holding one of them from such a copy).
+        render_copies: body id -> a function building the same visuals in another client (the people;
+            the layered ceiling renders their windows from such copies).
+        render_models: body id -> the model drawing it from a client of its own: the robot, whose body
+            in this client is an invisible rigid proxy (Nao), is drawn from its kinematic model.
         static_bodies: bodies that never move (floor, walls, static furniture, fixed objects).
         movable_bodies: graspable objects and non-static furniture.
         t: simulation time, [s].
@@ -242,7 +240,11 @@ class World:
         static += [b for n, b in self.scene.furniture.items() if cfg.furniture_named(n).static]
         static += [b for n, b in self.scene.objects.items() if n not in graspable]
         self.static_bodies, self.movable_bodies = static, movable
-        self.render_copies: dict[int, Callable[[int], int]] = {self.nao.body_id: _nao_copy}
+        kin = self.nao.kinematics
+        self.render_models: dict[int, RenderModel] = {
+            self.nao.body_id: RenderModel(kin.client, kin.body, self.nao.sync_kinematics)}
+        self.ceiling.overlays = list(self.render_models.values())  # full ceiling renders draw the robot too
+        self.render_copies: dict[int, Callable[[int], int]] = {}
         for q in self.people:
             self.render_copies[q.body_id] = functools.partial(build_mannequin, config=q.config)
         self._ceiling_layers = LayeredCeiling(self) if LayeredCeiling.supported(self.ceiling) else None
@@ -587,6 +589,8 @@ class World:
             self._closed = True
             if getattr(self, "_ceiling_layers", None) is not None:
                 self._ceiling_layers.close()
+            if getattr(self, "nao", None) is not None:
+                self.nao.close()
             try:
                 p.disconnect(physicsClientId=self.client)
             except p.error:
