@@ -12,7 +12,7 @@ from nao_bt.sim._pybullet import pybullet as p
 
 from nao_bt.conventions import MOVE_TOWARD_FULL_SPEED, MOVE_TOWARD_FULL_TURN_RATE
 from nao_bt.errors import ConfigError
-from nao_bt.sim.nao_kinematics import NaoKinematics
+from nao_bt.sim.nao_kinematics import NaoKinematics, make_proxy
 from nao_bt.types import Command, Odometry
 
 #: Joints the gait animates (legs and shoulders), in the order Nao._gait computes them.
@@ -187,7 +187,7 @@ class Nao:
         self.mass, com, inertia = kin.mass_properties(self._angles)
         self.com = com
         self._com = (float(com[0]), float(com[1]), float(com[2]))
-        self.body_id: int = self._make_proxy(kin, com, inertia)
+        self.body_id: int = make_proxy(client, kin, self.mass, com, inertia, self.height)
         self._kin_state: object = None  # (proxy pose, joint version) the kinematic model was last posed in
         self._weight = 0.0  # upward force that carries the robot, [N]; refreshed from the gravity setting
         self._steps = 0
@@ -221,37 +221,6 @@ class Nao:
         self._refresh_weight()
 
     # ---------------------------------------------------------------- setup helpers
-    def _make_proxy(self, kin: NaoKinematics, com: np.ndarray, inertia: np.ndarray) -> int:
-        """The rigid body standing in for the robot in the world's client; returns its body id.
-
-        It has the torso's collision shapes (same poses), the total mass, and the centre of mass and
-        inertia of the whole robot rigid in the standing posture: the tensor's diagonal in the torso's
-        axes (the body is posed by its inertial frame, which therefore keeps the torso's axes; the one
-        product of inertia of the left-right symmetric robot, Ixz, is left out). Its collision shapes would render
-        as PyBullet's default visuals, so they are made fully transparent (TinyRenderer skips them):
-        the robot is drawn from the kinematic model.
-        """
-        c = self._c
-        types, dims, frames, quats = [], [], [], []
-        for geom, d, pos, q in kin.torso_collision_shapes():
-            types.append(geom)
-            dims.append(d)
-            frames.append(list(pos))
-            quats.append(list(q))
-        kw: dict[str, list] = {"radii": [d[0] for d in dims],
-                               "halfExtents": [[0.5 * v for v in d] if g == p.GEOM_BOX else [0.0, 0.0, 0.0]
-                                               for g, d in zip(types, dims)]}
-        shape = p.createCollisionShapeArray(types, collisionFramePositions=frames,
-                                            collisionFrameOrientations=quats, physicsClientId=c, **kw)
-        moments = [float(inertia[k, k]) for k in range(3)]  # torso axes (PyBullet poses bodies by this frame)
-        body = p.createMultiBody(self.mass, shape, -1, [0.0, 0.0, self.height], [0.0, 0.0, 0.0, 1.0],
-                                 baseInertialFramePosition=com.tolist(), physicsClientId=c)
-        src = p.getDynamicsInfo(kin.body, -1, physicsClientId=kin.client)
-        p.changeDynamics(body, -1, localInertiaDiagonal=moments, lateralFriction=src[1], restitution=src[5],
-                         rollingFriction=src[6], spinningFriction=src[7], physicsClientId=c)
-        p.changeVisualShape(body, -1, rgbaColor=[1.0, 1.0, 1.0, 0.0], physicsClientId=c)
-        return body
-
     def _stance_height(self) -> float:
         """Torso height that puts the lower sole on the floor in the current posture, [m]."""
         kin = self.kinematics

@@ -1,4 +1,4 @@
-"""The Nao's articulated URDF model for kinematics and rendering only: a PyBullet client of its own, never stepped."""
+"""The Nao's articulated URDF model (kinematics and rendering, a client of its own, never stepped) and its rigid proxy."""
 
 from __future__ import annotations
 
@@ -137,3 +137,42 @@ class NaoKinematics:
                 pass
             self.client = -1
 
+
+
+def make_proxy(client: int, kin: NaoKinematics, mass: float, com: np.ndarray, inertia: np.ndarray,
+               height: float) -> int:
+    """The rigid body standing in for the robot in the world's client; returns its body id.
+
+    It has the torso's collision shapes (same poses) and the whole robot's mass, centre of mass and
+    inertia (NaoKinematics.mass_properties of the standing posture): the tensor's diagonal in the
+    torso's axes (PyBullet poses a body by its inertial frame, which therefore keeps the torso's axes;
+    the one product of inertia of the left-right symmetric robot, Ixz, is left out, which is exact for
+    a body held upright). Its collision shapes would render as PyBullet's default visuals, so they are
+    made fully transparent (TinyRenderer skips them): the robot is drawn from the kinematic model.
+
+    Args:
+        client: the world's PyBullet client.
+        kin: the articulated model (its torso's shapes and contact properties are copied).
+        mass: total mass, [kg].
+        com: centre of mass in the torso frame, shape (3,), [m].
+        inertia: inertia tensor about com in the torso's axes, shape (3, 3), [kg m^2].
+        height: torso frame height it is made at, [m] (Nao places it).
+    """
+    types, dims, frames, quats = [], [], [], []
+    for geom, d, pos, q in kin.torso_collision_shapes():
+        types.append(geom)
+        dims.append(d)
+        frames.append(list(pos))
+        quats.append(list(q))
+    half = [[0.5 * v for v in d] if g == p.GEOM_BOX else [0.0, 0.0, 0.0] for g, d in zip(types, dims)]
+    shape = p.createCollisionShapeArray(types, radii=[d[0] for d in dims], halfExtents=half,
+                                        collisionFramePositions=frames, collisionFrameOrientations=quats,
+                                        physicsClientId=client)
+    body = p.createMultiBody(mass, shape, -1, [0.0, 0.0, height], [0.0, 0.0, 0.0, 1.0],
+                             baseInertialFramePosition=np.asarray(com, float).tolist(), physicsClientId=client)
+    src = p.getDynamicsInfo(kin.body, -1, physicsClientId=kin.client)
+    p.changeDynamics(body, -1, localInertiaDiagonal=[float(inertia[k, k]) for k in range(3)],
+                     lateralFriction=src[1], restitution=src[5], rollingFriction=src[6], spinningFriction=src[7],
+                     physicsClientId=client)
+    p.changeVisualShape(body, -1, rgbaColor=[1.0, 1.0, 1.0, 0.0], physicsClientId=client)
+    return body
