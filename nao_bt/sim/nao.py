@@ -163,8 +163,9 @@ class Nao:
             yaw: start heading, counter-clockwise from +X, [rad].
             config: walk settings.
             rng: the source of every random draw (actuator and odometry noise).
-            floor_id: body id of the floor (accepted for compatibility: the proxy's lowest shape, the
-                leg block, stays 17 mm above the floor, so nothing needs filtering).
+            floor_id: body id of the floor; the proxy's contacts with it are switched off (its lowest
+                shape, the leg block, is 17 mm above the floor at the walking height, which the
+                constraint holds; within PyBullet's contact margin the pair would still cost solver work).
         """
         urdf_path = Path(urdf_path)
         if not urdf_path.is_file():
@@ -191,6 +192,9 @@ class Nao:
         self._kin_state: object = None  # (proxy pose, joint version) the kinematic model was last posed in
         self._weight = 0.0  # upward force that carries the robot, [N]; refreshed from the gravity setting
         self._steps = 0
+
+        if floor_id is not None:
+            p.setCollisionFilterPair(floor_id, self.body_id, -1, -1, 0, physicsClientId=client)
 
         self._place(x, y, yaw)
         self._cid = p.createConstraint(self.body_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0],
