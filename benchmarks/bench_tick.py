@@ -11,7 +11,7 @@ viewer off. Every tick of each phase is profiled: the CPU time (time.process_tim
 each part is measured exclusively (a part's time excludes the parts it calls), so the shares add
 up to the phase's tick time:
 
-  world: physics     World.tick without its renders and sonars (24 x Nao.step + stepSimulation, person)
+  world: physics     World.tick without its renders and sonars (12 x Nao.step + stepSimulation at 120 Hz, person)
   world: ceiling     the layered ceiling frame (World.render_ceiling)
   world: head        head renders (HeadFrameCache.render), wherever a leaf or the run loop asks
   world: sonar       World.read_sonars
