@@ -36,10 +36,14 @@ each phase's ms per tick by part (--no-breakdown: without the per-part timers, t
 
 from __future__ import annotations
 
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one core, as the targets are stated (and as sweep cells run)
+
 import argparse
 import dataclasses
 import functools
-import os
 import resource
 import time
 from collections import defaultdict
@@ -47,6 +51,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
+import cv2
 import py_trees
 
 from nao_bt.experiment.protocol import Protocol, ProtocolConfig
@@ -231,6 +236,7 @@ def protocol_mode(args: argparse.Namespace) -> None:
 
 
 def main() -> None:
+    cv2.setNumThreads(1)  # OpenCV's worker threads add CPU time on the second core and no wall time (measured)
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--world", default=str(HOME_WORLD))
     ap.add_argument("--seed", type=int, default=1)
