@@ -25,7 +25,7 @@ import numpy as np
 from bench_model import person_walk
 from bench_point_robot import run_pairs
 
-from nao_bt.experiment.sweep.tables import rate_text, wilson
+from nao_bt.experiment.sweep.tables import markdown_table, rate_text, wilson
 from nao_bt.io import atomic_write_text
 from nao_bt.model.config import MapConfig
 from nao_bt.model.presets import Departure, load_model_config, preset_departures
@@ -92,7 +92,7 @@ def main() -> None:
         print(" | ".join(row), f"({time.perf_counter() - t0:.0f} s)", flush=True)
     head = ["variant", "reached [95 % CI]", "difference to its base", "intervals disjoint",
             "median ticks / straight line", "median heading error [deg]"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + ["| " + " | ".join(r) + " |" for r in rows]
+    lines = markdown_table(head, rows)
     cmd = (f"PYTHONPATH=. python benchmarks/ablation_screen.py --walks {' '.join(map(str, args.walks))} "
            f"--pairs {args.pairs} --ticks {args.ticks}")
     text = "\n".join(lines) + f"\n\nCommand: `{cmd}` ({time.perf_counter() - t0:.0f} s).\n"

@@ -6,20 +6,14 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from nao_bt.experiment.sweep.tables import markdown_table as _table
 from nao_bt.experiment.sweep.tables import mean_text, rate_text
+from nao_bt.experiment.sweep.tables import number_text as _fmt
 from nao_bt.experiment.targets import ORACLE_FACTOR
 from nao_bt.experiment.trial_scoring import PERSON_SUCCESS_M
 
 #: Runs of the page: preset label -> seed -> parsed metrics.json.
 Runs = Mapping[str, Mapping[int, Mapping[str, Any]]]
-
-
-def _fmt(x: Any, spec: str = ".2f") -> str:
-    return "n/a" if x is None or not math.isfinite(float(x)) else format(float(x), spec)
-
-
-def _table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + ["| " + " | ".join(r) + " |" for r in rows]
 
 
 def _extra(run: Mapping[str, Any]) -> dict[str, Any] | None:

@@ -16,7 +16,9 @@ from nao_bt.experiment.config import ProtocolConfig
 from nao_bt.experiment.narrow_page import narrow_section
 from nao_bt.experiment.object_finding import OBJECT_APPROACH_TIME_S, OBJECT_FLOOR_RADIUS_M
 from nao_bt.experiment.protocol import PERSON_MIN_CLEARANCE_M, START_MIN_CLEARANCE_M
+from nao_bt.experiment.sweep.tables import markdown_table as _table
 from nao_bt.experiment.sweep.tables import mean_text, rate_text
+from nao_bt.experiment.sweep.tables import number_text as _fmt
 from nao_bt.experiment.targets import targets_table
 from nao_bt.experiment.trial_scoring import OBJECT_NODE_RADIUS_PX, PERSON_SUCCESS_M
 from nao_bt.paths import ROOT
@@ -41,10 +43,6 @@ def _mean(values: Sequence[float]) -> float:
     return float(np.mean(v)) if v else math.nan
 
 
-def _fmt(x: float, spec: str = ".2f") -> str:
-    return "n/a" if x is None or not math.isfinite(x) else format(x, spec)
-
-
 def _world_name(path: Any) -> str:
     """A world path as the reader would type it: relative to the repository when it lies in a checkout."""
     p = Path(str(path))
@@ -60,10 +58,6 @@ def _trials(runs: Mapping[int, Mapping[str, Any]], task: str) -> list[Mapping[st
 
 def _rate(ts: Sequence[Mapping[str, Any]]) -> str:
     return rate_text(sum(bool(t.get("success")) for t in ts), len(ts))
-
-
-def _table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + ["| " + " | ".join(r) + " |" for r in rows]
 
 
 def _min_start_distance(runs: Runs) -> float:

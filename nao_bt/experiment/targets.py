@@ -7,7 +7,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from nao_bt.experiment.sweep.tables import rate_text
+from nao_bt.experiment.sweep.tables import markdown_table, rate_text
 
 #: go_to_person: the lowest success rate that meets the target, [1].
 PERSON_TARGET: float = 0.90
@@ -117,9 +117,6 @@ def targets_table(by_world: Mapping[str, Mapping[str, Mapping[int, Mapping[str, 
     figures = {c: targets(by_world[c[0]][c[1]]) for c in cols}
     names = [t.name for t in figures[cols[0]]]
     mark = {True: "met", False: "NOT met", None: "not measured"}
-    head = ["target", *(f"{w}: {p}" for w, p in cols)]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for i, name in enumerate(names):
-        cells = [f"{figures[c][i].text}: **{mark[figures[c][i].met]}**" for c in cols]
-        lines.append("| " + " | ".join([name, *cells]) + " |")
-    return lines
+    rows = [[name, *(f"{figures[c][i].text}: **{mark[figures[c][i].met]}**" for c in cols)]
+            for i, name in enumerate(names)]
+    return markdown_table(["target", *(f"{w}: {p}" for w, p in cols)], rows)

@@ -178,6 +178,16 @@ def write_csv(path: Path, rows: Sequence[Mapping[str, Any]], first: Sequence[str
     atomic_write_text(path, to_csv(rows, first))
 
 
+def number_text(x: Any, spec: str = ".2f") -> str:
+    """A number as the pages show it, "n/a" for None or a non-finite value."""
+    return "n/a" if x is None or not math.isfinite(float(x)) else format(float(x), spec)
+
+
+def markdown_table(head: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    """The lines of a markdown table: header, rule, one line per row."""
+    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + ["| " + " | ".join(r) + " |" for r in rows]
+
+
 def _pm(mean: float, half: float, spec: str) -> str:
     if not math.isfinite(mean):
         return "n/a"
