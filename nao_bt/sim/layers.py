@@ -203,6 +203,7 @@ class LayeredCeiling:
         self._out_bg: np.ndarray | None = None  # the background they were made on
         self._last: dict[tuple[tuple[int, int, int, int], int], tuple[tuple[int, int, int, int], Any]] = {}
         self._twins: dict[int, _Twin] = {}
+        self._box_cache: dict[int, tuple[Any, tuple[int, np.ndarray, np.ndarray, np.ndarray]]] = {}  # person -> key, box
 
     def __repr__(self) -> str:
         return f"LayeredCeiling(render={self._size[0]}x{self._size[1]}, cached={self._bg is not None})"
@@ -252,12 +253,19 @@ class LayeredCeiling:
 
         Each box is the union of the body's links' collision boxes, padded by PAD_M (visual shapes
         may reach a little past the collision shapes); ``state`` (its base pose and its links' boxes)
-        tells whether the body has moved since an earlier frame.
+        tells whether the body has moved since an earlier frame. A person whose pose_key is the one
+        its box was read at keeps that box (its links are where they were).
         """
         w = self.world
         models = getattr(w, "render_models", {})
+        keys = {q.body_id: getattr(q, "pose_key", None) for q in _people(w)}
         boxes = []
         for b in self._moving_bodies():
+            key = keys.get(b)
+            hit = self._box_cache.get(b)
+            if key and hit is not None and hit[0] == key:
+                boxes.append(hit[1])
+                continue
             client, body = w.client, b
             if b in models:  # the robot: its articulated model's links, not the proxy's
                 models[b].sync()
@@ -267,6 +275,8 @@ class LayeredCeiling:
             pos, q = _pose(client, body)
             state = np.concatenate([pos, q, aabbs.reshape(-1)])
             boxes.append((b, aabbs[:, 0].min(axis=0) - self.PAD_M, aabbs[:, 1].max(axis=0) + self.PAD_M, state))
+            if key:
+                self._box_cache[b] = (key, boxes[-1])
         return boxes
 
     def windows(self) -> list[tuple[int, int, int, int]]:
@@ -412,16 +422,39 @@ class LayeredCeiling:
         wide = self._wide
         for (u0, u1, v0, v1), (rgb, z, ids) in new:
             mask = (ids >= 0) & (z < bg_z[v0:v1, u0:u1])
-            wide[v0:v1, u0:u1][mask] = rgb[mask]
+            np.copyto(wide[v0:v1, u0:u1], rgb, where=mask[:, :, None])
         if full:
             self._out = cam.remap(wide)
             if self._out is wide:  # the pinhole model's remap is the identity
                 self._out = wide.copy()
         else:
-            for rect in dict.fromkeys(changed):
+            for rect in _merge_overlapping(list(dict.fromkeys(changed))):
                 cam.remap_region(wide, self._out, rect)
         self._out_bg, self._last = bg_rgb, now  # keeping the grabs alive keeps their ids theirs
         return self._out.copy()
+
+
+def _merge_overlapping(rects: list[tuple[int, int, int, int]]) -> list[tuple[int, int, int, int]]:
+    """Rectangles (u0, u1, v0, v1), each overlapping pair replaced by its bounding box where that box is
+    no larger than the pair's areas added (a window's old and new place): fewer remaps, no more pixels."""
+    out = list(rects)
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(out)):
+            for j in range(i + 1, len(out)):
+                a, b = out[i], out[j]
+                box = (min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3]))
+                area = (box[1] - box[0]) * (box[3] - box[2])
+                if a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3] and \
+                        area <= (a[1] - a[0]) * (a[3] - a[2]) + (b[1] - b[0]) * (b[3] - b[2]):
+                    out[i] = box
+                    del out[j]
+                    merged = True
+                    break
+            if merged:
+                break
+    return out
 
 
 class HeadFrameCache:

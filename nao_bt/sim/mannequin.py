@@ -144,6 +144,7 @@ class Person:
         for state in (p.ACTIVATION_STATE_SLEEP, p.ACTIVATION_STATE_DISABLE_WAKEUP):
             p.changeDynamics(self.body_id, -1, activationState=state, physicsClientId=client)
         self._hidden = False
+        self._key: tuple[float, ...] = ()
         others = [p.getBodyUniqueId(i, physicsClientId=client) for i in range(p.getNumBodies(physicsClientId=client))]
         self.disable_collisions(b for b in others if b != self.body_id)
         self._sync()
@@ -192,14 +193,27 @@ class Person:
         self._hidden = bool(hidden)
         self._sync()
 
+    @property
+    def pose_key(self) -> tuple[float, ...]:
+        """What the mannequin's pose was last set from (base x, y, z [m], yaw [rad], limb swing [rad]).
+
+        Equal keys mean the body is where it was, link for link.
+        """
+        return self._key
+
     def _sync(self) -> None:
+        """Pose the mannequin from the logic (nothing to do while that gives the same pose)."""
         x, y, yaw = self.logic.pose()
         z = -50.0 if self._hidden else 0.0
-        quat = (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
-        p.resetBasePositionAndOrientation(self.body_id, (x, y, z), quat, physicsClientId=self.client)
         cfg = self.config
         phase = 2.0 * math.pi * self.logic.distance_walked / cfg.stride_length
         amp = cfg.swing_amplitude * min(1.0, self.logic.speed / cfg.speed_max)
         swing = amp * math.sin(phase)
+        key = (x, y, z, yaw, swing)
+        if key == self._key:
+            return
+        self._key = key
+        quat = (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+        p.resetBasePositionAndOrientation(self.body_id, (x, y, z), quat, physicsClientId=self.client)
         for j, angle in ((0, swing), (1, -swing), (2, -0.7 * swing), (3, 0.7 * swing)):
             p.resetJointState(self.body_id, j, angle, physicsClientId=self.client)

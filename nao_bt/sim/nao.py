@@ -183,6 +183,8 @@ class Nao:
         self._grasp_idx = self._link_index[config.grasp_link]
         self._posture: dict[str, float] = {n: STANCE.get(n, 0.0) for n in self._revolute_names}
         self._state = 0  # the joint angles' version (bumped by the gait and by posture changes)
+        self._gait_key: object = None  # what the gait's angles were last computed from (None: recompute)
+        self._link_poses: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # link poses of the posed model
         self._apply_posture()
         self.height: float = self._stance_height()
         self.mass, com, inertia = kin.mass_properties(self._angles)
@@ -242,6 +244,8 @@ class Nao:
         """Take the posture as the base of every joint's angle and set the joints to it at once."""
         self._base_angles = [self._posture[n] for n in self._revolute_names]
         self._angles = [[a] for a in self._base_angles]  # the joint angles now (_gait rewrites its slots)
+        self._stance = tuple(self._posture[n] for n in GAIT_JOINTS)  # the gait's base angles
+        self._gait_key = None
         self._state += 1
 
     def _place(self, x: float, y: float, yaw: float) -> None:
@@ -333,7 +337,11 @@ class Nao:
             self._carry()
 
     def _gait(self, v: list[float], dt: float) -> None:
-        """Set every joint: the posture, with the sine gait on legs and shoulders for walking velocity v."""
+        """Set every joint: the posture, with the sine gait on legs and shoulders for walking velocity v.
+
+        The angles are a function of the speed fractions, the activity and the phase (and the posture):
+        while those are unchanged (the robot standing) the joints keep their angles and version.
+        """
         cfg = self.config
         fx = v[0] / cfg.max_forward_speed
         fy = v[1] / cfg.max_lateral_speed
@@ -341,23 +349,28 @@ class Nao:
         act = min(1.0, max(abs(fx), abs(fy), abs(fw)))
         if act > 1e-3:
             self._phase = (self._phase + 2.0 * math.pi * cfg.gait_frequency * dt) % (2.0 * math.pi)
+        key = (fx, fy, act, self._phase)
+        if key == self._gait_key:
+            return
+        self._gait_key = key
         sp, cp = math.sin(self._phase), math.cos(self._phase)
-        st = self._posture
-        hip = cfg.hip_swing * max(-1.0, min(1.0, fx)) * sp
+        lhp, lkp, _, _, _, rhp, rkp, _, _, _, lsp, rsp = self._stance
+        fxc = max(-1.0, min(1.0, fx))
+        hip = cfg.hip_swing * fxc * sp
         lift = cfg.step_height_knee * act
         roll = cfg.hip_roll_swing * max(-1.0, min(1.0, fy)) * sp
         lk = lift * max(0.0, cp)
         rk = lift * max(0.0, -cp)
-        lh = st["LHipPitch"] - hip - 0.5 * lk
-        rh = st["RHipPitch"] + hip - 0.5 * rk
-        lkn = st["LKneePitch"] + lk
-        rkn = st["RKneePitch"] + rk
-        arm = cfg.arm_swing * max(-1.0, min(1.0, fx)) * sp
+        lh = lhp - hip - 0.5 * lk
+        rh = rhp + hip - 0.5 * rk
+        lkn = lkp + lk
+        rkn = rkp + rk
+        arm = cfg.arm_swing * fxc * sp
         gait = (
             lh, lkn, -(lh + lkn), roll, -roll,
             rh, rkn, -(rh + rkn), roll, -roll,
-            st["LShoulderPitch"] + (arm if self.holding is None or cfg.grasp_link != "l_gripper" else 0.0),
-            st["RShoulderPitch"] - (arm if self.holding is None or cfg.grasp_link != "r_gripper" else 0.0),
+            lsp + (arm if self.holding is None or cfg.grasp_link != "l_gripper" else 0.0),
+            rsp - (arm if self.holding is None or cfg.grasp_link != "r_gripper" else 0.0),
         )
         angles = self._angles  # the posture's angles everywhere else (only these slots are ever rewritten)
         for slot, a in zip(self._gait_slots, gait):
@@ -451,7 +464,10 @@ class Nao:
         if i == -1:
             return self._torso_pose()
         self.sync_kinematics()
-        return self.kinematics.link_pose(i)
+        hit = self._link_poses.get(i)
+        if hit is None:
+            hit = self._link_poses[i] = self.kinematics.link_pose(i)
+        return hit[0].copy(), hit[1].copy()
 
     def link_aabbs(self) -> np.ndarray:
         """World-axis box of every link of the articulated model (torso first), shape (links, 2, 3), [m]."""
@@ -466,6 +482,7 @@ class Nao:
             pos, q = self._torso_pose()
             self.kinematics.set_pose(pos, tuple(q), self._angles)
             self._kin_state = key
+            self._link_poses = {}
 
     def _torso_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """World pose of the torso frame from the proxy: position (3,) [m], quaternion xyzw (4,)."""

@@ -141,7 +141,7 @@ class Sonars:
         self._providers = (pose_provider_left, pose_provider_right)
         self._rng = rng
         if ignore_bodies is None:
-            self.ignore_bodies: frozenset[int] = frozenset()
+            self.ignore_bodies = frozenset()
         elif isinstance(ignore_bodies, (int, np.integer)):
             self.ignore_bodies = frozenset([int(ignore_bodies)])
         else:
@@ -186,6 +186,16 @@ class Sonars:
             [int(nao.body_id), *ignore_bodies],
         )
 
+    @property
+    def ignore_bodies(self) -> frozenset[int]:
+        """Body ids the rays see through."""
+        return self._ignore
+
+    @ignore_bodies.setter
+    def ignore_bodies(self, bodies: Iterable[int]) -> None:
+        self._ignore = frozenset(int(b) for b in bodies)
+        self._ignore_ids = np.array(sorted(self._ignore), dtype=np.int64)
+
     def __repr__(self) -> str:
         c = self.config
         return (
@@ -196,8 +206,8 @@ class Sonars:
     def _cast(self, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Hit fraction along start->end (1 = no hit) and the body hit (-1 = none) for each ray."""
         res = p.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=self.client)
-        body = np.fromiter((r[0] for r in res), dtype=np.int64, count=len(res))
-        frac = np.fromiter((r[2] for r in res), dtype=float, count=len(res))
+        body = np.array([r[0] for r in res], dtype=np.int64)
+        frac = np.array([r[2] for r in res], dtype=float)
         frac[body < 0] = 1.0
         return frac, body
 
@@ -208,20 +218,15 @@ class Sonars:
             Left and right distances, shape (2,), [m] (not clipped to range_min).
         """
         rmax = self.config.range_max
-        starts, dirs = [], []
-        for provider in self._providers:
-            pos, quat = provider()
-            rot = rotation_matrix(quat)
-            d = self.directions @ rot.T
-            starts.append(np.broadcast_to(np.asarray(pos, dtype=float).reshape(1, 3), d.shape))
-            dirs.append(d)
-        start = np.concatenate(starts)
-        direction = np.concatenate(dirs)
+        n = len(self.directions)
+        poses = [provider() for provider in self._providers]
+        direction = np.concatenate([self.directions @ rotation_matrix(quat).T for _, quat in poses])
+        start = np.repeat(np.array([pos for pos, _ in poses], dtype=float), n, axis=0)
         end = start + rmax * direction
         frac, body = self._cast(start, end)
         dist = frac * rmax
-        if self.ignore_bodies:
-            ignored = np.fromiter((b in self.ignore_bodies for b in body), dtype=bool, count=len(body))
+        if len(self._ignore_ids):
+            ignored = np.isin(body, self._ignore_ids)
             for _ in range(_MAX_PASSES):
                 idx = np.flatnonzero(ignored & (dist < rmax - _STEP_THROUGH))
                 if len(idx) == 0:
@@ -231,11 +236,10 @@ class Sonars:
                 dist[idx] = s0 + f2 * (rmax - s0)
                 body[idx] = b2
                 ignored[:] = False
-                ignored[idx] = np.fromiter((b in self.ignore_bodies for b in b2), dtype=bool, count=len(b2))
+                ignored[idx] = np.isin(b2, self._ignore_ids)
             dist[ignored] = rmax
-        self.last_from = start.copy()
+        self.last_from = start
         self.last_to = start + dist[:, None] * direction
-        n = len(self.directions)
         out = np.array([dist[:n].min(), dist[n:].min()])
         self.last_true = out.copy()
         return out
