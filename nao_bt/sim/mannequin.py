@@ -105,8 +105,9 @@ class Person:
     The mannequin has mass 0 and is placed with resetBasePositionAndOrientation, so it never pushes
     anything; its collision shapes stay (sonar rays see legs and torso) but contacts with every other
     body present at construction are switched off (call disable_collisions for bodies added later).
-    It is put to sleep with wake-up disabled, so stepSimulation does not integrate it (it would only
-    cost time: nothing pushes it and its pose is set every tick).
+    It is put to sleep with wake-up disabled and its joint motors get zero force, so stepSimulation
+    neither integrates it nor solves motors for it (that would only cost time: nothing pushes it and
+    its pose is set every tick).
 
     Attributes:
         client: pybullet client id.
@@ -143,6 +144,11 @@ class Person:
         # kinematic: asleep for good, stepSimulation skips it (moves, renders and ray tests still see it)
         for state in (p.ACTIVATION_STATE_SLEEP, p.ACTIVATION_STATE_DISABLE_WAKEUP):
             p.changeDynamics(self.body_id, -1, activationState=state, physicsClientId=client)
+        # the joints' default velocity motors would hold what resetJointState sets every tick anyway: at zero
+        # force the solver skips them (half of what the mannequin cost a physics step)
+        joints = list(range(p.getNumJoints(self.body_id, physicsClientId=client)))
+        p.setJointMotorControlArray(self.body_id, joints, p.VELOCITY_CONTROL, forces=[0.0] * len(joints),
+                                    physicsClientId=client)
         self._hidden = False
         self._key: tuple[float, ...] = ()
         others = [p.getBodyUniqueId(i, physicsClientId=client) for i in range(p.getNumBodies(physicsClientId=client))]
