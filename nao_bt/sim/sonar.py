@@ -226,7 +226,7 @@ class Sonars:
         frac, body = self._cast(start, end)
         dist = frac * rmax
         if len(self._ignore_ids):
-            ignored = np.isin(body, self._ignore_ids)
+            ignored = (body[:, None] == self._ignore_ids).any(axis=1)
             for _ in range(_MAX_PASSES):
                 idx = np.flatnonzero(ignored & (dist < rmax - _STEP_THROUGH))
                 if len(idx) == 0:
@@ -236,7 +236,7 @@ class Sonars:
                 dist[idx] = s0 + f2 * (rmax - s0)
                 body[idx] = b2
                 ignored[:] = False
-                ignored[idx] = np.isin(b2, self._ignore_ids)
+                ignored[idx] = (b2[:, None] == self._ignore_ids).any(axis=1)
             dist[ignored] = rmax
         self.last_from = start
         self.last_to = start + dist[:, None] * direction
