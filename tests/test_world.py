@@ -14,6 +14,7 @@ import pytest
 from nao_bt.paths import WORLDS_DIR
 from nao_bt.sim.config import CameraSection, WorldConfig
 from nao_bt.sim.loader import load_world
+from nao_bt.sim.layers import _merge_overlapping
 from nao_bt.sim.world import STREAMS, World, component_rng
 from nao_bt.types import Command
 
@@ -565,3 +566,44 @@ def test_distractor_is_seen_by_the_ceiling_camera_but_not_in_the_background(home
         assert world.distractor_pose() is not None  # still in the room after the empty render
     finally:
         world.close()
+
+
+def _pixels(rects: list[tuple[int, int, int, int]]) -> np.ndarray:
+    """Mask (20, 20) of the pixels the rectangles (u0, u1, v0, v1) cover."""
+    m = np.zeros((20, 20), bool)
+    for u0, u1, v0, v1 in rects:
+        m[v0:v1, u0:u1] = True
+    return m
+
+
+def test_merged_remap_regions_cover_every_changed_pixel_without_growing() -> None:
+    """Merging overlapping regions keeps every pixel covered and covers no more pixels than the regions' areas added."""
+    rects = [(2, 8, 2, 8), (3, 9, 3, 9), (12, 15, 12, 15), (0, 2, 18, 20)]
+    merged = _merge_overlapping(rects)
+    assert len(merged) == 3
+    assert np.all(_pixels(merged) >= _pixels(rects))
+    area = sum((u1 - u0) * (v1 - v0) for u0, u1, v0, v1 in merged)
+    assert area <= sum((u1 - u0) * (v1 - v0) for u0, u1, v0, v1 in rects)
+
+
+def test_standing_robot_keeps_its_joint_version(fresh: World) -> None:
+    """A robot at rest does not re-pose its kinematic model's joints every physics step (the gait's inputs are unchanged)."""
+    for _ in range(3):
+        fresh.tick(Command())
+    version = fresh.nao._state
+    fresh.tick(Command())
+    assert fresh.nao._state == version
+    fresh.tick(Command(x=1.0))
+    assert fresh.nao._state > version
+
+
+def test_standing_person_is_not_reposed(fresh: World) -> None:
+    """A standing person's mannequin keeps its pose key from tick to tick; walking on changes it."""
+    fresh.set_person_walking(False)
+    key = fresh.person.pose_key
+    fresh.tick(Command())
+    assert fresh.person.pose_key == key
+    fresh.set_person_walking(True)
+    for _ in range(3):
+        fresh.tick(Command())
+    assert fresh.person.pose_key != key
