@@ -105,8 +105,9 @@ class Person:
     The mannequin has mass 0 and is placed with resetBasePositionAndOrientation, so it never pushes
     anything; its collision shapes stay (sonar rays see legs and torso) but contacts with every other
     body present at construction are switched off (call disable_collisions for bodies added later).
-    It is put to sleep with wake-up disabled, so stepSimulation does not integrate it (it would only
-    cost time: nothing pushes it and its pose is set every tick).
+    It is put to sleep with wake-up disabled and its joint motors get zero force, so stepSimulation
+    neither integrates it nor solves motors for it (that would only cost time: nothing pushes it and
+    its pose is set every tick).
 
     Attributes:
         client: pybullet client id.
@@ -143,7 +144,13 @@ class Person:
         # kinematic: asleep for good, stepSimulation skips it (moves, renders and ray tests still see it)
         for state in (p.ACTIVATION_STATE_SLEEP, p.ACTIVATION_STATE_DISABLE_WAKEUP):
             p.changeDynamics(self.body_id, -1, activationState=state, physicsClientId=client)
+        # the joints' default velocity motors would hold what resetJointState sets every tick anyway: at zero
+        # force the solver skips them (half of what the mannequin cost a physics step)
+        joints = list(range(p.getNumJoints(self.body_id, physicsClientId=client)))
+        p.setJointMotorControlArray(self.body_id, joints, p.VELOCITY_CONTROL, forces=[0.0] * len(joints),
+                                    physicsClientId=client)
         self._hidden = False
+        self._key: tuple[float, ...] = ()
         others = [p.getBodyUniqueId(i, physicsClientId=client) for i in range(p.getNumBodies(physicsClientId=client))]
         self.disable_collisions(b for b in others if b != self.body_id)
         self._sync()
@@ -192,14 +199,27 @@ class Person:
         self._hidden = bool(hidden)
         self._sync()
 
+    @property
+    def pose_key(self) -> tuple[float, ...]:
+        """What the mannequin's pose was last set from (base x, y, z [m], yaw [rad], limb swing [rad]).
+
+        Equal keys mean the body is where it was, link for link.
+        """
+        return self._key
+
     def _sync(self) -> None:
+        """Pose the mannequin from the logic (nothing to do while that gives the same pose)."""
         x, y, yaw = self.logic.pose()
         z = -50.0 if self._hidden else 0.0
-        quat = (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
-        p.resetBasePositionAndOrientation(self.body_id, (x, y, z), quat, physicsClientId=self.client)
         cfg = self.config
         phase = 2.0 * math.pi * self.logic.distance_walked / cfg.stride_length
         amp = cfg.swing_amplitude * min(1.0, self.logic.speed / cfg.speed_max)
         swing = amp * math.sin(phase)
+        key = (x, y, z, yaw, swing)
+        if key == self._key:
+            return
+        self._key = key
+        quat = (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+        p.resetBasePositionAndOrientation(self.body_id, (x, y, z), quat, physicsClientId=self.client)
         for j, angle in ((0, swing), (1, -swing), (2, -0.7 * swing), (3, 0.7 * swing)):
             p.resetJointState(self.body_id, j, angle, physicsClientId=self.client)
