@@ -198,3 +198,16 @@ def test_sonars_on_a_robot_see_through_its_own_body(client) -> None:
     _box(cid, (1.09, 0.0, 0.5), (0.05, 2.0, 0.5))  # wall face at x = 1.04, 1.0 m from the sonars
     s = Sonars.from_nao(cid, robot, SonarConfig(noise_std=0.0), np.random.default_rng(0), ignore_bodies=[floor])
     assert s.read() == pytest.approx([1.0, 1.0], abs=1e-3)
+
+
+def test_seeing_through_an_ignored_body_into_nothing_is_no_echo(client) -> None:
+    """A ray that passes an ignored board and then hits nothing reads exactly the maximum, with no noise added."""
+    cid, floor = client
+    readings = []
+    for x in np.linspace(0.15, 1.9, 15):
+        board = _box(cid, (float(x), 0.0, 0.4), (0.01, 1.5, 0.3))
+        s = Sonars(cid, _provider(*LEFT), _provider(*RIGHT), SonarConfig(noise_std=0.05, dropout_prob=0.0),
+                   np.random.default_rng(0), ignore_bodies=[floor, board])
+        readings.append(s.read().tolist())
+        p.removeBody(board, physicsClientId=cid)
+    assert readings == [[2.55, 2.55]] * 15
