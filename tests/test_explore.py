@@ -143,3 +143,11 @@ def test_explore_is_done_when_every_region_has_appearance(tmp_path):
     without = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0"/>', m)
     without.tick(observation(0.0), estimate((100, 120), 0.0))
     assert with_rule.tree.root.status == Status.FAILURE and without.tree.root.status == Status.SUCCESS
+
+
+def test_views_rule_gives_standpoints_then_is_done(tmp_path):
+    """With the views rule (both presets' default) Explore gives standpoints on a map without views, then fails (done)."""
+    m = with_view_rule(corridor_map(), "views")
+    h = leaf(tmp_path, '<Explore spacing_px="40" coverage="1.0" order="tour" metric="path"/>', m)
+    statuses = walk_to_viewpoints(h, ticks=80)
+    assert statuses[0] == Status.SUCCESS and statuses[-1] == Status.FAILURE and len(statuses) >= 3

@@ -15,7 +15,7 @@ from nao_bt.bt.leaves.targets import TargetLeaf
 from nao_bt.bt.ports import ESTIMATE_IN, OBSERVATION_IN
 from nao_bt.bt.registry import Port, register
 from nao_bt.model.sensorimotor_map import PersonTarget
-from nao_bt.model.tour import appearance_coverage, path_distances, plan_tour
+from nao_bt.model.tour import appearance_coverage, open_sectors, path_distances, plan_tour
 from nao_bt.model.view_coverage import gaze_cover, lacking_views, views_left
 from nao_bt.types import Command
 
