@@ -177,7 +177,7 @@ def ticks_mode(args: argparse.Namespace) -> None:
                                        ("exploration (explore)", protocol.explore, 5.0)):
                 if phase.startswith("watching") and smap is not None:
                     continue
-                t0, c0 = world.t, time.process_time()
+                c0 = time.process_time()
                 with prof.measuring(phase):
                     run()
                 sim = prof.calls[phase]["session: rest"] * cfg.rates.control_period
@@ -226,7 +226,7 @@ def protocol_mode(args: argparse.Namespace) -> None:
     print(f"head frames: {head.rendered} rendered, {head.reused} reused, over {int(round(sim * 10))} ticks")
     labels = [label for _, _, label in PARTS]
     short = {lab: lab.replace("world: ", "").replace("model: ", "").replace("session: rest", "rest")[:8] for lab in labels}
-    print(f"\nms per tick (CPU) by phase (ticks of every phase, the experimenter's settling included):")
+    print("\nms per tick (CPU) by phase (ticks of every phase, the experimenter's settling included):")
     print(f"  {'phase':<15}{'ticks':>6}{'CPU s':>7}{'x real':>7}" + "".join(f"{short[lab]:>9}" for lab in labels))
     for phase, times in prof.times.items():
         ticks = max(1, prof.calls[phase]["session: rest"])

@@ -110,7 +110,7 @@ def narrow_test(protocol: Any, number: int, test: NarrowPathTrial) -> dict[str, 
         for c < LOWERED_BELOW), oracle_time_s (the walk engine's full range), oracle_limited_time_s
         (the robot's own limits, robot_limits) and oracle_limits.
     """
-    session, world = protocol.session, protocol.session.world
+    session = protocol.session
     goal = np.array(test.person, float)
     out: dict[str, Any] = {"test": number, "start": [test.start[0], test.start[1], round(math.degrees(test.start[2]), 1)],
                            "person": list(test.person), "late_obstacle": test.late_obstacle,
