@@ -254,13 +254,18 @@ class TargetTrack:
         self.merged = False
         self.distractors.now = t
         if z.shape[0]:
-            app = np.full(z.shape[0], np.nan) if appearance is None else np.asarray(appearance, float)
-            with np.errstate(invalid="ignore"):
-                looks_wrong = app > cfg.appearance_reject
-                # Like the target, and clearly more so than every other detection (two alike: motion decides).
-                known = np.where(np.isfinite(app), app, np.inf)
-                others_best = _min_of_others(known)
-                looks_right = (app < -cfg.appearance_margin) & (app < others_best - cfg.appearance_margin)
+            if appearance is None:  # no cue: nothing looks right or wrong
+                app = np.full(z.shape[0], np.nan)
+                looks_wrong = np.zeros(z.shape[0], bool)
+                looks_right = np.zeros(z.shape[0], bool)
+            else:
+                app = np.asarray(appearance, float)
+                with np.errstate(invalid="ignore"):
+                    looks_wrong = app > cfg.appearance_reject
+                    # Like the target, and clearly more so than every other detection (two alike: motion decides).
+                    known = np.where(np.isfinite(app), app, np.inf)
+                    others_best = _min_of_others(known)
+                    looks_right = (app < -cfg.appearance_margin) & (app < others_best - cfg.appearance_margin)
             owner, dist = self.distractors.match(z, dt)
             # A blob much bigger than the target may be the target merged with someone: its colours are mixed,
             # so it is never rejected for its look; nor taken for its look if a known distractor may be in it.
@@ -278,9 +283,13 @@ class TargetTrack:
                 lik = self.pf.predictive_likelihood(z, cfg.gate_sigma, distances=dz)
                 ok = lik >= cfg.gate_min
                 # A blob a known distractor is in may be the two merged: it holds the target anywhere in it.
-                radius = np.where(est, np.sqrt(areas / np.pi), 0.0)
-                lik_blob = self.pf.predictive_likelihood(z, cfg.gate_sigma, radius, distances=dz)
-                ok |= est & (lik_blob >= cfg.gate_min)
+                any_est = bool(est.any())
+                if any_est:
+                    radius = np.where(est, np.sqrt(areas / np.pi), 0.0)
+                    lik_blob = self.pf.predictive_likelihood(z, cfg.gate_sigma, radius, distances=dz)
+                    ok |= est & (lik_blob >= cfg.gate_min)
+                else:
+                    lik_blob = lik  # no blob radius: the same likelihood
                 wide = self.pf.predictive_likelihood(z, 3.0 * cfg.gate_sigma, distances=dz)
                 expected = ok | (wide >= cfg.gate_min)
                 ok &= ~looks_wrong  # someone else, however well placed
@@ -290,8 +299,9 @@ class TargetTrack:
                     # If every gated detection is such a one, the target either merged with the distractor
                     # (the blob is clearly bigger than the distractor alone: shared below) or it vanished
                     # next to it (then nothing is associated and the filter predicts).
-                    main_cost = -2.0 * np.log(np.maximum(lik, 1e-300))
-                    claimed = est & ((dist / cfg.gate_sigma) ** 2 < main_cost) & ~looks_right
+                    if any_est:
+                        main_cost = -2.0 * np.log(np.maximum(lik, 1e-300))
+                        claimed = est & ((dist / cfg.gate_sigma) ** 2 < main_cost) & ~looks_right
                     pick = ok & ~claimed & (lik >= cfg.gate_min)
                     if not pick.any():
                         own_area = np.append(self.distractors.area, np.inf)[owner]

@@ -201,60 +201,49 @@ def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[f
 
 def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
     """Pair each magenta blob with its nearest cyan blob; unpaired halves become weak candidates."""
-    centres: list[np.ndarray] = []
-    fronts: list[np.ndarray] = []
-    backs: list[np.ndarray] = []
-    angles: list[float] = []
-    seps: list[float] = []
-    scores: list[float] = []
-    areas: list[float] = []
-    used_c = np.zeros(len(cyan), bool)
-    used_m = np.zeros(len(magenta), bool)
-    if len(magenta) and len(cyan):
+    nm, nc = len(magenta), len(cyan)
+    if nm == 0 and nc == 0:
+        return _empty_markers()
+    # Per candidate: magenta index, cyan index (-1: no such half), pair distance, score.
+    halves: list[tuple[int, int, float, float]] = []
+    used_c = [False] * nc
+    used_m = [False] * nm
+    m_area, c_area = magenta.areas.tolist(), cyan.areas.tolist()
+    m_score, c_score = magenta.scores.tolist(), cyan.scores.tolist()
+    if nm and nc:
         diff = magenta.centroids[:, None, :] - cyan.centroids[None, :, :]
         d = np.sqrt((diff * diff).sum(axis=2))  # = np.linalg.norm(diff, axis=2)
+        dl = d.ravel().tolist()
         # Greedy: closest pairs first.
-        for flat in np.argsort(d, axis=None):
-            i, j = np.unravel_index(flat, d.shape)
-            if d[i, j] > max_pair:
+        for flat in (np.argsort(d, axis=None).tolist() if d.size > 1 else (0,)):
+            i, j = divmod(flat, nc)
+            if dl[flat] > max_pair:
                 break
             if used_m[i] or used_c[j]:
                 continue
             used_m[i] = used_c[j] = True
-            m, c = magenta.centroids[i], cyan.centroids[j]
-            # Area-weighted midpoint would drift when one half is partly hidden; the plain midpoint does not.
-            centres.append(0.5 * (m + c))
-            fronts.append(m)
-            backs.append(c)
-            areas.append(float(magenta.areas[i] + cyan.areas[j]))
-            angles.append(float(image_angle(m[0] - c[0], m[1] - c[1])))
-            seps.append(float(d[i, j]))
-            ma, ca = float(magenta.areas[i]), float(cyan.areas[j])
+            ma, ca = m_area[i], c_area[j]
             balance = min(ma, ca) / max(ma, ca)
-            scores.append(min(max(0.5 + 0.5 * balance, 0.0), 1.0)
-                          * math.sqrt(float(magenta.scores[i]) * float(cyan.scores[j])))
-    nan2 = np.full(2, np.nan)
-    for blobs, used, is_front in ((magenta, used_m, True), (cyan, used_c, False)):
-        for i in np.flatnonzero(~used):
-            centres.append(blobs.centroids[i])
-            fronts.append(blobs.centroids[i] if is_front else nan2)
-            backs.append(nan2 if is_front else blobs.centroids[i])
-            areas.append(float(blobs.areas[i]))
-            angles.append(float("nan"))
-            seps.append(0.0)
-            scores.append(0.4 * float(blobs.scores[i]))
-    if not centres:
-        return _empty_markers()
-    order = np.argsort(-np.asarray(scores), kind="stable")
-    return Markers(
-        np.asarray(centres, float)[order],
-        np.asarray(angles, float)[order],
-        np.asarray(seps, float)[order],
-        np.asarray(scores, float)[order],
-        np.asarray(fronts, float).reshape(-1, 2)[order],
-        np.asarray(backs, float).reshape(-1, 2)[order],
-        np.asarray(areas, float)[order],
-    )
+            halves.append((i, j, dl[flat], min(max(0.5 + 0.5 * balance, 0.0), 1.0) * math.sqrt(m_score[i] * c_score[j])))
+    halves += [(i, -1, 0.0, 0.4 * m_score[i]) for i in range(nm) if not used_m[i]]
+    halves += [(-1, j, 0.0, 0.4 * c_score[j]) for j in range(nc) if not used_c[j]]
+    scores = [h[3] for h in halves]
+    order = np.argsort(-np.asarray(scores), kind="stable").tolist() if len(halves) > 1 else [0]
+    n = len(order)
+    im = np.array([halves[k][0] for k in order])
+    ic = np.array([halves[k][1] for k in order])
+    has_m, has_c = im >= 0, ic >= 0
+    nan2 = np.full((n, 2), np.nan)
+    fronts = np.where(has_m[:, None], magenta.centroids[im] if nm else nan2, nan2)
+    backs = np.where(has_c[:, None], cyan.centroids[ic] if nc else nan2, nan2)
+    paired = has_m & has_c
+    # Area-weighted midpoint would drift when one half is partly hidden; the plain midpoint does not.
+    centres = np.where(paired[:, None], 0.5 * (fronts + backs), np.where(has_m[:, None], fronts, backs))
+    dxy = fronts - backs
+    angles = np.where(paired, image_angle(dxy[:, 0], dxy[:, 1]), np.nan)
+    areas = np.where(has_m, magenta.areas[im] if nm else 0.0, 0.0) + np.where(has_c, cyan.areas[ic] if nc else 0.0, 0.0)
+    return Markers(centres, angles, np.array([halves[k][2] for k in order]), np.array([scores[k] for k in order]),
+                   fronts, backs, areas)
 
 
 def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfig,

@@ -132,18 +132,23 @@ class ParticleFilter:
             return
         c = self.config
         n = c.n_particles
-        acc = self._rng.normal(0.0, c.accel_sigma, (n, 2))
-        p, v = self.particles[:, 0:2], self.particles[:, 2:4]
+        acc = np.ascontiguousarray(self._rng.normal(0.0, c.accel_sigma, (n, 2)).T)
+        # The arithmetic on rows (x, y, vx, vy) of a transposed copy: contiguous rows of n, where the columns
+        # of ``particles`` are strided (numpy loops over their pairs); the same element-wise operations.
+        state = self.particles.T.copy()
+        p, v = state[0:2], state[2:4]
         p += v * dt + 0.5 * acc * dt * dt
         v += acc * dt
         if lost_for > 0.0:
             v *= np.exp(-dt / c.lost_velocity_tau)
-            p += self._rng.normal(0.0, c.lost_diffusion * np.sqrt(dt), (n, 2))
-        speed = np.hypot(v[:, 0], v[:, 1])
+            p += np.ascontiguousarray(self._rng.normal(0.0, c.lost_diffusion * np.sqrt(dt), (n, 2)).T)
+        speed = np.hypot(v[0], v[1])
         fast = speed > c.max_speed
         if fast.any():
-            v[fast] *= (c.max_speed / speed[fast])[:, None]
-        self._clip()
+            v[:, fast] *= c.max_speed / speed[fast]
+        np.maximum(p, 0.0, out=p)
+        np.minimum(p, self._hi[:, None], out=p)
+        self.particles[:] = state.T
 
     def _clip(self) -> None:
         xy = self.particles[:, 0:2]
