@@ -256,7 +256,8 @@ class BackgroundModel:
         return True
 
     def learn(self, image: np.ndarray, foreground: np.ndarray, keep_out: np.ndarray, agent_colour: np.ndarray,
-              blend: bool, hold: np.ndarray | None = None) -> None:
+              blend: bool, hold: np.ndarray | None = None,
+              window: tuple[int, int, int, int] | None = None) -> None:
         """Take what the frame shows of the room into the background, never where the agents are.
 
         Unknown pixels outside ``keep_out`` are copied (of an agent colour: after ``absorb_colour_frames``);
@@ -275,11 +276,13 @@ class BackgroundModel:
             blend: also do the slow blending update (every few frames).
             hold: True around the tracked agents only (a subset of ``keep_out``, which also covers other
                 candidates), shape (h, w), bool; None: ``keep_out``.
+            window: the bounding box (x, y, w, h) of ``foreground``'s pixels (cv2.boundingRect) when the
+                caller has it, [px]; None: computed here.
         """
         c = self.config
         fg = np.asarray(foreground, bool)
         count = self._count
-        x, y, w, h = cv2.boundingRect(fg.view(np.uint8))
+        x, y, w, h = cv2.boundingRect(fg.view(np.uint8)) if window is None else window
         win = (slice(y, y + h), slice(x, x + w))
         # Counts live only inside the foreground's bounding box: outside it nothing differs.
         if self._count_win is not None:

@@ -128,6 +128,8 @@ class Detections:
         foreground: boolean mask of pixels that differ from the background, shape (h, w).
         agent_colour: boolean mask of pixels with any agent colour, shape (h, w) (kept out of background
             learning): over the whole frame when asked for, else only inside the foreground's bounding box.
+        window: a box (x, y, w, h) [px] that holds every True pixel of ``foreground`` (detect gives the
+            foreground's bounding box, cv2.boundingRect); w = h = 0: no foreground.
     """
 
     person: Blobs
@@ -136,6 +138,7 @@ class Detections:
     markers: Markers
     foreground: np.ndarray
     agent_colour: np.ndarray
+    window: tuple[int, int, int, int] = (0, 0, 0, 0)
 
 
 def _empty_blobs() -> Blobs:
@@ -172,31 +175,34 @@ def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[f
     x0, y0, w, h = cv2.boundingRect(mask)
     if w == 0 or h == 0:
         return _empty_blobs()
-    mask, sat, edge = mask[y0:y0 + h, x0:x0 + w], sat[y0:y0 + h, x0:x0 + w], edge[y0:y0 + h, x0:x0 + w]
+    win = (slice(y0, y0 + h), slice(x0, x0 + w))
+    mask = mask[win]
     n, labels = cv2.connectedComponents(mask, connectivity=8)
     pts = cv2.findNonZero(mask).reshape(-1, 2)
-    xs, ys = pts[:, 0], pts[:, 1]
-    lab = labels[ys, xs]
-    w = _membership(band.sat_min, band.sat_full)[sat[ys, xs]]
+    on = mask != 0  # the same pixels, in the same (row-major) order as pts
+    lab = labels[on]
+    w = _membership(band.sat_min, band.sat_full)[sat[win][on]]
     mass = np.bincount(lab, weights=w, minlength=n)[1:]
-    cx = np.bincount(lab, weights=w * xs, minlength=n)[1:]
-    cy = np.bincount(lab, weights=w * ys, minlength=n)[1:]
+    cx = np.bincount(lab, weights=w * pts[:, 0], minlength=n)[1:]
+    cy = np.bincount(lab, weights=w * pts[:, 1], minlength=n)[1:]
     count = np.bincount(lab, minlength=n)[1:].astype(np.float64)
-    at_edge = np.bincount(lab, weights=edge[ys, xs], minlength=n)[1:] > 0
+    at_edge = np.bincount(lab, weights=edge[win][on], minlength=n)[1:] > 0
     lo, hi = area_range
     keep = (mass >= lo) & (mass <= hi * 1.5)
-    if not keep.any():
-        return _empty_blobs()
-    mass, cx, cy, count, at_edge = mass[keep], cx[keep], cy[keep], count[keep], at_edge[keep]
+    if not keep.all():
+        if not keep.any():
+            return _empty_blobs()
+        mass, cx, cy, count, at_edge = mass[keep], cx[keep], cy[keep], count[keep], at_edge[keep]
+    if mass.shape[0] > 1 or max_blobs < 1:
+        order = np.argsort(-mass)[:max_blobs]
+        mass, cx, cy, count, at_edge = mass[order], cx[order], cy[order], count[order], at_edge[order]
     purity = mass / np.maximum(count, 1.0)
     size_ok = np.where(mass <= hi, 1.0, hi / mass)
     scores = np.minimum(np.maximum(purity * size_ok, 0.0), 1.0)
-    order = np.argsort(-mass)[:max_blobs]
-    mass = mass[order]
-    cent = np.empty((order.size, 2))
-    cent[:, 0] = cx[order] / mass + (x0 + offset[0])
-    cent[:, 1] = cy[order] / mass + (y0 + offset[1])
-    return Blobs(cent, mass, scores[order], at_edge[order])
+    cent = np.empty((mass.shape[0], 2))
+    cent[:, 0] = cx / mass + (x0 + offset[0])
+    cent[:, 1] = cy / mass + (y0 + offset[1])
+    return Blobs(cent, mass, scores, at_edge)
 
 
 def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
@@ -282,7 +288,8 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
     if w == 0 or h == 0:
         if any_colour is None:
             any_colour = np.zeros(fg.shape, bool)
-        return Detections(_empty_blobs(), _empty_blobs(), _empty_blobs(), _empty_markers(), fg > 0, any_colour)
+        return Detections(_empty_blobs(), _empty_blobs(), _empty_blobs(), _empty_markers(), fg > 0, any_colour,
+                          (x, y, w, h))
     win = (slice(y, y + h), slice(x, x + w))
     hsv = cv2.cvtColor(image[win], cv2.COLOR_RGB2HSV) if hsv_full is None else hsv_full[win]
     sat = hsv[..., 1]
@@ -298,4 +305,4 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
     magenta = _blobs(both[1], sat, config.magenta, config.marker_half_area, config.max_blobs, e, o)
     cyan = _blobs(both[2], sat, config.cyan, config.marker_half_area, config.max_blobs, e, o)
     markers = _markers(magenta, cyan, config.marker_pair_distance)
-    return Detections(person, magenta, cyan, markers, fg > 0, any_colour)
+    return Detections(person, magenta, cyan, markers, fg > 0, any_colour, (x, y, w, h))

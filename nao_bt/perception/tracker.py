@@ -422,7 +422,7 @@ class CeilingTracker:
         bg = self.background
         if bg is None:
             raise RuntimeError("tracker: learning before the background exists")
-        colour = _near(det.agent_colour, 4, None if blend else det.foreground)
+        colour = _near(det.agent_colour, 4, None if blend else det.window)
         keep = np.zeros(det.foreground.shape, np.uint8)
         hold = np.zeros(det.foreground.shape, np.uint8)
         cfg = self.config
@@ -435,26 +435,26 @@ class CeilingTracker:
             for x, y in seen:
                 cv2.circle(keep, (int(round(x)), int(round(y))), int(r), 1, -1)
         keep |= hold
-        bg.learn(image, det.foreground, keep.view(bool), colour, blend, hold.view(bool))
+        bg.learn(image, det.foreground, keep.view(bool), colour, blend, hold.view(bool), det.window)
 
 
-def _near(mask: np.ndarray, reach: int, within: np.ndarray | None = None) -> np.ndarray:
+def _near(mask: np.ndarray, reach: int, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
     """Pixels within ``reach`` pixels (a square) of a True pixel of a mask (a dilation).
 
     Args:
         mask: the mask, shape (h, w), bool.
         reach: half the side of the square, [px].
-        within: a mask that holds every True pixel of ``mask`` (e.g. the foreground the colour mask was taken
-            in), shape (h, w), bool; the dilation is then done only around its bounding box. None: everywhere.
+        box: a box (x, y, w, h) [px] that holds every True pixel of ``mask`` (e.g. the bounding box of the
+            foreground the colour mask was taken in); the dilation is then done only around it. None: everywhere.
 
     Returns:
         The dilated mask, shape (h, w), bool.
     """
     kernel = np.ones((2 * reach + 1, 2 * reach + 1), np.uint8)
     m = np.ascontiguousarray(mask).view(np.uint8)
-    if within is None:
+    if box is None:
         return cv2.dilate(m, kernel).view(bool)
-    x, y, w, h = cv2.boundingRect(np.ascontiguousarray(within).view(np.uint8))
+    x, y, w, h = box
     out = np.zeros(mask.shape, np.uint8)
     if w and h:
         hh, ww = mask.shape
