@@ -210,46 +210,46 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
     nm, nc = len(magenta), len(cyan)
     if nm == 0 and nc == 0:
         return _empty_markers()
-    # Per candidate: magenta index, cyan index (-1: no such half), pair distance, score.
-    halves: list[tuple[int, int, float, float]] = []
-    used_c = [False] * nc
-    used_m = [False] * nm
+    nan = float("nan")
+    mc, cc = magenta.centroids.tolist(), cyan.centroids.tolist()
     m_area, c_area = magenta.areas.tolist(), cyan.areas.tolist()
     m_score, c_score = magenta.scores.tolist(), cyan.scores.tolist()
+    # One row per candidate: centre x, y; front x, y; back x, y; separation; score; area.
+    rows: list[tuple[float, ...]] = []
+    used_c = [False] * nc
+    used_m = [False] * nm
     if nm and nc:
         diff = magenta.centroids[:, None, :] - cyan.centroids[None, :, :]
         d = np.sqrt((diff * diff).sum(axis=2))  # = np.linalg.norm(diff, axis=2)
         dl = d.ravel().tolist()
         # Greedy: closest pairs first.
-        for flat in (np.argsort(d, axis=None).tolist() if d.size > 1 else (0,)):
+        for flat in (np.argsort(d, axis=None).tolist() if len(dl) > 1 else (0,)):
             i, j = divmod(flat, nc)
             if dl[flat] > max_pair:
                 break
             if used_m[i] or used_c[j]:
                 continue
             used_m[i] = used_c[j] = True
+            (mx, my), (cx, cy) = mc[i], cc[j]
             ma, ca = m_area[i], c_area[j]
             balance = min(ma, ca) / max(ma, ca)
-            halves.append((i, j, dl[flat], min(max(0.5 + 0.5 * balance, 0.0), 1.0) * math.sqrt(m_score[i] * c_score[j])))
-    halves += [(i, -1, 0.0, 0.4 * m_score[i]) for i in range(nm) if not used_m[i]]
-    halves += [(-1, j, 0.0, 0.4 * c_score[j]) for j in range(nc) if not used_c[j]]
-    scores = [h[3] for h in halves]
-    order = np.argsort(-np.asarray(scores), kind="stable").tolist() if len(halves) > 1 else [0]
-    n = len(order)
-    im = np.array([halves[k][0] for k in order])
-    ic = np.array([halves[k][1] for k in order])
-    has_m, has_c = im >= 0, ic >= 0
-    nan2 = np.full((n, 2), np.nan)
-    fronts = np.where(has_m[:, None], magenta.centroids[im] if nm else nan2, nan2)
-    backs = np.where(has_c[:, None], cyan.centroids[ic] if nc else nan2, nan2)
-    paired = has_m & has_c
-    # Area-weighted midpoint would drift when one half is partly hidden; the plain midpoint does not.
-    centres = np.where(paired[:, None], 0.5 * (fronts + backs), np.where(has_m[:, None], fronts, backs))
-    dxy = fronts - backs
-    angles = np.where(paired, image_angle(dxy[:, 0], dxy[:, 1]), np.nan)
-    areas = np.where(has_m, magenta.areas[im] if nm else 0.0, 0.0) + np.where(has_c, cyan.areas[ic] if nc else 0.0, 0.0)
-    return Markers(centres, angles, np.array([halves[k][2] for k in order]), np.array([scores[k] for k in order]),
-                   fronts, backs, areas)
+            score = min(max(0.5 + 0.5 * balance, 0.0), 1.0) * math.sqrt(m_score[i] * c_score[j])
+            # Area-weighted midpoint would drift when one half is partly hidden; the plain midpoint does not.
+            rows.append((0.5 * (mx + cx), 0.5 * (my + cy), mx, my, cx, cy, dl[flat], score, ma + ca))
+    for i in range(nm):
+        if not used_m[i]:
+            rows.append((mc[i][0], mc[i][1], mc[i][0], mc[i][1], nan, nan, 0.0, 0.4 * m_score[i], m_area[i]))
+    for j in range(nc):
+        if not used_c[j]:
+            rows.append((cc[j][0], cc[j][1], nan, nan, cc[j][0], cc[j][1], 0.0, 0.4 * c_score[j], c_area[j]))
+    a = np.array(rows)
+    if a.shape[0] > 1:
+        a = a[np.argsort(-a[:, 7], kind="stable")]
+    paired = ~np.isnan(a[:, 2]) & ~np.isnan(a[:, 4])  # both halves
+    angles = np.full(a.shape[0], np.nan)
+    if paired.any():
+        angles[paired] = image_angle(a[paired, 2] - a[paired, 4], a[paired, 3] - a[paired, 5])
+    return Markers(a[:, 0:2], angles, a[:, 6], a[:, 7], a[:, 2:4], a[:, 4:6], a[:, 8])
 
 
 def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfig,

@@ -122,17 +122,20 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
             continue
         yy, xx = np.arange(y0, y1)[:, None], np.arange(x0, x1)[None, :]
         d2 = (xx - cx) ** 2 + (yy - cy) ** 2
-        nearer = np.ones(d2.shape, bool)
+        nearer = None  # None: no other blob (every pixel is nearer to this one)
         for j in range(n):
             if j != i:
                 ox, oy = blobs.centroids[j]
-                nearer &= d2 < (xx - ox) ** 2 + (yy - oy) ** 2
+                closer = d2 < (xx - ox) ** 2 + (yy - oy) ** 2
+                nearer = closer if nearer is None else nearer & closer
         win = image[y0:y1, x0:x1]
         hsv = cv2.cvtColor(win, cv2.COLOR_RGB2HSV)
         # Agent colours (saturated orange, magenta, cyan) are left out: shared by every candidate, or the robot.
         agent = cv2.inRange(hsv, (0, 110, 40), (24, 255, 255)) | cv2.inRange(hsv, (78, 110, 40), (102, 255, 255)) \
             | cv2.inRange(hsv, (136, 110, 40), (180, 255, 255))
-        mask = (d2 <= r * r) & nearer & (agent == 0)
+        mask = (d2 <= r * r) & (agent == 0)
+        if nearer is not None:
+            mask &= nearer
         if light is None:
             mask &= det.foreground[y0:y1, x0:x1]
             px = win[mask]
@@ -141,7 +144,9 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
             if light.illumination is not None:
                 ref = ref / light.illumination[y0:y1, x0:x1]
             room = light.known[y0:y1, x0:x1] & (ref.min(axis=2) >= 1.0)
-            ring = (d2 > r * r) & nearer & (agent == 0) & room & (win.max(axis=2) < config.saturated)
+            ring = (d2 > r * r) & (agent == 0) & room & (win.max(axis=2) < config.saturated)
+            if nearer is not None:
+                ring &= nearer
             gain = np.ones(3, np.float32)
             if int(ring.sum()) >= config.light_min_pixels:
                 gain = np.median(win[ring] / ref[ring], axis=0).astype(np.float32)
@@ -150,8 +155,8 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
             px = np.clip(win[mask] / np.maximum(gain, 1e-3), 0.0, 255.0)
         if px.shape[0] < config.min_pixels:
             continue
-        q = (px // step).astype(np.int64)
-        idx = (q[:, 0] * config.bins + q[:, 1]) * config.bins + q[:, 2]
+        # Cell (q0 * bins + q1) * bins + q2 of the channels' bins q, as one integer product.
+        idx = (px // step).astype(np.int64) @ np.array([config.bins * config.bins, config.bins, 1])
         hist = np.bincount(idx, minlength=k).astype(np.float64)
         hists[i] = hist / hist.sum()
         known[i] = True
