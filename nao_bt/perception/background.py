@@ -223,8 +223,10 @@ class BackgroundModel:
         gain = np.ones(3)
         # One median over the channels' sum first: under a steady light it is 1 and the rest is skipped.
         if both_px.size >= c.gain_min_samples:
-            # Channel sums of uint8 values are exact in float32, as the float32 sum of the three.
-            fr_sum = pixels[both_px].sum(axis=1, dtype=np.int32).astype(np.float32)
+            # Channel sums of uint8 values are exact in float32 (added column by column: a sum over an axis of
+            # three loops row by row).
+            fr = np.take(pixels, both_px, axis=0).astype(np.float32)
+            fr_sum = fr[:, 0] + fr[:, 1] + fr[:, 2]
             grey = _median(fr_sum / bg_sum)
             if abs(grey - 1.0) <= 0.5 * c.gain_tolerance:
                 return gain
@@ -245,7 +247,8 @@ class BackgroundModel:
             Whether the background was rescaled.
         """
         g = self.estimate_gain(image)
-        if not np.any(np.abs(g - 1.0) > self.config.gain_tolerance):
+        tol = self.config.gain_tolerance
+        if not any(abs(x - 1.0) > tol for x in g.tolist()):
             return False
         self.gain = g
         self.illumination *= g.astype(np.float32)

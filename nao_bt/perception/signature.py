@@ -78,7 +78,7 @@ def bhattacharyya(p: np.ndarray, q: np.ndarray) -> np.ndarray:
         Distances in [0, 1], shape (...,) (0: identical, 1: no overlap).
     """
     bc = np.sqrt(np.maximum(p, 0.0) * np.maximum(q, 0.0)).sum(axis=-1)
-    return np.sqrt(np.clip(1.0 - bc, 0.0, 1.0))
+    return np.sqrt(np.minimum(np.maximum(1.0 - bc, 0.0), 1.0))  # = np.clip(1 - bc, 0, 1), NaN kept
 
 
 def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
