@@ -185,24 +185,23 @@ def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[f
     mass = np.bincount(lab, weights=w, minlength=n)[1:]
     cx = np.bincount(lab, weights=w * pts[:, 0], minlength=n)[1:]
     cy = np.bincount(lab, weights=w * pts[:, 1], minlength=n)[1:]
-    count = np.bincount(lab, minlength=n)[1:].astype(np.float64)
+    count = np.bincount(lab, minlength=n)[1:]
     at_edge = np.bincount(lab, weights=edge[win][on], minlength=n)[1:] > 0
+    # The few blobs in scalars (numpy's per-call cost exceeds the arithmetic).
+    ml, xl, yl, cl = mass.tolist(), cx.tolist(), cy.tolist(), count.tolist()
     lo, hi = area_range
-    keep = (mass >= lo) & (mass <= hi * 1.5)
-    if not keep.all():
-        if not keep.any():
-            return _empty_blobs()
-        mass, cx, cy, count, at_edge = mass[keep], cx[keep], cy[keep], count[keep], at_edge[keep]
-    if mass.shape[0] > 1 or max_blobs < 1:
-        order = np.argsort(-mass)[:max_blobs]
-        mass, cx, cy, count, at_edge = mass[order], cx[order], cy[order], count[order], at_edge[order]
-    purity = mass / np.maximum(count, 1.0)
-    size_ok = np.where(mass <= hi, 1.0, hi / mass)
-    scores = np.minimum(np.maximum(purity * size_ok, 0.0), 1.0)
-    cent = np.empty((mass.shape[0], 2))
-    cent[:, 0] = cx / mass + (x0 + offset[0])
-    cent[:, 1] = cy / mass + (y0 + offset[1])
-    return Blobs(cent, mass, scores, at_edge)
+    top = hi * 1.5
+    kept = [k for k, m in enumerate(ml) if m >= lo and m <= top]
+    if not kept:
+        return _empty_blobs()
+    if len(kept) > 1 or max_blobs < 1:
+        order = np.argsort(-np.array([ml[k] for k in kept]))[:max_blobs].tolist()
+        kept = [kept[o] for o in order]
+    ox, oy = x0 + offset[0], y0 + offset[1]
+    cent = np.array([(xl[k] / ml[k] + ox, yl[k] / ml[k] + oy) for k in kept]).reshape(-1, 2)
+    # Score: purity (membership per pixel) times a penalty for blobs above the largest plausible area.
+    scores = [min(max(ml[k] / max(cl[k], 1.0) * (1.0 if ml[k] <= hi else hi / ml[k]), 0.0), 1.0) for k in kept]
+    return Blobs(cent, np.array([ml[k] for k in kept]), np.array(scores), at_edge[kept])
 
 
 def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
@@ -245,10 +244,7 @@ def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
     a = np.array(rows)
     if a.shape[0] > 1:
         a = a[np.argsort(-a[:, 7], kind="stable")]
-    paired = ~np.isnan(a[:, 2]) & ~np.isnan(a[:, 4])  # both halves
-    angles = np.full(a.shape[0], np.nan)
-    if paired.any():
-        angles[paired] = image_angle(a[paired, 2] - a[paired, 4], a[paired, 3] - a[paired, 5])
+    angles = image_angle(a[:, 2] - a[:, 4], a[:, 3] - a[:, 5])  # nan for a lone half (no front or no back)
     return Markers(a[:, 0:2], angles, a[:, 6], a[:, 7], a[:, 2:4], a[:, 4:6], a[:, 8])
 
 
