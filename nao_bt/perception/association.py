@@ -168,9 +168,9 @@ class DistractorTracks:
 
     def nearest_established(self, zc: np.ndarray, dt: float) -> tuple[int, float]:
         """The established track whose prediction is nearest to a position: (index, distance [px]); (-1, inf)."""
-        idx = np.flatnonzero(self.established)
-        if idx.size == 0:
+        if not self.established.any():
             return -1, float("inf")
+        idx = np.flatnonzero(self.established)
         d = np.linalg.norm(self.pos[idx] + self.vel[idx] * dt - zc, axis=1)
         k = int(np.argmin(d))
         return int(idx[k]), float(d[k])
@@ -274,7 +274,8 @@ class TargetTrack:
                 looks_wrong &= ~big
                 if big.any():
                     looks_right &= ~(big & self._distractor_inside(z, areas, owner, dt))
-            est = np.append(self.distractors.established, False)[owner]  # owner -1 -> False
+            est = (np.append(self.distractors.established, False)[owner] if self.distractors.pos.shape[0]
+                   else np.zeros(z.shape[0], bool))  # owner -1 -> False
             claimed = np.zeros(z.shape[0], bool)
             expected = np.zeros(z.shape[0], bool)
             ok = np.zeros(z.shape[0], bool)

@@ -286,7 +286,7 @@ class ParticleFilter:
         if not centres:
             return self.mean()[None, :], np.ones(1)
         cen = np.asarray(centres)
-        owner = np.argmin(((p[:, None, :] - cen[None, :, :]) ** 2).sum(axis=2), axis=1)
+        owner = np.argmin(_squared_distances(p, cen[:, None, :]), axis=0)  # (k, n): nearest mode of each particle
         mass = np.bincount(owner, weights=w, minlength=len(cen))
         ok = mass >= c.min_mode_weight
         if not ok.any():

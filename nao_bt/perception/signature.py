@@ -82,7 +82,7 @@ def bhattacharyya(p: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 
 def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
-                    light: ReferenceLight | None = None) -> tuple[np.ndarray, np.ndarray]:
+                    light: ReferenceLight | None = None, room: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Colour histograms of the non-shirt foreground around each person blob.
 
     Each blob's pixels are the foreground pixels within its disc that are nearer to its centroid than to any
@@ -98,6 +98,8 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
         config: signature parameters.
         light: the room and its light; None: the room is known everywhere and the light has not changed
             (use det.foreground).
+        room: without ``light``, the pixels known to show the room, shape (h, w), bool: foreground pixels outside
+            it are left out (not known to be the person); None: every pixel.
 
     Returns:
         histograms, shape (n, bins^3), each summing to 1 (zeros when unknown); and whether each is known
@@ -138,6 +140,8 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
             mask &= nearer
         if light is None:
             mask &= det.foreground[y0:y1, x0:x1]
+            if room is not None:
+                mask &= room[y0:y1, x0:x1]
             px = win[mask]
         else:
             ref = light.image[y0:y1, x0:x1]

@@ -313,9 +313,10 @@ class CeilingTracker:
         if bg is not None and not bg.calm:
             light = ReferenceLight(bg.image, bg.illumination if bg.relit else None, bg.known,
                                    self.config.detector.diff_threshold)
-        elif bg is not None and not bg.complete:
-            det = replace(det, foreground=det.foreground & bg.known)  # unknown pixels: not known to be the person
-        hists, known = blob_signatures(image, det, self.config.signature, light)
+        room = None
+        if bg is not None and light is None and not bg.complete:
+            room = bg.known  # unknown pixels: not known to be the person
+        hists, known = blob_signatures(image, det, self.config.signature, light, room)
         d_self = m.distances(hists, known)
         d_other = o.distances(hists, known) if o.ready else np.full(len(known), self.config.solo_reference)
         app = d_self - d_other
@@ -430,10 +431,10 @@ class CeilingTracker:
         for pos, seen, r, h in zip(modes, (det.person.centroids, det.markers.centres), cfg.keep_out_radius, heights):
             if pos.shape[0] and cfg.calibration is not None:
                 pos = cfg.calibration.from_floor(pos, h)
-            for x, y in pos:
-                cv2.circle(hold, (int(round(x)), int(round(y))), int(r), 1, -1)
-            for x, y in seen:
-                cv2.circle(keep, (int(round(x)), int(round(y))), int(r), 1, -1)
+            for x, y in pos.tolist():
+                cv2.circle(hold, (round(x), round(y)), int(r), 1, -1)
+            for x, y in seen.tolist():
+                cv2.circle(keep, (round(x), round(y)), int(r), 1, -1)
         keep |= hold
         bg.learn(image, det.foreground, keep.view(bool), colour, blend, hold.view(bool), det.window)
 
