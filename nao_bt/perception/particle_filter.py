@@ -186,8 +186,9 @@ class ParticleFilter:
         if z.shape[0] == 0 or not self.initialized:
             return np.zeros(z.shape[0])
         d = self.particle_distances(z) if distances is None else distances
-        r = np.asarray(radius, float)
-        if r.any():  # a zero radius leaves the (non-negative) distances as they are
+        # A zero radius leaves the (non-negative) distances as they are.
+        if bool(radius.any()) if isinstance(radius, np.ndarray) else radius != 0.0:
+            r = np.asarray(radius, float)
             d = np.maximum(d - (r[:, None] if r.ndim else r), 0.0)
         return np.exp(-0.5 * (d * d) / (sigma * sigma)) @ self.weights
 
@@ -212,7 +213,7 @@ class ParticleFilter:
         w = np.exp(logw)
         w /= w.sum()
         self.weights = w
-        n_eff = 1.0 / float(np.sum(w * w))
+        n_eff = 1.0 / float((w * w).sum())
         if n_eff < 0.5 * self.config.n_particles:
             self.resample()
         return n_eff
@@ -268,16 +269,18 @@ class ParticleFilter:
         free = np.ones(p.shape[0], bool)
         centres: list[np.ndarray] = []
         for _ in range(c.max_modes):
-            if not free.any() or w[free].sum() < c.min_mode_weight:
+            wf = w[free]
+            if wf.shape[0] == 0 or wf.sum() < c.min_mode_weight:
                 break
-            hist = np.bincount(cells[free], weights=w[free])
+            hist = np.bincount(cells[free], weights=wf)
             best = int(np.argmax(hist))
             centre = np.array([(best % nx + 0.5) * cell, (best // nx + 0.5) * cell])
             for _step in range(2):
                 near = free & (_squared_distances(p, centre) <= r2)
                 if not near.any():
                     break
-                centre = w[near] @ p[near] / w[near].sum()
+                wn = w[near]
+                centre = wn @ p[near] / wn.sum()
             near = free & (_squared_distances(p, centre) <= r2)
             if not near.any():
                 break

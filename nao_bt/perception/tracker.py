@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import cv2
@@ -150,7 +151,7 @@ class _OrientationFilter:
         G = np.array([0.5 * dt * dt, dt])
         self.x = F @ self.x
         self.x[0] = float(wrap_angle(self.x[0]))
-        self.P = F @ self.P @ F.T + np.outer(G, G) * self.q**2
+        self.P = F @ self.P @ F.T + G[:, None] * G[None, :] * self.q**2  # G G^T q^2
 
     def reset(self) -> None:
         self.initialized = False
@@ -166,7 +167,7 @@ class _OrientationFilter:
         K = self.P[:, 0] / S
         self.x = self.x + K * innov
         self.x[0] = float(wrap_angle(self.x[0]))
-        self.P = self.P - np.outer(K, self.P[0, :])
+        self.P = self.P - K[:, None] * self.P[0, :][None, :]  # K P[0, :] as an outer product
 
     @property
     def std(self) -> float:
@@ -380,10 +381,10 @@ class CeilingTracker:
 
     def _update_heading(self, marker_angle: float, marker_sigma: float) -> None:
         cfg = self.config
-        if np.isfinite(marker_angle) and marker_sigma < 1.0:
+        if math.isfinite(marker_angle) and marker_sigma < 1.0:
             h = self._heading
             if h.initialized and marker_sigma < 0.2:
-                s = np.sqrt(h.P[0, 0] + marker_sigma**2)
+                s = math.sqrt(h.P[0, 0] + marker_sigma**2)
                 if abs(float(wrap_angle(marker_angle - h.x[0]))) > 5.0 * s:
                     h.reset()  # a clear marker disagrees with the belief: trust the marker
             h.update(marker_angle, max(marker_sigma, 0.02))
