@@ -128,6 +128,8 @@ class Detections:
         foreground: boolean mask of pixels that differ from the background, shape (h, w).
         agent_colour: boolean mask of pixels with any agent colour, shape (h, w) (kept out of background
             learning): over the whole frame when asked for, else only inside the foreground's bounding box.
+        window: a box (x, y, w, h) [px] that holds every True pixel of ``foreground`` (detect gives the
+            foreground's bounding box, cv2.boundingRect); w = h = 0: no foreground.
     """
 
     person: Blobs
@@ -136,6 +138,7 @@ class Detections:
     markers: Markers
     foreground: np.ndarray
     agent_colour: np.ndarray
+    window: tuple[int, int, int, int] = (0, 0, 0, 0)
 
 
 def _empty_blobs() -> Blobs:
@@ -172,89 +175,77 @@ def _blobs(mask: np.ndarray, sat: np.ndarray, band: HueBand, area_range: tuple[f
     x0, y0, w, h = cv2.boundingRect(mask)
     if w == 0 or h == 0:
         return _empty_blobs()
-    mask, sat, edge = mask[y0:y0 + h, x0:x0 + w], sat[y0:y0 + h, x0:x0 + w], edge[y0:y0 + h, x0:x0 + w]
+    win = (slice(y0, y0 + h), slice(x0, x0 + w))
+    mask = mask[win]
     n, labels = cv2.connectedComponents(mask, connectivity=8)
     pts = cv2.findNonZero(mask).reshape(-1, 2)
-    xs, ys = pts[:, 0], pts[:, 1]
-    lab = labels[ys, xs]
-    w = _membership(band.sat_min, band.sat_full)[sat[ys, xs]]
+    on = mask != 0  # the same pixels, in the same (row-major) order as pts
+    lab = labels[on]
+    w = _membership(band.sat_min, band.sat_full)[sat[win][on]]
     mass = np.bincount(lab, weights=w, minlength=n)[1:]
-    cx = np.bincount(lab, weights=w * xs, minlength=n)[1:]
-    cy = np.bincount(lab, weights=w * ys, minlength=n)[1:]
-    count = np.bincount(lab, minlength=n)[1:].astype(np.float64)
-    at_edge = np.bincount(lab, weights=edge[ys, xs], minlength=n)[1:] > 0
+    cx = np.bincount(lab, weights=w * pts[:, 0], minlength=n)[1:]
+    cy = np.bincount(lab, weights=w * pts[:, 1], minlength=n)[1:]
+    count = np.bincount(lab, minlength=n)[1:]
+    at_edge = np.bincount(lab, weights=edge[win][on], minlength=n)[1:] > 0
+    # The few blobs in scalars (numpy's per-call cost exceeds the arithmetic).
+    ml, xl, yl, cl = mass.tolist(), cx.tolist(), cy.tolist(), count.tolist()
     lo, hi = area_range
-    keep = (mass >= lo) & (mass <= hi * 1.5)
-    if not keep.any():
+    top = hi * 1.5
+    kept = [k for k, m in enumerate(ml) if m >= lo and m <= top]
+    if not kept:
         return _empty_blobs()
-    mass, cx, cy, count, at_edge = mass[keep], cx[keep], cy[keep], count[keep], at_edge[keep]
-    purity = mass / np.maximum(count, 1.0)
-    size_ok = np.where(mass <= hi, 1.0, hi / mass)
-    scores = np.minimum(np.maximum(purity * size_ok, 0.0), 1.0)
-    order = np.argsort(-mass)[:max_blobs]
-    mass = mass[order]
-    cent = np.empty((order.size, 2))
-    cent[:, 0] = cx[order] / mass + (x0 + offset[0])
-    cent[:, 1] = cy[order] / mass + (y0 + offset[1])
-    return Blobs(cent, mass, scores[order], at_edge[order])
+    if len(kept) > 1 or max_blobs < 1:
+        order = np.argsort(-np.array([ml[k] for k in kept]))[:max_blobs].tolist()
+        kept = [kept[o] for o in order]
+    ox, oy = x0 + offset[0], y0 + offset[1]
+    cent = np.array([(xl[k] / ml[k] + ox, yl[k] / ml[k] + oy) for k in kept]).reshape(-1, 2)
+    # Score: purity (membership per pixel) times a penalty for blobs above the largest plausible area.
+    scores = [min(max(ml[k] / max(cl[k], 1.0) * (1.0 if ml[k] <= hi else hi / ml[k]), 0.0), 1.0) for k in kept]
+    return Blobs(cent, np.array([ml[k] for k in kept]), np.array(scores), at_edge[kept])
 
 
 def _markers(magenta: Blobs, cyan: Blobs, max_pair: float) -> Markers:
     """Pair each magenta blob with its nearest cyan blob; unpaired halves become weak candidates."""
-    centres: list[np.ndarray] = []
-    fronts: list[np.ndarray] = []
-    backs: list[np.ndarray] = []
-    angles: list[float] = []
-    seps: list[float] = []
-    scores: list[float] = []
-    areas: list[float] = []
-    used_c = np.zeros(len(cyan), bool)
-    used_m = np.zeros(len(magenta), bool)
-    if len(magenta) and len(cyan):
+    nm, nc = len(magenta), len(cyan)
+    if nm == 0 and nc == 0:
+        return _empty_markers()
+    nan = float("nan")
+    mc, cc = magenta.centroids.tolist(), cyan.centroids.tolist()
+    m_area, c_area = magenta.areas.tolist(), cyan.areas.tolist()
+    m_score, c_score = magenta.scores.tolist(), cyan.scores.tolist()
+    # One row per candidate: centre x, y; front x, y; back x, y; separation; score; area.
+    rows: list[tuple[float, ...]] = []
+    used_c = [False] * nc
+    used_m = [False] * nm
+    if nm and nc:
         diff = magenta.centroids[:, None, :] - cyan.centroids[None, :, :]
         d = np.sqrt((diff * diff).sum(axis=2))  # = np.linalg.norm(diff, axis=2)
+        dl = d.ravel().tolist()
         # Greedy: closest pairs first.
-        for flat in np.argsort(d, axis=None):
-            i, j = np.unravel_index(flat, d.shape)
-            if d[i, j] > max_pair:
+        for flat in (np.argsort(d, axis=None).tolist() if len(dl) > 1 else (0,)):
+            i, j = divmod(flat, nc)
+            if dl[flat] > max_pair:
                 break
             if used_m[i] or used_c[j]:
                 continue
             used_m[i] = used_c[j] = True
-            m, c = magenta.centroids[i], cyan.centroids[j]
-            # Area-weighted midpoint would drift when one half is partly hidden; the plain midpoint does not.
-            centres.append(0.5 * (m + c))
-            fronts.append(m)
-            backs.append(c)
-            areas.append(float(magenta.areas[i] + cyan.areas[j]))
-            angles.append(float(image_angle(m[0] - c[0], m[1] - c[1])))
-            seps.append(float(d[i, j]))
-            ma, ca = float(magenta.areas[i]), float(cyan.areas[j])
+            (mx, my), (cx, cy) = mc[i], cc[j]
+            ma, ca = m_area[i], c_area[j]
             balance = min(ma, ca) / max(ma, ca)
-            scores.append(min(max(0.5 + 0.5 * balance, 0.0), 1.0)
-                          * math.sqrt(float(magenta.scores[i]) * float(cyan.scores[j])))
-    nan2 = np.full(2, np.nan)
-    for blobs, used, is_front in ((magenta, used_m, True), (cyan, used_c, False)):
-        for i in np.flatnonzero(~used):
-            centres.append(blobs.centroids[i])
-            fronts.append(blobs.centroids[i] if is_front else nan2)
-            backs.append(nan2 if is_front else blobs.centroids[i])
-            areas.append(float(blobs.areas[i]))
-            angles.append(float("nan"))
-            seps.append(0.0)
-            scores.append(0.4 * float(blobs.scores[i]))
-    if not centres:
-        return _empty_markers()
-    order = np.argsort(-np.asarray(scores), kind="stable")
-    return Markers(
-        np.asarray(centres, float)[order],
-        np.asarray(angles, float)[order],
-        np.asarray(seps, float)[order],
-        np.asarray(scores, float)[order],
-        np.asarray(fronts, float).reshape(-1, 2)[order],
-        np.asarray(backs, float).reshape(-1, 2)[order],
-        np.asarray(areas, float)[order],
-    )
+            score = min(max(0.5 + 0.5 * balance, 0.0), 1.0) * math.sqrt(m_score[i] * c_score[j])
+            # Area-weighted midpoint would drift when one half is partly hidden; the plain midpoint does not.
+            rows.append((0.5 * (mx + cx), 0.5 * (my + cy), mx, my, cx, cy, dl[flat], score, ma + ca))
+    for i in range(nm):
+        if not used_m[i]:
+            rows.append((mc[i][0], mc[i][1], mc[i][0], mc[i][1], nan, nan, 0.0, 0.4 * m_score[i], m_area[i]))
+    for j in range(nc):
+        if not used_c[j]:
+            rows.append((cc[j][0], cc[j][1], nan, nan, cc[j][0], cc[j][1], 0.0, 0.4 * c_score[j], c_area[j]))
+    a = np.array(rows)
+    if a.shape[0] > 1:
+        a = a[np.argsort(-a[:, 7], kind="stable")]
+    angles = image_angle(a[:, 2] - a[:, 4], a[:, 3] - a[:, 5])  # nan for a lone half (no front or no back)
+    return Markers(a[:, 0:2], angles, a[:, 6], a[:, 7], a[:, 2:4], a[:, 4:6], a[:, 8])
 
 
 def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfig,
@@ -293,7 +284,8 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
     if w == 0 or h == 0:
         if any_colour is None:
             any_colour = np.zeros(fg.shape, bool)
-        return Detections(_empty_blobs(), _empty_blobs(), _empty_blobs(), _empty_markers(), fg > 0, any_colour)
+        return Detections(_empty_blobs(), _empty_blobs(), _empty_blobs(), _empty_markers(), fg > 0, any_colour,
+                          (x, y, w, h))
     win = (slice(y, y + h), slice(x, x + w))
     hsv = cv2.cvtColor(image[win], cv2.COLOR_RGB2HSV) if hsv_full is None else hsv_full[win]
     sat = hsv[..., 1]
@@ -309,4 +301,4 @@ def detect(image: np.ndarray, background: BackgroundModel, config: DetectorConfi
     magenta = _blobs(both[1], sat, config.magenta, config.marker_half_area, config.max_blobs, e, o)
     cyan = _blobs(both[2], sat, config.cyan, config.marker_half_area, config.max_blobs, e, o)
     markers = _markers(magenta, cyan, config.marker_pair_distance)
-    return Detections(person, magenta, cyan, markers, fg > 0, any_colour)
+    return Detections(person, magenta, cyan, markers, fg > 0, any_colour, (x, y, w, h))

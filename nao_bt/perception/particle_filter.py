@@ -132,18 +132,23 @@ class ParticleFilter:
             return
         c = self.config
         n = c.n_particles
-        acc = self._rng.normal(0.0, c.accel_sigma, (n, 2))
-        p, v = self.particles[:, 0:2], self.particles[:, 2:4]
+        acc = np.ascontiguousarray(self._rng.normal(0.0, c.accel_sigma, (n, 2)).T)
+        # The arithmetic on rows (x, y, vx, vy) of a transposed copy: contiguous rows of n, where the columns
+        # of ``particles`` are strided (numpy loops over their pairs); the same element-wise operations.
+        state = self.particles.T.copy()
+        p, v = state[0:2], state[2:4]
         p += v * dt + 0.5 * acc * dt * dt
         v += acc * dt
         if lost_for > 0.0:
             v *= np.exp(-dt / c.lost_velocity_tau)
-            p += self._rng.normal(0.0, c.lost_diffusion * np.sqrt(dt), (n, 2))
-        speed = np.hypot(v[:, 0], v[:, 1])
+            p += np.ascontiguousarray(self._rng.normal(0.0, c.lost_diffusion * np.sqrt(dt), (n, 2)).T)
+        speed = np.hypot(v[0], v[1])
         fast = speed > c.max_speed
         if fast.any():
-            v[fast] *= (c.max_speed / speed[fast])[:, None]
-        self._clip()
+            v[:, fast] *= c.max_speed / speed[fast]
+        np.maximum(p, 0.0, out=p)
+        np.minimum(p, self._hi[:, None], out=p)
+        self.particles[:] = state.T
 
     def _clip(self) -> None:
         xy = self.particles[:, 0:2]
@@ -181,8 +186,9 @@ class ParticleFilter:
         if z.shape[0] == 0 or not self.initialized:
             return np.zeros(z.shape[0])
         d = self.particle_distances(z) if distances is None else distances
-        r = np.asarray(radius, float)
-        if r.any():  # a zero radius leaves the (non-negative) distances as they are
+        # A zero radius leaves the (non-negative) distances as they are.
+        if bool(radius.any()) if isinstance(radius, np.ndarray) else radius != 0.0:
+            r = np.asarray(radius, float)
             d = np.maximum(d - (r[:, None] if r.ndim else r), 0.0)
         return np.exp(-0.5 * (d * d) / (sigma * sigma)) @ self.weights
 
@@ -207,7 +213,7 @@ class ParticleFilter:
         w = np.exp(logw)
         w /= w.sum()
         self.weights = w
-        n_eff = 1.0 / float(np.sum(w * w))
+        n_eff = 1.0 / float((w * w).sum())
         if n_eff < 0.5 * self.config.n_particles:
             self.resample()
         return n_eff
@@ -263,16 +269,18 @@ class ParticleFilter:
         free = np.ones(p.shape[0], bool)
         centres: list[np.ndarray] = []
         for _ in range(c.max_modes):
-            if not free.any() or w[free].sum() < c.min_mode_weight:
+            wf = w[free]
+            if wf.shape[0] == 0 or wf.sum() < c.min_mode_weight:
                 break
-            hist = np.bincount(cells[free], weights=w[free])
+            hist = np.bincount(cells[free], weights=wf)
             best = int(np.argmax(hist))
             centre = np.array([(best % nx + 0.5) * cell, (best // nx + 0.5) * cell])
             for _step in range(2):
                 near = free & (_squared_distances(p, centre) <= r2)
                 if not near.any():
                     break
-                centre = w[near] @ p[near] / w[near].sum()
+                wn = w[near]
+                centre = wn @ p[near] / wn.sum()
             near = free & (_squared_distances(p, centre) <= r2)
             if not near.any():
                 break
@@ -281,7 +289,7 @@ class ParticleFilter:
         if not centres:
             return self.mean()[None, :], np.ones(1)
         cen = np.asarray(centres)
-        owner = np.argmin(((p[:, None, :] - cen[None, :, :]) ** 2).sum(axis=2), axis=1)
+        owner = np.argmin(_squared_distances(p, cen[:, None, :]), axis=0)  # (k, n): nearest mode of each particle
         mass = np.bincount(owner, weights=w, minlength=len(cen))
         ok = mass >= c.min_mode_weight
         if not ok.any():

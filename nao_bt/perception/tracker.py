@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import cv2
@@ -150,7 +151,7 @@ class _OrientationFilter:
         G = np.array([0.5 * dt * dt, dt])
         self.x = F @ self.x
         self.x[0] = float(wrap_angle(self.x[0]))
-        self.P = F @ self.P @ F.T + np.outer(G, G) * self.q**2
+        self.P = F @ self.P @ F.T + G[:, None] * G[None, :] * self.q**2  # G G^T q^2
 
     def reset(self) -> None:
         self.initialized = False
@@ -166,7 +167,7 @@ class _OrientationFilter:
         K = self.P[:, 0] / S
         self.x = self.x + K * innov
         self.x[0] = float(wrap_angle(self.x[0]))
-        self.P = self.P - np.outer(K, self.P[0, :])
+        self.P = self.P - K[:, None] * self.P[0, :][None, :]  # K P[0, :] as an outer product
 
     @property
     def std(self) -> float:
@@ -313,9 +314,10 @@ class CeilingTracker:
         if bg is not None and not bg.calm:
             light = ReferenceLight(bg.image, bg.illumination if bg.relit else None, bg.known,
                                    self.config.detector.diff_threshold)
-        elif bg is not None and not bg.complete:
-            det = replace(det, foreground=det.foreground & bg.known)  # unknown pixels: not known to be the person
-        hists, known = blob_signatures(image, det, self.config.signature, light)
+        room = None
+        if bg is not None and light is None and not bg.complete:
+            room = bg.known  # unknown pixels: not known to be the person
+        hists, known = blob_signatures(image, det, self.config.signature, light, room)
         d_self = m.distances(hists, known)
         d_other = o.distances(hists, known) if o.ready else np.full(len(known), self.config.solo_reference)
         app = d_self - d_other
@@ -379,10 +381,10 @@ class CeilingTracker:
 
     def _update_heading(self, marker_angle: float, marker_sigma: float) -> None:
         cfg = self.config
-        if np.isfinite(marker_angle) and marker_sigma < 1.0:
+        if math.isfinite(marker_angle) and marker_sigma < 1.0:
             h = self._heading
             if h.initialized and marker_sigma < 0.2:
-                s = np.sqrt(h.P[0, 0] + marker_sigma**2)
+                s = math.sqrt(h.P[0, 0] + marker_sigma**2)
                 if abs(float(wrap_angle(marker_angle - h.x[0]))) > 5.0 * s:
                     h.reset()  # a clear marker disagrees with the belief: trust the marker
             h.update(marker_angle, max(marker_sigma, 0.02))
@@ -422,7 +424,7 @@ class CeilingTracker:
         bg = self.background
         if bg is None:
             raise RuntimeError("tracker: learning before the background exists")
-        colour = _near(det.agent_colour, 4, None if blend else det.foreground)
+        colour = _near(det.agent_colour, 4, None if blend else det.window)
         keep = np.zeros(det.foreground.shape, np.uint8)
         hold = np.zeros(det.foreground.shape, np.uint8)
         cfg = self.config
@@ -430,31 +432,31 @@ class CeilingTracker:
         for pos, seen, r, h in zip(modes, (det.person.centroids, det.markers.centres), cfg.keep_out_radius, heights):
             if pos.shape[0] and cfg.calibration is not None:
                 pos = cfg.calibration.from_floor(pos, h)
-            for x, y in pos:
-                cv2.circle(hold, (int(round(x)), int(round(y))), int(r), 1, -1)
-            for x, y in seen:
-                cv2.circle(keep, (int(round(x)), int(round(y))), int(r), 1, -1)
+            for x, y in pos.tolist():
+                cv2.circle(hold, (round(x), round(y)), int(r), 1, -1)
+            for x, y in seen.tolist():
+                cv2.circle(keep, (round(x), round(y)), int(r), 1, -1)
         keep |= hold
-        bg.learn(image, det.foreground, keep.view(bool), colour, blend, hold.view(bool))
+        bg.learn(image, det.foreground, keep.view(bool), colour, blend, hold.view(bool), det.window)
 
 
-def _near(mask: np.ndarray, reach: int, within: np.ndarray | None = None) -> np.ndarray:
+def _near(mask: np.ndarray, reach: int, box: tuple[int, int, int, int] | None = None) -> np.ndarray:
     """Pixels within ``reach`` pixels (a square) of a True pixel of a mask (a dilation).
 
     Args:
         mask: the mask, shape (h, w), bool.
         reach: half the side of the square, [px].
-        within: a mask that holds every True pixel of ``mask`` (e.g. the foreground the colour mask was taken
-            in), shape (h, w), bool; the dilation is then done only around its bounding box. None: everywhere.
+        box: a box (x, y, w, h) [px] that holds every True pixel of ``mask`` (e.g. the bounding box of the
+            foreground the colour mask was taken in); the dilation is then done only around it. None: everywhere.
 
     Returns:
         The dilated mask, shape (h, w), bool.
     """
     kernel = np.ones((2 * reach + 1, 2 * reach + 1), np.uint8)
     m = np.ascontiguousarray(mask).view(np.uint8)
-    if within is None:
+    if box is None:
         return cv2.dilate(m, kernel).view(bool)
-    x, y, w, h = cv2.boundingRect(np.ascontiguousarray(within).view(np.uint8))
+    x, y, w, h = box
     out = np.zeros(mask.shape, np.uint8)
     if w and h:
         hh, ww = mask.shape
