@@ -20,9 +20,9 @@ from nao_bt.paths import HOME_WORLD, ROOT
 
 
 def start_run(out: Path, *extra: str) -> subprocess.Popen[bytes]:
-    """Start a 60-s learn_map run into ``out`` and return once it ticks (its progress line is on stderr)."""
+    """Start a 600-s learn_map run (every test stops it long before its end) into ``out`` and return once it ticks (its progress line is on stderr)."""
     proc = subprocess.Popen([sys.executable, "-m", "nao_bt.run", str(HOME_WORLD), "--task", "learn_map",
-                             "--time", "60", "--out", str(out), *extra], cwd=ROOT,
+                             "--time", "600", "--out", str(out), *extra], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     fd, buf, end = proc.stderr.fileno(), b"", time.monotonic() + 120  # type: ignore[union-attr]
     while b"sim s" not in buf:
