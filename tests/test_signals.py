@@ -20,7 +20,7 @@ from nao_bt.paths import HOME_WORLD, ROOT
 
 
 def start_run(out: Path, *extra: str) -> subprocess.Popen[bytes]:
-    """Start a 600-s learn_map run (every test stops it long before its end) into ``out`` and return once it ticks (its progress line is on stderr)."""
+    """Start a 600-s learn_map run into ``out`` (each test stops it early); return once it ticks (stderr progress)."""
     proc = subprocess.Popen([sys.executable, "-m", "nao_bt.run", str(HOME_WORLD), "--task", "learn_map",
                              "--time", "600", "--out", str(out), *extra], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
