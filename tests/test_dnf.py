@@ -100,3 +100,13 @@ def test_input_is_rescaled_to_the_configured_peak():
     """The input enters Eq. 21 scaled to a maximum of input_peak, whatever its size."""
     dnf = DNF()
     assert dnf.scaled_input(1e-3 * bump(10.0)).max() == pytest.approx(dnf.config.input_peak)
+
+
+def test_a_subnormal_input_is_scaled_to_the_peak_without_overflow():
+    """scaled_input of an input whose maximum is subnormal (peak / max overflows) still peaks at input_peak, finite."""
+    dnf = DNF(DNFConfig())
+    inp = np.zeros(dnf.config.n)
+    inp[3], inp[4] = 1e-310, 5e-311
+    out = dnf.scaled_input(inp)
+    assert np.isfinite(out).all()
+    assert out[3] == pytest.approx(dnf.config.input_peak) and out[0] == 0.0

@@ -263,6 +263,29 @@ def test_qd_excluding_alpha_points_past_the_robot():
     assert np.all(q[1:4] == 0.0)
 
 
+def test_qd_of_a_robot_far_from_every_neuron_is_zero_with_a_fixed_alpha_threshold():
+    """Eq. 34 with a fixed threshold: a robot whose s^r is under active_threshold everywhere has q^d = 0."""
+    s_r = np.array([0.0, 0.09, 0.05, 0.0])  # robot between neurons 1 and 2, 26 px from 1 at sigma 12 px
+    q = desired_next_state(chain(4), np.ones(3), s_r, np.array([0.6, 0.7, 0.8, 1.0]))
+    assert np.array_equal(q, np.zeros(4))
+
+
+def test_qd_of_a_robot_far_from_every_neuron_points_onwards_with_a_relative_alpha():
+    """Eq. 34 with relative_alpha: alpha is the robot's nearest neurons, and q^d peaks on the goal side of the nearest."""
+    s_r = np.array([0.0, 0.09, 0.05, 0.0])
+    q = desired_next_state(chain(4), np.ones(3), s_r, np.array([0.6, 0.7, 0.8, 1.0]), relative_alpha=True)
+    assert q.max() == pytest.approx(1.0)
+    assert int(np.argmax(q)) == 2
+
+
+def test_relative_alpha_leaves_a_robot_on_a_neuron_as_it_was():
+    """relative_alpha with the robot on a neuron (max s^r = 1) gives the q^d of the fixed threshold."""
+    s_r, r = robot_mid_chain(7)
+    q_fixed = desired_next_state(chain(7), np.ones(6), s_r, r)
+    q_rel = desired_next_state(chain(7), np.ones(6), s_r, r, relative_alpha=True)
+    assert np.array_equal(q_fixed, q_rel)
+
+
 def test_qd_is_zero_without_reward():
     """Eq. 34: with no reward anywhere q^d is the zero vector, not NaN."""
     q = desired_next_state(chain(3), np.ones(2), np.array([1.0, 0.0, 0.0]), np.zeros(3))

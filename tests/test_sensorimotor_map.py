@@ -174,6 +174,27 @@ def test_plan_uses_the_planning_sigma_for_the_robot_activity():
     assert res.s_r[1] == pytest.approx(math.exp(-100.0 / (2 * 12.0**2)))
 
 
+def test_plan_gives_a_heading_to_a_robot_between_neurons_far_from_all():
+    """With the tuned planning (relative_alpha), a robot 27 px from the nearest neuron (s^r < 0.1) still gets q^d and O^d."""
+    smap = grid_map(6, 1, spacing=60.0)
+    robot = (np.array([[70.0, 67.0]]), ONE)  # 27 px off the corridor's neuron 1 (s^r 0.08 at 12 px)
+    target = PersonTarget(smap.graph.positions()[5][None, :], ONE)
+    for _ in range(30):
+        res = smap.plan(robot, target, robot_orientation=0.0)
+    assert res.s_r.max() < smap.config.planning.active_threshold
+    assert res.q_d.max() > 0.0
+    assert abs(math.degrees(res.o_d) - 90.0) < 30.0  # along the corridor towards the person at +x
+
+
+def test_plan_leaves_a_robot_far_from_all_neurons_without_q_d_in_the_paper_preset():
+    """With relative_alpha off (the paper preset's Eq. 34), the same robot has q^d = 0 and no heading."""
+    cfg = MapConfig(planning=PlanningConfig(relative_alpha=False))
+    smap = grid_map(6, 1, spacing=60.0, config=cfg)
+    res = smap.plan((np.array([[70.0, 67.0]]), ONE), PersonTarget(smap.graph.positions()[5][None, :], ONE), 0.0)
+    assert not np.any(res.q_d > 0.0)
+    assert math.isnan(res.o_d)
+
+
 def test_planning_sigma_of_zero_is_the_gwr_sigma():
     """PlanningConfig.robot_sigma = 0 plans with GWRConfig.sigma."""
     smap = grid_map(3, 1, spacing=10.0, config=MapConfig(planning=PlanningConfig(robot_sigma=0.0)))

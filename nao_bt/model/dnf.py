@@ -128,7 +128,9 @@ class DNF:
         peak = self.config.input_peak
         top = float(inp.max())
         if peak > 0.0 and top > 0.0:
-            return inp * (peak / top)
+            scale = peak / top
+            # a subnormal maximum (a robot far from every neuron) overflows peak / top: divide first
+            return inp * scale if math.isfinite(scale) else (inp / top) * peak
         return inp if peak == 0.0 else np.zeros_like(inp)
 
     def step(self, inp: np.ndarray) -> np.ndarray:

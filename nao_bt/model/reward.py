@@ -33,6 +33,10 @@ class PlanningConfig:
         discount: spreading discount lambda (Eq. 31; not given in the paper), [1], in (0, 1).
         active_threshold: robot activity s^r above which a neuron belongs to the robot's
             group alpha (Eq. 34; not given in the paper), [1].
+        relative_alpha: the threshold of alpha is ``active_threshold`` times the largest s^r (so
+            alpha holds the robot's nearest neurons wherever it stands); False: ``active_threshold``
+            itself, so a robot farther than about 2.1 robot_sigma from every neuron has an empty
+            alpha, q^d = 0 and no heading.
         combine: how the spreads of several seeds are combined: "max" (one Dijkstra run from a
             virtual source, our default) or "sum" (Eq. 33 as written, one run per seed).
         exclude_alpha: give q^d only to neighbours of alpha outside alpha (the paper's "next possible
@@ -48,7 +52,8 @@ class PlanningConfig:
     temperature: float = 0.2  # [1] relative to max(m)
     threshold: float = 0.1  # [1] on m~ in (0, 1]
     discount: float = 0.9  # [1] lambda
-    active_threshold: float = 0.1  # [1] on s^r
+    active_threshold: float = 0.1  # [1] on s^r (times max s^r with relative_alpha)
+    relative_alpha: bool = True
     combine: Combine = "max"
     exclude_alpha: bool = False
     relative_softmax: bool = True
@@ -73,7 +78,7 @@ class PlanningConfig:
             )
         if self.combine not in ("max", "sum"):
             raise ConfigError(f"PlanningConfig.combine: expected 'max' or 'sum', got {self.combine!r}")
-        for name in ("exclude_alpha", "relative_softmax", "softmax_next_state"):
+        for name in ("relative_alpha", "exclude_alpha", "relative_softmax", "softmax_next_state"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"PlanningConfig.{name}: expected true or false, got {getattr(self, name)!r}")
         if not self.next_state_temperature > 0:
@@ -389,11 +394,14 @@ def desired_next_state(
     active_threshold: float = 0.1,
     exclude_alpha: bool = False,
     softmax_temperature: float | None = None,
+    relative_alpha: bool = False,
 ) -> np.ndarray:
     """Activity of the desired next state q^d (Eq. 34), scaled to [0, 1] by its maximum.
 
     q^d_i2 = sum over i1 in alpha, (i1, i2) connected, of c_i1i2 s^r_i1 r_i2, where alpha is the
-    set of neurons with robot activity s^r above ``active_threshold``; both directions of every
+    set of neurons with robot activity s^r above ``active_threshold`` (with ``relative_alpha``:
+    above ``active_threshold`` times the largest s^r, so that alpha is never empty while some
+    neuron has s^r > 0); both directions of every
     undirected connection count. As written, a neuron of alpha that neighbours other neurons of
     alpha is rated too, and with a wide alpha the robot's own neuron can get the largest q^d;
     ``exclude_alpha`` keeps q^d to the neighbours outside alpha. With ``softmax_temperature``
@@ -410,6 +418,7 @@ def desired_next_state(
         active_threshold: activity above which a neuron belongs to alpha, [1].
         exclude_alpha: set q^d of alpha's own neurons to 0.
         softmax_temperature: temperature T of the softmax read-out, [1]; None: scaled q^d.
+        relative_alpha: scale ``active_threshold`` by the largest s^r.
 
     Returns:
         q^d, shape (m,), in [0, 1]; all zeros when no neighbour of alpha has reward.
@@ -418,7 +427,8 @@ def desired_next_state(
     n = s.shape[0]
     e, w = _graph(n, edges, c)
     rr = _vector("r", r, n)
-    act = np.where(s > active_threshold, s, 0.0)
+    threshold = active_threshold * float(s.max(initial=0.0)) if relative_alpha else active_threshold
+    act = np.where(s > threshold, s, 0.0)
     i, j = e[:, 0], e[:, 1]
     drive = np.bincount(j, weights=w * act[i], minlength=n) + np.bincount(
         i, weights=w * act[j], minlength=n

@@ -400,7 +400,7 @@ class SensorimotorMap:
         r0 = reward.initial_reward(m, pc)
         r = self._spread(edges, c, r0)
         q_d = reward.desired_next_state(edges, c, s_r, r, pc.active_threshold, pc.exclude_alpha,
-                                        self._next_state_temperature)
+                                        self._next_state_temperature, pc.relative_alpha)
         inp = self.actions.action_input(s_r, q_d, r)
         u = self.dnf.step(inp)
         o_d = self.dnf.desired_orientation()
@@ -438,8 +438,10 @@ class SensorimotorMap:
             Every neuron of alpha is rated (PlanningConfig.exclude_alpha is not applied here).
         """
         g = self.graph
-        return reward.desired_next_state(g.edges(), g.weights(), s_r, r, self.config.planning.active_threshold,
-                                         softmax_temperature=self._next_state_temperature)
+        pc = self.config.planning
+        return reward.desired_next_state(g.edges(), g.weights(), s_r, r, pc.active_threshold,
+                                         softmax_temperature=self._next_state_temperature,
+                                         relative_alpha=pc.relative_alpha)
 
     def adapt_to_obstacle(self, s_r: np.ndarray, G: float, edge: int, onset_weight: float,
                           dt: float | None, heading: float = math.nan) -> None:

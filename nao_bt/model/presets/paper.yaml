@@ -67,6 +67,7 @@ planning:  # reward spreading, Eqs. 27-34
   threshold: 0.0       # not given: under the printed softmax m~_i = e^m_i / sum e^m is about 1 / (number of neurons), so a fixed positive threshold keeps every neuron on a small map and none on a large one; 0 keeps every neuron and lets Eq. 29's e^m_i alone weigh the seeds
   discount: 0.9        # not given (lambda): 0.9^k keeps a usable gradient over 100+ connections
   active_threshold: 0.1  # not given (the group alpha of Eq. 34): s^r > 0.1, within about 2.1 sigma of the robot
+  relative_alpha: false  # Eq. 34 with a fixed threshold: alpha is empty far from every neuron
   combine: sum         # Eq. 33 as printed: the seeds' spreads summed
   exclude_alpha: false # Eq. 34 as printed: alpha's own neurons are rated too
   relative_softmax: false  # Eq. 29 as printed: e^m_i / sum e^m_i'

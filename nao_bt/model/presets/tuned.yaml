@@ -67,6 +67,7 @@ planning:
   threshold: 0.1
   discount: 0.9
   active_threshold: 0.1
+  relative_alpha: true
   combine: max
   exclude_alpha: false
   relative_softmax: true
@@ -127,6 +128,7 @@ reasons:
   obstacle.weighted_argmax: "as printed the argmax ignores c: at the sofa's end (home test 1) one connection already at 0 was lowered 110 times in a trial while the others into the same neuron kept the heading into the gap for 120 s"
   obstacle.recover_in_view: "a robot turning on the spot beside a blocked gap recovered the gap's connections while facing the free side as fast as the reflex lowered them facing the gap (flat test 1: 0.27 -> 0.39 between trials)"
   planning.robot_sigma: "20 px is 0.48 m in this ceiling camera (0.18 m in the paper's): a neuron on a chair 0.56 m away pulled the robot under the dining table"
+  planning.relative_alpha: "with s^r of width 12 px a robot more than 26 px (about 0.6 m) from every neuron had an empty alpha, q^d = 0 and no heading and stood still for the rest of its trial (2 of 18 go_to_person failures on flat and loft); relative: 49/80 against 46/80 over four worlds, no such stop left"
   planning.threshold: "with the relative softmax (T = 0.2) the seeds are the neurons matching at least 54 % as well as the best"
   planning.combine: "the sum needs one Dijkstra per seed (about 0.5 s at 10,000 neurons); the max has the same seeds, decay and direction of ascent"
   planning.relative_softmax: "the printed softmax gives every neuron about 1/n on large maps, so no fixed threshold can tell the target from the rest"
