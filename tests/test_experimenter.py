@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
+import numpy as np
+
 from nao_bt.experiment.config import ProtocolConfig
-from nao_bt.experiment.experimenter import leading_config, waiting_person
+from nao_bt.experiment.experimenter import leading_config, open_spot, waiting_person
+from nao_bt.sim.occupancy import OccupancyGrid, RectFootprint
 from nao_bt.sim.person import PersonConfig
 
 
@@ -43,3 +48,22 @@ def test_leading_person_waits_for_a_robot_left_behind_and_walks_on_when_it_comes
     world.robot = (1.2, 0.0)  # 0.8 m: walk on
     tick(None)
     assert world.calls == [False, True] and waits == [1]
+
+
+def _walled_session() -> SimpleNamespace:
+    """A stand-in session in a 6 x 3 m room split by a wall at x = 1.5 m into a big part and a 1.45 m pocket."""
+    grid = OccupancyGrid((6.0, 3.0), [RectFootprint(1.5, 0.0, 0.1, 3.0, 0.0)])
+    return SimpleNamespace(world=SimpleNamespace(occupancy=lambda kind: grid), rng=np.random.default_rng(3))
+
+
+def test_open_spot_draws_starts_far_from_and_connected_to_the_point() -> None:
+    """Every start open_spot draws lies at least the start distance from the point, with clearance, on its side."""
+    s = _walled_session()
+    starts = [open_spot(s, 0.45, 1.5, away_from=np.array([-1.5, 0.0])) for _ in range(50)]
+    xy = np.array(starts)
+    assert np.all(np.hypot(xy[:, 0] + 1.5, xy[:, 1]) >= 1.5) and np.all(xy[:, 0] < 1.45 - 0.45 + 0.05)
+
+
+def test_open_spot_is_none_where_no_start_can_be_far_enough() -> None:
+    """In a pocket too small for a start 1.5 m from the point, open_spot gives None instead of a spot too close."""
+    assert open_spot(_walled_session(), 0.45, 1.5, away_from=np.array([2.3, 0.0])) is None

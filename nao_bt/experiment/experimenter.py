@@ -42,8 +42,11 @@ def random_start(session: Session, goal_xy: np.ndarray, min_start_distance: floa
 
 
 def open_spot(session: Session, min_clearance: float, min_start_distance: float,
-              away_from: np.ndarray | None = None) -> np.ndarray:
-    """A random free spot with clearance from furniture and walls; any free spot after 200 draws.
+              away_from: np.ndarray | None = None) -> np.ndarray | None:
+    """A spot drawn uniformly among the free cells with clearance from furniture and walls.
+
+    With ``away_from`` only cells connected to that point on the robot's occupancy grid and at least
+    ``min_start_distance`` from it (straight line) are drawn from.
 
     Args:
         session: the run loop (its world and rng).
@@ -52,21 +55,23 @@ def open_spot(session: Session, min_clearance: float, min_start_distance: float,
         away_from: a point, shape (2,), [m], the spot must be far from and connected to, or None.
 
     Returns:
-        The spot, shape (2,), [m].
+        The spot, shape (2,), [m]; None when no cell qualifies.
     """
     grid = session.world.occupancy("robot")
-    clearance = grid.distance_field
-    xy = grid.random_free_point(session.rng)
-    for _ in range(200):
-        ix, iy = grid.world_to_cell(np.asarray(xy, float).reshape(1, 2))[0]
-        ok = clearance[iy, ix] >= min_clearance
-        if ok and away_from is not None:
-            ok = (math.hypot(xy[0] - away_from[0], xy[1] - away_from[1]) >= min_start_distance
-                  and math.isfinite(grid.path_length(tuple(xy), tuple(away_from))))
-        if ok:
-            break
-        xy = grid.random_free_point(session.rng)
-    return np.asarray(xy, float)
+    ok = grid.free & (grid.distance_field >= min_clearance)
+    if away_from is not None:
+        a = np.asarray(away_from, float).reshape(2)
+        ok &= grid.reachable_mask(a)
+        iy, ix = np.nonzero(ok)
+        centres = grid.cell_to_world(np.stack([ix, iy], 1))
+        far = np.hypot(centres[:, 0] - a[0], centres[:, 1] - a[1]) >= min_start_distance
+        iy, ix = iy[far], ix[far]
+    else:
+        iy, ix = np.nonzero(ok)
+    if len(ix) == 0:
+        return None
+    k = int(session.rng.integers(len(ix)))
+    return np.asarray(grid.cell_to_world(np.array([[ix[k], iy[k]]]))[0], float)
 
 
 def settle(session: Session, seconds: float = 1.0) -> None:

@@ -16,6 +16,7 @@ from nao_bt.bt.blackboard import Query
 from nao_bt.bt.context import TreeContext
 from nao_bt.bt.xml_loader import load_tree
 from nao_bt.conventions import MOVE_TOWARD_FULL_SPEED, MOVE_TOWARD_FULL_TURN_RATE
+from nao_bt.errors import ConfigError
 from nao_bt.experiment.adaptation import run_narrow_path
 from nao_bt.experiment.config import ProtocolConfig
 from nao_bt.experiment.experimenter import (
@@ -54,6 +55,8 @@ PERSON_MIN_CLEARANCE_M: float = 0.5
 #: go_to_person: the robot starts at least this far from furniture and walls, [m] (its reflex, at a mean
 #: sonar reading of 0.42 m, does not fire at the start; in a niche it can turn between reflex and plan).
 START_MIN_CLEARANCE_M: float = 0.45
+#: Person spots drawn for a go_to_person trial before the world is said to have no trial of the protocol's rules, [1].
+PAIR_DRAWS: int = 50
 #: Tasks run by a Protocol method of the same name that the default protocol leaves out.
 EXTRA_PHASES: tuple[str, ...] = ("fetch_object", "explore_map")
 #: Phases that make (or refine) the map themselves: no map is learned from the person before them.
@@ -241,10 +244,26 @@ class Protocol:
             "done": next((e for e in reversed(events) if e.get("event") == "explore_done"), None),
         }
 
-    def _open_spot(self, min_clearance: float, away_from: np.ndarray | None = None) -> np.ndarray:
-        """A random free spot at least min_clearance [m] from furniture and walls (and, with away_from,
-        at least min_start_distance from that point and connected to it); any free spot after 200 draws."""
-        return open_spot(self.session, min_clearance, self.config.min_start_distance, away_from)
+    def _person_and_start(self) -> tuple[np.ndarray, np.ndarray]:
+        """A person spot (PERSON_MIN_CLEARANCE_M from furniture and walls) and a robot start
+        (START_MIN_CLEARANCE_M from them, at least min_start_distance from the person, connected to
+        the person on the robot's occupancy grid), the person drawn again until such a start exists.
+
+        Raises:
+            ConfigError: no pair exists after PAIR_DRAWS person draws (the world has no such floor).
+        """
+        s = self.session
+        for _ in range(PAIR_DRAWS):
+            person = open_spot(s, PERSON_MIN_CLEARANCE_M, self.config.min_start_distance)
+            if person is None:
+                break
+            start = open_spot(s, START_MIN_CLEARANCE_M, self.config.min_start_distance, away_from=person)
+            if start is not None:
+                return person, start
+        raise ConfigError(f"{s.world.config.path}: no person spot {PERSON_MIN_CLEARANCE_M} m from furniture and "
+                          f"walls has a robot start {START_MIN_CLEARANCE_M} m from them, "
+                          f"{self.config.min_start_distance} m from the person and connected to it "
+                          f"({PAIR_DRAWS} person spots drawn)")
 
     def go_to_person(self) -> None:
         """Navigate to the standing person from random starts.
@@ -258,9 +277,8 @@ class Protocol:
         """
         world = self.session.world
         for _ in range(self.config.person_trials):
-            px, py = self._open_spot(PERSON_MIN_CLEARANCE_M)
+            (px, py), (sx, sy) = self._person_and_start()
             world.set_person_walking(False, at=(float(px), float(py)))
-            sx, sy = self._open_spot(START_MIN_CLEARANCE_M, away_from=np.array([px, py]))
             world.teleport_robot(float(sx), float(sy), float(self.session.rng.uniform(-math.pi, math.pi)))
             self.session.command = STOP
             self._settle()
@@ -309,7 +327,8 @@ class Protocol:
                 photo = world.render_object_photo(name, distance=float(session.rng.uniform(0.5, 1.0)),
                                                   angle_deg=float(session.rng.uniform(-40.0, 40.0)))
                 query = Query(name, session.extractor.extract(photo))
-                px, py = self._open_spot(PERSON_MIN_CLEARANCE_M)
+                spot = open_spot(session, PERSON_MIN_CLEARANCE_M, self.config.min_start_distance)
+                px, py = spot if spot is not None else world.occupancy("robot").random_free_point(session.rng)
                 world.set_person_walking(False, at=(float(px), float(py)))
                 goal = np.array(world.object_position(name)[:2])
                 self._random_start(goal)
