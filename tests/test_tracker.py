@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import cv2
 import numpy as np
 import pytest
 
@@ -237,3 +238,30 @@ def test_calibration_agrees_with_the_rendering_camera(rendered: tuple) -> None:
                                    atol=1e-6)
     finally:
         world.close()
+
+
+def _moved_person_run(bg: np.ndarray, config: TrackerConfig) -> list[tuple[float, object]]:
+    """The person walks for 4 s, then stands 150 px away with a dark head (seen from the side): (t, estimate)."""
+    tracker = CeilingTracker(config, np.random.default_rng(0), bg)
+    out = []
+    for k in range(80):
+        t = k * DT
+        if t < 4.0:
+            img = sc.render(bg, person=(60 + 20 * t, 120.0, 0.0))
+        else:
+            img = sc.render(bg, person=(260.0, 60.0, 0.0))
+            cv2.circle(img, (260, 60), 5, (40, 30, 30), -1)  # the head no longer looks as it did
+        out.append((t, tracker.update(img, t)))
+    return out
+
+
+def test_a_lone_person_who_looks_different_is_reacquired_when_no_one_else_was_seen(bg: np.ndarray) -> None:
+    """Moved to where its look changed, the only person blob is taken again within 1 s when nobody else was seen."""
+    late = [e for t, e in _moved_person_run(bg, TrackerConfig()) if t >= 5.0]
+    assert all(_err(e.person, (260.0, 60.0)) < 4.0 and e.person.confidence > 0.5 for e in late)
+
+
+def test_with_the_lone_cue_a_person_who_looks_different_is_not_reacquired(bg: np.ndarray) -> None:
+    """With solo_lone_cue the changed look vetoes the only blob (the behaviour the default switches off)."""
+    late = [e for t, e in _moved_person_run(bg, TrackerConfig(solo_lone_cue=True)) if t >= 7.0]
+    assert all(e.person.confidence < 0.1 for e in late)

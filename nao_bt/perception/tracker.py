@@ -109,6 +109,11 @@ class TrackerConfig:
         motion_sigma: measurement noise of the motion direction as a heading cue, [rad].
         orientation_conf_sigma: orientation std at which the orientation confidence is exp(-1/2), [rad].
         signature: colour signatures of person blobs (telling the person from a second person); None: motion only.
+        solo_lone_cue: whether a lone person blob's look counts while no one else has been seen: with False the
+            blob is judged by motion only, as a frame with one blob and nobody else ever seen holds no one the
+            person could be confused with (the person's look changes across the fish-eye view: seen from the
+            side at the image's edge a person's signature can lie further from its model, learned mostly from
+            above, than solo_reference allows, and a person placed there was never re-acquired).
         solo_reference: while no one else has been seen apart from the person, a signature's distance to the
             person's model is compared with this instead of its distance to the others' model, [1].
     """
@@ -132,6 +137,7 @@ class TrackerConfig:
     motion_sigma: float = 0.5  # [rad]
     orientation_conf_sigma: float = 0.35  # [rad]
     signature: SignatureConfig | None = field(default_factory=SignatureConfig)
+    solo_lone_cue: bool = False  # [bool]
     solo_reference: float = 0.5  # [1]
 
 
@@ -270,6 +276,8 @@ class CeilingTracker:
             z, sig = self._person_measurements(det)
             hists, known, app = self._appearance(image, det)
             cue = app if self._signatures_discriminate() else None
+            if cue is not None and len(cue) == 1 and not cfg.solo_lone_cue and not self._others_seen():
+                cue = None  # a lone blob and nobody else ever seen: nothing to tell the person from
             k = self._person.observe(z, det.person.scores, sig, det.person.areas, t, dt, cue)
             self._learn_signatures(det, hists, known, app, k)
             m = det.markers
@@ -323,6 +331,11 @@ class CeilingTracker:
         app = d_self - d_other
         self.last_appearance = app
         return hists, known, app
+
+    def _others_seen(self) -> bool:
+        """Whether the others' signature model has learned anything (someone besides the person was seen)."""
+        o = self.others_signature
+        return o is not None and o.samples > 0
 
     def _signatures_discriminate(self) -> bool:
         """Whether the person's and the others' signatures differ enough to tell them apart."""
