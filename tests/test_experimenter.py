@@ -5,9 +5,12 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
+from nao_bt.errors import ConfigError
 from nao_bt.experiment.config import ProtocolConfig
 from nao_bt.experiment.experimenter import leading_config, open_spot, waiting_person
+from nao_bt.experiment.protocol import Protocol
 from nao_bt.sim.occupancy import OccupancyGrid, RectFootprint
 from nao_bt.sim.person import PersonConfig
 
@@ -67,3 +70,25 @@ def test_open_spot_draws_starts_far_from_and_connected_to_the_point() -> None:
 def test_open_spot_is_none_where_no_start_can_be_far_enough() -> None:
     """In a pocket too small for a start 1.5 m from the point, open_spot gives None instead of a spot too close."""
     assert open_spot(_walled_session(), 0.45, 1.5, away_from=np.array([2.3, 0.0])) is None
+
+
+def _protocol_stand_in(room: tuple[float, float]) -> SimpleNamespace:
+    """What Protocol._person_and_start reads, in an empty room of the given size [m]."""
+    grid = OccupancyGrid(room)
+    world = SimpleNamespace(occupancy=lambda kind: grid, t=0.0, config=SimpleNamespace(path="room.yaml"))
+    session = SimpleNamespace(world=world, rng=np.random.default_rng(1), log=SimpleNamespace(events=[]))
+    return SimpleNamespace(session=session, config=ProtocolConfig())
+
+
+def test_a_cramped_room_lowers_the_clearances_until_the_start_is_far_enough() -> None:
+    """In a 2.2 x 1.2 m room the pair comes from a lower clearance step, still min_start_distance apart."""
+    p = _protocol_stand_in((2.2, 1.2))
+    person, start = Protocol._person_and_start(p)
+    (ev,) = p.session.log.events
+    assert np.hypot(*(person - start)) >= p.config.min_start_distance and ev["level"] >= 1
+
+
+def test_a_room_without_two_spots_far_enough_apart_is_a_config_error() -> None:
+    """In a 1.2 x 1.2 m room no start lies 1.5 m from any person spot: a ConfigError naming the world file."""
+    with pytest.raises(ConfigError, match="room.yaml"):
+        Protocol._person_and_start(_protocol_stand_in((1.2, 1.2)))

@@ -55,7 +55,11 @@ PERSON_MIN_CLEARANCE_M: float = 0.5
 #: go_to_person: the robot starts at least this far from furniture and walls, [m] (its reflex, at a mean
 #: sonar reading of 0.42 m, does not fire at the start; in a niche it can turn between reflex and plan).
 START_MIN_CLEARANCE_M: float = 0.45
-#: Person spots drawn for a go_to_person trial before the world is said to have no trial of the protocol's rules, [1].
+#: go_to_person: (person, start) clearances from furniture and walls tried in turn, [m]: the rules above,
+#: then smaller ones for rooms where no two spots with those clearances lie min_start_distance apart.
+SPOT_CLEARANCES: tuple[tuple[float, float], ...] = ((PERSON_MIN_CLEARANCE_M, START_MIN_CLEARANCE_M), (0.4, 0.35),
+                                                    (0.3, 0.25), (0.0, 0.0))
+#: go_to_person: person spots drawn at each step of SPOT_CLEARANCES before the next step is tried, [1].
 PAIR_DRAWS: int = 50
 #: Tasks run by a Protocol method of the same name that the default protocol leaves out.
 EXTRA_PHASES: tuple[str, ...] = ("fetch_object", "explore_map")
@@ -245,25 +249,33 @@ class Protocol:
         }
 
     def _person_and_start(self) -> tuple[np.ndarray, np.ndarray]:
-        """A person spot (PERSON_MIN_CLEARANCE_M from furniture and walls) and a robot start
-        (START_MIN_CLEARANCE_M from them, at least min_start_distance from the person, connected to
-        the person on the robot's occupancy grid), the person drawn again until such a start exists.
+        """A person spot and a robot start at least min_start_distance from the person, connected to it.
+
+        The first step of SPOT_CLEARANCES that allows such a pair is used: the person first
+        PERSON_MIN_CLEARANCE_M from furniture and walls and the start START_MIN_CLEARANCE_M from them,
+        then, in a room too cluttered for that, smaller clearances (the robot's grid keeps its own);
+        at each step the person is drawn again (PAIR_DRAWS times) until a start exists. The step used
+        is logged as a ``trial_spots`` event.
 
         Raises:
-            ConfigError: no pair exists after PAIR_DRAWS person draws (the world has no such floor).
+            ConfigError: no pair exists even on the plain grid (the world has no two connected spots
+                min_start_distance apart).
         """
         s = self.session
-        for _ in range(PAIR_DRAWS):
-            person = open_spot(s, PERSON_MIN_CLEARANCE_M, self.config.min_start_distance)
-            if person is None:
-                break
-            start = open_spot(s, START_MIN_CLEARANCE_M, self.config.min_start_distance, away_from=person)
-            if start is not None:
-                return person, start
-        raise ConfigError(f"{s.world.config.path}: no person spot {PERSON_MIN_CLEARANCE_M} m from furniture and "
-                          f"walls has a robot start {START_MIN_CLEARANCE_M} m from them, "
-                          f"{self.config.min_start_distance} m from the person and connected to it "
-                          f"({PAIR_DRAWS} person spots drawn)")
+        for level, (person_clearance, start_clearance) in enumerate(SPOT_CLEARANCES):
+            for _ in range(PAIR_DRAWS):
+                person = open_spot(s, person_clearance, self.config.min_start_distance)
+                if person is None:
+                    break
+                start = open_spot(s, start_clearance, self.config.min_start_distance, away_from=person)
+                if start is not None:
+                    s.log.events.append({"t": s.world.t, "leaf": "experimenter", "event": "trial_spots",
+                                         "level": level, "person_clearance_m": person_clearance,
+                                         "start_clearance_m": start_clearance})
+                    return person, start
+        raise ConfigError(f"{s.world.config.path}: no two connected free spots {self.config.min_start_distance} m "
+                          f"apart for a go_to_person trial (person and start drawn {PAIR_DRAWS} times at each "
+                          f"of the clearances {SPOT_CLEARANCES} m)")
 
     def go_to_person(self) -> None:
         """Navigate to the standing person from random starts.

@@ -167,7 +167,7 @@ def _person_section(runs: Runs, presets: Sequence[str]) -> list[str]:
            f"**Trial selection.** The person stands at a random spot at least {PERSON_MIN_CLEARANCE_M} m from "
            f"furniture and walls; the robot starts at a random spot at least {START_MIN_CLEARANCE_M} m from them and "
            f"at least {_min_start_distance(runs)} m (straight line) from the person, connected to the person on the "
-           f"robot's occupancy grid, facing a random direction (the person spot is drawn again until such a start exists; both are drawn uniformly among the cells that qualify).", "",
+           f"robot's occupancy grid, facing a random direction (the person spot is drawn again until such a start exists; both are drawn uniformly among the cells that qualify; in a room where no two such spots lie far enough apart, both clearances are lowered in steps, see `SPOT_CLEARANCES` in nao_bt/experiment/protocol.py, and each trial logs the step it used as a `trial_spots` event).", "",
            f"**Success**: the tree ends the trial (GoalReached or TargetInSonarRange) with the torso centre within "
            f"{PERSON_SUCCESS_M} m of the person's centre (0.5 m from the person's body edge, counted as a 0.25 m "
            "radius: the sonar reflex keeps the robot about 0.55 m from the person's centre); a timed-out trial "
