@@ -255,13 +255,13 @@ def _moved_person_run(bg: np.ndarray, config: TrackerConfig) -> list[tuple[float
     return out
 
 
-def test_a_lone_person_who_looks_different_is_reacquired_when_no_one_else_was_seen(bg: np.ndarray) -> None:
-    """Moved to where its look changed, the only person blob is taken again within 1 s when nobody else was seen."""
-    late = [e for t, e in _moved_person_run(bg, TrackerConfig()) if t >= 5.0]
+def test_without_the_lone_cue_a_person_who_looks_different_is_reacquired(bg: np.ndarray) -> None:
+    """With solo_lone_cue off, the only person blob is taken again within 1 s though its look changed."""
+    late = [e for t, e in _moved_person_run(bg, TrackerConfig(solo_lone_cue=False)) if t >= 5.0]
     assert all(_err(e.person, (260.0, 60.0)) < 4.0 and e.person.confidence > 0.5 for e in late)
 
 
-def test_with_the_lone_cue_a_person_who_looks_different_is_not_reacquired(bg: np.ndarray) -> None:
-    """With solo_lone_cue the changed look vetoes the only blob (the behaviour the default switches off)."""
-    late = [e for t, e in _moved_person_run(bg, TrackerConfig(solo_lone_cue=True)) if t >= 7.0]
+def test_by_default_a_lone_blob_that_looks_unlike_the_person_is_not_taken(bg: np.ndarray) -> None:
+    """By default (solo_lone_cue on) a lone blob whose look differs from the person's model is never the person."""
+    late = [e for t, e in _moved_person_run(bg, TrackerConfig()) if t >= 7.0]
     assert all(e.person.confidence < 0.1 for e in late)

@@ -109,11 +109,12 @@ class TrackerConfig:
         motion_sigma: measurement noise of the motion direction as a heading cue, [rad].
         orientation_conf_sigma: orientation std at which the orientation confidence is exp(-1/2), [rad].
         signature: colour signatures of person blobs (telling the person from a second person); None: motion only.
-        solo_lone_cue: whether a lone person blob's look counts while no one else has been seen: with False the
-            blob is judged by motion only, as a frame with one blob and nobody else ever seen holds no one the
-            person could be confused with (the person's look changes across the fish-eye view: seen from the
-            side at the image's edge a person's signature can lie further from its model, learned mostly from
-            above, than solo_reference allows, and a person placed there was never re-acquired).
+        solo_lone_cue: whether a lone person blob's look counts while no one else has been seen. True: a blob
+            scoring above appearance_reject is never the person, which keeps the track off orange things that
+            are not the person while the person is out of view (with False, loft.yaml's map learned from 41
+            to 18 neurons: the track sat on such a blob). False judges that blob by motion only, which
+            re-acquires a person whose look changed at the fish-eye's edge (seen from the side a person scored
+            0.17 against its model, learned mostly from above, and was never re-acquired with True).
         solo_reference: while no one else has been seen apart from the person, a signature's distance to the
             person's model is compared with this instead of its distance to the others' model, [1].
     """
@@ -137,7 +138,7 @@ class TrackerConfig:
     motion_sigma: float = 0.5  # [rad]
     orientation_conf_sigma: float = 0.35  # [rad]
     signature: SignatureConfig | None = field(default_factory=SignatureConfig)
-    solo_lone_cue: bool = False  # [bool]
+    solo_lone_cue: bool = True  # [bool]
     solo_reference: float = 0.5  # [1]
 
 
