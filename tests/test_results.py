@@ -147,3 +147,24 @@ def test_results_spread_twenty_object_experiments_over_the_seeds(tmp_path: Path,
         main(["--world", "worlds/home.yaml", "--model", "tuned", "--seeds", "1-5", "--runs", str(tmp_path)])
     assert {c.object_experiments for c in seen} == {4} and len(seen) == 5
     assert "--object-experiments" in seen[0].command() and "4" in seen[0].command()
+
+
+@pytest.mark.parametrize("rerun", [False, True])
+def test_command_wall_time_adds_up_on_resume_and_restarts_on_rerun(tmp_path: Path, monkeypatch, rerun: bool) -> None:
+    """A resumed command adds its wall time to the earlier commands'; --rerun, which redoes every run, replaces it."""
+    from types import SimpleNamespace
+
+    import nao_bt.experiment.sweep as sweep_pkg
+
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (runs / "info.json").write_text(json.dumps({"provenance": "p", "command_wall_s": 1000.0, "walls": {}}))
+    monkeypatch.setattr(sweep_pkg, "run_sweep", lambda *a, **k: SimpleNamespace(ran=[1], failed=[]))
+    args = ["--world", "worlds/home.yaml", "--model", "tuned", "--seeds", "1", "--runs", str(runs),
+            "--out", str(tmp_path / "page.md")] + (["--rerun"] if rerun else [])
+    try:
+        main(args)
+    except (ConfigError, SystemExit):
+        pass  # no run folders to summarize: only info.json matters here
+    wall = json.loads((runs / "info.json").read_text())["command_wall_s"]
+    assert (wall < 1000.0) if rerun else (wall >= 1000.0)

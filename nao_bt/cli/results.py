@@ -199,7 +199,8 @@ def _results(args: argparse.Namespace, worlds: list[Path]) -> int:
         res = run_sweep(cells, runs_dir, jobs=args.jobs, ray=args.ray, rerun=args.rerun, on_cell=report)
         if res.ran:
             provenance = summary.provenance(args.jobs)
-            command_wall += time.monotonic() - t0
+            # --rerun made every run again: the earlier commands' time no longer made any of them
+            command_wall = (0.0 if args.rerun else command_wall) + time.monotonic() - t0
         runs_dir.mkdir(parents=True, exist_ok=True)
         atomic_write_text(info_file, json.dumps({"provenance": provenance, "command_wall_s": command_wall, "walls": {
             w: {p: {str(k): v for k, v in sorted(by_p.items())} for p, by_p in by_w.items()}
