@@ -147,15 +147,15 @@ def blob_signatures(image: np.ndarray, det: Detections, config: SignatureConfig,
             ref = light.image[y0:y1, x0:x1]
             if light.illumination is not None:
                 ref = ref / light.illumination[y0:y1, x0:x1]
-            room = light.known[y0:y1, x0:x1] & (ref.min(axis=2) >= 1.0)
-            ring = (d2 > r * r) & (agent == 0) & room & (win.max(axis=2) < config.saturated)
+            seen = light.known[y0:y1, x0:x1] & (ref.min(axis=2) >= 1.0)  # the room, relit
+            ring = (d2 > r * r) & (agent == 0) & seen & (win.max(axis=2) < config.saturated)
             if nearer is not None:
                 ring &= nearer
             gain = np.ones(3, np.float32)
             if int(ring.sum()) >= config.light_min_pixels:
                 gain = np.median(win[ring] / ref[ring], axis=0).astype(np.float32)
             differs = (np.abs(win - ref * gain) >= light.threshold).any(axis=2)
-            mask &= room & differs & (win.max(axis=2) < config.saturated)
+            mask &= seen & differs & (win.max(axis=2) < config.saturated)
             px = np.clip(win[mask] / np.maximum(gain, 1e-3), 0.0, 255.0)
         if px.shape[0] < config.min_pixels:
             continue

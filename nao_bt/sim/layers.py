@@ -300,21 +300,8 @@ class LayeredCeiling:
             if r[0] < r[1] and r[2] < r[3]:
                 rects.append(r)
                 owners.append([(body, state)])
-        merged = True
-        while merged:  # merge overlapping windows so that no pixel is drawn twice
-            merged = False
-            for i in range(len(rects)):
-                for j in range(i + 1, len(rects)):
-                    a, b = rects[i], rects[j]
-                    if a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3]:
-                        rects[i] = [min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3])]
-                        owners[i] += owners[j]
-                        del rects[j], owners[j]
-                        merged = True
-                        break
-                if merged:
-                    break
-        return [(tuple(r), o) for r, o in zip(rects, owners)]  # type: ignore[misc]
+        # merge overlapping windows so that no pixel is drawn twice
+        return [(box, [o for k in members for o in owners[k]]) for box, members in _merge_groups(rects, bounded=False)]
 
     def _window_projection(self, u0: int, u1: int, v0: int, v1: int) -> list[float]:
         """Projection matrix (column-major, 16) showing only pixels [u0, u1) x [v0, v1) of the wide render."""
@@ -434,27 +421,44 @@ class LayeredCeiling:
         return self._out.copy()
 
 
-def _merge_overlapping(rects: list[tuple[int, int, int, int]]) -> list[tuple[int, int, int, int]]:
-    """Rectangles (u0, u1, v0, v1), each overlapping pair replaced by its bounding box where that box is
-    no larger than the pair's areas added (a window's old and new place): fewer remaps, no more pixels."""
-    out = list(rects)
+def _merge_groups(rects: list[list[int]] | list[tuple[int, int, int, int]],
+                  bounded: bool) -> list[tuple[tuple[int, int, int, int], list[int]]]:
+    """Overlapping rectangles (u0, u1, v0, v1) replaced by their bounding boxes, pair by pair, in input order.
+
+    Args:
+        rects: the rectangles, [px].
+        bounded: merge a pair only where its bounding box is no larger than the pair's areas added (a window's
+            old and new place); False: every overlapping pair.
+
+    Returns:
+        Each merged box with the indices of the input rectangles it holds, in merge order.
+    """
+    out = [((r[0], r[1], r[2], r[3]), [k]) for k, r in enumerate(rects)]
     merged = True
     while merged:
         merged = False
         for i in range(len(out)):
             for j in range(i + 1, len(out)):
-                a, b = out[i], out[j]
+                (a, ia), (b, ib) = out[i], out[j]
+                if not (a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3]):
+                    continue
                 box = (min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3]))
-                area = (box[1] - box[0]) * (box[3] - box[2])
-                if a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3] and \
-                        area <= (a[1] - a[0]) * (a[3] - a[2]) + (b[1] - b[0]) * (b[3] - b[2]):
-                    out[i] = box
-                    del out[j]
-                    merged = True
-                    break
+                if bounded and (box[1] - box[0]) * (box[3] - box[2]) > \
+                        (a[1] - a[0]) * (a[3] - a[2]) + (b[1] - b[0]) * (b[3] - b[2]):
+                    continue
+                out[i] = (box, ia + ib)
+                del out[j]
+                merged = True
+                break
             if merged:
                 break
     return out
+
+
+def _merge_overlapping(rects: list[tuple[int, int, int, int]]) -> list[tuple[int, int, int, int]]:
+    """Rectangles (u0, u1, v0, v1), each overlapping pair replaced by its bounding box where that box is
+    no larger than the pair's areas added (a window's old and new place): fewer remaps, no more pixels."""
+    return [box for box, _ in _merge_groups(rects, bounded=True)]
 
 
 class HeadFrameCache:
